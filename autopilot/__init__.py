@@ -1,0 +1,1 @@
+"""treehop's simulated PX4-style flight controller: control, commander, mission, parameters, MAVLink."""

@@ -1,0 +1,7 @@
+"""`python -m autopilot` is `treehop-autopilot`."""
+
+import sys
+
+from autopilot.main import main
+
+sys.exit(main())

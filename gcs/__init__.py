@@ -1,0 +1,1 @@
+"""treehop's ground station: planning, trajectory, mission files, upload and flight over MAVLink."""
