@@ -1,0 +1,132 @@
+"""UDP MAVLink links: one non-blocking socket each, every datagram parsed on its own.
+
+A fresh pymavlink parser per datagram means a truncated or corrupt frame can never swallow the
+bytes of the next datagram (pymavlink keeps partial frames across calls). A link sends to its
+default remote and to every address that has talked to it, as PX4 SITL's links answer their partner.
+"""
+
+import socket
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.tlog import TlogWriter
+from sim.errors import UserError
+
+Address = tuple[str, int]
+
+_MAX_PEERS = 8
+_MAX_DATAGRAM_BYTES = 65535
+_BAD_MESSAGE_TYPES = (mavlink.MAVLink_bad_data, mavlink.MAVLink_unknown)
+
+
+@dataclass(frozen=True, slots=True)
+class LinkStats:
+    """Counters of one link since it opened."""
+
+    datagrams_in: int
+    messages_in: int
+    bad_datagrams: int
+    messages_out: int
+    send_errors: int
+
+
+def parse_datagram(data: bytes) -> tuple[list[mavlink.MAVLink_message], bool]:
+    """Decode one UDP datagram on its own. Returns (the valid messages, whether any part was bad)."""
+    parser = mavlink.MAVLink(None)
+    parser.robust_parsing = True
+    try:
+        decoded = parser.parse_buffer(data) or []
+    except Exception:  # third-party decoding of untrusted bytes: a failure costs this datagram only
+        return [], True
+    good = [msg for msg in decoded if not isinstance(msg, _BAD_MESSAGE_TYPES)]
+    leftover = parser.buf_len() > 0
+    return good, leftover or len(good) != len(decoded)
+
+
+class UdpLink:
+    """One MAVLink endpoint: bound UDP port, default remote, learned peers, optional .tlog."""
+
+    def __init__(
+        self,
+        name: str,
+        bind_port: int,
+        remote: Address,
+        source_system: int,
+        source_component: int,
+        tlog: TlogWriter | None = None,
+        bind_host: str = "0.0.0.0",
+    ) -> None:
+        self.name = name
+        self.bind_port = bind_port
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            self._sock.bind((bind_host, bind_port))
+        except OSError as exc:
+            self._sock.close()
+            raise UserError(
+                f"UDP port {bind_port} for the {name} link is not available ({exc.strerror}): "
+                "stop the process using it or choose another --instance"
+            ) from None
+        self._sock.setblocking(False)
+        self._encoder = mavlink.MAVLink(None, srcSystem=source_system, srcComponent=source_component)
+        self._peers: list[Address] = [remote]
+        self._tlog = tlog
+        self._datagrams_in = 0
+        self._messages_in = 0
+        self._bad_datagrams = 0
+        self._messages_out = 0
+        self._send_errors = 0
+
+    @property
+    def peers(self) -> tuple[Address, ...]:
+        return tuple(self._peers)
+
+    def stats(self) -> LinkStats:
+        return LinkStats(
+            self._datagrams_in, self._messages_in, self._bad_datagrams, self._messages_out, self._send_errors
+        )
+
+    def poll(self, now_us: int, max_datagrams: int = 64) -> list[mavlink.MAVLink_message]:
+        """Read what is waiting (never blocks). `now_us` stamps the .tlog records."""
+        received: list[mavlink.MAVLink_message] = []
+        for _ in range(max_datagrams):
+            try:
+                data, sender = self._sock.recvfrom(_MAX_DATAGRAM_BYTES)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:  # an ICMP error from an earlier send surfaces here; the socket stays usable
+                continue
+            self._datagrams_in += 1
+            self._learn_peer(sender)
+            messages, bad = parse_datagram(data)
+            self._bad_datagrams += bad
+            self._messages_in += len(messages)
+            if self._tlog is not None:
+                for msg in messages:
+                    self._tlog.write(msg.get_msgbuf(), now_us)
+            received.extend(messages)
+        return received
+
+    def send(self, msg: mavlink.MAVLink_message, now_us: int) -> None:
+        """Pack `msg` with this link's sequence number and send it to every peer."""
+        packet = msg.pack(self._encoder)
+        self._encoder.seq = (self._encoder.seq + 1) % 256
+        for peer in self._peers:
+            try:
+                self._sock.sendto(packet, peer)
+            except OSError:
+                self._send_errors += 1
+        self._messages_out += 1
+        if self._tlog is not None:
+            self._tlog.write(packet, now_us)
+
+    def close(self) -> None:
+        self._sock.close()
+
+    def _learn_peer(self, sender: Address) -> None:
+        if sender in self._peers:
+            return
+        if len(self._peers) >= _MAX_PEERS:
+            del self._peers[1]  # keep the default remote, forget the oldest learned peer
+        self._peers.append(sender)
