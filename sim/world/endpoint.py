@@ -1,0 +1,67 @@
+"""Validation of a start or goal point, shared by `map info`, the planner and the fly command.
+
+The course's hidden maps put some endpoints on the boundary or inside the safety margin;
+each case gets one line that says where the point is, what it is too close to (with the
+map line of the obstacle) and what to do.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim.errors import UserError
+from sim.world.world import World
+
+_WALLS = ("xmin", "ymin", "zmin", "xmax", "ymax", "zmax")
+
+
+def format_point(point_m) -> str:
+    """'(x, y, z)' with up to 4 significant decimals, for messages."""
+    return "(" + ", ".join(f"{v:.4g}" for v in np.asarray(point_m, dtype=float).reshape(3)) + ")"
+
+
+def check_endpoint(world: World, point_enu_m, role: str = "start") -> None:
+    """Raise UserError (one line) unless point_enu_m (3,) ENU m is free space in `world`."""
+    point = np.asarray(point_enu_m, dtype=np.float64).reshape(-1)
+    if point.shape != (3,) or not np.all(np.isfinite(point)):
+        raise UserError(f"{role} {tuple(point_enu_m)} is not three finite numbers x,y,z in metres")
+    where = f"{role} {format_point(point)}"
+    _check_boundary(world, point, where)
+    _check_blocks(world, point, where)
+
+
+def _check_boundary(world: World, point: np.ndarray, where: str) -> None:
+    boundary = world.world_map.boundary
+    gaps = np.concatenate([point - boundary.min_m, boundary.max_m - point])
+    wall = int(np.argmin(gaps))
+    wall_value = float(np.concatenate([boundary.min_m, boundary.max_m])[wall])
+    wall_name = f"{_WALLS[wall]} = {wall_value:g}"
+    if gaps[wall] < 0.0:
+        raise UserError(f"{where} is outside the map boundary {boundary.describe()} (beyond {wall_name}): move it inside")
+    if gaps[wall] == 0.0:
+        raise UserError(f"{where} is on the map boundary ({wall_name}), which counts as a collision: move it inside")
+    if not world.inside_free_boundary(point[None, :])[0]:
+        needed = float(world.inflation_m[wall % 3])
+        raise UserError(
+            f"{where} is {gaps[wall]:.3g} m from the boundary wall {wall_name}; the vehicle box plus the "
+            f"{world.margin_m:g} m margin needs more than {needed:.3g} m: move it or lower --margin"
+        )
+
+
+def _check_blocks(world: World, point: np.ndarray, where: str) -> None:
+    inflated_hit = np.all((point >= world.inflated_min_m) & (point <= world.inflated_max_m), axis=1)
+    if not inflated_hit.any():
+        return
+    candidates = np.flatnonzero(inflated_hit)
+    gap = np.maximum(np.maximum(world.world_map.blocks_min_m[candidates] - point, point - world.world_map.blocks_max_m[candidates]), 0.0)
+    distances = np.linalg.norm(gap, axis=1)
+    nearest = int(np.argmin(distances))
+    block = world.blocks[int(candidates[nearest])]
+    clearance = float(distances[nearest])
+    obstacle = f"the obstacle on {world.world_map.name}:{block.line} {block.box.describe()}"
+    if clearance == 0.0:
+        raise UserError(f"{where} is inside {obstacle} (clearance 0 m): move it")
+    raise UserError(
+        f"{where} has clearance {clearance:.3g} m to {obstacle}, inside its {world.margin_m:g} m margin plus "
+        f"the vehicle box: move it or lower --margin"
+    )

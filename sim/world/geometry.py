@@ -1,0 +1,91 @@
+"""Vectorised point/segment versus axis-aligned box kernels (closed boxes), ENU metres.
+
+Each kernel takes box corners as (B, 3) arrays and works on batches, chunked so the
+(points x boxes) temporaries stay near `PAIR_CHUNK` elements however large the batch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+PAIR_CHUNK = 1 << 16
+"""Points or segments times boxes handled per chunk: bounds memory and keeps temporaries in cache."""
+
+
+def _rows_per_chunk(box_count: int) -> int:
+    return max(1, PAIR_CHUNK // max(1, box_count))
+
+
+def _overlaps(lo_a: np.ndarray, hi_a: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
+    """(S, B) bool: closed intervals [lo_a, hi_a] (S, 3) overlap the boxes on all three axes."""
+    result = (lo_a[:, 0:1] <= highs[:, 0]) & (hi_a[:, 0:1] >= lows[:, 0])
+    for axis in (1, 2):
+        result &= lo_a[:, axis : axis + 1] <= highs[:, axis]
+        result &= hi_a[:, axis : axis + 1] >= lows[:, axis]
+    return result
+
+
+def points_in_any_box(points_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
+    """(N,) bool: each point lies in at least one closed box (on a face counts)."""
+    inside = np.zeros(len(points_m), dtype=bool)
+    if len(lows) == 0:
+        return inside
+    step = _rows_per_chunk(len(lows))
+    for start in range(0, len(points_m), step):
+        chunk = points_m[start : start + step]
+        inside[start : start + step] = _overlaps(chunk, chunk, lows, highs).any(axis=1)
+    return inside
+
+
+def segments_hit_any_box(a_m: np.ndarray, b_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
+    """(S,) bool: segment a->b meets at least one closed box. Exact slab test, no sampling."""
+    hit = np.zeros(len(a_m), dtype=bool)
+    if len(lows) == 0:
+        return hit
+    step = _rows_per_chunk(len(lows))
+    for start in range(0, len(a_m), step):
+        stop = start + step
+        hit[start:stop] = _segments_hit_chunk(a_m[start:stop], b_m[start:stop], lows, highs)
+    return hit
+
+
+def _segments_hit_chunk(a_m: np.ndarray, b_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
+    # Bounding-box overlap first: it is exact for the three face axes, rejects most pairs
+    # cheaply, and guarantees that on an axis the segment does not move along, it already
+    # lies inside the slab, so only the moving axes need the division.
+    seg_idx, box_idx = np.nonzero(_overlaps(np.minimum(a_m, b_m), np.maximum(a_m, b_m), lows, highs))
+    hit = np.zeros(len(a_m), dtype=bool)
+    if seg_idx.size == 0:
+        return hit
+    origin = a_m[seg_idx]
+    direction = b_m[seg_idx] - origin
+    moving = direction != 0.0
+    safe_direction = np.where(moving, direction, 1.0)
+    t_low = (lows[box_idx] - origin) / safe_direction
+    t_high = (highs[box_idx] - origin) / safe_direction
+    t_enter = np.where(moving, np.minimum(t_low, t_high), -np.inf).max(axis=1)
+    t_exit = np.where(moving, np.maximum(t_low, t_high), np.inf).min(axis=1)
+    meets = np.maximum(t_enter, 0.0) <= np.minimum(t_exit, 1.0)
+    hit[seg_idx[meets]] = True
+    return hit
+
+
+def nearest_box_distance(points_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(index (N,) int, distance_m (N,)) of the nearest closed box to each point; 0 inside.
+
+    With no boxes the indices are -1 and the distances inf.
+    """
+    count = len(points_m)
+    index = np.full(count, -1, dtype=np.intp)
+    distance = np.full(count, np.inf)
+    if len(lows) == 0:
+        return index, distance
+    step = _rows_per_chunk(len(lows))
+    for start in range(0, count, step):
+        chunk = points_m[start : start + step, None, :]
+        gap = np.maximum(np.maximum(lows - chunk, chunk - highs), 0.0)
+        squared = np.einsum("nbk,nbk->nb", gap, gap)
+        nearest = squared.argmin(axis=1)
+        index[start : start + step] = nearest
+        distance[start : start + step] = np.sqrt(squared[np.arange(len(nearest)), nearest])
+    return index, distance

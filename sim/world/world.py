@@ -1,0 +1,136 @@
+"""World: the collision model the planner and the simulator query (ENU metres, z up).
+
+Every block is inflated per axis by the safety margin plus the vehicle's half-extents,
+and the boundary is shrunk by the same amounts; the vehicle's centre is then a point.
+Inflated blocks are closed and free space is open, so touching counts as a collision
+(the course's zero-tolerance rule).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sim.errors import UserError
+from sim.world import geometry
+from sim.world.types import Block, WorldMap
+
+DEFAULT_MARGIN_M = 0.5
+DEFAULT_VEHICLE_HALF_EXTENTS_M: tuple[float, float, float] = (0.15, 0.15, 0.25)
+_SAMPLE_ROUNDS = 64
+
+
+class World:
+    """Collision queries on a WorldMap with margin_m and the vehicle box (half-extents, m) applied."""
+
+    def __init__(
+        self,
+        world_map: WorldMap,
+        margin_m: float = DEFAULT_MARGIN_M,
+        vehicle_half_extents_m: tuple[float, float, float] = DEFAULT_VEHICLE_HALF_EXTENTS_M,
+    ) -> None:
+        if not (math.isfinite(margin_m) and margin_m >= 0.0):
+            raise UserError(f"margin {margin_m} m is invalid: give a finite margin >= 0")
+        half = np.asarray(vehicle_half_extents_m, dtype=np.float64).reshape(3)
+        if not (np.all(np.isfinite(half)) and np.all(half >= 0.0)):
+            raise UserError(f"vehicle half-extents {tuple(half)} m are invalid: give three finite values >= 0")
+        self.world_map = world_map
+        self.margin_m = float(margin_m)
+        self.vehicle_half_extents_m: tuple[float, float, float] = tuple(float(h) for h in half)  # type: ignore[assignment]
+        self.inflation_m = half + self.margin_m
+        """(3,) how far each block grows and the boundary shrinks, per axis."""
+        self.inflated_min_m = world_map.blocks_min_m - self.inflation_m
+        """(N, 3) inflated block minima; row i belongs to world_map.blocks[i]."""
+        self.inflated_max_m = world_map.blocks_max_m + self.inflation_m
+        self.free_min_m = world_map.boundary.min_m + self.inflation_m
+        """(3,) the shrunk boundary: free points lie strictly between free_min_m and free_max_m."""
+        self.free_max_m = world_map.boundary.max_m - self.inflation_m
+        if np.any(self.free_min_m >= self.free_max_m):
+            raise UserError(
+                f"{world_map.name}: the boundary {world_map.boundary.describe()} shrunk by the margin "
+                f"{self.margin_m:g} m plus the vehicle half-extents leaves no free space; lower --margin"
+            )
+
+    @property
+    def blocks(self) -> tuple[Block, ...]:
+        return self.world_map.blocks
+
+    def inside_free_boundary(self, points_m: np.ndarray) -> np.ndarray:
+        """(N,) bool: strictly inside the shrunk boundary (obstacles ignored)."""
+        points_m = _as_points(points_m)
+        return np.all((points_m > self.free_min_m) & (points_m < self.free_max_m), axis=1)
+
+    def points_free(self, points_m: np.ndarray) -> np.ndarray:
+        """(N,) bool for (N, 3) points: inside the shrunk boundary and in no inflated block."""
+        points_m = _as_points(points_m)
+        free = self.inside_free_boundary(points_m)
+        free[free] = ~geometry.points_in_any_box(points_m[free], self.inflated_min_m, self.inflated_max_m)
+        return free
+
+    def segment_free(self, a_m, b_m) -> bool:
+        """True when the whole closed segment a->b (each (3,)) is in free space."""
+        return bool(self.segments_free(np.reshape(a_m, (1, 3)), np.reshape(b_m, (1, 3)))[0])
+
+    def segments_free(self, a_m: np.ndarray, b_m: np.ndarray) -> np.ndarray:
+        """(N,) bool for segments a[i]->b[i] ((N, 3) each): exact, against every inflated block.
+
+        The shrunk boundary is convex, so both endpoints strictly inside keeps the segment inside.
+        """
+        a_m, b_m = _as_points(a_m), _as_points(b_m)
+        if a_m.shape != b_m.shape:
+            raise ValueError(f"segment endpoints differ in shape: {a_m.shape} and {b_m.shape}")
+        free = self.inside_free_boundary(a_m) & self.inside_free_boundary(b_m)
+        free[free] = ~geometry.segments_hit_any_box(a_m[free], b_m[free], self.inflated_min_m, self.inflated_max_m)
+        return free
+
+    def clearance_m(self, points_m: np.ndarray) -> np.ndarray:
+        """(N,) Euclidean distance, m, from each point to the nearest raw block (0 inside, inf if none)."""
+        points_m = _as_points(points_m)
+        return geometry.nearest_box_distance(points_m, self.world_map.blocks_min_m, self.world_map.blocks_max_m)[1]
+
+    def boundary_distance_m(self, points_m: np.ndarray) -> np.ndarray:
+        """(N,) distance, m, to the nearest raw boundary wall: positive inside, 0 on it, negative outside."""
+        points_m = _as_points(points_m)
+        boundary = self.world_map.boundary
+        return np.minimum(points_m - boundary.min_m, boundary.max_m - points_m).min(axis=1)
+
+    def nearest_block(self, point_m) -> tuple[Block, float] | None:
+        """(the nearest raw block, its distance in m) to a (3,) point; None when the map has no blocks."""
+        point = _as_points(np.reshape(point_m, (1, 3)))
+        index, distance = geometry.nearest_box_distance(point, self.world_map.blocks_min_m, self.world_map.blocks_max_m)
+        if index[0] < 0:
+            return None
+        return self.world_map.blocks[int(index[0])], float(distance[0])
+
+    def sample_free(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """(n, 3) points drawn uniformly from free space by vectorised rejection sampling.
+
+        Raises UserError when free space is too small to hit (under about 1e-4 of the box).
+        """
+        if n < 0:
+            raise ValueError(f"sample count must be >= 0, got {n}")
+        kept: list[np.ndarray] = []
+        have = 0
+        batch = max(64, 2 * n)
+        for _ in range(_SAMPLE_ROUNDS):
+            if have >= n:
+                break
+            candidates = rng.uniform(self.free_min_m, self.free_max_m, size=(batch, 3))
+            accepted = candidates[self.points_free(candidates)]
+            kept.append(accepted)
+            have += len(accepted)
+            acceptance = max(len(accepted) / batch, 1e-4)
+            batch = int(min(1 << 20, max(64, 1.2 * (n - have) / acceptance)))
+        if have < n:
+            raise UserError(
+                f"{self.world_map.name}: free space is too small to sample with margin {self.margin_m:g} m; lower --margin"
+            )
+        return np.concatenate(kept)[:n]
+
+
+def _as_points(points_m) -> np.ndarray:
+    points = np.asarray(points_m, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f"expected an (N, 3) array of points, got shape {points.shape}")
+    return points
