@@ -1,0 +1,42 @@
+"""Rotor dynamics: a first-order lag from the normalised command to the rotor's output.
+
+Each rotor's output u (normalised thrust, [0, 1]) follows du/dt = (cmd - u) / tau with the
+command held over a physics step. The step is solved exactly, and the rigid body is driven
+by the mean output over the step, so the thrust impulse of the step is exact as well.
+tau = 0 makes the rotors instantaneous, as in the course starter.
+"""
+
+from __future__ import annotations
+
+import math
+
+
+class MotorLag:
+    """Four first-order rotor lags with time constant `time_constant_s` (0 = no lag)."""
+
+    __slots__ = ("_tau_s", "_dt_s", "_decay", "_mean_gain", "output")
+
+    def __init__(self, time_constant_s: float) -> None:
+        self._tau_s = time_constant_s
+        self._dt_s = -1.0
+        self._decay = 0.0
+        self._mean_gain = 0.0
+        self.output: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+
+    def reset(self, output: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)) -> None:
+        self.output = output
+
+    def step(self, cmd: tuple[float, float, float, float], dt_s: float) -> tuple[float, float, float, float]:
+        """Advance by dt_s under `cmd`; returns the mean output over the step."""
+        if self._tau_s <= 0.0:
+            self.output = cmd
+            return cmd
+        if dt_s != self._dt_s:
+            self._dt_s = dt_s
+            self._decay = math.exp(-dt_s / self._tau_s)
+            # Mean of the exponential approach over the step, as a fraction of the initial gap.
+            self._mean_gain = self._tau_s / dt_s * (1.0 - self._decay)
+        decay, mean_gain = self._decay, self._mean_gain
+        mean = tuple(c + (u - c) * mean_gain for u, c in zip(self.output, cmd))
+        self.output = tuple(c + (u - c) * decay for u, c in zip(self.output, cmd))  # type: ignore[assignment]
+        return mean  # type: ignore[return-value]

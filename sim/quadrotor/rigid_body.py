@@ -1,0 +1,68 @@
+"""Rigid-body quadrotor equations of motion and a fixed-step RK4 integrator, on plain floats.
+
+State (13 floats): position NED (m), velocity NED (m/s), attitude quaternion (w, x, y, z)
+rotating body FRD into NED, body rates FRD (rad/s). Inputs held over a step: collective
+thrust (N, along body -z) and body torque FRD (N m). Forces: gravity, thrust, linear drag
+-c * v. Inertia is diagonal. Plain floats and the math module, because numpy costs about a
+microsecond per call on vectors this small and this runs 500 times per simulated second.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+State = tuple[float, float, float, float, float, float, float, float, float, float, float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class BodyConstants:
+    """Mass (kg), diagonal inertia (kg m^2), linear drag (N per m/s), gravity (m/s^2)."""
+
+    mass_kg: float
+    inertia_xx_kgm2: float
+    inertia_yy_kgm2: float
+    inertia_zz_kgm2: float
+    drag_linear_nspm: float
+    gravity_mps2: float
+
+
+def derivative(s: State, thrust_n: float, tx: float, ty: float, tz: float, c: BodyConstants) -> State:
+    """d(state)/dt under thrust (N) and body torque (tx, ty, tz) in N m."""
+    _, _, _, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
+    inv_m = 1.0 / c.mass_kg
+    # Body -z axis in NED (third column of R(q), negated) times the thrust.
+    a_thrust = -thrust_n * inv_m
+    fx = a_thrust * 2.0 * (qx * qz + qw * qy)
+    fy = a_thrust * 2.0 * (qy * qz - qw * qx)
+    fz = a_thrust * (1.0 - 2.0 * (qx * qx + qy * qy))
+    drag = c.drag_linear_nspm * inv_m
+    ixx, iyy, izz = c.inertia_xx_kgm2, c.inertia_yy_kgm2, c.inertia_zz_kgm2
+    return (
+        vn, ve, vd,
+        fx - drag * vn, fy - drag * ve, fz - drag * vd + c.gravity_mps2,
+        0.5 * (-qx * p - qy * q - qz * r),
+        0.5 * (qw * p + qy * r - qz * q),
+        0.5 * (qw * q + qz * p - qx * r),
+        0.5 * (qw * r + qx * q - qy * p),
+        (tx - (izz - iyy) * q * r) / ixx,
+        (ty - (ixx - izz) * r * p) / iyy,
+        (tz - (iyy - ixx) * p * q) / izz,
+    )
+
+
+def rk4_step(s: State, thrust_n: float, torque_frd_nm: tuple[float, float, float], dt_s: float,
+             c: BodyConstants) -> State:
+    """One classical RK4 step of length dt_s with the inputs held; the quaternion is renormalised."""
+    tx, ty, tz = torque_frd_nm
+    h2 = 0.5 * dt_s
+    k1 = derivative(s, thrust_n, tx, ty, tz, c)
+    k2 = derivative(tuple(x + h2 * d for x, d in zip(s, k1)), thrust_n, tx, ty, tz, c)  # type: ignore[arg-type]
+    k3 = derivative(tuple(x + h2 * d for x, d in zip(s, k2)), thrust_n, tx, ty, tz, c)  # type: ignore[arg-type]
+    k4 = derivative(tuple(x + dt_s * d for x, d in zip(s, k3)), thrust_n, tx, ty, tz, c)  # type: ignore[arg-type]
+    h6 = dt_s / 6.0
+    out = [x + h6 * (a + 2.0 * (b + e) + f) for x, a, b, e, f in zip(s, k1, k2, k3, k4)]
+    qw, qx, qy, qz = out[6:10]
+    inv_norm = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    out[6:10] = (qw * inv_norm, qx * inv_norm, qy * inv_norm, qz * inv_norm)
+    return tuple(out)  # type: ignore[return-value]

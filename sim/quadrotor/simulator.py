@@ -1,0 +1,169 @@
+"""QuadrotorSim: the simulated vehicle: rigid body, rotors and contact, stepped on simulated time.
+
+Physics runs at PHYSICS_RATE_HZ (500 Hz, 2 ms steps) with fixed-step RK4; the caller steps it
+with `step(rotor_cmd, 1 / PHYSICS_RATE_HZ)`. Each step: the rotor lag advances under the
+command, RK4 integrates the body under the mean rotor output, then the contact model checks
+the collision box against the world.
+
+Ground: a landed vehicle is held on its support surface (level, at rest, no sliding) until
+its thrust exceeds its weight; a touchdown from above lands it again. A crash (any other
+contact, or a touchdown faster than MAX_TOUCHDOWN_SPEED_MPS) records a CrashEvent and
+freezes the vehicle where it hit: from then on only `time_us` advances and the rotors read
+zero.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from sim.errors import UserError
+from sim.quadrotor.contact import Contact, ContactModel
+from sim.quadrotor.motors import MotorLag
+from sim.quadrotor.params import VehicleParams
+from sim.quadrotor.rigid_body import BodyConstants, State, rk4_step
+from sim.world import World, WorldMap
+
+PHYSICS_RATE_HZ = 500
+PHYSICS_DT_US = 1_000_000 // PHYSICS_RATE_HZ
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+Rotors = tuple[float, float, float, float]
+
+_SPAWN_TOLERANCE_M = 1e-3
+"""A spawn this close above a support surface starts landed on it."""
+
+
+@dataclass(frozen=True, slots=True)
+class QuadState:
+    """The vehicle's true state at time_us (simulated microseconds since boot).
+
+    pos_ned_m is the centre of the collision box; acc_ned_mps2 is the mean kinematic
+    acceleration over the last step; q_wxyz rotates body FRD into NED; rotor_cmd is the
+    last command applied, each in [0, 1].
+    """
+
+    time_us: int
+    pos_ned_m: Vec3
+    vel_ned_mps: Vec3
+    acc_ned_mps2: Vec3
+    q_wxyz: Quat
+    rate_frd_radps: Vec3
+    rotor_cmd: Rotors
+
+
+@dataclass(frozen=True, slots=True)
+class CrashEvent:
+    """A crash: when (simulated us), where (NED m, box centre) and what was hit."""
+
+    time_us: int
+    pos_ned_m: Vec3
+    what: str
+
+
+class QuadrotorSim:
+    """One simulated quadrotor in a world (None: an open floor at down = 0, no walls)."""
+
+    def __init__(self, params: VehicleParams, world: World | WorldMap | None, spawn_ned_m: Vec3,
+                 yaw_rad: float = 0.0) -> None:
+        self.params = params
+        world_map = world.world_map if isinstance(world, World) else world
+        self._contact = ContactModel(world_map, params.box_half_extents_m)
+        self._body = BodyConstants(params.mass_kg, params.inertia_xx_kgm2, params.inertia_yy_kgm2,
+                                   params.inertia_zz_kgm2, params.drag_linear_nspm, params.gravity_mps2)
+        self._motors = MotorLag(params.motor_time_constant_s)
+        self._mix = _wrench_coefficients(params)
+        self._half_down_m = params.box_half_extents_m[2]
+        self.time_us = 0
+        self.crash: CrashEvent | None = None
+        self.landed = False
+        self._cmd: Rotors = (0.0, 0.0, 0.0, 0.0)
+        self._acc: Vec3 = (0.0, 0.0, 0.0)
+        self._state_cache: QuadState | None = None
+        self._s = _spawn_state(spawn_ned_m, yaw_rad)
+        self._place_at_spawn(spawn_ned_m)
+
+    @property
+    def state(self) -> QuadState:
+        if self._state_cache is None:
+            s = self._s
+            self._state_cache = QuadState(self.time_us, s[0:3], s[3:6], self._acc, s[6:10], s[10:13],
+                                          self._cmd)  # type: ignore[arg-type]
+        return self._state_cache
+
+    def step(self, rotor_cmd: Rotors, dt_s: float) -> None:
+        """Advance dt_s seconds under rotor_cmd (each clamped to [0, 1]; NaN counts as 0)."""
+        self.time_us += round(dt_s * 1e6)
+        self._state_cache = None
+        if self.crash is not None:
+            return
+        self._cmd = tuple(min(1.0, max(0.0, u)) for u in rotor_cmd)  # type: ignore[assignment]
+        u = self._motors.step(self._cmd, dt_s)
+        (kf, kx, ky, kz) = self._mix
+        thrust_n = kf * (u[0] + u[1] + u[2] + u[3])
+        if self.landed:
+            if thrust_n <= self.params.weight_n:
+                return
+            self.landed = False
+        old = self._s
+        torque = (kx[0] * u[0] + kx[1] * u[1] + kx[2] * u[2] + kx[3] * u[3],
+                  ky[0] * u[0] + ky[1] * u[1] + ky[2] * u[2] + ky[3] * u[3],
+                  kz[0] * u[0] + kz[1] * u[1] + kz[2] * u[2] + kz[3] * u[3])
+        new = rk4_step(old, thrust_n, torque, dt_s, self._body)
+        inv_dt = 1.0 / dt_s
+        self._acc = ((new[3] - old[3]) * inv_dt, (new[4] - old[4]) * inv_dt, (new[5] - old[5]) * inv_dt)
+        self._s = new
+        contact = self._contact.check(new[0:3], new[5], old[2] + self._half_down_m)  # type: ignore[arg-type]
+        if contact is not None:
+            self._resolve(contact)
+
+    def _resolve(self, contact: Contact) -> None:
+        s = self._s
+        if contact.crash_what is not None:
+            self.crash = CrashEvent(self.time_us, s[0:3], contact.crash_what)  # type: ignore[arg-type]
+            self._s = s[0:3] + (0.0, 0.0, 0.0) + s[6:10] + (0.0, 0.0, 0.0)  # type: ignore[assignment]
+            self._cmd = (0.0, 0.0, 0.0, 0.0)
+            self._motors.reset()
+        else:
+            self._settle(contact.support_down_m)  # type: ignore[arg-type]
+        self._acc = (0.0, 0.0, 0.0)
+
+    def _settle(self, support_down_m: float) -> None:
+        """Rest on the surface: level at the current heading, no motion."""
+        s = self._s
+        qw, qx, qy, qz = s[6:10]
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        self._s = _spawn_state((s[0], s[1], support_down_m - self._half_down_m), yaw)
+        self.landed = True
+
+    def _place_at_spawn(self, spawn_ned_m: Vec3) -> None:
+        n, e, d = spawn_ned_m
+        bottom = d + self._half_down_m
+        contact = self._contact.check((n, e, d), 0.0, bottom - 2.0 * _SPAWN_TOLERANCE_M)
+        if contact is None:
+            contact = self._contact.check((n, e, d + _SPAWN_TOLERANCE_M), 0.0, bottom - 2.0 * _SPAWN_TOLERANCE_M)
+            if contact is None:
+                return
+        if contact.crash_what is not None:
+            raise UserError(f"spawn position NED {tuple(round(v, 3) for v in spawn_ned_m)} m touches "
+                            f"{contact.crash_what}: choose a start in free space")
+        self._settle(contact.support_down_m)  # type: ignore[arg-type]
+
+
+def _spawn_state(pos_ned_m: Vec3, yaw_rad: float) -> State:
+    half = 0.5 * yaw_rad
+    return (float(pos_ned_m[0]), float(pos_ned_m[1]), float(pos_ned_m[2]), 0.0, 0.0, 0.0,
+            math.cos(half), 0.0, 0.0, math.sin(half), 0.0, 0.0, 0.0)
+
+
+def _wrench_coefficients(p: VehicleParams) -> tuple[float, Rotors, Rotors, Rotors]:
+    """Thrust (N) per unit command, and roll, pitch, yaw torque (N m) of each rotor per unit command.
+
+    A rotor at (x, y) FRD pushing along -z gives torque r x F = (-y F, x F, 0).
+    """
+    f = p.rotor_thrust_max_n
+    roll = tuple(-y * f for _, y in p.rotor_pos_frd_m)
+    pitch = tuple(x * f for x, _ in p.rotor_pos_frd_m)
+    yaw = tuple(s * p.rotor_torque_max_nm for s in p.rotor_yaw_sign)
+    return f, roll, pitch, yaw  # type: ignore[return-value]
