@@ -21,7 +21,9 @@ import numpy as np
 from sim.errors import UserError
 from sim.world.types import Block, Box, WorldMap
 
-_FIELD_COUNTS = {"boundary": 6, "block": 9}
+_BOX_FIELDS = ("xmin", "ymin", "zmin", "xmax", "ymax", "zmax")
+_FIELDS = {"boundary": _BOX_FIELDS, "block": _BOX_FIELDS + ("r", "g", "b")}
+_ENDPOINT_FIELDS = ("x", "y", "z")
 _ENDPOINT_WORDS = ("start", "goal")
 _AXES = "xyz"
 
@@ -64,9 +66,9 @@ def parse_map(text: str, path: str | pathlib.Path | None = None) -> WorldMap:
             _read_endpoint_comment(raw.strip()[1:].split(), source, number, endpoints)
             continue
         keyword = fields[0]
-        if keyword not in _FIELD_COUNTS:
+        if keyword not in _FIELDS:
             raise MapError(source, number, f"unknown keyword {keyword!r}: expected 'boundary' or 'block' (or '#' for a comment)")
-        values = _numbers(fields, _FIELD_COUNTS[keyword], source, number)
+        values = _numbers(fields, _FIELDS[keyword], source, number)
         box = _box(values[:6], keyword, source, number)
         if keyword == "boundary":
             if boundary is not None:
@@ -93,22 +95,22 @@ def _read_endpoint_comment(words: list[str], path, number: int, endpoints: dict)
     role = words[0]
     if role in endpoints:
         raise MapError(path, number, f"a second '# {role}' line (the first is on line {endpoints[role][1]})")
-    values = _numbers(["# " + role] + words[1:], 3, path, number)
+    values = _numbers(["# " + role] + words[1:], _ENDPOINT_FIELDS, path, number)
     endpoints[role] = (np.array(values), number)
 
 
-def _numbers(fields: list[str], count: int, path, number: int) -> list[float]:
+def _numbers(fields: list[str], names: tuple[str, ...], path, number: int) -> list[float]:
     keyword = fields[0]
-    if len(fields) - 1 != count:
-        raise MapError(path, number, f"'{keyword}' needs {count} numbers, found {len(fields) - 1}")
+    if len(fields) - 1 != len(names):
+        raise MapError(path, number, f"'{keyword}' needs {len(names)} numbers ({' '.join(names)}), found {len(fields) - 1}")
     values = []
-    for position, word in enumerate(fields[1:], start=1):
+    for name, word in zip(names, fields[1:]):
         try:
             value = float(word)
         except ValueError:
-            raise MapError(path, number, f"field {position} of '{keyword}' is {word!r}, not a number") from None
+            raise MapError(path, number, f"'{keyword}' field {name} is {word!r}, not a number") from None
         if not math.isfinite(value):
-            raise MapError(path, number, f"field {position} of '{keyword}' is {word!r}; numbers must be finite")
+            raise MapError(path, number, f"'{keyword}' field {name} is {word!r}; numbers must be finite")
         values.append(value)
     return values
 

@@ -18,7 +18,6 @@ from sim.world.types import Block, WorldMap
 
 DEFAULT_MARGIN_M = 0.5
 DEFAULT_VEHICLE_HALF_EXTENTS_M: tuple[float, float, float] = (0.15, 0.15, 0.25)
-_SAMPLE_ROUNDS = 64
 
 
 class World:
@@ -106,26 +105,26 @@ class World:
     def sample_free(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """(n, 3) points drawn uniformly from free space by vectorised rejection sampling.
 
-        Raises UserError when free space is too small to hit (under about 1e-4 of the box).
+        Raises UserError when free space is too small to hit (about 1e-4 of the shrunk boundary or less).
         """
         if n < 0:
             raise ValueError(f"sample count must be >= 0, got {n}")
-        kept: list[np.ndarray] = []
-        have = 0
-        batch = max(64, 2 * n)
-        for _ in range(_SAMPLE_ROUNDS):
-            if have >= n:
-                break
+        kept = [np.empty((0, 3))]
+        have = drawn = 0
+        budget = max(1 << 20, 10_000 * n)
+        while have < n:
+            if drawn >= budget:
+                raise UserError(
+                    f"{self.world_map.name}: free space is too small to sample with margin {self.margin_m:g} m; "
+                    "lower --margin"
+                )
+            acceptance = max(have / drawn, 1e-4) if drawn else 0.5
+            batch = int(min(1 << 16, max(64, 1.2 * (n - have) / acceptance)))
             candidates = rng.uniform(self.free_min_m, self.free_max_m, size=(batch, 3))
             accepted = candidates[self.points_free(candidates)]
             kept.append(accepted)
             have += len(accepted)
-            acceptance = max(len(accepted) / batch, 1e-4)
-            batch = int(min(1 << 20, max(64, 1.2 * (n - have) / acceptance)))
-        if have < n:
-            raise UserError(
-                f"{self.world_map.name}: free space is too small to sample with margin {self.margin_m:g} m; lower --margin"
-            )
+            drawn += batch
         return np.concatenate(kept)[:n]
 
 
