@@ -1,0 +1,94 @@
+"""The planner's parameters, declared in one typed config (as OMPL declares its planners' parameters).
+
+`PlannerConfig.paper(d)` is the seed paper's adaptive RRT* for a start-goal distance d; `best(d)` switches
+on what the benchmark (tools/bench_planner.py) shows to win. Every field can be overridden with
+`dataclasses.replace`.
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+PlannerName = Literal["paper", "best"]
+
+
+@dataclass(frozen=True, slots=True)
+class PlannerConfig:
+    """RRT* and path-simplification parameters. Lengths in metres, times in seconds."""
+
+    name: str
+    max_iterations: int
+    step_m: float  # steer: a new node is at most this far from its nearest node
+    goal_radius_m: float  # a node this close to the goal with a free segment to it solves the problem
+    search_radius_m: float  # cap of the rewiring radius r(n)
+    min_radius_m: float  # floor of r(n)
+    gamma_m: float  # r(n) = gamma * (ln n / n)^(1/3), clipped to [min_radius_m, search_radius_m]
+    goal_bias: float = 0.15  # probability of sampling the goal itself
+    goal_bias_after_solution: bool = True  # keep sampling the goal once a solution exists
+    informed: bool = False  # after the first solution, sample only where a better path can pass
+    sample_batch: int = 64  # samples drawn from the generator at a time
+    time_budget_s: float | None = None  # stop growing after this long, even before max_iterations
+    reduce_vertices: bool = False  # greedy removal of every vertex its neighbours can skip
+    shortcut_iterations: int = 0  # random shortcut attempts after the vertex reduction
+    shortcut_continuous: bool = False  # shortcut between points anywhere on the path, not only vertices
+    corridor_buffer_m: float = 0.0  # extra inflation the planner keeps, room for the spline to round corners
+
+    @staticmethod
+    def paper(distance_m: float) -> "PlannerConfig":
+        """The seed paper's adaptive parameters for start-goal distance `distance_m` (course-p2a.md section 8)."""
+        step_m = min(1.5, distance_m / 10.0)
+        search_radius_m = 4.6 * step_m
+        return PlannerConfig(
+            name="paper",
+            max_iterations=max(4500, max(1000, math.floor(150.0 * distance_m))),
+            step_m=step_m,
+            goal_radius_m=max(0.8, min(1.5, distance_m / 15.0)),
+            search_radius_m=search_radius_m,
+            min_radius_m=1.5 * step_m,
+            gamma_m=max(search_radius_m, 2.0 * step_m),
+            shortcut_iterations=200,
+        )
+
+    @staticmethod
+    def best(distance_m: float) -> "PlannerConfig":
+        """The paper's parameters plus informed sampling, vertex reduction and continuous shortcutting."""
+        return dataclasses.replace(
+            PlannerConfig.paper(distance_m),
+            name="best",
+            goal_bias_after_solution=False,
+            informed=True,
+            reduce_vertices=True,
+            shortcut_iterations=300,
+            shortcut_continuous=True,
+            corridor_buffer_m=0.05,
+        )
+
+    @staticmethod
+    def named(name: PlannerName, distance_m: float) -> "PlannerConfig":
+        if name == "paper":
+            return PlannerConfig.paper(distance_m)
+        if name == "best":
+            return PlannerConfig.best(distance_m)
+        raise ValueError(f"unknown planner {name!r}: use 'paper' or 'best'")
+
+    def radius_m(self, node_count: int) -> float:
+        """The rewiring radius r(n) for a tree of `node_count` nodes."""
+        if node_count <= 1:
+            return max(self.min_radius_m, self.search_radius_m)
+        shrinking = self.gamma_m * (math.log(node_count) / node_count) ** (1.0 / 3.0)
+        return min(self.search_radius_m, max(self.min_radius_m, shrinking))
+
+    def describe(self) -> str:
+        """One line `name: field=value ...`, printed with the result."""
+        fields = " ".join(
+            f"{field.name}={_format(getattr(self, field.name))}" for field in dataclasses.fields(self) if field.name != "name"
+        )
+        return f"{self.name}: {fields}"
+
+    def as_dict(self) -> dict[str, object]:
+        return dataclasses.asdict(self)
+
+
+def _format(value: object) -> str:
+    return f"{value:.4g}" if isinstance(value, float) else str(value)

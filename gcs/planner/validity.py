@@ -1,0 +1,46 @@
+"""OMPL's split of validity checking over sim.world.World: states in one class, motions in another.
+
+Both count their queries, so the planner can report how much checking it did.
+"""
+
+import numpy as np
+
+from sim.world import World
+
+
+class StateValidityChecker:
+    """Is an ENU point (metres) in open free space of the inflated world."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self.checks = 0
+
+    def is_valid(self, point_enu_m: np.ndarray) -> bool:
+        self.checks += 1
+        return bool(self.world.points_free(np.asarray(point_enu_m, dtype=float).reshape(1, 3))[0])
+
+    def are_valid(self, points_enu_m: np.ndarray) -> np.ndarray:
+        """bool (N,) for points (N, 3)."""
+        self.checks += len(points_enu_m)
+        return self.world.points_free(points_enu_m)
+
+
+class MotionValidator:
+    """Is the straight segment between two ENU points free (exact slab test, endpoints included)."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self.checks = 0
+
+    def check_motion(self, a_enu_m: np.ndarray, b_enu_m: np.ndarray) -> bool:
+        self.checks += 1
+        return bool(self.world.segment_free(np.asarray(a_enu_m, dtype=float), np.asarray(b_enu_m, dtype=float)))
+
+    def check_motions(self, a_enu_m: np.ndarray, b_enu_m: np.ndarray) -> np.ndarray:
+        """bool (N,) for segments a[i] -> b[i], a and b (N, 3); a may be one point (3,) shared by all."""
+        b_enu_m = np.asarray(b_enu_m, dtype=float)
+        a_enu_m = np.broadcast_to(np.asarray(a_enu_m, dtype=float), b_enu_m.shape)
+        self.checks += len(b_enu_m)
+        if len(b_enu_m) == 0:
+            return np.zeros(0, dtype=bool)
+        return self.world.segments_free(a_enu_m, b_enu_m)

@@ -1,0 +1,1 @@
+"""From a free polyline to a timed trajectory: quintic B-spline, arc length, trapezoidal timing, sampling, repair."""
