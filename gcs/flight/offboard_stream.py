@@ -1,0 +1,74 @@
+"""The offboard alternative to the mission: the timed trajectory as SET_POSITION_TARGET_LOCAL_NED at 50 Hz.
+
+The stream is paced on the vehicle's simulated time (telemetry's time_boot_ms), so at any
+speed-up the vehicle sees 50 setpoints per simulated second, each carrying the trajectory's
+position, velocity and acceleration at that instant (PX4 uses all three: feed-forward).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from pymavlink.dialects.v20 import common as mavlink
+
+from sim.frames import enu_to_ned
+
+SETPOINT_PERIOD_US = 20_000  # 50 Hz
+# Position, velocity and acceleration are used; yaw is held, yaw rate ignored (MAVSDK's 0x0800 plus yaw).
+TYPE_MASK_POS_VEL_ACC_YAW = mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
+
+
+@dataclass(frozen=True, slots=True)
+class TrajectorySample:
+    """The trajectory at one instant, in the map's ENU frame (m, m/s, m/s^2)."""
+
+    pos_enu_m: tuple[float, float, float]
+    vel_enu_mps: tuple[float, float, float]
+    acc_enu_mps2: tuple[float, float, float]
+
+
+def sample_trajectory(t_s: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, at_s: float) -> TrajectorySample:
+    """Linear interpolation of the sampled trajectory at `at_s`, held at rest beyond its ends."""
+    if at_s <= t_s[0]:
+        return TrajectorySample(tuple(pos[0]), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    if at_s >= t_s[-1]:
+        return TrajectorySample(tuple(pos[-1]), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    i = int(np.searchsorted(t_s, at_s)) - 1
+    f = (at_s - t_s[i]) / (t_s[i + 1] - t_s[i])
+    def lerp(a: np.ndarray) -> tuple[float, float, float]:
+        return tuple(float(v) for v in a[i] + f * (a[i + 1] - a[i]))
+    return TrajectorySample(lerp(pos), lerp(vel), lerp(acc))
+
+
+class OffboardStream:
+    """Decides when a setpoint is due and builds it; `start_us` is when the trajectory's t = 0 is flown."""
+
+    def __init__(self, t_s: np.ndarray, pos_enu_m: np.ndarray, vel_enu_mps: np.ndarray, acc_enu_mps2: np.ndarray,
+                 yaw_rad: float, target_system: int) -> None:
+        self._target_system = target_system
+        self._t_s, self._pos, self._vel, self._acc = t_s, pos_enu_m, vel_enu_mps, acc_enu_mps2
+        self._yaw_rad = yaw_rad
+        self.start_us: int | None = None
+        self._next_due_us = 0
+        self.sent = 0
+
+    @property
+    def duration_s(self) -> float:
+        return float(self._t_s[-1] - self._t_s[0])
+
+    def setpoint_at(self, now_us: int) -> TrajectorySample:
+        """Before `start_us` is set, the trajectory's first point (hold at the start)."""
+        at_s = self._t_s[0] if self.start_us is None else self._t_s[0] + (now_us - self.start_us) * 1e-6
+        return sample_trajectory(self._t_s, self._pos, self._vel, self._acc, at_s)
+
+    def due(self, now_us: int) -> mavlink.MAVLink_set_position_target_local_ned_message | None:
+        """The message to send now, or None if the next one is not due yet on simulated time."""
+        if now_us < self._next_due_us:
+            return None
+        behind = now_us - self._next_due_us >= SETPOINT_PERIOD_US  # resynchronise rather than burst to catch up
+        self._next_due_us = (now_us if behind else self._next_due_us) + SETPOINT_PERIOD_US
+        self.sent += 1
+        sample = self.setpoint_at(now_us)
+        pos, vel, acc = (enu_to_ned(v) for v in (sample.pos_enu_m, sample.vel_enu_mps, sample.acc_enu_mps2))
+        return mavlink.MAVLink_set_position_target_local_ned_message(
+            now_us // 1000, self._target_system, mavlink.MAV_COMP_ID_AUTOPILOT1, mavlink.MAV_FRAME_LOCAL_NED, TYPE_MASK_POS_VEL_ACC_YAW,
+            *pos, *vel, *acc, self._yaw_rad, 0.0)

@@ -1,0 +1,181 @@
+"""The flight, step by step, as a MAVLink ground station flies a PX4 vehicle.
+
+Ready (heartbeat, health, home) -> upload the mission and read it back -> arm -> take off to the
+start -> fly (AUTO.MISSION, or OFFBOARD streaming the trajectory) -> land at the goal -> disarmed.
+Every wait is bounded; a failure raises FlightError with the reason.
+"""
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pymavlink.dialects.v20 import common as mavlink
+
+from gcs.flight.flight_link import FlightError, FlightLink
+from gcs.flight.mission_sync import download_mission, upload_mission
+from gcs.flight.offboard_stream import OffboardStream
+from gcs.flight.recorder import FlightRecord
+from gcs.flight.status_line import StatusLine
+from gcs.flight.vehicle_view import (PX4_MAIN_MODE_AUTO, PX4_MAIN_MODE_OFFBOARD, PX4_SUB_MODE_LOITER,
+                                     PX4_SUB_MODE_MISSION)
+from gcs.mission.items import MissionItem
+
+READY_TIMEOUT_S = 20.0
+TAKEOFF_TOLERANCE_M = 0.15
+SETTLED_SPEED_MPS = 0.2
+OFFBOARD_PRIME_US = 1_000_000  # PX4 wants a live stream before it accepts OFFBOARD
+LANDED_TIMEOUT_S = 60.0
+FLIGHT_TIME_ALLOWANCE = 1.5  # the flight may take this times the plan's duration, plus the slack below
+FLIGHT_TIME_SLACK_US = 30_000_000
+
+
+@dataclass(frozen=True, slots=True)
+class FlightInputs:
+    """What the procedure flies: the mission items and the timed trajectory (ENU), with home and goal."""
+
+    mission_items: list[MissionItem]
+    t_s: np.ndarray
+    pos_enu_m: np.ndarray
+    vel_enu_mps: np.ndarray
+    acc_enu_mps2: np.ndarray
+    home_enu_m: np.ndarray
+    goal_enu_m: np.ndarray
+    mode: str  # "mission" or "offboard"
+
+    @property
+    def duration_us(self) -> int:
+        return int((self.t_s[-1] - self.t_s[0]) * 1e6)
+
+
+def wait_until_ready(link: FlightLink, start_enu_m: np.ndarray) -> None:
+    """Heartbeat, health, home and a position, with the vehicle standing below the start."""
+    link.wait_until(lambda: link.view.system_id is not None, READY_TIMEOUT_S, "a vehicle heartbeat")
+    view = link.view
+    link.mav.command_long_send(link.target_system, mavlink.MAV_COMP_ID_AUTOPILOT1, mavlink.MAV_CMD_REQUEST_MESSAGE,
+                               0, mavlink.MAVLINK_MSG_ID_HOME_POSITION, *([math.nan] * 6))
+    link.wait_until(lambda: view.sensors_healthy and view.home is not None and view.position is not None,
+                    READY_TIMEOUT_S, "vehicle health, home and position")
+    at = np.asarray(view.position.pos_enu_m)
+    if np.hypot(*(at[:2] - start_enu_m[:2])) > 0.5:
+        raise FlightError(f"the vehicle is at ({at[0]:.2f}, {at[1]:.2f}, {at[2]:.2f}), not below the plan's start "
+                          f"({start_enu_m[0]:.2f}, {start_enu_m[1]:.2f}, {start_enu_m[2]:.2f}): start the autopilot "
+                          f"with --start")
+
+
+class FlightProcedure:
+    def __init__(self, link: FlightLink, inputs: FlightInputs, record: FlightRecord, status: StatusLine) -> None:
+        self.link = link
+        self.view = link.view
+        self.inputs = inputs
+        self.record = record
+        self.status = status
+
+    def run(self) -> None:
+        self.sync_mission()
+        self.arm_and_take_off()
+        if self.inputs.mode == "offboard":
+            self.fly_offboard()
+        else:
+            self.fly_mission()
+        self.land_and_disarm()
+
+    def _note(self, text: str) -> None:
+        self.record.event(self.view.time_us, text)
+        self.status.event(text)
+
+    def _check_crash(self) -> None:
+        if self.view.crash_reports:
+            raise FlightError(f"the autopilot reported a collision: {self.view.crash_reports[0]}")
+
+    def sync_mission(self) -> None:
+        items = self.inputs.mission_items
+        upload_mission(self.link, items)
+        downloaded = download_mission(self.link)
+        if downloaded != items:
+            first = next(i for i, (a, b) in enumerate(zip(downloaded + [None] * len(items), items)) if a != b)
+            raise FlightError(f"the mission read back differs from the one uploaded, first at item {first}")
+        self._note(f"mission of {len(items)} items uploaded and read back identical")
+
+    def arm_and_take_off(self) -> None:
+        link = self.link
+        takeoff_height_m = float(self.inputs.pos_enu_m[0][2] - self.inputs.home_enu_m[2])
+        link.set_param("MIS_TAKEOFF_ALT", takeoff_height_m)
+        link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, what="arming")
+        link.wait_until(lambda: self.view.armed, 5.0, "the armed flag in the heartbeat")
+        self.record.takeoff_start_us = self.view.time_us
+        self.record.takeoff_wall_s = time.monotonic()
+        link.command(mavlink.MAV_CMD_NAV_TAKEOFF, what="take-off")
+        self._note(f"armed, taking off to {takeoff_height_m:.2f} m")
+        target_z = float(self.inputs.pos_enu_m[0][2])
+        def at_start_height() -> bool:
+            self._check_crash()
+            p = self.view.position
+            return (abs(p.pos_enu_m[2] - target_z) < TAKEOFF_TOLERANCE_M and abs(p.vel_enu_mps[2]) < SETTLED_SPEED_MPS
+                    and self.view.in_mode(PX4_MAIN_MODE_AUTO, PX4_SUB_MODE_LOITER))
+        link.wait_until(at_start_height, 30.0, "the vehicle to reach the start height and hold")
+
+    def _flight_deadline_us(self) -> int:
+        return self.view.time_us + int(self.inputs.duration_us * FLIGHT_TIME_ALLOWANCE) + FLIGHT_TIME_SLACK_US
+
+    def fly_mission(self) -> None:
+        link, view = self.link, self.view
+        last_seq = len(self.inputs.mission_items) - 1
+        link.set_mode(PX4_MAIN_MODE_AUTO, PX4_SUB_MODE_MISSION, what="mission start")
+        self.record.follow_start_us = view.time_us
+        self._note("mission started")
+        deadline_us = self._flight_deadline_us()
+        while view.mission_seq < last_seq:
+            link.pump(0.02)
+            self._check_crash()
+            self.status.show(view, self.inputs.goal_enu_m, f"item {view.mission_seq} of {last_seq + 1}")
+            if view.time_us > deadline_us:
+                raise FlightError(f"goal not reached: the mission was at item {view.mission_seq} of {last_seq + 1} "
+                                  f"when its time ran out")
+        self.record.follow_end_us = self.record.landing_start_us = view.time_us
+        self._note("landing at the goal")
+
+    def fly_offboard(self) -> None:
+        link, view, inputs = self.link, self.view, self.inputs
+        yaw_rad = 0.0
+        stream = OffboardStream(inputs.t_s, inputs.pos_enu_m, inputs.vel_enu_mps, inputs.acc_enu_mps2, yaw_rad,
+                                link.target_system)
+        def send_due() -> None:
+            message = stream.due(view.time_us)
+            if message is not None:
+                link.connection.send(message)
+        link.tickers.append(send_due)
+        try:
+            primed_us = view.time_us + OFFBOARD_PRIME_US
+            link.wait_until(lambda: view.time_us >= primed_us, 10.0, "the offboard stream to prime")
+            link.set_mode(PX4_MAIN_MODE_OFFBOARD, 0, what="offboard mode")
+            stream.start_us = view.time_us
+            self.record.follow_start_us = stream.start_us
+            self._note("offboard trajectory started")
+            end_us = stream.start_us + inputs.duration_us
+            deadline_s = time.monotonic() + inputs.duration_us * 1e-6 * 10 + 30.0
+            while view.time_us < end_us:
+                link.pump(0.005)
+                self._check_crash()
+                if not view.in_mode(PX4_MAIN_MODE_OFFBOARD):
+                    raise FlightError("the vehicle left OFFBOARD mode during the trajectory")
+                self.status.show(view, inputs.goal_enu_m, f"offboard {(view.time_us - stream.start_us) * 1e-6:.1f} s")
+                if time.monotonic() > deadline_s:
+                    raise FlightError("goal not reached: the vehicle's clock stopped advancing")
+            self.record.follow_end_us = view.time_us
+            link.command(mavlink.MAV_CMD_NAV_LAND, what="landing")
+            self.record.landing_start_us = view.time_us
+            self._note("landing at the goal")
+        finally:
+            link.tickers.remove(send_due)
+
+    def land_and_disarm(self) -> None:
+        link, view = self.link, self.view
+        def landed_and_disarmed() -> bool:
+            self._check_crash()
+            self.status.show(view, self.inputs.goal_enu_m, "landing")
+            return view.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND and not view.armed
+        link.wait_until(landed_and_disarmed, LANDED_TIMEOUT_S, "the vehicle to land and disarm")
+        self.record.landed_us = view.time_us
+        self.record.landed_wall_s = time.monotonic()
+        self._note("landed and disarmed")

@@ -1,0 +1,34 @@
+"""What the ground station keeps of a flight: every position report, and the phases' simulated times."""
+
+from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from gcs.flight.vehicle_view import PositionSample
+from sim.frames import ned_to_enu
+
+
+@dataclass(slots=True)
+class FlightRecord:
+    """The flown path (ENU, on the autopilot's clock) and when each phase began (simulated microseconds)."""
+
+    positions: list[PositionSample] = field(default_factory=list)
+    takeoff_start_us: int | None = None
+    follow_start_us: int | None = None
+    follow_end_us: int | None = None
+    landing_start_us: int | None = None
+    landed_us: int | None = None
+    takeoff_wall_s: float | None = None  # monotonic wall clock, to measure the speed-up achieved
+    landed_wall_s: float | None = None
+    events: list[tuple[int, str]] = field(default_factory=list)
+
+    def observe(self, msg: mavlink.MAVLink_message) -> None:
+        """A FlightLink observer: keeps every LOCAL_POSITION_NED from the autopilot."""
+        if msg.get_type() == "LOCAL_POSITION_NED" and msg.get_srcComponent() == mavlink.MAV_COMP_ID_AUTOPILOT1:
+            time_us = int(msg.time_boot_ms) * 1000
+            if not self.positions or time_us > self.positions[-1].time_us:
+                self.positions.append(
+                    PositionSample(time_us, ned_to_enu((msg.x, msg.y, msg.z)), ned_to_enu((msg.vx, msg.vy, msg.vz))))
+
+    def event(self, time_us: int, text: str) -> None:
+        self.events.append((time_us, text))

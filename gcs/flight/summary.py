@@ -1,0 +1,134 @@
+"""The flight's summary (summary.json): did it reach the goal, how closely it followed the plan, how close it came.
+
+- final_distance_m: distance from the goal where the landing began (the end of the trajectory).
+- reached_goal: no collision, final_distance_m within the course's goal tolerance (0.8 m), and
+  landed within that tolerance of the goal horizontally.
+- tracking_rms_m / tracking_max_m: distance from each flown position, while the vehicle followed
+  the trajectory, to the nearest point of the planned trajectory (the corridor it must keep to).
+- min_clearance_m: the flown path's closest approach to a raw obstacle (vehicle centre).
+- achieved_speedup: simulated time from take-off to landed over the wall time it took.
+"""
+
+import json
+import pathlib
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from gcs.flight.recorder import FlightRecord
+from sim.world import World
+
+GOAL_TOLERANCE_M = 0.8
+
+
+@dataclass(frozen=True, slots=True)
+class FlightSummary:
+    map: str
+    start: list[float]
+    goal: list[float]
+    seed: int
+    mode: str
+    speedup: float
+    reached_goal: bool
+    final_distance_m: float
+    collisions: int
+    flight_time_s: float
+    planned_length_m: float
+    flown_length_m: float
+    tracking_rms_m: float
+    tracking_max_m: float
+    min_clearance_m: float
+    wall_time_s: float
+    achieved_speedup: float  # simulated flight time over the wall time it took
+
+    def write(self, path: pathlib.Path) -> None:
+        path.write_text(json.dumps(asdict(self), indent=2) + "\n")
+
+    def table(self) -> str:
+        rows = [(name, _format(value)) for name, value in asdict(self).items()]
+        width = max(len(name) for name, _ in rows)
+        return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+
+
+def _format(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:.3f}"
+    if isinstance(value, list):
+        return "(" + ", ".join(f"{v:.3f}" for v in value) + ")"
+    return str(value)
+
+
+def polyline_length_m(points: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
+
+
+def distance_to_polyline_m(points: np.ndarray, polyline: np.ndarray, chunk: int = 256) -> np.ndarray:
+    """For each point (N,3), the distance to the nearest point of the polyline (K,3)."""
+    a, b = polyline[:-1], polyline[1:]
+    ab = b - a
+    ab_len2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    out = np.empty(len(points))
+    for lo in range(0, len(points), chunk):
+        p = points[lo:lo + chunk, None, :]
+        t = np.clip(np.einsum("nkj,kj->nk", p - a, ab) / ab_len2, 0.0, 1.0)
+        nearest = a + t[..., None] * ab
+        out[lo:lo + chunk] = np.sqrt(((p - nearest) ** 2).sum(axis=2)).min(axis=1)
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class FlightFacts:
+    """What the summary is computed from, besides the record."""
+
+    map_path: str
+    start_enu_m: np.ndarray
+    goal_enu_m: np.ndarray
+    seed: int
+    mode: str
+    speedup: float
+    trajectory_pos_enu_m: np.ndarray
+    collisions: int
+    wall_time_s: float
+
+
+def summarize(record: FlightRecord, facts: FlightFacts, world: World) -> FlightSummary:
+    times_us = np.array([p.time_us for p in record.positions], dtype=np.int64)
+    flown = np.array([p.pos_enu_m for p in record.positions], dtype=float).reshape(-1, 3)
+    following = flown[(times_us >= (record.follow_start_us or 0)) & (times_us <= (record.follow_end_us or -1))]
+    tracking = distance_to_polyline_m(following, facts.trajectory_pos_enu_m) if len(following) else np.array([np.inf])
+    final_distance_m = _distance_at(record.landing_start_us, times_us, flown, facts.goal_enu_m)
+    landed_offset_m = float(np.hypot(*(flown[-1, :2] - facts.goal_enu_m[:2]))) if len(flown) else np.inf
+    flight_us = (record.landed_us or 0) - (record.takeoff_start_us or 0)
+    return FlightSummary(
+        map=facts.map_path,
+        start=[float(v) for v in facts.start_enu_m],
+        goal=[float(v) for v in facts.goal_enu_m],
+        seed=facts.seed,
+        mode=facts.mode,
+        speedup=facts.speedup,
+        reached_goal=bool(facts.collisions == 0 and record.landed_us is not None and final_distance_m <= GOAL_TOLERANCE_M
+                          and landed_offset_m <= GOAL_TOLERANCE_M),
+        final_distance_m=final_distance_m,
+        collisions=facts.collisions,
+        flight_time_s=max(0.0, flight_us * 1e-6),
+        planned_length_m=polyline_length_m(facts.trajectory_pos_enu_m),
+        flown_length_m=polyline_length_m(flown),
+        tracking_rms_m=float(np.sqrt(np.mean(tracking ** 2))),
+        tracking_max_m=float(tracking.max()),
+        min_clearance_m=float(world.clearance_m(flown).min()) if len(flown) else float("nan"),
+        wall_time_s=facts.wall_time_s,
+        achieved_speedup=_achieved_speedup(record, flight_us),
+    )
+
+
+def _achieved_speedup(record: FlightRecord, flight_us: int) -> float:
+    if record.takeoff_wall_s is None or record.landed_wall_s is None or record.landed_wall_s <= record.takeoff_wall_s:
+        return float("nan")
+    return flight_us * 1e-6 / (record.landed_wall_s - record.takeoff_wall_s)
+
+
+def _distance_at(time_us: int | None, times_us: np.ndarray, flown: np.ndarray, goal_enu_m: np.ndarray) -> float:
+    if time_us is None or not len(times_us):
+        return float("inf")
+    i = min(int(np.searchsorted(times_us, time_us)), len(times_us) - 1)
+    return float(np.linalg.norm(flown[i] - goal_enu_m))

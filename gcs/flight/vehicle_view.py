@@ -1,0 +1,129 @@
+"""What the ground station knows of the vehicle, built only from the telemetry it receives (pure)."""
+
+from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sim.frames import ned_to_enu
+
+PX4_MAIN_MODE_AUTO = 4
+PX4_MAIN_MODE_OFFBOARD = 6
+PX4_SUB_MODE_LOITER = 3
+PX4_SUB_MODE_MISSION = 4
+PX4_SUB_MODE_LAND = 6
+_CRASH_WORDS = ("crash", "collision", "collided")
+
+
+@dataclass(frozen=True, slots=True)
+class PositionSample:
+    """One LOCAL_POSITION_NED, turned into the map's ENU frame, on the autopilot's clock."""
+
+    time_us: int
+    pos_enu_m: tuple[float, float, float]
+    vel_enu_mps: tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class HomePosition:
+    """HOME_POSITION: where the vehicle spawned, geodetic and in the local frame (NED, metres)."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+    pos_ned_m: tuple[float, float, float]
+
+
+@dataclass(slots=True)
+class VehicleView:
+    """The vehicle's state as telemetry reports it. `update(msg)` takes every message from the vehicle."""
+
+    system_id: int | None = None
+    armed: bool = False
+    custom_mode: int = 0
+    system_status: int = 0
+    landed_state: int = mavlink.MAV_LANDED_STATE_UNDEFINED
+    sensors_healthy: bool = False
+    time_us: int = 0
+    home: HomePosition | None = None
+    position: PositionSample | None = None
+    mission_seq: int = 0
+    mission_total: int = 0
+    mission_state: int = 0
+    reached_items: set[int] = field(default_factory=set)
+    crash_reports: list[str] = field(default_factory=list)
+    status_texts: list[str] = field(default_factory=list)
+    heartbeats: int = 0
+
+    @property
+    def main_mode(self) -> int:
+        return (self.custom_mode >> 16) & 0xFF
+
+    @property
+    def sub_mode(self) -> int:
+        return (self.custom_mode >> 24) & 0xFF
+
+    def in_mode(self, main: int, sub: int = 0) -> bool:
+        return self.main_mode == main and (main != PX4_MAIN_MODE_AUTO or self.sub_mode == sub)
+
+    def update(self, msg: mavlink.MAVLink_message) -> None:
+        if self.system_id is None:
+            if msg.get_type() != "HEARTBEAT" or msg.get_srcComponent() != mavlink.MAV_COMP_ID_AUTOPILOT1:
+                return
+            self.system_id = msg.get_srcSystem()
+        if msg.get_srcSystem() != self.system_id:
+            return
+        handler = _HANDLERS.get(msg.get_type())
+        if handler is not None:
+            handler(self, msg)
+        boot_ms = getattr(msg, "time_boot_ms", None)
+        if boot_ms is not None:
+            self.time_us = max(self.time_us, int(boot_ms) * 1000)
+
+    def _heartbeat(self, msg: mavlink.MAVLink_message) -> None:
+        if msg.get_srcComponent() != mavlink.MAV_COMP_ID_AUTOPILOT1:
+            return
+        self.heartbeats += 1
+        self.armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        self.custom_mode = msg.custom_mode
+        self.system_status = msg.system_status
+
+    def _sys_status(self, msg: mavlink.MAVLink_message) -> None:
+        enabled = msg.onboard_control_sensors_enabled
+        self.sensors_healthy = (msg.onboard_control_sensors_health & enabled) == enabled and enabled != 0
+
+    def _extended_sys_state(self, msg: mavlink.MAVLink_message) -> None:
+        self.landed_state = msg.landed_state
+
+    def _home_position(self, msg: mavlink.MAVLink_message) -> None:
+        self.home = HomePosition(msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3, (msg.x, msg.y, msg.z))
+
+    def _local_position(self, msg: mavlink.MAVLink_message) -> None:
+        time_us = int(msg.time_boot_ms) * 1000
+        self.position = PositionSample(time_us, ned_to_enu((msg.x, msg.y, msg.z)), ned_to_enu((msg.vx, msg.vy, msg.vz)))
+
+    def _mission_current(self, msg: mavlink.MAVLink_message) -> None:
+        self.mission_seq = msg.seq
+        self.mission_total = msg.total
+        self.mission_state = msg.mission_state
+
+    def _mission_item_reached(self, msg: mavlink.MAVLink_message) -> None:
+        self.reached_items.add(msg.seq)
+
+    def _statustext(self, msg: mavlink.MAVLink_message) -> None:
+        text = msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace")
+        text = text.rstrip("\x00")
+        self.status_texts.append(text)
+        if msg.severity <= mavlink.MAV_SEVERITY_CRITICAL and any(word in text.lower() for word in _CRASH_WORDS):
+            self.crash_reports.append(text)
+
+
+_HANDLERS = {
+    "HEARTBEAT": VehicleView._heartbeat,
+    "SYS_STATUS": VehicleView._sys_status,
+    "EXTENDED_SYS_STATE": VehicleView._extended_sys_state,
+    "HOME_POSITION": VehicleView._home_position,
+    "LOCAL_POSITION_NED": VehicleView._local_position,
+    "MISSION_CURRENT": VehicleView._mission_current,
+    "MISSION_ITEM_REACHED": VehicleView._mission_item_reached,
+    "STATUSTEXT": VehicleView._statustext,
+}

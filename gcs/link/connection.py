@@ -1,0 +1,137 @@
+"""The ground station's MAVLink 2 connection over UDP, with an optional .tlog of both directions.
+
+One datagram is parsed at a time with a parser whose state is cleared after it, so a broken
+frame never costs the next datagram. URLs follow pymavlink's spelling:
+`udpin:HOST:PORT` (listen, answer whoever talks; what QGC does on 14550) and
+`udpout:HOST:PORT` (send to a known address).
+"""
+
+import os
+
+os.environ.setdefault("MAVLINK20", "1")
+
+import select
+import socket
+import struct
+import time
+from dataclasses import dataclass
+from typing import BinaryIO
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sim.errors import UserError
+
+GCS_SYSTEM_ID = 255
+GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
+_DATAGRAM_MAX_BYTES = 65535
+
+
+@dataclass(frozen=True, slots=True)
+class LinkUrl:
+    """A parsed `udpin:` or `udpout:` URL."""
+
+    listen: bool
+    host: str
+    port: int
+
+    @staticmethod
+    def parse(url: str) -> "LinkUrl":
+        scheme, _, rest = url.partition(":")
+        host, _, port_text = rest.rpartition(":")
+        if scheme not in ("udpin", "udpout", "udp") or not host or not port_text.isdigit():
+            raise UserError(f"--connect {url!r}: expected udpin:HOST:PORT or udpout:HOST:PORT")
+        return LinkUrl(listen=scheme != "udpout", host=host, port=int(port_text))
+
+
+class _DatagramSink:
+    """The file object pymavlink's encoder writes to: each packed message becomes one datagram."""
+
+    def __init__(self, connection: "GcsConnection") -> None:
+        self._connection = connection
+
+    def write(self, packet: bytes) -> None:
+        self._connection.send_packet(packet)
+
+
+class GcsConnection:
+    """A UDP MAVLink endpoint for the ground station.
+
+    `recv(timeout_s)` returns the messages of the datagrams that arrived; `mav` is the encoder
+    (`connection.mav.command_long_send(...)`). With `tlog` set, every message sent and received is
+    written with its 64-bit big-endian wall-clock microsecond stamp, the format pymavlink reads.
+    """
+
+    def __init__(self, url: str, tlog: BinaryIO | None = None) -> None:
+        self.url = LinkUrl.parse(url)
+        self._tlog = tlog
+        self._remote: tuple[str, int] | None = None
+        self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            if self.url.listen:
+                self._socket.bind((self.url.host, self.url.port))
+            else:
+                self._remote = (self.url.host, self.url.port)
+                self._socket.bind(("0.0.0.0", 0))
+        except OSError as error:
+            self._socket.close()
+            raise UserError(f"cannot listen on {url}: {error.strerror}; is another ground station using it?") from None
+        self._socket.setblocking(False)
+        self.mav = mavlink.MAVLink(_DatagramSink(self), srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
+        self._parser = mavlink.MAVLink(None)
+        self._parser.robust_parsing = True
+        self.bad_datagrams = 0
+
+    @property
+    def has_peer(self) -> bool:
+        return self._remote is not None
+
+    def send_packet(self, packet: bytes) -> None:
+        if self._remote is None:
+            return  # on udpin nobody has spoken yet; the autopilot speaks first
+        self._socket.sendto(packet, self._remote)
+        self._log(packet)
+
+    def send(self, message: mavlink.MAVLink_message) -> None:
+        self.mav.send(message)
+
+    def recv(self, timeout_s: float) -> list[mavlink.MAVLink_message]:
+        """Wait up to `timeout_s` for datagrams; return the messages of all that are waiting."""
+        readable, _, _ = select.select([self._socket], [], [], max(0.0, timeout_s))
+        messages: list[mavlink.MAVLink_message] = []
+        if not readable:
+            return messages
+        while True:
+            try:
+                datagram, sender = self._socket.recvfrom(_DATAGRAM_MAX_BYTES)
+            except (BlockingIOError, InterruptedError):
+                return messages
+            except ConnectionRefusedError:
+                continue  # an ICMP error for an earlier send; the next datagram is unaffected
+            if self.url.listen:
+                self._remote = sender
+            messages.extend(self._parse(datagram))
+
+    def _parse(self, datagram: bytes) -> list[mavlink.MAVLink_message]:
+        try:
+            parsed = self._parser.parse_buffer(datagram) or []
+        except mavlink.MAVError:
+            parsed = []
+        finally:
+            self._parser.buf = bytearray()
+            self._parser.buf_index = 0
+            self._parser.expected_length = mavlink.HEADER_LEN_V1 + 2
+        good = [m for m in parsed if m.get_type() != "BAD_DATA"]
+        if len(good) != len(parsed) or not parsed:
+            self.bad_datagrams += 1
+        for message in good:
+            self._log(message.get_msgbuf())
+        return good
+
+    def _log(self, packet: bytes) -> None:
+        if self._tlog is not None:
+            self._tlog.write(struct.pack(">Q", int(time.time() * 1e6)) + bytes(packet))
+
+    def close(self) -> None:
+        self._socket.close()
+        if self._tlog is not None:
+            self._tlog.flush()

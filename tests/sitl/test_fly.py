@@ -1,0 +1,78 @@
+"""Whole flights: `treehop-gcs fly --spawn-autopilot` on every map, as a mission and as an offboard stream.
+
+Each flight runs both real processes over loopback UDP at speed-up 20, then the run folder is
+read back: summary.json, both .rrd files (one recording, overlapping sim_time), and flight.tlog.
+"""
+
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from pymavlink import mavutil
+
+from tests.conftest import PROJECT_ROOT, shared_maps, shipped_maps
+from tests.rrd_reader import entity_paths, recording_ids, timeline_range_ns
+
+pytestmark = pytest.mark.sitl
+
+MARGIN_M = 0.5
+FLIGHT_TIMEOUT_S = 240
+# The course's map1 has no start and goal of its own: a pair students used, across the window wall.
+SHARED_MAP_ENDPOINTS = {"map1": ["--start", "5.0,17.0,3.0", "--goal", "3.954360487979886,-3.822833826909669,4.058209137433761"]}
+
+
+def flight_cases() -> list[tuple[pathlib.Path, list[str]]]:
+    cases = [(path, []) for path in shipped_maps()]
+    cases += [(path, SHARED_MAP_ENDPOINTS.get(path.stem, [])) for path in shared_maps()]
+    return cases
+
+
+def fly(map_path: pathlib.Path, mode: str, instance: int, run_dir: pathlib.Path, *extra: str) -> subprocess.CompletedProcess:
+    argv = [sys.executable, "-m", "gcs", "fly", str(map_path), "--spawn-autopilot", "--speedup", "20",
+            "--instance", str(instance), "--mode", mode, "--run-dir", str(run_dir), "--seed", "1", *extra]
+    return subprocess.run(argv, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=FLIGHT_TIMEOUT_S,
+                          env={**os.environ, "MAVLINK20": "1"})
+
+
+def tlog_path_length_m(tlog: pathlib.Path) -> tuple[int, float]:
+    log = mavutil.mavlink_connection(str(tlog))
+    points, last_time = [], -1
+    while (msg := log.recv_match(type="LOCAL_POSITION_NED")) is not None:
+        if msg.time_boot_ms > last_time:  # each report once, though both links carried it
+            points.append((msg.x, msg.y, msg.z))
+            last_time = msg.time_boot_ms
+    flown = np.array(points)
+    return len(points), float(np.linalg.norm(np.diff(flown, axis=0), axis=1).sum())
+
+
+CASES = [(path, extra, mode) for path, extra in flight_cases() for mode in ("mission", "offboard")]
+
+
+@pytest.mark.parametrize(("map_path", "extra", "mode"), CASES,
+                         ids=[f"{path.parent.name}-{path.stem}-{mode}" for path, _, mode in CASES])
+def test_fly_reaches_the_goal_without_collision(map_path: pathlib.Path, extra: list[str], mode: str,
+                                                tmp_path: pathlib.Path) -> None:
+    instance = 40 + CASES.index((map_path, extra, mode))
+    result = fly(map_path, mode, instance, tmp_path, *extra)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["reached_goal"] and summary["collisions"] == 0
+    assert summary["tracking_max_m"] < MARGIN_M, summary
+    assert summary["min_clearance_m"] > 0.0
+
+    gcs_rrd, autopilot_rrd = tmp_path / "gcs.rrd", tmp_path / "autopilot.rrd"
+    assert recording_ids(gcs_rrd) == recording_ids(autopilot_rrd) and len(recording_ids(gcs_rrd)) == 1
+    gcs_entities, autopilot_entities = entity_paths(gcs_rrd), entity_paths(autopilot_rrd)
+    assert "/gcs/tracking_error_m" in gcs_entities and any(p.startswith("/world/map") for p in gcs_entities)
+    assert "/world/vehicle" in autopilot_entities
+    gcs_lo, gcs_hi = timeline_range_ns(gcs_rrd)
+    autopilot_lo, autopilot_hi = timeline_range_ns(autopilot_rrd)
+    assert gcs_lo < autopilot_hi and autopilot_lo < gcs_hi, "the two files' sim_time ranges do not overlap"
+
+    reports, tlog_length_m = tlog_path_length_m(tmp_path / "flight.tlog")
+    assert reports > 100
+    assert tlog_length_m == pytest.approx(summary["flown_length_m"], rel=0.02)

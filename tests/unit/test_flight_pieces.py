@@ -1,0 +1,100 @@
+"""The ground station's flight pieces that need no vehicle: telemetry view, offboard stream, summary maths."""
+
+import numpy as np
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from gcs.flight.offboard_stream import SETPOINT_PERIOD_US, OffboardStream, sample_trajectory
+from gcs.flight.summary import distance_to_polyline_m, polyline_length_m
+from gcs.flight.vehicle_view import PX4_MAIN_MODE_AUTO, PX4_SUB_MODE_MISSION, VehicleView
+from gcs.link.connection import LinkUrl
+from sim.errors import UserError
+
+pytestmark = pytest.mark.unit
+
+ENCODER = mavlink.MAVLink(None, srcSystem=3, srcComponent=1)
+
+
+def decoded(message: mavlink.MAVLink_message, system: int = 3, component: int = 1) -> mavlink.MAVLink_message:
+    """The message as a receiver sees it: packed by a sender with these ids and parsed back."""
+    encoder = mavlink.MAVLink(None, srcSystem=system, srcComponent=component)
+    return mavlink.MAVLink(None).parse_buffer(message.pack(encoder))[0]
+
+
+def heartbeat(armed: bool, custom_mode: int) -> mavlink.MAVLink_message:
+    base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
+    return mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, base, custom_mode,
+                                             mavlink.MAV_STATE_ACTIVE, 3)
+
+
+def test_view_adopts_the_first_autopilot_and_ignores_others() -> None:
+    view = VehicleView()
+    view.update(decoded(heartbeat(False, 0), system=9, component=190))  # a ground station, not a vehicle
+    assert view.system_id is None
+    view.update(decoded(heartbeat(True, (PX4_MAIN_MODE_AUTO << 16) | (PX4_SUB_MODE_MISSION << 24))))
+    view.update(decoded(heartbeat(False, 0), system=7))
+    assert view.system_id == 3 and view.armed and view.in_mode(PX4_MAIN_MODE_AUTO, PX4_SUB_MODE_MISSION)
+
+
+def test_view_turns_local_position_into_enu_and_tracks_simulated_time() -> None:
+    view = VehicleView()
+    view.update(decoded(heartbeat(False, 0)))
+    view.update(decoded(mavlink.MAVLink_local_position_ned_message(12_340, 1.0, 2.0, -3.0, 0.1, 0.2, -0.3)))
+    assert view.position.pos_enu_m == pytest.approx((2.0, 1.0, 3.0))
+    assert view.position.vel_enu_mps == pytest.approx((0.2, 0.1, 0.3))
+    assert view.time_us == 12_340_000
+
+
+def test_view_counts_only_critical_collision_texts_as_crashes() -> None:
+    view = VehicleView()
+    view.update(decoded(heartbeat(True, 0)))
+    view.update(decoded(mavlink.MAVLink_statustext_message(mavlink.MAV_SEVERITY_INFO, b"collision avoidance off")))
+    assert view.crash_reports == []
+    view.update(decoded(mavlink.MAVLink_statustext_message(mavlink.MAV_SEVERITY_EMERGENCY, b"Crash: hit block line 7")))
+    assert view.crash_reports == ["Crash: hit block line 7"]
+
+
+def straight_trajectory() -> tuple[np.ndarray, ...]:
+    t = np.linspace(0.0, 2.0, 101)
+    pos = np.stack([t, np.zeros_like(t), np.full_like(t, 1.5)], axis=1)
+    vel = np.tile([1.0, 0.0, 0.0], (len(t), 1))
+    return t, pos, vel, np.zeros_like(pos)
+
+
+def test_sample_trajectory_interpolates_and_rests_beyond_the_ends() -> None:
+    t, pos, vel, acc = straight_trajectory()
+    middle = sample_trajectory(t, pos, vel, acc, 1.005)
+    assert middle.pos_enu_m == pytest.approx((1.005, 0.0, 1.5)) and middle.vel_enu_mps == pytest.approx((1, 0, 0))
+    after = sample_trajectory(t, pos, vel, acc, 9.0)
+    assert after.pos_enu_m == pytest.approx((2.0, 0.0, 1.5)) and after.vel_enu_mps == (0.0, 0.0, 0.0)
+
+
+def test_offboard_stream_paces_at_50_hz_of_simulated_time_and_sends_ned() -> None:
+    t, pos, vel, acc = straight_trajectory()
+    stream = OffboardStream(t, pos, vel, acc, yaw_rad=0.0, target_system=3)
+    stream.start_us = 1_000_000
+    sent = [m for now in range(1_000_000, 2_000_000, 1_000) if (m := stream.due(now)) is not None]
+    assert len(sent) == 1_000_000 // SETPOINT_PERIOD_US
+    last = sent[-1]
+    assert (last.x, last.y, last.z) == pytest.approx((0.0, 0.98, -1.5))  # ENU (0.98, 0, 1.5) in NED
+    assert (last.vx, last.vy) == pytest.approx((0.0, 1.0)) and last.target_system == 3
+
+
+def test_distance_to_polyline_agrees_with_brute_force(rng: np.random.Generator) -> None:
+    polyline = np.cumsum(rng.normal(size=(30, 3)), axis=0)
+    points = rng.normal(scale=3.0, size=(200, 3))
+    dense = np.concatenate([a + np.linspace(0, 1, 2001)[:, None] * (b - a) for a, b in zip(polyline[:-1], polyline[1:])])
+    brute = np.linalg.norm(points[:, None, :] - dense[None], axis=2).min(axis=1)
+    np.testing.assert_allclose(distance_to_polyline_m(points, polyline, chunk=17), brute, atol=5e-3)
+    assert polyline_length_m(np.array([[0, 0, 0], [3, 4, 0], [3, 4, 12]])) == pytest.approx(17.0)
+
+
+@pytest.mark.parametrize("url", ["udp:14550", "tcp:127.0.0.1:5760", "udpin:host:port"])
+def test_link_url_rejects_what_it_cannot_open(url: str) -> None:
+    with pytest.raises(UserError, match="--connect"):
+        LinkUrl.parse(url)
+
+
+def test_link_url_parses_listen_and_send() -> None:
+    assert LinkUrl.parse("udpin:0.0.0.0:14550") == LinkUrl(True, "0.0.0.0", 14550)
+    assert LinkUrl.parse("udpout:127.0.0.1:18570") == LinkUrl(False, "127.0.0.1", 18570)
