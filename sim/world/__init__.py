@@ -5,7 +5,7 @@
     world.segments_free(a, b)
 """
 
-from sim.world.endpoint import check_endpoint
+from sim.world.endpoint import check_endpoint, format_point, parse_point, resolve_endpoint
 from sim.world.parser import MapError, load_map, parse_map
 from sim.world.types import Block, Box, WorldMap
 from sim.world.world import DEFAULT_MARGIN_M, DEFAULT_VEHICLE_HALF_EXTENTS_M, World
@@ -19,6 +19,9 @@ __all__ = [
     "World",
     "WorldMap",
     "check_endpoint",
+    "format_point",
     "load_map",
     "parse_map",
+    "parse_point",
+    "resolve_endpoint",
 ]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from sim.errors import UserError
+from sim.world.types import WorldMap
 from sim.world.world import World
 
 _WALLS = ("xmin", "ymin", "zmin", "xmax", "ymax", "zmax")
@@ -18,6 +19,28 @@ _WALLS = ("xmin", "ymin", "zmin", "xmax", "ymax", "zmax")
 def format_point(point_m) -> str:
     """'(x, y, z)' with up to 4 significant decimals, for messages."""
     return "(" + ", ".join(f"{v:.4g}" for v in np.asarray(point_m, dtype=float).reshape(3)) + ")"
+
+
+def parse_point(text: str, role: str = "start") -> np.ndarray:
+    """(3,) ENU metres from a command-line 'X,Y,Z'; UserError naming the option otherwise."""
+    parts = text.split(",")
+    try:
+        values = np.array([float(p) for p in parts], dtype=np.float64)
+    except ValueError:
+        values = np.empty(0)
+    if values.shape != (3,) or not np.all(np.isfinite(values)):
+        raise UserError(f"--{role} {text!r} is not three finite numbers X,Y,Z in metres (e.g. --{role} 1.5,2,1.2)")
+    return values
+
+
+def resolve_endpoint(world_map: WorldMap, given: np.ndarray | None, role: str = "start") -> np.ndarray:
+    """The command-line point when given, else the map's `# start` / `# goal` line; UserError when neither."""
+    if given is not None:
+        return np.asarray(given, dtype=np.float64)
+    from_map = world_map.endpoint_enu_m(role)
+    if from_map is None:
+        raise UserError(f"{world_map.name}: the map has no '# {role} X Y Z' line; give --{role} X,Y,Z")
+    return from_map
 
 
 def check_endpoint(world: World, point_enu_m, role: str = "start") -> None:
@@ -32,20 +55,26 @@ def check_endpoint(world: World, point_enu_m, role: str = "start") -> None:
 
 def _check_boundary(world: World, point: np.ndarray, where: str) -> None:
     boundary = world.world_map.boundary
-    gaps = np.concatenate([point - boundary.min_m, boundary.max_m - point])
-    wall = int(np.argmin(gaps))
-    wall_value = float(np.concatenate([boundary.min_m, boundary.max_m])[wall])
-    wall_name = f"{_WALLS[wall]} = {wall_value:g}"
-    if gaps[wall] < 0.0:
-        raise UserError(f"{where} is outside the map boundary {boundary.describe()} (beyond {wall_name}): move it inside")
-    if gaps[wall] == 0.0:
-        raise UserError(f"{where} is on the map boundary ({wall_name}), which counts as a collision: move it inside")
-    if not world.inside_free_boundary(point[None, :])[0]:
-        needed = float(world.inflation_m[wall % 3])
+    walls_m = np.concatenate([boundary.min_m, boundary.max_m])
+    gaps_m = np.concatenate([point - boundary.min_m, boundary.max_m - point])
+    nearest = int(np.argmin(gaps_m))
+    if gaps_m[nearest] < 0.0:
         raise UserError(
-            f"{where} is {gaps[wall]:.3g} m from the boundary wall {wall_name}; the vehicle box plus the "
-            f"{world.margin_m:g} m margin needs more than {needed:.3g} m: move it or lower --margin"
+            f"{where} is outside the map boundary {boundary.describe()} (beyond {_wall(nearest, walls_m)}): move it inside"
         )
+    if gaps_m[nearest] == 0.0:
+        raise UserError(f"{where} is on the map boundary ({_wall(nearest, walls_m)}), which counts as a collision: move it inside")
+    if not world.inside_free_boundary(point[None, :])[0]:
+        needed_m = np.tile(world.inflation_m, 2)
+        worst = int(np.argmin(gaps_m - needed_m))
+        raise UserError(
+            f"{where} is {gaps_m[worst]:.3g} m from the boundary wall {_wall(worst, walls_m)}; the vehicle box plus the "
+            f"{world.margin_m:g} m margin needs more than {needed_m[worst]:.3g} m: move it or lower --margin"
+        )
+
+
+def _wall(index: int, walls_m: np.ndarray) -> str:
+    return f"{_WALLS[index]} = {walls_m[index]:g}"
 
 
 def _check_blocks(world: World, point: np.ndarray, where: str) -> None:

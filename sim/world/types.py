@@ -87,6 +87,12 @@ class WorldMap:
         """The file name for messages, or '<map>' for a map built in memory."""
         return str(self.path) if self.path is not None else "<map>"
 
+    def endpoint_enu_m(self, role: str) -> np.ndarray | None:
+        """The map's `# start` (role "start") or `# goal` (role "goal") point, or None."""
+        if role not in ("start", "goal"):
+            raise ValueError(f"role must be 'start' or 'goal', got {role!r}")
+        return self.start_enu_m if role == "start" else self.goal_enu_m
+
     def support_height_m(
         self, x_m: float, y_m: float, z_m: float, half_x_m: float = 0.0, half_y_m: float = 0.0
     ) -> float:

@@ -102,6 +102,12 @@ class World:
             return None
         return self.world_map.blocks[int(index[0])], float(distance[0])
 
+    def free_volume_fraction(self, rng: np.random.Generator, samples: int) -> float:
+        """Monte Carlo estimate of the fraction of the raw boundary's volume where the vehicle centre is free."""
+        boundary = self.world_map.boundary
+        points = rng.uniform(boundary.min_m, boundary.max_m, size=(samples, 3))
+        return float(self.points_free(points).mean())
+
     def sample_free(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """(n, 3) points drawn uniformly from free space by vectorised rejection sampling.
 

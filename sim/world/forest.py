@@ -1,0 +1,124 @@
+"""Seeded random forests in the course map format: square trunks under box canopies (ENU metres).
+
+Trunks are placed so that, seen from above, any two leave a gap of at least `min_gap_m`
+along x or y and none comes nearer than `min_gap_m` to the boundary walls. With the gap
+wider than the vehicle box plus twice the margin, the inflated trunks are disjoint and
+keep clear of the walls, so the layer under the canopies stays connected and every
+generated forest is solvable from a start to a goal kept clear of the trees.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.errors import UserError
+
+TRUNK_RGB = (120, 80, 40)
+CANOPY_RGB = (40, 150, 60)
+_JITTER = 0.2
+"""Trunk and canopy sizes vary uniformly by +-20% around the given values."""
+_ATTEMPTS_PER_TREE = 400
+
+
+@dataclass(frozen=True, slots=True)
+class ForestSpec:
+    """What to generate. Sizes in metres; start/goal None means mid-height at the two short ends."""
+
+    size_m: tuple[float, float, float] = (30.0, 16.0, 7.0)
+    trees: int = 30
+    trunk_width_m: float = 0.4
+    canopy_base_m: float = 3.0
+    canopy_width_m: float = 2.4
+    canopy_depth_m: float = 1.5
+    min_gap_m: float = 1.6
+    start_enu_m: tuple[float, float, float] | None = None
+    goal_enu_m: tuple[float, float, float] | None = None
+    endpoint_clearance_m: float = 2.0
+    """No trunk or canopy comes nearer (along x or y) to the start or goal."""
+
+
+@dataclass(frozen=True, slots=True)
+class Tree:
+    """One tree: trunk centre (x, y), trunk width, canopy width and canopy top, metres."""
+
+    x_m: float
+    y_m: float
+    trunk_width_m: float
+    canopy_width_m: float
+    canopy_top_m: float
+
+
+def default_endpoints(spec: ForestSpec) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """(start, goal): 2 m in from the x ends, centred in y, at half the canopy base height (>= 1.5 m)."""
+    size_x, size_y, _ = spec.size_m
+    height = max(1.5, 0.5 * spec.canopy_base_m)
+    start = spec.start_enu_m or (2.0, 0.5 * size_y, height)
+    goal = spec.goal_enu_m or (size_x - 2.0, 0.5 * size_y, height)
+    return start, goal
+
+
+def place_trees(spec: ForestSpec, rng: np.random.Generator) -> list[Tree]:
+    """Random sequential placement with the spacing rules above; UserError if the forest does not fit."""
+    _check_spec(spec)
+    size_x, size_y, size_z = spec.size_m
+    endpoints = np.array(default_endpoints(spec))[:, :2]
+    trees: list[Tree] = []
+    for _ in range(spec.trees * _ATTEMPTS_PER_TREE):
+        if len(trees) == spec.trees:
+            break
+        trunk, canopy = (spec.trunk_width_m, spec.canopy_width_m) * rng.uniform(1 - _JITTER, 1 + _JITTER, 2)
+        reach = max(trunk, canopy) / 2
+        x, y = rng.uniform((reach, reach), (size_x - reach, size_y - reach))
+        if min(x, y, size_x - x, size_y - y) - trunk / 2 < spec.min_gap_m:
+            continue
+        if np.any(np.max(np.abs(endpoints - (x, y)), axis=1) < reach + spec.endpoint_clearance_m):
+            continue
+        if any(max(abs(t.x_m - x), abs(t.y_m - y)) < (t.trunk_width_m + trunk) / 2 + spec.min_gap_m for t in trees):
+            continue
+        top = min(size_z - 0.5, spec.canopy_base_m + spec.canopy_depth_m * rng.uniform(1 - _JITTER, 1 + _JITTER))
+        trees.append(Tree(float(x), float(y), float(trunk), float(canopy), float(top)))
+    if len(trees) < spec.trees:
+        raise UserError(
+            f"only {len(trees)} of {spec.trees} trees fit in {spec.size_m[0]:g} x {spec.size_m[1]:g} m with a "
+            f"{spec.min_gap_m:g} m gap: enlarge --size, lower --trees or --min-gap"
+        )
+    return trees
+
+
+def forest_map_text(spec: ForestSpec, rng: np.random.Generator, header: str = "") -> str:
+    """The whole map file: header comments, boundary, `# start`/`# goal`, one trunk and one canopy per tree."""
+    trees = place_trees(spec, rng)
+    start, goal = default_endpoints(spec)
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+    lines.append("boundary 0 0 0 " + " ".join(_num(v) for v in spec.size_m))
+    lines.append("# start " + " ".join(_num(v) for v in start))
+    lines.append("# goal " + " ".join(_num(v) for v in goal))
+    for tree in trees:
+        lines.append(_block_line(tree, tree.trunk_width_m, 0.0, spec.canopy_base_m, TRUNK_RGB))
+        lines.append(_block_line(tree, tree.canopy_width_m, spec.canopy_base_m, tree.canopy_top_m, CANOPY_RGB))
+    return "\n".join(lines) + "\n"
+
+
+def _block_line(tree: Tree, width_m: float, z0_m: float, z1_m: float, rgb: tuple[int, int, int]) -> str:
+    half = width_m / 2
+    corners = (tree.x_m - half, tree.y_m - half, z0_m, tree.x_m + half, tree.y_m + half, z1_m)
+    return "block " + " ".join(_num(v) for v in corners) + " " + " ".join(str(c) for c in rgb)
+
+
+def _num(value: float) -> str:
+    return f"{value:.3f}".rstrip("0").rstrip(".")
+
+
+def _check_spec(spec: ForestSpec) -> None:
+    size_x, size_y, size_z = spec.size_m
+    if min(spec.size_m) <= 0 or spec.trees < 0:
+        raise UserError(f"forest size {spec.size_m} m and tree count {spec.trees} must be positive")
+    if min(spec.trunk_width_m, spec.canopy_width_m, spec.canopy_depth_m, spec.min_gap_m) <= 0:
+        raise UserError("trunk width, canopy width, canopy depth and gap must all be > 0")
+    if not 0 < spec.canopy_base_m < size_z - 0.5:
+        raise UserError(f"canopy base {spec.canopy_base_m:g} m must lie between 0 and the ceiling {size_z:g} m minus 0.5 m")
+    for point in default_endpoints(spec):
+        if not all(0 < p < s for p, s in zip(point, spec.size_m)):
+            raise UserError(f"start/goal {point} lies outside the forest 0-{spec.size_m}")
