@@ -1,0 +1,82 @@
+"""Velocity control: velocity error -> acceleration setpoint, with the thrust and tilt limits and anti-windup.
+
+a_sp = a_ff + Kp * e + Ki * integral(e) + Kd * (a_ff - a) per axis, e = vel_sp - vel (the D term is
+the rate of the velocity error from the measured acceleration). The output is then limited,
+vertical first as PX4 does: each axis to +-acc_max; the vertical acceleration
+to what the collective thrust range allows; the horizontal acceleration (norm, direction
+kept) to the tilt limit and to the thrust left over after the vertical demand. An axis whose
+output was limited stops integrating in the direction that would push further into the limit
+(conditional integration), so the integrators do not wind up.
+
+NED with gravity +g down: the specific force the rotors must produce is a_sp - (0, 0, g).
+"""
+
+from __future__ import annotations
+
+import math
+
+from autopilot.control.pid import clamp, integrate_unless_saturated, saturation_sign
+
+Vec3 = tuple[float, float, float]
+
+
+class VelocityControl:
+    def __init__(self, gravity_mps2: float) -> None:
+        self._g = gravity_mps2
+        self._p_xy = self._i_xy = self._d_xy = 0.0
+        self._p_z = self._i_z = self._d_z = 0.0
+        self._acc_max_mps2 = math.inf
+        self._tan_tilt_max = math.inf
+        self._force_min_mps2 = 0.0
+        self._force_max_mps2 = math.inf
+        self._integral: list[float] = [0.0, 0.0, 0.0]
+        self._saturation: list[float] = [0.0, 0.0, 0.0]
+
+    def set_gains(self, p_xy: float, i_xy: float, d_xy: float, p_z: float, i_z: float, d_z: float) -> None:
+        self._p_xy, self._i_xy, self._d_xy = p_xy, i_xy, d_xy
+        self._p_z, self._i_z, self._d_z = p_z, i_z, d_z
+
+    def set_limits(self, acc_max_mps2: float, tilt_max_rad: float, specific_force_min_mps2: float,
+                   specific_force_max_mps2: float) -> None:
+        """Per-axis acceleration limit, thrust-vector tilt limit, and the collective thrust range as
+        specific force (thrust / mass, m/s^2)."""
+        self._acc_max_mps2 = acc_max_mps2
+        self._tan_tilt_max = math.tan(tilt_max_rad)
+        self._force_min_mps2, self._force_max_mps2 = specific_force_min_mps2, specific_force_max_mps2
+
+    def reset(self) -> None:
+        self._integral = [0.0, 0.0, 0.0]
+        self._saturation = [0.0, 0.0, 0.0]
+
+    @property
+    def integral(self) -> Vec3:
+        """The integrated velocity error, m per axis."""
+        return tuple(self._integral)  # type: ignore[return-value]
+
+    def update(self, vel_ned_mps: Vec3, acc_ned_mps2: Vec3, vel_sp_ned_mps: Vec3, acc_ff_ned_mps2: Vec3,
+               dt_s: float) -> Vec3:
+        """Acceleration setpoint NED (m/s^2), limited; integrates over dt_s."""
+        raw = [self._axis(i, vel_ned_mps, acc_ned_mps2, vel_sp_ned_mps, acc_ff_ned_mps2, dt_s) for i in range(3)]
+        limited = self._limit(raw)
+        self._saturation = [saturation_sign(u, lim) for u, lim in zip(raw, limited)]
+        return limited
+
+    def _axis(self, i: int, vel: Vec3, acc: Vec3, vel_sp: Vec3, acc_ff: Vec3, dt_s: float) -> float:
+        p, ki, d = (self._p_z, self._i_z, self._d_z) if i == 2 else (self._p_xy, self._i_xy, self._d_xy)
+        error = vel_sp[i] - vel[i]
+        ff = 0.0 if math.isnan(acc_ff[i]) else acc_ff[i]
+        self._integral[i] = integrate_unless_saturated(self._integral[i], error, dt_s, self._saturation[i])
+        return ff + p * error + ki * self._integral[i] + d * (ff - acc[i])
+
+    def _limit(self, acc: list[float]) -> Vec3:
+        g, acc_max = self._g, self._acc_max_mps2
+        an, ae, ad = (clamp(a, -acc_max, acc_max) for a in acc)
+        # Vertical first: the rotors push up only, within the collective thrust range.
+        up_force = clamp(g - ad, self._force_min_mps2, self._force_max_mps2)
+        xy_max = min(up_force * self._tan_tilt_max,
+                     math.sqrt(max(0.0, self._force_max_mps2 ** 2 - up_force ** 2)))
+        norm = math.hypot(an, ae)
+        if norm > xy_max:
+            scale = xy_max / norm
+            an, ae = an * scale, ae * scale
+        return (an, ae, g - up_force)

@@ -1,0 +1,159 @@
+"""FlightControl: the cascade wired at its loop rates, fed by a TrajectorySetpoint, on simulated time.
+
+Loop rates (PX4 runs its rate loop at the gyro rate and the slower loops below it):
+- rate loop and mixer: every call, meant to be every physics step (500 Hz);
+- attitude loop: ATTITUDE_LOOP_HZ (250 Hz);
+- position and velocity loops and thrust/attitude setpoint: POSITION_LOOP_HZ (100 Hz).
+A loop runs when its period is due on `now_us`, with dt the time since it last ran.
+
+Gains and limits come from the ParamStore; the store's change counter is compared on every
+call, so a changed parameter takes effect on the next control step. TH_GAIN_PRESET = 1
+replaces the gain parameters by the seed paper's gains.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.control.allocation import ControlAllocator
+from autopilot.control.attitude import AttitudeControl
+from autopilot.control.position import PositionControl
+from autopilot.control.rate import RateControl
+from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.control.thrust_attitude import ThrustAttitude
+from autopilot.control.velocity import VelocityControl
+from autopilot.params import ParamStore
+from autopilot.params.tables.control import GAIN_PRESET_PAPER, PAPER_GAINS
+from sim.quadrotor import QuadState, VehicleParams
+
+ATTITUDE_LOOP_HZ = 250
+POSITION_LOOP_HZ = 100
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+Rotors = tuple[float, float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class ControlSnapshot:
+    """The cascade's latest internal setpoints, for telemetry and logs (NED, FRD body, SI units)."""
+
+    vel_sp_ned_mps: Vec3
+    acc_sp_ned_mps2: Vec3
+    q_sp_wxyz: Quat
+    rate_sp_frd_radps: Vec3
+    torque_norm_frd: Vec3
+    thrust_norm: float
+    rotor_cmd: Rotors
+
+
+class FlightControl:
+    def __init__(self, params: ParamStore, vehicle: VehicleParams) -> None:
+        self._params = params
+        self._vehicle = vehicle
+        g = vehicle.gravity_mps2
+        self._full_thrust_n = 4.0 * vehicle.rotor_thrust_max_n
+        self._position = PositionControl()
+        self._velocity = VelocityControl(g)
+        self._thrust_attitude = ThrustAttitude(vehicle.mass_kg, self._full_thrust_n, g)
+        self._attitude = AttitudeControl()
+        self._rate = RateControl()
+        self._allocator = ControlAllocator(vehicle)
+        self._params_version = -1
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget integrators, filters, the held heading and the loop schedule."""
+        for stage in (self._position, self._velocity, self._thrust_attitude, self._attitude, self._rate):
+            stage.reset()
+        self._next_position_us: int | None = None
+        self._next_attitude_us: int | None = None
+        self._last_position_us = self._last_attitude_us = self._last_rate_us = 0
+        self._yaw_hold_rad = math.nan
+        self._vel_sp: Vec3 = (0.0, 0.0, 0.0)
+        self._acc_sp: Vec3 = (0.0, 0.0, 0.0)
+        self._q_sp: Quat = (1.0, 0.0, 0.0, 0.0)
+        self._yawspeed_ff = 0.0
+        self._rate_sp: Vec3 = (0.0, 0.0, 0.0)
+        self._torque: Vec3 = (0.0, 0.0, 0.0)
+        self._thrust = 0.0
+        self._rotor_cmd: Rotors = (0.0, 0.0, 0.0, 0.0)
+
+    @property
+    def snapshot(self) -> ControlSnapshot:
+        return ControlSnapshot(self._vel_sp, self._acc_sp, self._q_sp, self._rate_sp, self._torque,
+                               self._thrust, self._rotor_cmd)
+
+    def update(self, state: QuadState, setpoint: TrajectorySetpoint, now_us: int) -> Rotors:
+        """Rotor commands in [0, 1] for this step; runs each loop whose period is due at now_us."""
+        if self._params.version != self._params_version:
+            self._apply_params()
+        if self._next_position_us is None or now_us >= self._next_position_us:
+            dt = self._elapsed_s(now_us, self._last_position_us, POSITION_LOOP_HZ)
+            self._last_position_us = now_us
+            self._next_position_us = _next_due(self._next_position_us, now_us, POSITION_LOOP_HZ)
+            self._run_position(state, setpoint, dt)
+        if self._next_attitude_us is None or now_us >= self._next_attitude_us:
+            self._last_attitude_us = now_us
+            self._next_attitude_us = _next_due(self._next_attitude_us, now_us, ATTITUDE_LOOP_HZ)
+            self._rate_sp = self._attitude.update(state.q_wxyz, self._q_sp, self._yawspeed_ff)
+        dt = self._elapsed_s(now_us, self._last_rate_us, 0)
+        self._last_rate_us = now_us
+        self._torque = self._rate.update(state.rate_frd_radps, self._rate_sp, dt, self._allocator.saturation)
+        self._rotor_cmd = self._allocator.allocate(self._thrust, self._torque)
+        return self._rotor_cmd
+
+    def _run_position(self, state: QuadState, sp: TrajectorySetpoint, dt_s: float) -> None:
+        self._vel_sp = self._position.update(state.pos_ned_m, state.vel_ned_mps, sp.pos_ned_m, sp.vel_ned_mps)
+        self._acc_sp = self._velocity.update(state.vel_ned_mps, state.acc_ned_mps2, self._vel_sp,
+                                             sp.acc_ned_mps2, dt_s)
+        yaw_sp = self._yaw_setpoint(state, sp, dt_s)
+        self._thrust, self._q_sp = self._thrust_attitude.update(self._acc_sp, yaw_sp)
+
+    def _yaw_setpoint(self, state: QuadState, sp: TrajectorySetpoint, dt_s: float) -> float:
+        """The setpoint's yaw, or a held heading that the yaw-speed feed-forward turns."""
+        self._yawspeed_ff = 0.0 if math.isnan(sp.yawspeed_radps) else sp.yawspeed_radps
+        if not math.isnan(sp.yaw_rad):
+            self._yaw_hold_rad = math.nan
+            return sp.yaw_rad
+        if math.isnan(self._yaw_hold_rad):
+            w, x, y, z = state.q_wxyz
+            self._yaw_hold_rad = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        self._yaw_hold_rad += self._yawspeed_ff * dt_s
+        return self._yaw_hold_rad
+
+    def _elapsed_s(self, now_us: int, last_us: int, rate_hz: int) -> float:
+        """Seconds since a loop last ran; its nominal period (or one physics step) on its first run."""
+        if last_us == 0 or now_us <= last_us:
+            return 1.0 / (rate_hz or 500)
+        return (now_us - last_us) * 1e-6
+
+    def _apply_params(self) -> None:
+        self._params_version = self._params.version
+        get = self._params.get
+        gain = (lambda name: PAPER_GAINS[name]) if get("TH_GAIN_PRESET") == GAIN_PRESET_PAPER else get
+        self._position.set_gains(gain("MPC_XY_P"), gain("MPC_Z_P"), gain("TH_XY_POS_D"), gain("TH_Z_POS_D"))
+        self._position.set_velocity_limits(get("MPC_XY_VEL_MAX"), get("MPC_Z_VEL_MAX_UP"), get("MPC_Z_VEL_MAX_DN"))
+        self._velocity.set_gains(gain("MPC_XY_VEL_P_ACC"), gain("MPC_XY_VEL_I_ACC"), gain("MPC_XY_VEL_D_ACC"),
+                                 gain("MPC_Z_VEL_P_ACC"), gain("MPC_Z_VEL_I_ACC"), gain("MPC_Z_VEL_D_ACC"))
+        force_per_thrust = self._full_thrust_n / self._vehicle.mass_kg
+        self._velocity.set_limits(get("TH_ACC_MAX"), math.radians(get("MPC_TILTMAX_AIR")),
+                                  get("MPC_THR_MIN") * force_per_thrust, get("MPC_THR_MAX") * force_per_thrust)
+        self._thrust_attitude.set_thrust_limits(get("MPC_THR_MIN"), get("MPC_THR_MAX"))
+        self._attitude.set_gains(gain("MC_ROLL_P"), gain("MC_PITCH_P"), gain("MC_YAW_P"))
+        self._attitude.set_rate_limits(math.radians(get("MC_ROLLRATE_MAX")), math.radians(get("MC_PITCHRATE_MAX")),
+                                       math.radians(get("MC_YAWRATE_MAX")))
+        axes = ("ROLLRATE", "PITCHRATE", "YAWRATE")
+        self._rate.set_gains(tuple(gain(f"MC_{a}_P") for a in axes), tuple(gain(f"MC_{a}_I") for a in axes),
+                             tuple(gain(f"MC_{a}_D") for a in axes))  # type: ignore[arg-type]
+        self._rate.set_integrator_limits((get("MC_RR_INT_LIM"), get("MC_PR_INT_LIM"), get("MC_YR_INT_LIM")))
+        self._rate.set_derivative_cutoff(get("IMU_DGYRO_CUTOFF"))
+
+
+def _next_due(previous_due_us: int | None, now_us: int, rate_hz: int) -> int:
+    """The next run time on a fixed schedule; a loop that fell a whole period behind restarts from now."""
+    period_us = 1_000_000 // rate_hz
+    if previous_due_us is None or now_us - previous_due_us >= period_us:
+        return now_us + period_us
+    return previous_due_us + period_us
