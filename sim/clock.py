@@ -1,0 +1,91 @@
+"""Simulated time and the drivers that pace it.
+
+Every component reads time from a `SimClock` in integer microseconds of simulated time since
+boot; the main loop advances it one physics step at a time. A driver decides how simulated
+time relates to the wall clock:
+
+- `FreeRunningDriver`: as fast as the computer goes (tests, benchmarks); never waits.
+- `RealTimeDriver(speedup)`: simulated time runs `speedup` times faster than the wall clock
+  (1 = real time, as PX4_SIM_SPEED_FACTOR). It keeps an absolute schedule, wall time =
+  anchor + sim time / speedup, so sleeping errors do not accumulate. If the loop falls more
+  than `max_lag_s` (wall) behind, the schedule is re-anchored at the present instead of
+  sprinting to catch up, and `late_count` counts it.
+
+The real-time driver is the only thing in treehop that reads the wall clock.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Protocol
+
+from sim.errors import UserError
+
+
+class Clock(Protocol):
+    def now_us(self) -> int: ...
+
+
+class SimClock:
+    """Simulated microseconds since boot, advanced explicitly."""
+
+    def __init__(self, start_us: int = 0) -> None:
+        self._now_us = start_us
+
+    def now_us(self) -> int:
+        return self._now_us
+
+    def advance_us(self, dt_us: int) -> int:
+        """Move time forward by dt_us (> 0) and return the new time."""
+        if dt_us <= 0:
+            raise ValueError(f"simulated time only moves forward: dt_us = {dt_us}")
+        self._now_us += dt_us
+        return self._now_us
+
+
+class FreeRunningDriver:
+    """Simulated time is due as soon as it is asked for."""
+
+    late_count = 0
+
+    def seconds_until(self, sim_time_us: int) -> float:
+        return 0.0
+
+    def wait_until(self, sim_time_us: int) -> None:
+        return None
+
+
+class RealTimeDriver:
+    """Paces simulated time at `speedup` times the wall clock (see the module docstring)."""
+
+    def __init__(self, speedup: float = 1.0, *, max_lag_s: float = 0.25,
+                 wall_s: Callable[[], float] = time.monotonic, sleep_s: Callable[[float], None] = time.sleep) -> None:
+        if not (isinstance(speedup, (int, float)) and math.isfinite(speedup) and speedup > 0.0):
+            raise UserError(f"speed-up {speedup!r}: must be a positive number (1 = real time)")
+        self.speedup = float(speedup)
+        self._max_lag_s = max_lag_s
+        self._wall_s = wall_s
+        self._sleep_s = sleep_s
+        self._anchor: tuple[float, int] | None = None
+        self.late_count = 0
+
+    def seconds_until(self, sim_time_us: int) -> float:
+        """Wall seconds until sim_time_us is due (negative when late). The first call anchors the schedule."""
+        now = self._wall_s()
+        if self._anchor is None:
+            self._anchor = (now, sim_time_us)
+        wall0, sim0 = self._anchor
+        remaining = wall0 + (sim_time_us - sim0) * 1e-6 / self.speedup - now
+        if remaining < -self._max_lag_s:
+            self._anchor = (now, sim_time_us)
+            self.late_count += 1
+            return 0.0
+        return remaining
+
+    def wait_until(self, sim_time_us: int) -> None:
+        """Sleep until sim_time_us is due on the wall clock."""
+        remaining = self.seconds_until(sim_time_us)
+        if remaining > 0.0:
+            self._sleep_s(remaining)
