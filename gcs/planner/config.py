@@ -32,7 +32,9 @@ class PlannerConfig:
     reduce_vertices: bool = False  # greedy removal of every vertex its neighbours can skip
     shortcut_iterations: int = 0  # random shortcut attempts after the vertex reduction
     shortcut_continuous: bool = False  # shortcut between points anywhere on the path, not only vertices
-    corridor_buffer_m: float = 0.0  # extra inflation the planner keeps, room for the spline to round corners
+    shortcut_buffer_m: float = 0.0  # extra inflation a shortcut must clear: room for the spline to round corners
+    spline_spacing_m: float = 0.0  # split the shortcut path's segments to at most this before fitting the spline
+    curvature_speed_limit: bool = False  # slow down in curves (lateral acceleration) instead of only scaling time
 
     @staticmethod
     def paper(distance_m: float) -> "PlannerConfig":
@@ -61,7 +63,9 @@ class PlannerConfig:
             reduce_vertices=True,
             shortcut_iterations=300,
             shortcut_continuous=True,
-            corridor_buffer_m=0.05,
+            shortcut_buffer_m=0.02,
+            spline_spacing_m=1.0,
+            curvature_speed_limit=True,
         )
 
     @staticmethod

@@ -26,9 +26,15 @@ class CheckedSpline:
     min_clearance_m: float  # to the raw blocks, over the checked samples
 
 
-def free_spline(waypoints_enu_m: np.ndarray, world: World, spacing_m: float = CHECK_SPACING_M) -> CheckedSpline:
-    """The spline through the free polyline `waypoints_enu_m`, repaired until free; UserError if it cannot be."""
-    waypoints = np.asarray(waypoints_enu_m, dtype=float)
+def free_spline(
+    waypoints_enu_m: np.ndarray, world: World, max_spacing_m: float = 0.0, spacing_m: float = CHECK_SPACING_M
+) -> CheckedSpline:
+    """The spline through the free polyline `waypoints_enu_m`, repaired until free; UserError if it cannot be.
+
+    With `max_spacing_m` > 0 long segments first get evenly spaced waypoints: with even knots the quintic
+    follows the polyline closely and only rounds its corners, where uneven ones make it swing wide.
+    """
+    waypoints = densify(np.asarray(waypoints_enu_m, dtype=float), max_spacing_m)
     for round_index in range(MAX_REPAIR_ROUNDS + 1):
         spline = fit_spline(waypoints)
         u_m, points = spline.points_every(spacing_m)
@@ -54,4 +60,15 @@ def insert_waypoints(waypoints_enu_m: np.ndarray, segments: np.ndarray) -> np.nd
         if index in chosen:
             pieces.append(np.vstack([a + (b - a) / 3.0, a + 2.0 * (b - a) / 3.0]))
     pieces.append(waypoints_enu_m[-1][None])
+    return np.vstack(pieces)
+
+
+def densify(waypoints_enu_m: np.ndarray, spacing_m: float) -> np.ndarray:
+    """Split every segment evenly so no two consecutive waypoints are more than `spacing_m` apart."""
+    if spacing_m <= 0.0:
+        return waypoints_enu_m
+    pieces = [waypoints_enu_m[:1]]
+    for a, b in zip(waypoints_enu_m[:-1], waypoints_enu_m[1:]):
+        count = max(1, int(np.ceil(np.linalg.norm(b - a) / spacing_m)))
+        pieces.append(a + (b - a) * (np.arange(1, count + 1) / count)[:, None])
     return np.vstack(pieces)

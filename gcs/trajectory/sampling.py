@@ -10,7 +10,15 @@ import math
 import numpy as np
 
 from gcs.trajectory.bspline import PathSpline
-from gcs.trajectory.timing import TrapezoidProfile, time_scale
+from gcs.trajectory.timing import (
+    TANGENTIAL_SHARE,
+    GridProfile,
+    SpeedProfile,
+    TrapezoidProfile,
+    curve_speed_limit,
+    arc_grid_m,
+    time_scale,
+)
 from gcs.trajectory.types import Trajectory
 
 MAX_SAMPLE_SPACING_S = 0.02
@@ -19,10 +27,18 @@ _SCALING_SLACK = 1.0 + 1e-6
 
 
 def time_trajectory(
-    spline: PathSpline, vmax_mps: float, amax_mps2: float, spacing_s: float = MAX_SAMPLE_SPACING_S
+    spline: PathSpline,
+    vmax_mps: float,
+    amax_mps2: float,
+    curvature_limited: bool = False,
+    spacing_s: float = MAX_SAMPLE_SPACING_S,
 ) -> Trajectory:
-    """Rest-to-rest trajectory along `spline` under |v| <= vmax_mps and |a| <= amax_mps2 at every sample."""
-    profile = TrapezoidProfile.fastest(spline.length_m, vmax_mps, amax_mps2)
+    """Rest-to-rest trajectory along `spline` under |v| <= vmax_mps and |a| <= amax_mps2 at every sample.
+
+    The speed profile is the trapezoid along arc length, or with `curvature_limited` the fastest profile
+    that also slows for curves; either way a uniform time scaling then removes any excess.
+    """
+    profile = curvature_profile(spline, vmax_mps, amax_mps2) if curvature_limited else TrapezoidProfile.fastest(spline.length_m, vmax_mps, amax_mps2)
     stretch = 1.0
     for _ in range(_SCALING_ROUNDS):
         trajectory = sample(spline, profile, stretch, spacing_s)
@@ -33,7 +49,15 @@ def time_trajectory(
     raise RuntimeError(f"time scaling did not converge after {_SCALING_ROUNDS} rounds (stretch {stretch:.4g})")
 
 
-def sample(spline: PathSpline, profile: TrapezoidProfile, stretch: float, spacing_s: float) -> Trajectory:
+def curvature_profile(spline: PathSpline, vmax_mps: float, amax_mps2: float) -> GridProfile:
+    """The fastest profile whose lateral acceleration in the spline's curves stays within a share of amax."""
+    s_m = arc_grid_m(spline.length_m)
+    _, d1, d2 = spline.evaluate(spline.u_at_arc_length(s_m))
+    curvature_1pm = np.linalg.norm(np.cross(d1, d2), axis=1) / np.linalg.norm(d1, axis=1) ** 3
+    return GridProfile.under_limits(s_m, curve_speed_limit(curvature_1pm, vmax_mps, amax_mps2), TANGENTIAL_SHARE * amax_mps2)
+
+
+def sample(spline: PathSpline, profile: SpeedProfile, stretch: float, spacing_s: float) -> Trajectory:
     """Samples at most `spacing_s` apart of `profile` along `spline`, its time stretched by `stretch` >= 1."""
     duration_s = profile.duration_s * stretch
     count = max(2, math.ceil(duration_s / spacing_s) + 1)

@@ -1,0 +1,192 @@
+"""The ground station's planning entry point: map + start + goal + options -> FlightPlan.
+
+    from gcs.planning import PlanOptions, FlightPlan, plan_flight
+    plan = plan_flight(world_map, start_enu_m, goal_enu_m, PlanOptions(seed=0))
+
+RRT* in the inflated world, shortcutting (with a small extra buffer when the config asks for one),
+the quintic B-spline repaired until free in the inflated world, trapezoidal timing with uniform time
+scaling, then the mission. Every failure a user can cause raises UserError with one line.
+"""
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from gcs.mission.encode import DEFAULT_WAYPOINT_SPACING_S, MissionGeometry, encode_mission
+from gcs.mission.items import MissionItem
+from gcs.planner.config import PlannerConfig, PlannerName
+from gcs.planner.rrt_star import CostSample, RrtStar, RrtStarResult, path_length_m
+from gcs.planner.simplify import reduce_vertices, shortcut
+from gcs.planner.tree import Tree
+from gcs.planner.validity import MotionValidator, StateValidityChecker
+from gcs.trajectory.repair import free_spline
+from gcs.trajectory.sampling import time_trajectory
+from gcs.trajectory.types import Trajectory
+from sim.errors import UserError
+from sim.geodesy import DEFAULT_HOME, LocalProjection
+from sim.world import DEFAULT_VEHICLE_HALF_EXTENTS_M, World, WorldMap, check_endpoint
+
+
+@dataclass(frozen=True, slots=True)
+class PlanOptions:
+    """What the user chooses. Metres, m/s, m/s^2, seconds; `home` is the geodetic point (lat deg, lon deg,
+    alt m AMSL) at the map's ENU origin. `max_iterations` overrides the planner's adaptive count."""
+
+    margin_m: float = 0.5
+    vmax_mps: float = 2.0
+    amax_mps2: float = 1.0
+    planner: PlannerName = "best"
+    seed: int = 0
+    time_budget_s: float | None = None
+    home: tuple[float, float, float] = DEFAULT_HOME
+    max_iterations: int | None = None
+    vehicle_half_extents_m: tuple[float, float, float] = DEFAULT_VEHICLE_HALF_EXTENTS_M
+    waypoint_spacing_s: float = DEFAULT_WAYPOINT_SPACING_S
+
+
+@dataclass(frozen=True, slots=True)
+class PlanStats:
+    """The numbers plan.json records (metres, seconds, m/s, m/s^2)."""
+
+    planner: dict[str, object]
+    seed: int
+    margin_m: float
+    vmax_mps: float
+    amax_mps2: float
+    iterations: int
+    nodes: int
+    time_to_first_solution_s: float | None
+    planning_time_s: float
+    total_time_s: float
+    raw_length_m: float
+    short_length_m: float
+    trajectory_length_m: float
+    duration_s: float
+    max_speed_mps: float
+    max_acceleration_mps2: float
+    min_clearance_m: float
+    repair_rounds: int
+    mission_items: int
+    start_enu_m: list[float]
+    goal_enu_m: list[float]
+    home_enu_m: list[float]
+    origin: list[float]
+
+    def as_dict(self) -> dict[str, object]:
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True, slots=True)
+class FlightPlan:
+    """Everything planned for one flight. ENU metres; `home_enu_m` is where the vehicle spawns (landed below the start)."""
+
+    start_enu_m: np.ndarray
+    goal_enu_m: np.ndarray
+    home_enu_m: np.ndarray
+    config: PlannerConfig
+    options: PlanOptions
+    raw_path_enu_m: np.ndarray
+    short_path_enu_m: np.ndarray
+    spline_waypoints_enu_m: np.ndarray
+    tree: Tree
+    cost_history: tuple[CostSample, ...]
+    trajectory: Trajectory
+    mission_items: list[MissionItem]
+    stats: PlanStats
+
+
+def plan_flight(
+    world_map: WorldMap,
+    start_enu_m,
+    goal_enu_m,
+    options: PlanOptions = PlanOptions(),
+    clock: Callable[[], float] = time.perf_counter,
+) -> FlightPlan:
+    """Plan a checked, timed, collision-free flight from start to goal; UserError on bad input or no path."""
+    began_s = clock()
+    _check_options(options)
+    world = World(world_map, options.margin_m, options.vehicle_half_extents_m)
+    start, goal = _endpoints(world, start_enu_m, goal_enu_m)
+    config = planner_config(options, float(np.linalg.norm(goal - start)))
+    rng = np.random.default_rng(options.seed)
+    motion = MotionValidator(world)
+    result = RrtStar(config, StateValidityChecker(world), motion, (world.free_min_m, world.free_max_m), clock).solve(start, goal, rng)
+    raw_path = _solved_path(result, config)
+    short_path = simplify_path(raw_path, config, MotionValidator(_shortcut_world(world, config)), rng)
+    checked = free_spline(short_path, world, config.spline_spacing_m)
+    trajectory = time_trajectory(checked.spline, options.vmax_mps, options.amax_mps2, config.curvature_speed_limit)
+    home = np.array([start[0], start[1], world_map.support_height_m(*start, *options.vehicle_half_extents_m[:2])])
+    land = np.array([goal[0], goal[1], world_map.support_height_m(*goal, *options.vehicle_half_extents_m[:2])])
+    geometry = MissionGeometry(LocalProjection(*options.home), home, land)
+    items = encode_mission(trajectory, world, geometry, options.waypoint_spacing_s)
+    stats = PlanStats(
+        planner=config.as_dict(), seed=options.seed, margin_m=options.margin_m, vmax_mps=options.vmax_mps,
+        amax_mps2=options.amax_mps2, iterations=result.iterations, nodes=result.tree.size,
+        time_to_first_solution_s=result.first_solution_time_s, planning_time_s=result.planning_time_s,
+        total_time_s=clock() - began_s, raw_length_m=path_length_m(raw_path), short_length_m=path_length_m(short_path),
+        trajectory_length_m=trajectory.length_m, duration_s=trajectory.duration_s, max_speed_mps=trajectory.max_speed_mps,
+        max_acceleration_mps2=trajectory.max_acceleration_mps2, min_clearance_m=checked.min_clearance_m,
+        repair_rounds=checked.repair_rounds, mission_items=len(items), start_enu_m=start.tolist(), goal_enu_m=goal.tolist(),
+        home_enu_m=home.tolist(), origin=list(options.home),
+    )
+    return FlightPlan(
+        start_enu_m=start, goal_enu_m=goal, home_enu_m=home, config=config, options=options, raw_path_enu_m=raw_path,
+        short_path_enu_m=short_path, spline_waypoints_enu_m=checked.spline.waypoints_enu_m, tree=result.tree,
+        cost_history=result.cost_history, trajectory=trajectory, mission_items=items, stats=stats,
+    )
+
+
+def planner_config(options: PlanOptions, distance_m: float) -> PlannerConfig:
+    """The named planner's adaptive config for this start-goal distance, with the options' overrides."""
+    config = PlannerConfig.named(options.planner, distance_m)
+    overrides: dict[str, object] = {"time_budget_s": options.time_budget_s}
+    if options.max_iterations is not None:
+        overrides["max_iterations"] = options.max_iterations
+    return dataclasses.replace(config, **overrides)
+
+
+def simplify_path(raw_path: np.ndarray, config: PlannerConfig, motion: MotionValidator, rng: np.random.Generator) -> np.ndarray:
+    """The config's simplification: optional vertex reduction, then random shortcuts, then reduction again."""
+    path = reduce_vertices(raw_path, motion) if config.reduce_vertices else raw_path
+    path = shortcut(path, motion, rng, config.shortcut_iterations, config.shortcut_continuous)
+    return reduce_vertices(path, motion) if config.reduce_vertices else path
+
+
+def _check_options(options: PlanOptions) -> None:
+    for name, value in (("vmax", options.vmax_mps), ("amax", options.amax_mps2)):
+        if not (math.isfinite(value) and value > 0.0):
+            raise UserError(f"--{name} {value} must be a positive number")
+    if options.time_budget_s is not None and not (math.isfinite(options.time_budget_s) and options.time_budget_s > 0.0):
+        raise UserError(f"--time-budget {options.time_budget_s} must be a positive number of seconds")
+    if options.max_iterations is not None and options.max_iterations < 1:
+        raise UserError(f"max iterations {options.max_iterations} must be at least 1")
+
+
+def _endpoints(world: World, start_enu_m, goal_enu_m) -> tuple[np.ndarray, np.ndarray]:
+    check_endpoint(world, start_enu_m, "start")
+    check_endpoint(world, goal_enu_m, "goal")
+    start, goal = np.asarray(start_enu_m, dtype=float), np.asarray(goal_enu_m, dtype=float)
+    if np.array_equal(start, goal):
+        raise UserError(f"start and goal are the same point {tuple(start.tolist())}: give a different --goal")
+    return start, goal
+
+
+def _shortcut_world(world: World, config: PlannerConfig) -> World:
+    """The world a shortcut must be free in: inflated by the config's buffer as well."""
+    if config.shortcut_buffer_m <= 0.0:
+        return world
+    return World(world.world_map, world.margin_m + config.shortcut_buffer_m, world.vehicle_half_extents_m)
+
+
+def _solved_path(result: RrtStarResult, config: PlannerConfig) -> np.ndarray:
+    if result.path_enu_m is not None:
+        return result.path_enu_m
+    budget = f"{result.planning_time_s:.3g} s" if config.time_budget_s is not None else f"{result.iterations} iterations"
+    raise UserError(
+        f"no path from start to goal within {budget}: the tree came no closer than {result.closest_approach_m:.3g} m "
+        f"to the goal; raise --time-budget, try another --seed or lower --margin"
+    )
