@@ -1,0 +1,79 @@
+"""Write a seeded random forest map (course format, with `# start` / `# goal` lines).
+
+    python tools/make_forest.py --trees 120 --size 50,40,8 --seed 3 --output /tmp/forest120.txt
+
+The same options and seed always write the same file. Sizes are metres; trunk and canopy
+sizes vary by +-20% per tree. Exit status 2 with one line on stderr for bad options or a
+forest that does not fit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import shlex
+import sys
+
+import numpy as np
+
+from sim.errors import UserError
+from sim.world import parse_point
+from sim.world.forest import ForestSpec, forest_map_text
+
+
+def build_parser() -> argparse.ArgumentParser:
+    defaults = ForestSpec()
+    parser = argparse.ArgumentParser(prog="make_forest.py", description=__doc__.splitlines()[0])
+    parser.add_argument("--size", default=",".join(f"{v:g}" for v in defaults.size_m), metavar="X,Y,Z",
+                        help="boundary size, m (default %(default)s)")
+    parser.add_argument("--trees", type=int, default=defaults.trees, help="number of trees (default %(default)s)")
+    parser.add_argument("--trunk-width", type=float, default=defaults.trunk_width_m, help="trunk width, m")
+    parser.add_argument("--canopy-base", type=float, default=defaults.canopy_base_m, help="canopy underside height, m")
+    parser.add_argument("--canopy-width", type=float, default=defaults.canopy_width_m, help="canopy width, m")
+    parser.add_argument("--canopy-depth", type=float, default=defaults.canopy_depth_m, help="canopy thickness, m")
+    parser.add_argument("--min-gap", type=float, default=defaults.min_gap_m,
+                        help="least free gap between trunks and to the walls, m (default %(default)s)")
+    parser.add_argument("--start", metavar="X,Y,Z", help="start point written into the map (default: west end)")
+    parser.add_argument("--goal", metavar="X,Y,Z", help="goal point written into the map (default: east end)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default %(default)s)")
+    parser.add_argument("--output", "-o", default="-", help="output file, '-' for stdout (default)")
+    return parser
+
+
+def spec_from_args(args: argparse.Namespace) -> ForestSpec:
+    def point(text: str | None, role: str) -> tuple[float, float, float] | None:
+        return tuple(float(v) for v in parse_point(text, role)) if text else None  # type: ignore[return-value]
+
+    return ForestSpec(
+        size_m=point(args.size, "size"),  # type: ignore[arg-type]
+        trees=args.trees,
+        trunk_width_m=args.trunk_width,
+        canopy_base_m=args.canopy_base,
+        canopy_width_m=args.canopy_width,
+        canopy_depth_m=args.canopy_depth,
+        min_gap_m=args.min_gap,
+        start_enu_m=point(args.start, "start"),
+        goal_enu_m=point(args.goal, "goal"),
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser().parse_args(argv)
+    try:
+        spec = spec_from_args(args)
+        header = f"Random forest: {spec.trees} trees (trunks and canopies), seed {args.seed}.\n" \
+                 f"Written by: python tools/make_forest.py {shlex.join(argv)}"
+        text = forest_map_text(spec, np.random.default_rng(args.seed), header)
+    except UserError as error:
+        print(f"make_forest.py: error: {error}", file=sys.stderr)
+        return 2
+    if args.output == "-":
+        sys.stdout.write(text)
+    else:
+        pathlib.Path(args.output).write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
