@@ -1,0 +1,111 @@
+"""`treehop-gcs plan MAP -o DIR`: plan a flight and write the run folder's plan files and gcs.rrd.
+
+The planning flags are shared with `fly`: `add_plan_arguments(parser)` declares them and
+`plan_options_from_args(args)` / `endpoints_from_args(args, world_map)` read them back.
+"""
+
+import argparse
+import math
+import pathlib
+import uuid
+
+import numpy as np
+
+from gcs.planning import FlightPlan, PlanOptions, plan_flight
+from sim.errors import UserError
+from sim.geodesy import DEFAULT_HOME
+from sim.world import World, WorldMap, load_map
+from sim.world.endpoint import format_point
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "plan", help="plan a collision-free trajectory and its mission (no flight)",
+        description="Plan with RRT*, shortcut, smooth into a timed quintic B-spline, and write the mission and logs.",
+    )
+    parser.add_argument("map", type=pathlib.Path, metavar="MAP", help="map file (course format, ENU metres, z up)")
+    add_plan_arguments(parser)
+    parser.add_argument(
+        "--home", default=None, metavar="LAT,LON,ALT",
+        help=f"geodetic point at the map's ENU origin, deg, deg, m AMSL (default PX4 SITL home {DEFAULT_HOME})",
+    )
+    parser.add_argument("-o", "--output", type=pathlib.Path, required=True, metavar="DIR", help="run folder to write")
+    parser.set_defaults(run=run)
+
+
+def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
+    """The planning flags `plan` and `fly` share."""
+    parser.add_argument("--start", metavar="X,Y,Z", help="start, ENU metres (default: the map's '# start' line)")
+    parser.add_argument("--goal", metavar="X,Y,Z", help="goal, ENU metres (default: the map's '# goal' line)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed: the same seed gives the same plan (default 0)")
+    parser.add_argument("--vmax", type=float, default=2.0, metavar="V", help="maximum speed, m/s (default 2.0)")
+    parser.add_argument("--amax", type=float, default=1.0, metavar="A", help="maximum acceleration, m/s^2 (default 1.0)")
+    parser.add_argument("--margin", type=float, default=0.5, metavar="M", help="safety margin around obstacles, m (default 0.5)")
+    parser.add_argument("--planner", choices=("paper", "best"), default="best", help="'paper': the seed paper's RRT*; 'best' (default): plus informed sampling, shortcutting, curvature-aware timing")
+    parser.add_argument("--time-budget", type=float, default=None, metavar="S", help="stop growing the tree after S seconds (default: the iteration count)")
+
+
+def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:
+    home = DEFAULT_HOME if getattr(args, "home", None) is None else parse_triple(args.home, "--home", "LAT,LON,ALT")
+    return PlanOptions(
+        margin_m=args.margin, vmax_mps=args.vmax, amax_mps2=args.amax, planner=args.planner, seed=args.seed,
+        time_budget_s=args.time_budget, home=home,
+    )
+
+
+def endpoints_from_args(args: argparse.Namespace, world_map: WorldMap) -> tuple[np.ndarray, np.ndarray]:
+    """--start/--goal, else the map's own `# start` / `# goal`; UserError when neither gives one."""
+    return _endpoint(args.start, world_map.start_enu_m, "start", world_map), _endpoint(args.goal, world_map.goal_enu_m, "goal", world_map)
+
+
+def parse_triple(text: str, flag: str, form: str = "X,Y,Z") -> tuple[float, float, float]:
+    parts = text.split(",")
+    try:
+        values = tuple(float(part) for part in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise UserError(f"{flag} {text!r} is not three numbers {form}, e.g. {flag} 1.5,2,3")
+    return values  # type: ignore[return-value]
+
+
+def run(args: argparse.Namespace) -> int:
+    import rerun as rr  # here, not at import: `treehop-gcs --help` should not pay for rerun
+
+    from gcs.plan_files import write_plan_files
+    from gcs.rerun_plan import log_plan
+
+    world_map = load_map(args.map)
+    start, goal = endpoints_from_args(args, world_map)
+    options = plan_options_from_args(args)
+    plan = plan_flight(world_map, start, goal, options)
+    write_plan_files(plan, args.output)
+    rec = rr.RecordingStream("treehop", recording_id=str(uuid.uuid4()))
+    rec.save(args.output / "gcs.rrd")
+    log_plan(rec, world_map, World(world_map, options.margin_m, options.vehicle_half_extents_m), plan)
+    rec.disconnect()
+    print(summary(plan, world_map, args.output))
+    return 0
+
+
+def summary(plan: FlightPlan, world_map: WorldMap, run_dir: pathlib.Path) -> str:
+    stats = plan.stats
+    first = "none" if stats.time_to_first_solution_s is None else f"{stats.time_to_first_solution_s:.3f} s"
+    return "\n".join([
+        f"planner {plan.config.describe()}",
+        f"{world_map.name}: {format_point(plan.start_enu_m)} -> {format_point(plan.goal_enu_m)}, seed {stats.seed}, margin {stats.margin_m:g} m",
+        f"RRT*: {stats.iterations} iterations, {stats.nodes} nodes, first solution {first}, planning {stats.planning_time_s:.2f} s",
+        f"path: raw {stats.raw_length_m:.2f} m, short {stats.short_length_m:.2f} m ({len(plan.short_path_enu_m)} waypoints), "
+        f"trajectory {stats.trajectory_length_m:.2f} m in {stats.duration_s:.1f} s",
+        f"limits: max speed {stats.max_speed_mps:.2f} m/s, max acceleration {stats.max_acceleration_mps2:.2f} m/s^2, "
+        f"min clearance {stats.min_clearance_m:.2f} m",
+        f"mission: {stats.mission_items} items; files in {run_dir}",
+    ])
+
+
+def _endpoint(flag_value: str | None, map_value: np.ndarray | None, role: str, world_map: WorldMap) -> np.ndarray:
+    if flag_value is not None:
+        return np.array(parse_triple(flag_value, f"--{role}"))
+    if map_value is None:
+        raise UserError(f"{world_map.name} has no '# {role} x y z' line: give --{role} X,Y,Z")
+    return np.asarray(map_value, dtype=float)
