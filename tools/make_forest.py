@@ -11,14 +11,13 @@ from __future__ import annotations
 
 import argparse
 import pathlib
-import shlex
 import sys
 
 import numpy as np
 
 from sim.errors import UserError
 from sim.world import parse_point
-from sim.world.forest import ForestSpec, forest_map_text
+from sim.world.forest import ForestSpec, default_endpoints, forest_map_text
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -58,13 +57,10 @@ def spec_from_args(args: argparse.Namespace) -> ForestSpec:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
     args = build_parser().parse_args(argv)
     try:
         spec = spec_from_args(args)
-        header = f"Random forest: {spec.trees} trees (trunks and canopies), seed {args.seed}.\n" \
-                 f"Written by: python tools/make_forest.py {shlex.join(argv)}"
-        text = forest_map_text(spec, np.random.default_rng(args.seed), header)
+        text = forest_map_text(spec, np.random.default_rng(args.seed), header(spec, args.seed))
     except UserError as error:
         print(f"make_forest.py: error: {error}", file=sys.stderr)
         return 2
@@ -73,6 +69,21 @@ def main(argv: list[str] | None = None) -> int:
     else:
         pathlib.Path(args.output).write_text(text)
     return 0
+
+
+def header(spec: ForestSpec, seed: int) -> str:
+    """The map's opening comment: what it is and the command that writes it again."""
+    start, goal = default_endpoints(spec)
+
+    def xyz(values) -> str:
+        return ",".join(f"{v:g}" for v in values)
+
+    command = (
+        f"python tools/make_forest.py --size {xyz(spec.size_m)} --trees {spec.trees} --trunk-width {spec.trunk_width_m:g} "
+        f"--canopy-base {spec.canopy_base_m:g} --canopy-width {spec.canopy_width_m:g} --canopy-depth {spec.canopy_depth_m:g} "
+        f"--min-gap {spec.min_gap_m:g} --start {xyz(start)} --goal {xyz(goal)} --seed {seed}"
+    )
+    return f"Random forest: {spec.trees} trees (trunks and canopies), seed {seed}.\nWritten by: {command}"
 
 
 if __name__ == "__main__":

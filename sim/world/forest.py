@@ -19,7 +19,8 @@ TRUNK_RGB = (120, 80, 40)
 CANOPY_RGB = (40, 150, 60)
 _JITTER = 0.2
 """Trunk and canopy sizes vary uniformly by +-20% around the given values."""
-_ATTEMPTS_PER_TREE = 400
+_MISSES_BEFORE_GIVING_UP = 5000
+"""Consecutive rejected positions after which the forest counts as full."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,23 +66,31 @@ def place_trees(spec: ForestSpec, rng: np.random.Generator) -> list[Tree]:
     size_x, size_y, size_z = spec.size_m
     endpoints = np.array(default_endpoints(spec))[:, :2]
     trees: list[Tree] = []
-    for _ in range(spec.trees * _ATTEMPTS_PER_TREE):
-        if len(trees) == spec.trees:
-            break
+    centres = np.empty((spec.trees, 2))
+    half_trunks = np.empty(spec.trees)
+    misses = 0
+    while len(trees) < spec.trees and misses < _MISSES_BEFORE_GIVING_UP:
         trunk, canopy = (spec.trunk_width_m, spec.canopy_width_m) * rng.uniform(1 - _JITTER, 1 + _JITTER, 2)
         reach = max(trunk, canopy) / 2
-        x, y = rng.uniform((reach, reach), (size_x - reach, size_y - reach))
-        if min(x, y, size_x - x, size_y - y) - trunk / 2 < spec.min_gap_m:
+        centre = rng.uniform((reach, reach), (size_x - reach, size_y - reach))
+        count = len(trees)
+        fits = (
+            min(centre[0], centre[1], size_x - centre[0], size_y - centre[1]) - trunk / 2 >= spec.min_gap_m
+            and np.all(np.max(np.abs(endpoints - centre), axis=1) >= reach + spec.endpoint_clearance_m)
+            and np.all(
+                np.max(np.abs(centres[:count] - centre), axis=1) >= half_trunks[:count] + trunk / 2 + spec.min_gap_m
+            )
+        )
+        if not fits:
+            misses += 1
             continue
-        if np.any(np.max(np.abs(endpoints - (x, y)), axis=1) < reach + spec.endpoint_clearance_m):
-            continue
-        if any(max(abs(t.x_m - x), abs(t.y_m - y)) < (t.trunk_width_m + trunk) / 2 + spec.min_gap_m for t in trees):
-            continue
+        misses = 0
         top = min(size_z - 0.5, spec.canopy_base_m + spec.canopy_depth_m * rng.uniform(1 - _JITTER, 1 + _JITTER))
-        trees.append(Tree(float(x), float(y), float(trunk), float(canopy), float(top)))
+        centres[count], half_trunks[count] = centre, trunk / 2
+        trees.append(Tree(float(centre[0]), float(centre[1]), float(trunk), float(canopy), float(top)))
     if len(trees) < spec.trees:
         raise UserError(
-            f"only {len(trees)} of {spec.trees} trees fit in {spec.size_m[0]:g} x {spec.size_m[1]:g} m with a "
+            f"only {len(trees)} of {spec.trees} trees fit in {size_x:g} x {size_y:g} m with a "
             f"{spec.min_gap_m:g} m gap: enlarge --size, lower --trees or --min-gap"
         )
     return trees

@@ -30,7 +30,7 @@ class World:
         vehicle_half_extents_m: tuple[float, float, float] = DEFAULT_VEHICLE_HALF_EXTENTS_M,
     ) -> None:
         if not (math.isfinite(margin_m) and margin_m >= 0.0):
-            raise UserError(f"margin {margin_m} m is invalid: give a finite margin >= 0")
+            raise UserError(f"margin {margin_m:g} m is invalid: give a finite margin >= 0 (--margin M, metres)")
         half = np.asarray(vehicle_half_extents_m, dtype=np.float64).reshape(3)
         if not (np.all(np.isfinite(half)) and np.all(half >= 0.0)):
             raise UserError(f"vehicle half-extents {tuple(half)} m are invalid: give three finite values >= 0")
