@@ -1,0 +1,72 @@
+"""Where a mission item's coordinates are in the map's local NED frame, and whether that is inside the map."""
+
+from dataclasses import dataclass
+
+from sim.frames import enu_to_ned
+from sim.geodesy import LocalProjection
+
+# MAV_FRAME values
+FRAME_GLOBAL = 0
+FRAME_LOCAL_NED = 1
+FRAME_MISSION = 2
+FRAME_GLOBAL_RELATIVE_ALT = 3
+FRAME_GLOBAL_INT = 5
+FRAME_GLOBAL_RELATIVE_ALT_INT = 6
+
+AMSL_FRAMES = frozenset({FRAME_GLOBAL, FRAME_GLOBAL_INT})
+RELATIVE_ALT_FRAMES = frozenset({FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT})
+GLOBAL_FRAMES = AMSL_FRAMES | RELATIVE_ALT_FRAMES
+POSITION_FRAMES = GLOBAL_FRAMES | {FRAME_LOCAL_NED}
+
+DEG_E7 = 1e7
+"""MISSION_ITEM_INT scale of latitude and longitude (degrees * 1e7)."""
+LOCAL_E4 = 1e4
+"""MISSION_ITEM_INT scale of local x/y (metres * 1e4)."""
+
+
+@dataclass(frozen=True, slots=True)
+class NedBox:
+    """An axis-aligned box in local NED metres."""
+
+    min_ned_m: tuple[float, float, float]
+    max_ned_m: tuple[float, float, float]
+
+    @classmethod
+    def from_enu(cls, min_enu_m, max_enu_m) -> "NedBox":
+        a, b = enu_to_ned(tuple(float(v) for v in min_enu_m)), enu_to_ned(tuple(float(v) for v in max_enu_m))
+        return cls(tuple(min(p, q) for p, q in zip(a, b)), tuple(max(p, q) for p, q in zip(a, b)))
+
+    def axis_outside(self, pos_ned_m: tuple[float, float, float]) -> int | None:
+        """The first axis (0 north, 1 east, 2 down) on which the point is outside the box, or None."""
+        for axis, (v, lo, hi) in enumerate(zip(pos_ned_m, self.min_ned_m, self.max_ned_m)):
+            if not lo <= v <= hi:
+                return axis
+        return None
+
+
+@dataclass(frozen=True, slots=True)
+class MissionFrames:
+    """Converts item coordinates to local NED about the map origin.
+
+    `projection` is centred on the map origin (its reference altitude is the origin's AMSL
+    altitude); relative-altitude frames are relative to `home_alt_amsl_m`, where the vehicle
+    spawned. `bounds` is the map boundary in NED, or None for no boundary check.
+    """
+
+    projection: LocalProjection
+    home_alt_amsl_m: float
+    bounds: NedBox | None = None
+
+    def position_ned_m(self, frame: int, x: int, y: int, z: float) -> tuple[float, float, float]:
+        """The NED position in metres of an item's (x, y, z) in `frame` (one of POSITION_FRAMES)."""
+        if frame == FRAME_LOCAL_NED:
+            return (x / LOCAL_E4, y / LOCAL_E4, float(z))
+        north_m, east_m, _ = self.projection.to_local(x / DEG_E7, y / DEG_E7, self.projection.ref_alt_m)
+        return (north_m, east_m, self.down_m(frame, z))
+
+    def down_m(self, frame: int, z: float) -> float:
+        """The NED down coordinate in metres of an item altitude `z` in `frame`."""
+        if frame == FRAME_LOCAL_NED:
+            return float(z)
+        alt_amsl_m = z + self.home_alt_amsl_m if frame in RELATIVE_ALT_FRAMES else z
+        return self.projection.ref_alt_m - alt_amsl_m

@@ -1,0 +1,134 @@
+"""The stored items compiled once into flyable steps: NED positions, speeds, stops and path curvature."""
+
+import enum
+import math
+from dataclasses import dataclass
+
+from .geometry import GLOBAL_FRAMES, MissionFrames
+from .store import StoredItem
+from .validation import (
+    DO_CHANGE_SPEED, NAV_DELAY, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT,
+    SPEED_DEFAULT, SPEED_UNCHANGED,
+)
+
+NAN = math.nan
+Vec3 = tuple[float, float, float]
+ZERO3: Vec3 = (0.0, 0.0, 0.0)
+
+
+class Kind(enum.Enum):
+    TAKEOFF = enum.auto()
+    WAYPOINT = enum.auto()
+    LOITER = enum.auto()
+    DELAY = enum.auto()
+    LAND = enum.auto()
+    RTL = enum.auto()
+    SPEED = enum.auto()
+
+
+_KINDS = {
+    NAV_TAKEOFF: Kind.TAKEOFF, NAV_WAYPOINT: Kind.WAYPOINT, NAV_LOITER_TIME: Kind.LOITER,
+    NAV_DELAY: Kind.DELAY, NAV_LAND: Kind.LAND, NAV_RETURN_TO_LAUNCH: Kind.RTL, DO_CHANGE_SPEED: Kind.SPEED,
+}
+_FLOWN = (Kind.WAYPOINT, Kind.LOITER)
+
+
+@dataclass(frozen=True, slots=True)
+class PlanSettings:
+    """Defaults for what an item leaves unset: MPC_XY_CRUISE (m/s) and NAV_ACC_RAD (m)."""
+
+    cruise_mps: float
+    acceptance_radius_m: float
+
+
+@dataclass(frozen=True, slots=True)
+class Step:
+    """One item, ready to fly.
+
+    `pos_ned_m` components are NaN where the item leaves them to the vehicle (a takeoff's
+    north/east, a land's altitude, or all of them for 'here'). `speed_mps` is the path speed to
+    arrive with (the DO_CHANGE_SPEED in force); `stop` says the vehicle comes to rest here;
+    `curvature_ned_pm` is the path's curvature vector (1/m, towards the turn centre) at a
+    flown-through waypoint, for the centripetal feed-forward.
+    """
+
+    seq: int
+    kind: Kind
+    pos_ned_m: Vec3
+    speed_mps: float
+    hold_s: float
+    radius_m: float
+    yaw_rad: float
+    stop: bool
+    curvature_ned_pm: Vec3 = ZERO3
+
+
+def compile_plan(items: tuple[StoredItem, ...], frames: MissionFrames, settings: PlanSettings) -> tuple[Step, ...]:
+    """One Step per item, in seq order; the items must have passed ItemValidator."""
+    speed = settings.cruise_mps
+    steps = []
+    for item in items:
+        kind = _KINDS[item.command]
+        if kind is Kind.SPEED:
+            speed = _changed_speed(item, speed, settings.cruise_mps)
+        radius = item.param2 if kind is Kind.WAYPOINT and item.param2 > 0 else settings.acceptance_radius_m
+        hold = item.param1 if kind in (Kind.WAYPOINT, Kind.LOITER, Kind.DELAY) and item.param1 > 0 else 0.0
+        yaw = math.radians(item.param4) if kind in _FLOWN and math.isfinite(item.param4) else NAN
+        steps.append(Step(item.seq, kind, _position(item, kind, frames), speed, hold, radius, yaw, stop=False))
+    return _with_stops_and_curvature(steps)
+
+
+def _changed_speed(item: StoredItem, speed_mps: float, default_mps: float) -> float:
+    if item.param1 not in (0.0, 1.0) or item.param2 == SPEED_UNCHANGED or math.isnan(item.param1):
+        return speed_mps  # climb/descent speeds are not the path speed
+    return default_mps if item.param2 == SPEED_DEFAULT else item.param2
+
+
+def _position(item: StoredItem, kind: Kind, frames: MissionFrames) -> Vec3:
+    if kind not in (Kind.TAKEOFF, Kind.WAYPOINT, Kind.LOITER, Kind.LAND):
+        return (NAN, NAN, NAN)
+    here = item.frame in GLOBAL_FRAMES and item.x == 0 and item.y == 0
+    if kind is Kind.LAND:
+        if here:
+            return (NAN, NAN, NAN)
+        n, e, _ = frames.position_ned_m(item.frame, item.x, item.y, 0.0)
+        return (n, e, NAN)
+    if kind is Kind.TAKEOFF:
+        return (NAN, NAN, frames.down_m(item.frame, item.z))  # straight up from where the vehicle stands
+    return frames.position_ned_m(item.frame, item.x, item.y, item.z)
+
+
+def _with_stops_and_curvature(steps: list[Step]) -> tuple[Step, ...]:
+    """A waypoint is flown through only when another waypoint follows it and it has no hold time."""
+    nav = [i for i, step in enumerate(steps) if step.kind is not Kind.SPEED]
+    out = list(steps)
+    for k, i in enumerate(nav):
+        step = steps[i]
+        after = steps[nav[k + 1]] if k + 1 < len(nav) else None
+        before = steps[nav[k - 1]] if k > 0 else None
+        through = step.kind is Kind.WAYPOINT and step.hold_s == 0.0 and after is not None and after.kind in _FLOWN
+        curvature = ZERO3
+        if through and before is not None and before.kind in _FLOWN:
+            curvature = _curvature(before.pos_ned_m, step.pos_ned_m, after.pos_ned_m)
+        out[i] = Step(step.seq, step.kind, step.pos_ned_m, step.speed_mps, step.hold_s, step.radius_m,
+                      step.yaw_rad, stop=not through, curvature_ned_pm=curvature)
+    return tuple(out)
+
+
+def _curvature(a: Vec3, b: Vec3, c: Vec3) -> Vec3:
+    """Curvature vector at b of the circle through a, b, c: towards its centre, magnitude 1/radius."""
+    u = [p - q for p, q in zip(a, b)]
+    w = [p - q for p, q in zip(c, b)]
+    cross = _cross(u, w)
+    cross_sq = sum(v * v for v in cross)
+    if cross_sq < 1e-12:
+        return ZERO3
+    uu, ww = sum(v * v for v in u), sum(v * v for v in w)
+    lever = [uu * wi - ww * ui for ui, wi in zip(u, w)]
+    centre = [v / (2.0 * cross_sq) for v in _cross(lever, cross)]  # circumcentre relative to b
+    r_sq = sum(v * v for v in centre)
+    return tuple(v / r_sq for v in centre) if r_sq > 0 else ZERO3
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])

@@ -1,0 +1,282 @@
+"""MissionServer: the vehicle side of the MAVLink mission protocol, as a clock-free state machine.
+
+Upload is MISSION_COUNT -> MISSION_REQUEST_INT(seq) -> MISSION_ITEM_INT(seq) ... -> MISSION_ACK;
+download is MISSION_REQUEST_LIST -> MISSION_COUNT -> (MISSION_REQUEST_INT -> MISSION_ITEM_INT)* ->
+MISSION_ACK. The legacy MISSION_ITEM / MISSION_REQUEST are served in kind. Rules follow PX4's
+mavlink_mission.cpp and the MAVLink mission service:
+
+- an upload replaces the stored mission only once every item arrived and passed validation;
+  an error, a cancel or 5 s of silence leaves the stored mission as it was;
+- the expected item is re-requested every 250 ms; an out-of-sequence item is dropped (and does
+  not count as the peer being alive, so a flood of wrong items still times out);
+- the last item sent again after the final ACK is answered with ACCEPTED again;
+- while one peer transfers, any other peer's COUNT, REQUEST_LIST, items or CLEAR_ALL get DENIED;
+  the same peer sending MISSION_COUNT again restarts its upload (ArduPilot's policy: a client
+  that gave up and retried is served at once);
+- fence and rally: there are none, so their download has count 0, clearing them succeeds,
+  and uploading any is UNSUPPORTED.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from .geometry import DEG_E7, FRAME_LOCAL_NED, GLOBAL_FRAMES, LOCAL_E4
+from .store import MISSION_CAPACITY, Mission, MissionStore, StoredItem
+from .validation import ACCEPTED, DENIED, ERROR, INVALID_PARAM5_X, INVALID_SEQUENCE, NO_SPACE, UNSUPPORTED
+from .validation import OPERATION_CANCELLED
+
+MISSION_TYPE_MISSION = 0
+MISSION_TYPE_ALL = 255
+MISSION_PLANNER_COMPID = 190
+RETRY_US = 250_000
+TIMEOUT_US = 5_000_000
+MAV_SEVERITY_WARNING = 4
+MAV_RESULT_ACCEPTED = 0
+MAV_RESULT_DENIED = 2
+
+
+@dataclass(frozen=True, slots=True)
+class Peer:
+    """The (sysid, compid) a transfer belongs to."""
+
+    sysid: int
+    compid: int
+
+
+@dataclass(slots=True)
+class _Upload:
+    peer: Peer
+    count: int
+    requested_us: int
+    heard_us: int
+    legacy: bool = False
+    items: list[StoredItem] = field(default_factory=list)
+
+
+@dataclass(slots=True)
+class _Download:
+    peer: Peer
+    mission: Mission
+    heard_us: int
+
+
+class MissionServer:
+    """Answers mission-protocol messages addressed to (sysid, compid); writes accepted missions to `store`.
+
+    `validator(item) -> MAV_MISSION_RESULT` judges each item as it arrives. Times are simulated
+    microseconds; call `tick` every loop for re-requests and timeouts. `ignored` counts messages
+    dropped as not for us, out of sequence or unexpected.
+    """
+
+    def __init__(
+        self, store: MissionStore, validator: Callable[[StoredItem], int], sysid: int, compid: int,
+        capacity: int = MISSION_CAPACITY, retry_us: int = RETRY_US, timeout_us: int = TIMEOUT_US,
+    ) -> None:
+        self._store, self._validate = store, validator
+        self._sysid, self._compid = sysid, compid
+        self._capacity, self._retry_us, self._timeout_us = capacity, retry_us, timeout_us
+        self._upload: _Upload | None = None
+        self._download: _Download | None = None
+        self._accepted_last: tuple[Peer, int] | None = None  # (uploader, last seq) of the last accepted upload
+        self.ignored = 0
+        self._handlers = {
+            "MISSION_COUNT": self._on_count,
+            "MISSION_ITEM_INT": self._on_item,
+            "MISSION_ITEM": self._on_item,
+            "MISSION_REQUEST_LIST": self._on_request_list,
+            "MISSION_REQUEST_INT": self._on_request,
+            "MISSION_REQUEST": self._on_request,
+            "MISSION_ACK": self._on_ack,
+            "MISSION_CLEAR_ALL": self._on_clear_all,
+            "MISSION_SET_CURRENT": self._on_set_current,
+        }
+
+    @property
+    def busy(self) -> bool:
+        """True while an upload or download is in progress."""
+        return self._upload is not None or self._download is not None
+
+    def on_message(self, msg: mavlink.MAVLink_message, now_us: int) -> list[mavlink.MAVLink_message]:
+        """Handle one inbound message; returns the replies. Messages for other targets are ignored."""
+        handler = self._handlers.get(msg.get_type())
+        if handler is None:
+            return []
+        if msg.target_system != self._sysid or msg.target_component not in (self._compid, MISSION_PLANNER_COMPID, 0):
+            self.ignored += 1
+            return []
+        return handler(msg, Peer(msg.get_srcSystem(), msg.get_srcComponent()), now_us)
+
+    def tick(self, now_us: int) -> list[mavlink.MAVLink_message]:
+        """Re-request the expected item, or give a transfer up after the protocol timeout."""
+        up, down = self._upload, self._download
+        if up is not None:
+            if now_us - up.heard_us >= self._timeout_us:
+                self._upload = None
+                return [self._ack(up.peer, OPERATION_CANCELLED), _status("Mission upload timed out")]
+            if now_us - up.requested_us >= self._retry_us:
+                return [self._request(up, now_us)]
+        if down is not None and now_us - down.heard_us >= self._timeout_us:
+            self._download = None
+            return [_status("Mission download timed out")]
+        return []
+
+    def set_current_command(self, param1: float, param2: float) -> int:
+        """MAV_CMD_DO_SET_MISSION_CURRENT: p1 = seq (-1 or NaN keeps it), p2 = 1 restarts; returns MAV_RESULT."""
+        seq = self._store.current_seq if not param1 >= 0 else int(param1)
+        return MAV_RESULT_ACCEPTED if self._store.set_current(seq) else MAV_RESULT_DENIED
+
+    # -- upload -------------------------------------------------------------------------------
+
+    def _on_count(self, msg, peer: Peer, now_us: int) -> list:
+        if msg.mission_type != MISSION_TYPE_MISSION:
+            return [self._ack(peer, ACCEPTED if msg.count == 0 else UNSUPPORTED, msg.mission_type)]
+        if self._other_peer_busy(peer):
+            return [self._ack(peer, DENIED)]
+        self._upload = self._download = None
+        self._accepted_last = None
+        if msg.count > self._capacity:
+            return [self._ack(peer, NO_SPACE)]
+        if msg.count == 0:
+            self._store.clear()
+            return [self._ack(peer, ACCEPTED)]
+        self._upload = _Upload(peer, msg.count, now_us, now_us)
+        return [self._request(self._upload, now_us)]
+
+    def _on_item(self, msg, peer: Peer, now_us: int) -> list:
+        up = self._upload
+        if up is None:
+            if self._accepted_last == (peer, msg.seq) and msg.mission_type == MISSION_TYPE_MISSION:
+                return [self._ack(peer, ACCEPTED)]
+            return [self._ack(peer, ERROR, msg.mission_type)]
+        if up.peer != peer:
+            return [self._ack(peer, DENIED, msg.mission_type)]
+        if msg.seq != len(up.items) or msg.mission_type != MISSION_TYPE_MISSION:
+            self.ignored += 1
+            return []
+        legacy = msg.get_type() == "MISSION_ITEM"
+        item, result = _item_from_legacy(msg) if legacy else (_item_from_int(msg), ACCEPTED)
+        if result == ACCEPTED:
+            result = self._validate(item)
+        if result != ACCEPTED:
+            self._upload = None
+            return [self._ack(peer, result)]
+        up.items.append(item)
+        up.legacy, up.heard_us = legacy, now_us
+        if len(up.items) < up.count:
+            return [self._request(up, now_us)]
+        self._store.replace(tuple(up.items))
+        self._upload, self._accepted_last = None, (peer, up.count - 1)
+        return [self._ack(peer, ACCEPTED)]
+
+    def _request(self, up: _Upload, now_us: int):
+        up.requested_us = now_us
+        kind = mavlink.MAVLink_mission_request_message if up.legacy else mavlink.MAVLink_mission_request_int_message
+        return kind(up.peer.sysid, up.peer.compid, len(up.items), MISSION_TYPE_MISSION)
+
+    # -- download -----------------------------------------------------------------------------
+
+    def _on_request_list(self, msg, peer: Peer, now_us: int) -> list:
+        if msg.mission_type != MISSION_TYPE_MISSION:
+            return [mavlink.MAVLink_mission_count_message(peer.sysid, peer.compid, 0, msg.mission_type)]
+        if self._upload is not None or self._other_peer_busy(peer):
+            return [self._ack(peer, DENIED)]
+        mission = self._store.mission
+        self._download = _Download(peer, mission, now_us) if mission.items else None
+        return [mavlink.MAVLink_mission_count_message(peer.sysid, peer.compid, len(mission.items), MISSION_TYPE_MISSION)]
+
+    def _on_request(self, msg, peer: Peer, now_us: int) -> list:
+        if msg.mission_type != MISSION_TYPE_MISSION:
+            return [self._ack(peer, INVALID_SEQUENCE, msg.mission_type)]
+        if self._upload is not None or self._other_peer_busy(peer):
+            return [self._ack(peer, DENIED)]
+        down = self._download
+        items = down.mission.items if down is not None else self._store.mission.items
+        if not 0 <= msg.seq < len(items):
+            self._download = None
+            return [self._ack(peer, INVALID_SEQUENCE)]
+        if down is not None:
+            down.heard_us = now_us
+        legacy = msg.get_type() == "MISSION_REQUEST"
+        return [(_legacy_message if legacy else _int_message)(items[msg.seq], peer)]
+
+    # -- both ---------------------------------------------------------------------------------
+
+    def _on_ack(self, msg, peer: Peer, now_us: int) -> list:
+        """The peer ends its transfer: the final ACK of a download, or a cancel of an upload."""
+        if self._upload is not None and self._upload.peer == peer:
+            self._upload = None
+        elif self._download is not None and self._download.peer == peer:
+            self._download = None
+        else:
+            self.ignored += 1
+        return []
+
+    def _on_clear_all(self, msg, peer: Peer, now_us: int) -> list:
+        if msg.mission_type not in (MISSION_TYPE_MISSION, MISSION_TYPE_ALL):
+            return [self._ack(peer, ACCEPTED, msg.mission_type)]
+        if self._other_peer_busy(peer):
+            return [self._ack(peer, DENIED, msg.mission_type)]
+        self._upload = self._download = None
+        self._accepted_last = None
+        self._store.clear()
+        return [self._ack(peer, ACCEPTED, msg.mission_type)]
+
+    def _on_set_current(self, msg, peer: Peer, now_us: int) -> list:
+        """Success shows as MISSION_CURRENT with the new seq (the reporter sends it); failure as STATUSTEXT."""
+        if self._store.set_current(msg.seq):
+            return []
+        return [_status(f"Mission set current: item {msg.seq} does not exist ({self._store.count} items)")]
+
+    def _other_peer_busy(self, peer: Peer) -> bool:
+        active = self._upload or self._download
+        return active is not None and active.peer != peer
+
+    def _ack(self, peer: Peer, result: int, mission_type: int = MISSION_TYPE_MISSION):
+        return mavlink.MAVLink_mission_ack_message(peer.sysid, peer.compid, result, mission_type)
+
+
+def _item_from_int(msg) -> StoredItem:
+    return StoredItem(
+        msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
+        msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z,
+    )
+
+
+def _item_from_legacy(msg) -> tuple[StoredItem | None, int]:
+    """A float MISSION_ITEM in MISSION_ITEM_INT form; a coordinate that cannot be scaled is INVALID_PARAM5/6."""
+    scale = DEG_E7 if msg.frame in GLOBAL_FRAMES else LOCAL_E4 if msg.frame == FRAME_LOCAL_NED else None
+    scaled = []
+    for offset, value in enumerate((msg.x, msg.y)):
+        if scale is None:
+            scaled.append(0)
+            continue
+        if not abs(value * scale) < 2**31:  # also catches NaN
+            return None, INVALID_PARAM5_X + offset
+        scaled.append(round(value * scale))
+    item = StoredItem(
+        msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
+        msg.param1, msg.param2, msg.param3, msg.param4, scaled[0], scaled[1], msg.z,
+    )
+    return item, ACCEPTED
+
+
+def _int_message(item: StoredItem, peer: Peer):
+    return mavlink.MAVLink_mission_item_int_message(
+        peer.sysid, peer.compid, item.seq, item.frame, item.command, item.current, item.autocontinue,
+        item.param1, item.param2, item.param3, item.param4, item.x, item.y, item.z, MISSION_TYPE_MISSION,
+    )
+
+
+def _legacy_message(item: StoredItem, peer: Peer):
+    scale = DEG_E7 if item.frame in GLOBAL_FRAMES else LOCAL_E4 if item.frame == FRAME_LOCAL_NED else 1.0
+    return mavlink.MAVLink_mission_item_message(
+        peer.sysid, peer.compid, item.seq, item.frame, item.command, item.current, item.autocontinue,
+        item.param1, item.param2, item.param3, item.param4, item.x / scale, item.y / scale, item.z,
+        MISSION_TYPE_MISSION,
+    )
+
+
+def _status(text: str):
+    return mavlink.MAVLink_statustext_message(MAV_SEVERITY_WARNING, text.encode()[:50])

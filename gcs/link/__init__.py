@@ -1,0 +1,1 @@
+"""The ground station's MAVLink connection and the pure mission transfer clients."""
