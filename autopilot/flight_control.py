@@ -50,6 +50,13 @@ class ControlSnapshot:
 
 class FlightControl:
     def __init__(self, params: ParamStore, vehicle: VehicleParams) -> None:
+        """params must come from ParamStore.default(vehicle) (or a copy of it): the vehicle's own
+        parameter defaults (its rate gains) are checked here, because the wrong ones crash it."""
+        for name, value in vehicle.param_defaults:
+            if params.spec(name).default != value:
+                raise ValueError(f"the parameter store was not made for vehicle {vehicle.name!r} "
+                                 f"({name} default {params.spec(name).default}, the preset's {value}): "
+                                 f"use ParamStore.default(vehicle)")
         self._params = params
         self._vehicle = vehicle
         g = vehicle.gravity_mps2

@@ -8,12 +8,15 @@ compares one integer per step and re-reads only after a change.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import pkgutil
 from collections.abc import Callable, Iterable
 
 from autopilot.params import tables
 from autopilot.params.spec import ParamError, ParamSpec
+from sim.errors import UserError
+from sim.quadrotor import VehicleParams
 
 Listener = Callable[[str, float | int], None]
 
@@ -40,8 +43,23 @@ class ParamStore:
         self.version = 0
 
     @classmethod
-    def default(cls) -> ParamStore:
-        return cls(default_table())
+    def default(cls, vehicle: VehicleParams | None = None) -> ParamStore:
+        """Every table's parameters at their defaults, with the vehicle preset's own defaults over them.
+
+        A preset default that names no parameter or is out of range is a UserError naming the preset.
+        """
+        specs = list(default_table())
+        if vehicle is not None:
+            index = {spec.name: i for i, spec in enumerate(specs)}
+            for name, value in vehicle.param_defaults:
+                if name not in index:
+                    raise UserError(f"vehicle {vehicle.name!r}: [param_defaults] names unknown parameter {name!r}")
+                spec = specs[index[name]]
+                try:
+                    specs[index[name]] = dataclasses.replace(spec, default=spec.checked(value))
+                except ParamError as exc:
+                    raise UserError(f"vehicle {vehicle.name!r}: [param_defaults] {exc}") from None
+        return cls(specs)
 
     @property
     def count(self) -> int:

@@ -3,7 +3,10 @@
 Presets live in `sim/quadrotor/presets/<name>.toml`; every key carries its unit
 (`mass_kg`, `rotor_thrust_max_n`, ...). `load_vehicle("tello")` loads a shipped preset,
 `load_vehicle(path)` any file of the same form. A missing, unknown or out-of-range key is a
-`UserError` naming the file and the key.
+`UserError` naming the file and the key. An optional `[param_defaults]` table gives the
+airframe's own autopilot parameter defaults, as a PX4 airframe file does: the controller's
+gains are in normalised units, so a vehicle with another torque-to-inertia ratio needs its
+own rate gains (`ParamStore.default(vehicle)` applies them).
 """
 
 from __future__ import annotations
@@ -45,6 +48,8 @@ class VehicleParams:
     drag_linear_nspm: float
     gravity_mps2: float
     box_half_extents_m: Vec3
+    param_defaults: tuple[tuple[str, float], ...] = ()
+    """Autopilot parameter defaults for this airframe (PX4 airframe-file style), e.g. its rate gains."""
 
     @property
     def weight_n(self) -> float:
@@ -88,11 +93,13 @@ def _preset_path(name_or_path: str | pathlib.Path) -> pathlib.Path:
 def _from_table(table: dict, path: pathlib.Path) -> VehicleParams:
     fields = set(VehicleParams.__dataclass_fields__)
     unknown = sorted(set(table) - fields)
-    missing = sorted(fields - set(table))
+    missing = sorted(fields - set(table) - {"param_defaults"})
     if unknown or missing:
         raise UserError(f"{path}: unknown keys {unknown}, missing keys {missing}: see the shipped presets")
     for key in _POSITIVE + _NON_NEGATIVE:
         value = table[key]
+        if isinstance(value, bool):
+            raise UserError(f"{path}: {key} = {value!r}: must be a number")
         bad = not isinstance(value, (int, float)) or not math.isfinite(value)
         if bad or value < 0.0 or (key in _POSITIVE and value == 0.0):
             sign = "positive" if key in _POSITIVE else "zero or positive"
@@ -107,10 +114,15 @@ def _from_table(table: dict, path: pathlib.Path) -> VehicleParams:
         raise UserError(f"{path}: expected four rotors [x, y] and four yaw signs of +1 or -1")
     if len(box) != 3 or not all(h > 0.0 for h in box):
         raise UserError(f"{path}: box_half_extents_m must be three positive half extents in metres")
+    param_defaults = table.get("param_defaults", {})
+    if not isinstance(param_defaults, dict) or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in param_defaults.values()):
+        raise UserError(f"{path}: [param_defaults] must map parameter names to numbers")
     return VehicleParams(
         **{key: float(table[key]) for key in _POSITIVE + _NON_NEGATIVE},
         name=str(table["name"]),
         rotor_pos_frd_m=rotors,  # type: ignore[arg-type]
         rotor_yaw_sign=signs,  # type: ignore[arg-type]
         box_half_extents_m=box,  # type: ignore[arg-type]
+        param_defaults=tuple(sorted(param_defaults.items())),
     )

@@ -94,6 +94,8 @@ class QuadrotorSim:
 
     def step(self, rotor_cmd: Rotors, dt_s: float) -> None:
         """Advance dt_s seconds under rotor_cmd (each clamped to [0, 1]; NaN counts as 0)."""
+        if not dt_s > 0.0:
+            raise ValueError(f"physics step must be positive, got dt_s = {dt_s}")
         self.time_us += round(dt_s * 1e6)
         self._state_cache = None
         if self.crash is not None:

@@ -1,6 +1,7 @@
 """Parameters of the cascaded flight controller and the land detector.
 
-Defaults are treehop's tuned gains. TH_GAIN_PRESET = 1 flies the seed paper's gains instead
+Defaults are treehop's tuned gains for the default vehicle (tello); a vehicle preset's
+[param_defaults] replaces them for its airframe (see sim/quadrotor/params.py). TH_GAIN_PRESET = 1 flies the seed paper's gains instead
 (PAPER_GAINS below) and ignores the individual gain parameters; limits always come from
 their own parameters. Attitude P gains are PX4's (rate setpoint = 2 * P * quaternion error):
 the paper's time constant tau = 0.8 s and yaw weight 0.4 are P = 1 / tau = 1.25 for roll and
@@ -14,15 +15,15 @@ GAIN_PRESET_PARAMS = 0
 GAIN_PRESET_PAPER = 1
 
 PARAMS = (
-    float_param("MPC_XY_P", 0.6, 0.0, 10.0, "1/s", "Horizontal position P gain: velocity setpoint per metre of error"),
-    float_param("MPC_Z_P", 0.8, 0.0, 10.0, "1/s", "Vertical position P gain: velocity setpoint per metre of error"),
+    float_param("MPC_XY_P", 1.0, 0.0, 10.0, "1/s", "Horizontal position P gain: velocity setpoint per metre of error"),
+    float_param("MPC_Z_P", 1.5, 0.0, 10.0, "1/s", "Vertical position P gain: velocity setpoint per metre of error"),
     float_param("TH_XY_POS_D", 0.1, 0.0, 5.0, "", "Horizontal position D gain: velocity setpoint per m/s of error rate"),
     float_param("TH_Z_POS_D", 0.2, 0.0, 5.0, "", "Vertical position D gain: velocity setpoint per m/s of error rate"),
-    float_param("MPC_XY_VEL_P_ACC", 0.6, 0.0, 20.0, "1/s", "Horizontal velocity P gain: m/s^2 per m/s of error"),
-    float_param("MPC_XY_VEL_I_ACC", 0.1, 0.0, 20.0, "1/s^2", "Horizontal velocity I gain: m/s^2 per m of integrated error"),
+    float_param("MPC_XY_VEL_P_ACC", 3.0, 0.0, 20.0, "1/s", "Horizontal velocity P gain: m/s^2 per m/s of error"),
+    float_param("MPC_XY_VEL_I_ACC", 0.5, 0.0, 20.0, "1/s^2", "Horizontal velocity I gain: m/s^2 per m of integrated error"),
     float_param("MPC_XY_VEL_D_ACC", 0.2, 0.0, 5.0, "", "Horizontal velocity D gain: m/s^2 per m/s^2 of error rate"),
-    float_param("MPC_Z_VEL_P_ACC", 0.8, 0.0, 20.0, "1/s", "Vertical velocity P gain: m/s^2 per m/s of error"),
-    float_param("MPC_Z_VEL_I_ACC", 0.2, 0.0, 20.0, "1/s^2", "Vertical velocity I gain: m/s^2 per m of integrated error"),
+    float_param("MPC_Z_VEL_P_ACC", 4.0, 0.0, 20.0, "1/s", "Vertical velocity P gain: m/s^2 per m/s of error"),
+    float_param("MPC_Z_VEL_I_ACC", 1.0, 0.0, 20.0, "1/s^2", "Vertical velocity I gain: m/s^2 per m of integrated error"),
     float_param("MPC_Z_VEL_D_ACC", 0.3, 0.0, 5.0, "", "Vertical velocity D gain: m/s^2 per m/s^2 of error rate"),
     float_param("MPC_XY_VEL_MAX", 12.0, 0.0, 20.0, "m/s", "Maximum horizontal velocity setpoint"),
     float_param("MPC_Z_VEL_MAX_UP", 3.0, 0.5, 8.0, "m/s", "Maximum climb rate setpoint"),
@@ -31,9 +32,9 @@ PARAMS = (
     float_param("MPC_TILTMAX_AIR", 45.0, 5.0, 89.0, "deg", "Maximum tilt of the thrust vector in flight"),
     float_param("MPC_THR_MIN", 0.12, 0.0, 0.5, "", "Minimum collective thrust in flight, normalised to full thrust"),
     float_param("MPC_THR_MAX", 1.0, 0.2, 1.0, "", "Maximum collective thrust, normalised to full thrust"),
-    float_param("MC_ROLL_P", 1.25, 0.0, 12.0, "1/s", "Roll attitude P gain (1 / time constant)"),
-    float_param("MC_PITCH_P", 1.25, 0.0, 12.0, "1/s", "Pitch attitude P gain (1 / time constant)"),
-    float_param("MC_YAW_P", 0.5, 0.0, 5.0, "1/s", "Yaw attitude P gain (yaw weight / time constant)"),
+    float_param("MC_ROLL_P", 5.0, 0.0, 12.0, "1/s", "Roll attitude P gain (1 / time constant)"),
+    float_param("MC_PITCH_P", 5.0, 0.0, 12.0, "1/s", "Pitch attitude P gain (1 / time constant)"),
+    float_param("MC_YAW_P", 1.0, 0.0, 5.0, "1/s", "Yaw attitude P gain (yaw weight / time constant)"),
     float_param("MC_ROLLRATE_MAX", 220.0, 0.0, 1800.0, "deg/s", "Maximum roll rate setpoint"),
     float_param("MC_PITCHRATE_MAX", 220.0, 0.0, 1800.0, "deg/s", "Maximum pitch rate setpoint"),
     float_param("MC_YAWRATE_MAX", 200.0, 0.0, 1800.0, "deg/s", "Maximum yaw rate setpoint"),

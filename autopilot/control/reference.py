@@ -1,0 +1,117 @@
+"""Analytic reference trajectories and the closed loop that tracks them, for tests and benchmarks.
+
+A figure-eight and a climbing helix at a cruise speed and a peak acceleration (the seed
+paper's 2 m/s and 1 m/s^2 by default). Each starts at rest: its phase speeds up along a
+smoothstep over `ramp_s`, so the vehicle can start hovering at the first point. The setpoints
+carry position, velocity and acceleration feed-forward, NED metres, yaw 0.
+
+`track` flies one trajectory with the real dynamics and the full cascade, free-running on
+simulated time, and measures the position error at every physics step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.flight_control import FlightControl
+from autopilot.params import ParamStore
+from sim.quadrotor import PHYSICS_DT_US, QuadrotorSim, VehicleParams
+
+Vec3 = tuple[float, float, float]
+_Derivatives = tuple[Vec3, Vec3, Vec3]  # a path point and its first two derivatives in the phase
+
+
+@dataclass(frozen=True, slots=True)
+class ReferenceTrajectory:
+    """A closed path p(phi), phi in [0, 2 pi), flown at phase rate omega_radps after a smooth start."""
+
+    name: str
+    centre_ned_m: Vec3
+    size_m: float
+    omega_radps: float
+    climb_mps: float
+    ramp_s: float
+
+    @property
+    def duration_s(self) -> float:
+        """The ramp plus one full lap."""
+        return self.ramp_s + 2.0 * math.pi / self.omega_radps
+
+    def setpoint(self, t_s: float) -> TrajectorySetpoint:
+        phi, phi_dot, phi_ddot = self._phase(t_s)
+        (p, dp, ddp) = self._path(phi)
+        pos = tuple(c + x for c, x in zip(self.centre_ned_m, p))
+        vel = tuple(d * phi_dot for d in dp)
+        acc = tuple(dd * phi_dot * phi_dot + d * phi_ddot for d, dd in zip(dp, ddp))
+        return TrajectorySetpoint(pos, vel, acc, 0.0, 0.0)  # type: ignore[arg-type]
+
+    def _phase(self, t_s: float) -> tuple[float, float, float]:
+        """phi, dphi/dt, d2phi/dt2: the phase rate rises from 0 to omega along a smoothstep over ramp_s."""
+        w, ramp = self.omega_radps, self.ramp_s
+        if t_s >= ramp:
+            return w * (0.5 * ramp + (t_s - ramp)), w, 0.0
+        tau = max(t_s, 0.0) / ramp
+        return w * ramp * (tau ** 3 - 0.5 * tau ** 4), w * (3.0 * tau ** 2 - 2.0 * tau ** 3), w * 6.0 * tau * (1.0 - tau) / ramp
+
+    def _path(self, phi: float) -> _Derivatives:
+        a, s, c = self.size_m, math.sin(phi), math.cos(phi)
+        climb = -self.climb_mps / self.omega_radps  # metres of height per radian, NED down negative
+        if self.name == "figure_eight":
+            s2, c2 = math.sin(2.0 * phi), math.cos(2.0 * phi)
+            return (a * s, 0.5 * a * s2, 0.0), (a * c, a * c2, 0.0), (-a * s, -2.0 * a * s2, 0.0)
+        return (a * (c - 1.0), a * s, climb * phi), (-a * s, a * c, climb), (-a * c, -a * s, 0.0)
+
+
+def figure_eight(speed_mps: float = 2.0, acc_mps2: float = 1.0, centre_ned_m: Vec3 = (0.0, 0.0, -2.0),
+                 ramp_s: float = 4.0) -> ReferenceTrajectory:
+    """A horizontal figure-eight (x = A sin phi, y = A/2 sin 2 phi) with peak speed and acceleration as given."""
+    # Peak speed A w sqrt(2) at the crossing; peak acceleration 2.12 A w^2 near the loops' ends.
+    peak_acc_per_a_w2 = max(math.hypot(math.sin(p), 2.0 * math.sin(2.0 * p)) for p in _grid())
+    omega = acc_mps2 * math.sqrt(2.0) / (peak_acc_per_a_w2 * speed_mps)
+    return ReferenceTrajectory("figure_eight", centre_ned_m, speed_mps / (omega * math.sqrt(2.0)), omega, 0.0, ramp_s)
+
+
+def climbing_helix(speed_mps: float = 2.0, acc_mps2: float = 1.0, climb_mps: float = 0.5,
+                   centre_ned_m: Vec3 = (0.0, 0.0, -1.0), ramp_s: float = 4.0) -> ReferenceTrajectory:
+    """One turn of a helix climbing at climb_mps, total speed speed_mps and centripetal acceleration acc_mps2."""
+    horizontal = math.sqrt(speed_mps ** 2 - climb_mps ** 2)
+    omega = acc_mps2 / horizontal
+    return ReferenceTrajectory("climbing_helix", centre_ned_m, horizontal / omega, omega, climb_mps, ramp_s)
+
+
+def _grid(count: int = 2000) -> list[float]:
+    return [2.0 * math.pi * i / count for i in range(count)]
+
+
+@dataclass(frozen=True, slots=True)
+class TrackingResult:
+    """Position error over the flight (m), the number of physics steps, and the crash if any."""
+
+    rms_error_m: float
+    max_error_m: float
+    steps: int
+    crashed: bool
+
+
+def track(reference: ReferenceTrajectory, vehicle: VehicleParams, params: ParamStore,
+          settle_s: float = 1.0) -> TrackingResult:
+    """Fly the reference from a hover at its first point (no world: open floor far below) and measure."""
+    start = reference.setpoint(0.0)
+    sim = QuadrotorSim(vehicle, None, start.pos_ned_m)
+    control = FlightControl(params, vehicle)
+    dt_s = PHYSICS_DT_US * 1e-6
+    steps = round(reference.duration_s / dt_s)
+    squared, worst = 0.0, 0.0
+    for _ in range(round(settle_s / dt_s)):
+        sim.step(control.update(sim.state, start, sim.time_us), dt_s)
+    t0_us = sim.time_us
+    for _ in range(steps):
+        sp = reference.setpoint((sim.time_us - t0_us) * 1e-6)
+        sim.step(control.update(sim.state, sp, sim.time_us), dt_s)
+        ref = reference.setpoint((sim.time_us - t0_us) * 1e-6).pos_ned_m
+        error = math.dist(sim.state.pos_ned_m, ref)
+        squared += error * error
+        worst = max(worst, error)
+    return TrackingResult(math.sqrt(squared / steps), worst, steps, sim.crash is not None)
