@@ -79,6 +79,11 @@ class UdpLink:
         self._send_errors = 0
 
     @property
+    def socket(self) -> socket.socket:
+        """The bound socket, for select() in the main loop."""
+        return self._sock
+
+    @property
     def peers(self) -> tuple[Address, ...]:
         return tuple(self._peers)
 

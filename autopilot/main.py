@@ -1,0 +1,226 @@
+"""treehop-autopilot: a simulated PX4-style quadrotor served over MAVLink 2 / UDP, like PX4 SITL.
+
+    treehop-autopilot --map MAP --start X,Y,Z [--yaw DEG] [--instance I] [--speedup N]
+                      [--vehicle NAME] [--params FILE] [--home LAT,LON,ALT] [--out udp:HOST:PORT ...]
+                      [--run-dir DIR] [--rerun-recording-id ID]
+
+Instance I is system id I+1, component 1; the GCS link binds UDP 18570+I and sends to 14550, the
+API link binds 14580+I and sends to 14540+I; every link also answers whoever talks to it. The
+vehicle spawns landed on the surface below --start (ENU metres, map frame). With --run-dir, the
+flight is logged to DIR/flight.tlog (every MAVLink packet) and DIR/autopilot.rrd (Rerun);
+without it nothing is written. SIGINT or SIGTERM stops it cleanly; a user error prints one
+line and exits with status 2.
+"""
+
+import os
+
+os.environ["MAVLINK20"] = "1"  # before pymavlink is imported anywhere
+
+import argparse
+import select
+import signal
+import sys
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+
+from autopilot.link import UdpLink
+from autopilot.params import ParamStore, load_params_file
+from autopilot.rerun_log import AutopilotRerunLog
+from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ
+from autopilot.tlog import TlogWriter
+from autopilot.vehicle import Vehicle
+from sim.clock import RealTimeDriver, SimClock
+from sim.errors import UserError
+from sim.frames import enu_to_ned
+from sim.geodesy import DEFAULT_HOME, LocalProjection
+from sim.quadrotor import DEFAULT_PRESET, PHYSICS_DT_US, QuadrotorSim, load_vehicle
+from sim.world import World, load_map
+from sim.world.endpoint import check_endpoint
+
+GCS_BIND_BASE, GCS_REMOTE_PORT = 18570, 14550
+API_BIND_BASE, API_REMOTE_BASE = 14580, 14540
+LOCALHOST = "127.0.0.1"
+TLOG_NAME, RRD_NAME = "flight.tlog", "autopilot.rrd"
+# MAVSDK resends an unanswered command for about 2 s of wall time; recognised duplicates within
+# this much wall time (scaled to simulated time by the speed-up) are answered, not run again.
+RETRANSMIT_WINDOW_WALL_S = 3.0
+_CEILING_CLEARANCE_M = 0.5
+
+
+def _numbers(text: str, count: int, what: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != count:
+        raise argparse.ArgumentTypeError(f"{what} must be {count} comma-separated numbers, got {text!r}")
+    return values
+
+
+def _udp_target(text: str) -> tuple[str, int]:
+    scheme, _, rest = text.partition(":")
+    host, _, port = rest.rpartition(":")
+    if scheme != "udp" or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise argparse.ArgumentTypeError(f"--out {text!r}: expected udp:HOST:PORT, e.g. udp:127.0.0.1:14560")
+    return host, int(port)
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="treehop-autopilot", description=__doc__.split("\n\n")[0])
+    p.add_argument("--map", required=True, type=Path, help="map file (course format, ENU metres)")
+    p.add_argument("--start", type=lambda t: _numbers(t, 3, "--start"),
+                   help="X,Y,Z ENU metres: the vehicle spawns landed below it (default: the map's '# start')")
+    p.add_argument("--yaw", type=float, default=0.0, help="initial heading, degrees (0 = north, 90 = east)")
+    p.add_argument("--instance", type=int, default=0, help="instance number I: system id I+1, ports from I")
+    p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per wall second (1 = real time)")
+    p.add_argument("--vehicle", default=DEFAULT_PRESET, help="vehicle preset name or preset file")
+    p.add_argument("--params", type=Path, help="QGC .params file applied at start")
+    p.add_argument("--home", type=lambda t: _numbers(t, 3, "--home"), default=DEFAULT_HOME,
+                   help="LAT,LON,ALT of the map origin (deg, deg, m AMSL); default PX4 SITL's home")
+    p.add_argument("--out", type=_udp_target, action="append", default=[], help="extra udp:HOST:PORT to stream to")
+    p.add_argument("--run-dir", type=Path, help="folder for flight.tlog and autopilot.rrd")
+    p.add_argument("--rerun-recording-id", help="Rerun recording id to join (default: a fresh uuid)")
+    args = p.parse_args(argv)
+    if not 0 <= args.instance <= 99:
+        p.error(f"--instance {args.instance}: must be in [0, 99]")
+    return args
+
+
+@dataclass
+class Autopilot:
+    """The running process: the vehicle, its links and logs, the clock."""
+
+    vehicle: Vehicle
+    links: list[UdpLink]
+    clock: SimClock
+    driver: RealTimeDriver
+    tlog: TlogWriter | None
+    rerun: AutopilotRerunLog | None
+    steps: int = 0
+
+    def close(self) -> None:
+        if self.rerun is not None:
+            self.rerun.close()
+        if self.tlog is not None:
+            self.tlog.close()
+        for link in self.links:
+            link.close()
+
+
+def build(args: argparse.Namespace) -> Autopilot:
+    """Everything the loop needs; UserError for a bad map, start, vehicle, parameter file or port."""
+    vehicle_params = load_vehicle(args.vehicle)
+    world_map = load_map(args.map)
+    world = World(world_map, margin_m=0.0, vehicle_half_extents_m=vehicle_params.box_half_extents_m)
+    start = args.start if args.start is not None else world_map.start_enu_m
+    if start is None:
+        raise UserError(f"{args.map}: no '# start x y z' line: give --start X,Y,Z")
+    check_endpoint(world, start, "start")
+    hx, hy, hz = vehicle_params.box_half_extents_m
+    x, y, z = (float(v) for v in start)
+    spawn_ned = enu_to_ned((x, y, world_map.support_height_m(x, y, z, hx, hy) + hz))
+    store = ParamStore.default()
+    if args.params is not None:
+        load_params_file(store, args.params)
+    system_id = args.instance + 1
+    store.set("MAV_SYS_ID", system_id)
+    sim = QuadrotorSim(vehicle_params, world, spawn_ned, yaw_rad=args.yaw * 3.141592653589793 / 180.0)
+    driver = RealTimeDriver(args.speedup)
+    rates = [GCS_RATES_HZ, ONBOARD_RATES_HZ] + [GCS_RATES_HZ] * len(args.out)
+    ceiling_down = -(float(world_map.boundary.max_m[2]) - hz - _CEILING_CLEARANCE_M)
+    vehicle = Vehicle(sim, store, LocalProjection(*args.home), system_id, rates, ceiling_down,
+                      retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * args.speedup * 1e6))
+    tlog = rerun = None
+    if args.run_dir is not None:
+        args.run_dir.mkdir(parents=True, exist_ok=True)
+        tlog = TlogWriter(args.run_dir / TLOG_NAME, epoch_unix_us=int(time.time() * 1e6))
+    links = open_links(args, system_id, tlog)
+    if args.run_dir is not None:
+        recording_id = args.rerun_recording_id or str(uuid.uuid4())
+        rerun = AutopilotRerunLog(args.run_dir / RRD_NAME, recording_id, vehicle_params.box_half_extents_m)
+    return Autopilot(vehicle, links, SimClock(), driver, tlog, rerun)
+
+
+def open_links(args: argparse.Namespace, system_id: int, tlog: TlogWriter | None) -> list[UdpLink]:
+    i = args.instance
+    specs = [("GCS", GCS_BIND_BASE + i, (LOCALHOST, GCS_REMOTE_PORT)), ("API", API_BIND_BASE + i, (LOCALHOST, API_REMOTE_BASE + i))]
+    specs += [(f"out {host}:{port}", 0, (host, port)) for host, port in args.out]
+    links: list[UdpLink] = []
+    try:
+        for name, bind_port, remote in specs:
+            links.append(UdpLink(name, bind_port, remote, system_id, 1, tlog))
+    except UserError:
+        for link in links:
+            link.close()
+        raise
+    return links
+
+
+def run(ap: Autopilot, stop: list[bool]) -> None:
+    """The main loop: one physics step, then wait for its wall time while serving the sockets."""
+    sockets = [link.socket for link in ap.links]
+    while not stop:
+        now_us = ap.clock.now_us()
+        ap.vehicle.step(now_us)
+        ap.steps += 1
+        _log(ap, now_us)
+        _send(ap, now_us)
+        next_us = ap.clock.advance_us(PHYSICS_DT_US)
+        while True:
+            remaining_s = ap.driver.seconds_until(next_us)
+            ready = select.select(sockets, [], [], max(0.0, remaining_s))[0]
+            if ready:
+                _serve(ap, ready, next_us)
+            if not ready or remaining_s <= 0.0 or stop:
+                break
+
+
+def _serve(ap: Autopilot, ready: list, now_us: int) -> None:
+    for index, link in enumerate(ap.links):
+        if link.socket in ready:
+            for msg in link.poll(now_us):
+                ap.vehicle.handle(index, msg, now_us)
+    ap.vehicle.comm_errors = sum(link.stats().bad_datagrams for link in ap.links)
+    _send(ap, now_us)
+
+
+def _send(ap: Autopilot, now_us: int) -> None:
+    for target, msg in ap.vehicle.drain_outbox():
+        if target is None:
+            for link in ap.links:
+                link.send(msg, now_us)
+        else:
+            ap.links[target].send(msg, now_us)
+
+
+def _log(ap: Autopilot, now_us: int) -> None:
+    events = ap.vehicle.drain_events()
+    if ap.rerun is None:
+        return
+    for event in events:
+        ap.rerun.event(event.time_us, int(event.severity), event.text)
+    if ap.rerun.wants_sample(now_us):
+        ap.rerun.mode(now_us, ap.vehicle.commander.mode.name)
+        ap.rerun.record(ap.vehicle.log_sample())
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    try:
+        ap = build(args)
+    except UserError as exc:
+        print(f"treehop-autopilot: {exc}", file=sys.stderr)
+        return 2
+    stop: list[bool] = []
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.append(True))
+    try:
+        run(ap, stop)
+    finally:
+        ap.close()
+    bad = sum(link.stats().bad_datagrams for link in ap.links)
+    print(f"treehop-autopilot: stopped at {ap.clock.now_us() / 1e6:.1f} s simulated after {ap.steps} steps; "
+          f"{ap.driver.late_count} late re-anchors; {bad} bad datagrams", file=sys.stderr)
+    return 0

@@ -1,0 +1,171 @@
+"""The autopilot's Rerun recording (DIR/autopilot.rrd): pose, trail, setpoint and time series on `sim_time`.
+
+High-rate samples go into Python lists (one tuple per sample, about a microsecond) and leave in
+columns with `send_columns` every `flush_interval_us` of simulated time; only events, mode
+changes and the static vehicle box use `log`. Sim time is written as integer nanoseconds so
+rows of both processes line up (float seconds truncate in columns but round in set_time).
+
+Entities (3D in the map's ENU frame, z up; series in the autopilot's NED/FRD frames):
+  world/vehicle               Transform3D (translation ENU m, rotation body FLU -> ENU)
+  world/vehicle/body          Boxes3D, static: the collision box
+  world/vehicle_trail         LineStrips3D: the flown path so far (10 Hz points)
+  world/setpoint              Points3D: the position setpoint (ENU m) when one is controlled
+  autopilot/position/{north,east,down}     Scalars [desired, actual], m (NED)
+  autopilot/velocity/{north,east,down}     Scalars [desired, actual], m/s (NED)
+  autopilot/attitude          Scalars [roll, pitch, yaw], deg
+  autopilot/rates/{roll,pitch,yaw}         Scalars [desired, actual], deg/s (FRD)
+  autopilot/rotors            Scalars [u1, u2, u3, u4], normalised command
+  autopilot/armed             Scalars 0/1
+  autopilot/mode              TextLog on each change (PX4 mode name)
+  autopilot/events            TextLog: STATUSTEXT events (arming, modes, failsafes, crashes)
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+from scipy.spatial.transform import Rotation
+
+from sim.frames import ned_to_enu
+
+APPLICATION_ID = "treehop"
+TIMELINE = "sim_time"
+SAMPLE_INTERVAL_US = 20_000
+TRAIL_INTERVAL_US = 100_000
+_AXES_NED = ("north", "east", "down")
+_AXES_FRD = ("roll", "pitch", "yaw")
+_LEVELS = {2: rr.TextLogLevel.CRITICAL, 4: rr.TextLogLevel.WARN, 5: rr.TextLogLevel.INFO, 6: rr.TextLogLevel.INFO}
+_VEHICLE_RGBA = (230, 120, 30, 255)
+
+
+@dataclass(frozen=True, slots=True)
+class LogSample:
+    """One row of the autopilot's time series; NaN where a quantity is not controlled."""
+
+    time_us: int
+    pos_ned_m: tuple[float, float, float]
+    pos_sp_ned_m: tuple[float, float, float]
+    vel_ned_mps: tuple[float, float, float]
+    vel_sp_ned_mps: tuple[float, float, float]
+    q_wxyz: tuple[float, float, float, float]
+    euler_deg: tuple[float, float, float]
+    rate_frd_radps: tuple[float, float, float]
+    rate_sp_frd_radps: tuple[float, float, float]
+    rotor_cmd: tuple[float, float, float, float]
+    armed: bool
+
+
+class AutopilotRerunLog:
+    """Buffers LogSamples and sends them in columns; writes one .rrd file."""
+
+    def __init__(self, path: Path, recording_id: str, vehicle_half_extents_m: tuple[float, float, float],
+                 flush_interval_us: int = 500_000) -> None:
+        self._rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
+        self._rec.save(str(path))
+        self._flush_interval_us = flush_interval_us
+        self._rows: list[tuple] = []
+        self._trail_enu: list[tuple[float, float, float]] = []
+        self._next_sample_us = 0
+        self._next_trail_us = 0
+        self._last_flush_us = 0
+        self._last_mode: str | None = None
+        hx, hy, hz = vehicle_half_extents_m
+        self._rec.log("world/vehicle/body", rr.Boxes3D(half_sizes=[[hx, hy, hz]], colors=[_VEHICLE_RGBA]), static=True)
+        self._log_series_names()
+
+    def _log_series_names(self) -> None:
+        for group, axes in (("position", _AXES_NED), ("velocity", _AXES_NED), ("rates", _AXES_FRD)):
+            for axis in axes:
+                self._rec.log(f"autopilot/{group}/{axis}", rr.SeriesLines(names=["desired", "actual"]), static=True)
+        self._rec.log("autopilot/attitude", rr.SeriesLines(names=list(_AXES_FRD)), static=True)
+        self._rec.log("autopilot/rotors", rr.SeriesLines(names=["u1", "u2", "u3", "u4"]), static=True)
+        self._rec.log("autopilot/armed", rr.SeriesLines(names=["armed"]), static=True)
+
+    def wants_sample(self, now_us: int) -> bool:
+        """True when a sample is due (every SAMPLE_INTERVAL_US); the caller then builds and records one."""
+        return now_us >= self._next_sample_us
+
+    def record(self, s: LogSample) -> None:
+        self._next_sample_us = s.time_us + SAMPLE_INTERVAL_US
+        self._rows.append((s.time_us, *s.pos_ned_m, *s.pos_sp_ned_m, *s.vel_ned_mps, *s.vel_sp_ned_mps,
+                           *s.q_wxyz, *s.euler_deg, *s.rate_frd_radps, *s.rate_sp_frd_radps,
+                           *s.rotor_cmd, float(s.armed)))
+        if s.time_us >= self._next_trail_us:
+            self._next_trail_us = s.time_us + TRAIL_INTERVAL_US
+            self._trail_enu.append(ned_to_enu(s.pos_ned_m))
+        if s.time_us - self._last_flush_us >= self._flush_interval_us:
+            self.flush()
+
+    def event(self, now_us: int, severity: int, text: str) -> None:
+        self._set_time(now_us)
+        self._rec.log("autopilot/events", rr.TextLog(text, level=_LEVELS.get(severity, rr.TextLogLevel.INFO)))
+
+    def mode(self, now_us: int, name: str) -> None:
+        if name != self._last_mode:
+            self._last_mode = name
+            self._set_time(now_us)
+            self._rec.log("autopilot/mode", rr.TextLog(name, level=rr.TextLogLevel.INFO))
+
+    def flush(self) -> None:
+        """Send the buffered rows in columns."""
+        if not self._rows:
+            return
+        data = np.asarray(self._rows, dtype=np.float64)
+        self._rows.clear()
+        self._last_flush_us = int(data[-1, 0])
+        index = [_time_column(data[:, 0])]
+        self._send_pose(index, data)
+        self._send_series(index, data)
+        if self._trail_enu:
+            self._set_time(self._last_flush_us)
+            self._rec.log("world/vehicle_trail", rr.LineStrips3D([self._trail_enu], colors=[_VEHICLE_RGBA]))
+
+    def _send_pose(self, index: list, data: np.ndarray) -> None:
+        pos_enu = ned_to_enu(data[:, 1:4])
+        quat_xyzw = _body_flu_to_enu_xyzw(data[:, 13:17])
+        self._rec.send_columns("world/vehicle", indexes=index,
+                               columns=rr.Transform3D.columns(translation=pos_enu, quaternion=quat_xyzw))
+        setpoint_enu = ned_to_enu(data[:, 4:7])
+        controlled = np.all(np.isfinite(setpoint_enu), axis=1)
+        if controlled.any():
+            rows = np.flatnonzero(controlled)
+            sp_index = [_time_column(data[rows, 0])]
+            self._rec.send_columns("world/setpoint", indexes=sp_index,
+                                   columns=rr.Points3D.columns(positions=setpoint_enu[rows]).partition([1] * rows.size))
+
+    def _send_series(self, index: list, data: np.ndarray) -> None:
+        for i, axis in enumerate(_AXES_NED):
+            self._scalars(f"autopilot/position/{axis}", index, data[:, [4 + i, 1 + i]])
+            self._scalars(f"autopilot/velocity/{axis}", index, data[:, [10 + i, 7 + i]])
+        for i, axis in enumerate(_AXES_FRD):
+            self._scalars(f"autopilot/rates/{axis}", index, np.degrees(data[:, [23 + i, 20 + i]]))
+        self._scalars("autopilot/attitude", index, data[:, 17:20])
+        self._scalars("autopilot/rotors", index, data[:, 26:30])
+        self._scalars("autopilot/armed", index, data[:, 30:31])
+
+    def _scalars(self, entity: str, index: list, values: np.ndarray) -> None:
+        self._rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=values))
+
+    def _set_time(self, now_us: int) -> None:
+        self._rec.set_time(TIMELINE, duration=np.timedelta64(now_us * 1000, "ns"))
+
+    def close(self) -> None:
+        self.flush()
+        self._rec.disconnect()
+
+
+def _body_flu_to_enu_xyzw(q_wxyz: np.ndarray) -> np.ndarray:
+    """Quaternions (N, 4) rotating FRD body into NED, as (N, 4) x,y,z,w rotating FLU body into ENU."""
+    w, x, y, z = q_wxyz.T
+    # Columns of the FRD -> NED rotation matrix: the body's forward, right and down axes in NED.
+    forward = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], axis=1)
+    right = np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], axis=1)
+    down = np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=1)
+    # FLU axes in ENU: forward, -right, -down, each converted by the one NED -> ENU swap.
+    matrices = np.stack([ned_to_enu(forward), ned_to_enu(-right), ned_to_enu(-down)], axis=2)
+    return Rotation.from_matrix(matrices).as_quat()
+
+
+def _time_column(times_us: np.ndarray) -> rr.TimeColumn:
+    return rr.TimeColumn(TIMELINE, duration=(times_us.astype(np.int64) * 1000).astype("timedelta64[ns]"))

@@ -1,0 +1,250 @@
+"""MAVLink message builders: one vehicle snapshot in, one message out, with PX4's field conventions (pure).
+
+Positions in LOCAL_POSITION_NED are NED metres from the map origin; global positions come from
+the tangent-plane projection whose reference is the map origin's geodetic position. Integer
+fields follow the spec's units: degE7, mm, cm/s, cdeg, mV, cA.
+"""
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.commander import FlightMode, Home
+from autopilot.telemetry.battery import BatteryState
+from autopilot.telemetry.health import sensor_bits
+from sim.frames import quat_rotate, quat_conjugate, quat_to_euler
+from sim.geodesy import LocalProjection
+from sim.quadrotor import QuadState
+
+M = mavlink
+GRAVITY_MPS2 = 9.80665
+UINT16_MAX = 65535
+INT16_MAX = 32767
+# Earth's field near PX4's default home (Zurich), NED gauss; rotated into the body for HIGHRES_IMU.
+_MAG_NED_GAUSS = (0.21, 0.01, 0.43)
+_SEA_LEVEL_HPA = 1013.25
+_STATUSTEXT_CHUNK = 50
+_AUTO_FLAGS = M.MAV_MODE_FLAG_AUTO_ENABLED | M.MAV_MODE_FLAG_GUIDED_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED
+_BATTERY_LOW_FRAC = 0.15
+
+CAPABILITIES = (
+    M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+    | M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+    | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+    | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+    | M.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
+    | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+)
+# Reported as PX4 v1.15.0 release ((major << 24) | (minor << 16) | (patch << 8) | 255 = official).
+FLIGHT_SW_VERSION = (1 << 24) | (15 << 16) | (0 << 8) | 255
+_UID_BASE = 0x7EE0_0000
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleSnapshot:
+    """Everything telemetry reports, taken once per step in which some stream is due."""
+
+    time_us: int
+    system_id: int
+    state: QuadState
+    armed: bool
+    mode: FlightMode
+    landed: bool
+    failsafe: bool
+    crashed: bool
+    prearm_ok: bool
+    home: Home
+    origin: LocalProjection
+    battery: BatteryState
+    comm_errors: int = 0
+    """Bad datagrams received on all links, reported as SYS_STATUS.errors_comm."""
+
+
+def _time_ms(s: VehicleSnapshot) -> int:
+    return s.time_us // 1000
+
+
+def _deg_e7(deg: float) -> int:
+    return int(round(deg * 1e7))
+
+
+def heartbeat(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    if s.armed:
+        base |= M.MAV_MODE_FLAG_SAFETY_ARMED
+    if s.mode.is_auto:
+        base |= _AUTO_FLAGS
+    elif s.mode is FlightMode.POSCTL:
+        base |= M.MAV_MODE_FLAG_STABILIZE_ENABLED | M.MAV_MODE_FLAG_GUIDED_ENABLED
+    if s.crashed:
+        status = M.MAV_STATE_EMERGENCY
+    elif s.armed:
+        status = M.MAV_STATE_CRITICAL if s.failsafe else M.MAV_STATE_ACTIVE
+    else:
+        status = M.MAV_STATE_STANDBY
+    return M.MAVLink_heartbeat_message(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4, base, s.mode.custom_mode, status, 3)
+
+
+def sys_status(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    b = s.battery
+    present, enabled, health = sensor_bits(s.prearm_ok, b.remaining_frac > _BATTERY_LOW_FRAC)
+    return M.MAVLink_sys_status_message(
+        present, enabled, health, 0, int(b.voltage_v * 1000), int(b.current_a * 100),
+        int(b.remaining_frac * 100), 0, min(s.comm_errors, UINT16_MAX), 0, 0, 0, 0,
+    )
+
+
+def attitude(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    roll, pitch, yaw = quat_to_euler(s.state.q_wxyz)
+    p, q, r = s.state.rate_frd_radps
+    return M.MAVLink_attitude_message(_time_ms(s), roll, pitch, yaw, p, q, r)
+
+
+def attitude_quaternion(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    w, x, y, z = s.state.q_wxyz
+    p, q, r = s.state.rate_frd_radps
+    return M.MAVLink_attitude_quaternion_message(_time_ms(s), w, x, y, z, p, q, r)
+
+
+def local_position_ned(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    (n, e, d), (vn, ve, vd) = s.state.pos_ned_m, s.state.vel_ned_mps
+    return M.MAVLink_local_position_ned_message(_time_ms(s), n, e, d, vn, ve, vd)
+
+
+def _heading_cdeg(s: VehicleSnapshot) -> int:
+    return int(round(math.degrees(quat_to_euler(s.state.q_wxyz)[2]) % 360.0 * 100)) % 36000
+
+
+def global_position_int(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    lat, lon, alt = s.origin.to_global(*s.state.pos_ned_m)
+    rel_alt_m = s.home.pos_ned_m[2] - s.state.pos_ned_m[2]
+    vn, ve, vd = s.state.vel_ned_mps
+    return M.MAVLink_global_position_int_message(
+        _time_ms(s), _deg_e7(lat), _deg_e7(lon), int(alt * 1000), int(rel_alt_m * 1000),
+        int(vn * 100), int(ve * 100), int(vd * 100), _heading_cdeg(s),
+    )
+
+
+def gps_raw_int(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    lat, lon, alt = s.origin.to_global(*s.state.pos_ned_m)
+    vn, ve, _ = s.state.vel_ned_mps
+    ground_mps = math.hypot(vn, ve)
+    cog_cdeg = int(round(math.degrees(math.atan2(ve, vn)) % 360.0 * 100)) % 36000 if ground_mps > 0.1 else UINT16_MAX
+    return M.MAVLink_gps_raw_int_message(
+        s.time_us, M.GPS_FIX_TYPE_3D_FIX, _deg_e7(lat), _deg_e7(lon), int(alt * 1000),
+        80, 100, int(ground_mps * 100), cog_cdeg, 12,
+    )
+
+
+def home_position(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    n, e, d = s.home.pos_ned_m
+    lat, lon, alt = s.origin.to_global(n, e, d)
+    half_yaw = s.home.yaw_rad / 2.0
+    q = (math.cos(half_yaw), 0.0, 0.0, math.sin(half_yaw))
+    return M.MAVLink_home_position_message(
+        _deg_e7(lat), _deg_e7(lon), int(alt * 1000), n, e, d, q, 0.0, 0.0, 0.0, s.time_us
+    )
+
+
+def landed_state(s: VehicleSnapshot) -> int:
+    """MAV_LANDED_STATE the way PX4's land detector and navigator report it."""
+    if s.landed:
+        return M.MAV_LANDED_STATE_ON_GROUND
+    if s.mode is FlightMode.TAKEOFF:
+        return M.MAV_LANDED_STATE_TAKEOFF
+    if s.mode is FlightMode.LAND:
+        return M.MAV_LANDED_STATE_LANDING
+    return M.MAV_LANDED_STATE_IN_AIR
+
+
+def extended_sys_state(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    return M.MAVLink_extended_sys_state_message(M.MAV_VTOL_STATE_UNDEFINED, landed_state(s))
+
+
+def vfr_hud(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    vn, ve, vd = s.state.vel_ned_mps
+    _, _, alt = s.origin.to_global(*s.state.pos_ned_m)
+    throttle = int(round(100.0 * sum(s.state.rotor_cmd) / len(s.state.rotor_cmd)))
+    ground = math.hypot(vn, ve)
+    return M.MAVLink_vfr_hud_message(ground, ground, _heading_cdeg(s) // 100, throttle, alt, -vd)
+
+
+def altitude(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    d = s.state.pos_ned_m[2]
+    amsl = s.origin.ref_alt_m - d
+    relative = s.home.pos_ned_m[2] - d
+    return M.MAVLink_altitude_message(s.time_us, amsl, amsl, -d, relative, math.nan, math.nan)
+
+
+def battery_status(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    b = s.battery
+    voltages = [int(b.voltage_v * 1000)] + [UINT16_MAX] * 9
+    return M.MAVLink_battery_status_message(
+        0, M.MAV_BATTERY_FUNCTION_ALL, M.MAV_BATTERY_TYPE_LIPO, INT16_MAX, voltages,
+        int(b.current_a * 100), int(b.consumed_mah), -1, int(b.remaining_frac * 100),
+    )
+
+
+def highres_imu(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    st = s.state
+    to_body = quat_conjugate(st.q_wxyz)
+    an, ae, ad = st.acc_ned_mps2
+    ax, ay, az = quat_rotate(to_body, (an, ae, ad - GRAVITY_MPS2))  # specific force, as an accelerometer reads
+    mx, my, mz = quat_rotate(to_body, _MAG_NED_GAUSS)
+    p, q, r = st.rate_frd_radps
+    amsl = s.origin.ref_alt_m - st.pos_ned_m[2]
+    pressure_hpa = _SEA_LEVEL_HPA * (1.0 - 2.25577e-5 * amsl) ** 5.25588
+    return M.MAVLink_highres_imu_message(
+        s.time_us, ax, ay, az, p, q, r, mx, my, mz, pressure_hpa, 0.0, amsl, 25.0, 0x1FFF
+    )
+
+
+def servo_output_raw(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    pwm = [int(1000 + 1000 * u) if s.armed else 900 for u in s.state.rotor_cmd]
+    return M.MAVLink_servo_output_raw_message(s.time_us & 0xFFFFFFFF, 0, *pwm, 0, 0, 0, 0)
+
+
+def mission_current_none(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    """MISSION_CURRENT while no mission component is wired: no mission (total = UINT16_MAX)."""
+    return M.MAVLink_mission_current_message(0, UINT16_MAX, M.MISSION_STATE_NO_MISSION, 0)
+
+
+def autopilot_version(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    return M.MAVLink_autopilot_version_message(
+        CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, _UID_BASE + s.system_id
+    )
+
+
+def statustext(severity: int, text: str) -> list[mavlink.MAVLink_message]:
+    """STATUSTEXT, split into 50-byte chunks (sharing a non-zero id) when longer."""
+    data = text.encode("utf-8", errors="replace")
+    if len(data) <= _STATUSTEXT_CHUNK:
+        return [M.MAVLink_statustext_message(severity, data)]
+    chunks = [data[i : i + _STATUSTEXT_CHUNK] for i in range(0, len(data), _STATUSTEXT_CHUNK)]
+    text_id = (hash(text) & 0x7FFF) + 1
+    return [M.MAVLink_statustext_message(severity, chunk, text_id, seq) for seq, chunk in enumerate(chunks)]
+
+
+Builder = Callable[[VehicleSnapshot], mavlink.MAVLink_message]
+BUILDERS: dict[int, Builder] = {
+    M.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
+    M.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
+    M.MAVLINK_MSG_ID_ATTITUDE: attitude,
+    M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: attitude_quaternion,
+    M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: local_position_ned,
+    M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: global_position_int,
+    M.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw_int,
+    M.MAVLINK_MSG_ID_HOME_POSITION: home_position,
+    M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: extended_sys_state,
+    M.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
+    M.MAVLINK_MSG_ID_ALTITUDE: altitude,
+    M.MAVLINK_MSG_ID_BATTERY_STATUS: battery_status,
+    M.MAVLINK_MSG_ID_HIGHRES_IMU: highres_imu,
+    M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: servo_output_raw,
+    M.MAVLINK_MSG_ID_MISSION_CURRENT: mission_current_none,
+    M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
+}

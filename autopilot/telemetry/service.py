@@ -1,0 +1,96 @@
+"""Telemetry for every link: due streams, SET/GET_MESSAGE_INTERVAL and REQUEST_MESSAGE, as PX4 answers them (pure).
+
+Messages are built from a VehicleSnapshot taken at most once per call, and only when some
+stream is due or a message was requested. Replies are queued per link in `outbox`.
+"""
+
+import math
+from collections.abc import Callable, Mapping
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.commander import ACCEPT, DENIED, FAILED, Decision
+from autopilot.commands import Command
+from autopilot.telemetry.messages import BUILDERS, Builder, VehicleSnapshot
+from autopilot.telemetry.streams import StreamSchedule
+
+M = mavlink
+# Legacy request commands PX4 maps onto REQUEST_MESSAGE.
+_LEGACY_REQUESTS = {
+    M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: M.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+    M.MAV_CMD_GET_HOME_POSITION: M.MAVLINK_MSG_ID_HOME_POSITION,
+}
+_REQUEST_ONLY = (M.MAVLINK_MSG_ID_AUTOPILOT_VERSION,)
+
+
+class TelemetryService:
+    """Stream schedules per link plus the builders; `outbox` holds (link index, message) pairs."""
+
+    def __init__(self, link_rates_hz: list[Mapping[int, float]], snapshot: Callable[[], VehicleSnapshot],
+                 start_us: int = 0) -> None:
+        self.builders: dict[int, Builder] = dict(BUILDERS)
+        streamable = [msg_id for msg_id in self.builders if msg_id not in _REQUEST_ONLY]
+        self._schedules = [StreamSchedule(rates, streamable, start_us) for rates in link_rates_hz]
+        self._snapshot = snapshot
+        self.outbox: list[tuple[int, mavlink.MAVLink_message]] = []
+
+    def schedule(self, link: int) -> StreamSchedule:
+        return self._schedules[link]
+
+    def update(self, now_us: int) -> None:
+        """Queue every stream message that is due on any link."""
+        snap: VehicleSnapshot | None = None
+        for link, schedule in enumerate(self._schedules):
+            for msg_id in schedule.due(now_us):
+                snap = snap or self._snapshot()
+                self.outbox.append((link, self.builders[msg_id](snap)))
+
+    def send_now(self, msg_id: int, link: int | None = None) -> None:
+        """Queue one message at once (e.g. HOME_POSITION after the home moved), on one or all links."""
+        msg = self.builders[msg_id](self._snapshot())
+        for target in range(len(self._schedules)) if link is None else (link,):
+            self.outbox.append((target, msg))
+
+    # ----- command handlers: (Command, now_us) -> Decision ---------------------------------
+
+    def set_message_interval(self, cmd: Command, now_us: int) -> Decision:
+        """MAV_CMD_SET_MESSAGE_INTERVAL: p1 message id, p2 interval us (-1 stop, 0 default)."""
+        msg_id, interval = cmd.param(1), cmd.param(2)
+        if not (math.isfinite(msg_id) and math.isfinite(interval)):
+            return Decision(FAILED, "SET_MESSAGE_INTERVAL: p1 (message id) and p2 (interval) must be set")
+        if any(cmd.param(i, 0.0) != 0.0 for i in (3, 4, 7)):
+            return Decision(FAILED, "SET_MESSAGE_INTERVAL: p3, p4 and the response target p7 must be unset or 0")
+        if int(msg_id) == M.MAVLINK_MSG_ID_HEARTBEAT:
+            return Decision(FAILED, "the HEARTBEAT rate is fixed at 1 Hz")
+        if not self._schedules[cmd.link].set_interval(int(msg_id), int(interval), now_us):
+            return Decision(FAILED, f"no stream for message id {int(msg_id)}")
+        return ACCEPT
+
+    def get_message_interval(self, cmd: Command, now_us: int) -> Decision:
+        """MAV_CMD_GET_MESSAGE_INTERVAL: answered with MESSAGE_INTERVAL (-1 stopped, 0 not available)."""
+        return self._answer_interval(cmd.link, cmd.param(1))
+
+    def _answer_interval(self, link: int, msg_id: float) -> Decision:
+        if not math.isfinite(msg_id) or not 0 <= msg_id < 2**24:
+            return Decision(DENIED, "the message id must be a number in [0, 2^24)")
+        interval = self._schedules[link].interval_us(int(msg_id))
+        self.outbox.append((link, M.MAVLink_message_interval_message(int(msg_id), interval)))
+        return ACCEPT
+
+    def request_message(self, cmd: Command, now_us: int) -> Decision:
+        """MAV_CMD_REQUEST_MESSAGE and its legacy forms: send once; DENIED when we cannot build it."""
+        msg_id = _LEGACY_REQUESTS.get(cmd.command)
+        if msg_id is None:
+            requested = cmd.param(1)
+            msg_id = int(requested) if math.isfinite(requested) and requested >= 0 else -1
+        if msg_id == M.MAVLINK_MSG_ID_MESSAGE_INTERVAL:
+            return self._answer_interval(cmd.link, cmd.param(2))
+        builder = self.builders.get(msg_id)
+        if builder is None:
+            return Decision(DENIED, f"message {msg_id} cannot be requested")
+        self.outbox.append((cmd.link, builder(self._snapshot())))
+        return ACCEPT
+
+    def drain(self) -> list[tuple[int, mavlink.MAVLink_message]]:
+        out, self.outbox = self.outbox, []
+        return out

@@ -1,0 +1,320 @@
+"""The vehicle: simulation, flight control, commander and the MAVLink protocol handlers composed (pure).
+
+`handle(link, msg, now_us)` takes one received message; `step(now_us)` runs one physics step
+(commander at COMMANDER_RATE_HZ, flight control and physics every step, telemetry when due).
+Everything to send collects in `outbox` as (link index, message) pairs; link None means every
+link. Links are numbered as main opens them: 0 the GCS link, 1 the API link, then --out links.
+
+The mission and offboard components plug in with `attach_mission` / `attach_offboard`; until
+they are attached, MISSION_* messages get MISSION_ACK UNSUPPORTED, mission commands get
+COMMAND_ACK UNSUPPORTED, SET_POSITION_TARGET_* are counted and dropped, and the commander
+refuses AUTO.MISSION and OFFBOARD with a reason.
+"""
+
+import math
+from collections.abc import Mapping
+from typing import Protocol
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.commander import Commander, Decision, Event, FlightMode, Home, SetpointSource, yaw_of
+from autopilot.commands import Command, CommandDispatcher, FlightCommands
+from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.flight_control import FlightControl
+from autopilot.land_detector import LandDetector
+from autopilot.param_protocol import ParamProtocol, Refusal, ftp_nak
+from autopilot.params import ParamStore
+from autopilot.params.tables.commander import DLL_ACTION_HOLD, DLL_ACTION_LAND, DLL_ACTION_RETURN
+from autopilot.rerun_log import LogSample
+from autopilot.telemetry.battery import BatteryModel
+from autopilot.telemetry.messages import VehicleSnapshot, statustext
+from autopilot.telemetry.service import TelemetryService
+from sim.frames import quat_to_euler
+from sim.geodesy import LocalProjection
+from sim.quadrotor import PHYSICS_DT_US, QuadrotorSim, QuadState
+
+M = mavlink
+COMMANDER_RATE_HZ = 50
+_COMMANDER_PERIOD_US = 1_000_000 // COMMANDER_RATE_HZ
+_PHYSICS_DT_S = PHYSICS_DT_US * 1e-6
+_MOTORS_OFF = (0.0, 0.0, 0.0, 0.0)
+# Armed on the ground the rotors spin at idle, far below hover, as PX4's spool-up idle.
+_ROTORS_IDLE = (0.05, 0.05, 0.05, 0.05)
+_NAN3 = (math.nan, math.nan, math.nan)
+_MISSION_MESSAGES = frozenset((
+    M.MAVLINK_MSG_ID_MISSION_COUNT, M.MAVLINK_MSG_ID_MISSION_ITEM_INT, M.MAVLINK_MSG_ID_MISSION_ITEM,
+    M.MAVLINK_MSG_ID_MISSION_REQUEST_INT, M.MAVLINK_MSG_ID_MISSION_REQUEST, M.MAVLINK_MSG_ID_MISSION_REQUEST_LIST,
+    M.MAVLINK_MSG_ID_MISSION_ACK, M.MAVLINK_MSG_ID_MISSION_CLEAR_ALL, M.MAVLINK_MSG_ID_MISSION_SET_CURRENT,
+))
+_OFFBOARD_MESSAGES = frozenset((
+    M.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED, M.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT,
+))
+_PARAM_MESSAGES = frozenset((
+    M.MAVLINK_MSG_ID_PARAM_REQUEST_LIST, M.MAVLINK_MSG_ID_PARAM_REQUEST_READ, M.MAVLINK_MSG_ID_PARAM_SET,
+))
+_MISSION_COMMANDS = (M.MAV_CMD_MISSION_START, M.MAV_CMD_DO_SET_MISSION_CURRENT)
+
+Outbound = tuple[int | None, mavlink.MAVLink_message]
+
+
+class MissionComponent(SetpointSource, Protocol):
+    """The mission store, protocol server and executive, as the vehicle talks to them."""
+
+    def on_message(self, msg: mavlink.MAVLink_message, now_us: int) -> list[mavlink.MAVLink_message]:
+        """A MISSION_* message; the replies go back on the link it came from."""
+
+    def on_command(self, cmd: Command, now_us: int) -> Decision:
+        """MAV_CMD_MISSION_START (accepted: the vehicle then enters AUTO.MISSION) or DO_SET_MISSION_CURRENT."""
+
+    def tick(self, now_us: int) -> list[mavlink.MAVLink_message]:
+        """Retransmissions and MISSION_ITEM_REACHED, sent on every link."""
+
+    def mission_current(self, now_us: int) -> mavlink.MAVLink_message:
+        """MISSION_CURRENT as it is now (the telemetry stream sends it at its interval)."""
+
+
+class OffboardComponent(SetpointSource, Protocol):
+    def on_message(self, msg: mavlink.MAVLink_message, now_us: int) -> None:
+        """A SET_POSITION_TARGET_* message."""
+
+
+class Vehicle:
+    """One simulated PX4-style vehicle behind MAVLink; see the module docstring."""
+
+    def __init__(self, sim: QuadrotorSim, store: ParamStore, origin: LocalProjection, system_id: int,
+                 link_rates_hz: list[Mapping[int, float]], ceiling_down_m: float, retransmit_window_us: int) -> None:
+        self.sim = sim
+        self.store = store
+        self.origin = origin
+        self.system_id = system_id
+        self.flight_control = FlightControl(store, sim.params)
+        self.land_detector = LandDetector(store, sim.params)
+        state = sim.state
+        self.commander = Commander(store, Home(state.pos_ned_m, yaw_of(state)), ceiling_down_m, state.time_us)
+        self.battery = BatteryModel(hover_cmd=sim.params.hover_cmd)
+        self.telemetry = TelemetryService(link_rates_hz, self._snapshot, state.time_us)
+        self.param_protocol = ParamProtocol(store, system_id, on_refusal=self._param_refused)
+        self._flight_commands = FlightCommands(self)
+        self.commands = CommandDispatcher(system_id, 1, self._command_handlers(), self._state_token, retransmit_window_us)
+        self.mission: MissionComponent | None = None
+        self.offboard: OffboardComponent | None = None
+        self.setpoint: TrajectorySetpoint | None = None
+        self.outbox: list[Outbound] = []
+        self.events: list[Event] = []
+        self.unhandled_messages = 0
+        self.comm_errors = 0
+        """Bad datagrams on all links (set by the process shell); SYS_STATUS.errors_comm reports it."""
+        self._next_commander_us = state.time_us
+        self._last_gcs_heartbeat_us: int | None = None
+        self._link_lost = False
+        self._crash_reported = False
+        self._handlers = {
+            M.MAVLINK_MSG_ID_COMMAND_LONG: self._on_command, M.MAVLINK_MSG_ID_COMMAND_INT: self._on_command,
+            M.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode, M.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
+            M.MAVLINK_MSG_ID_PING: self._on_ping, M.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self._on_ftp,
+        }
+
+    # ----- wiring seams ---------------------------------------------------------------------
+
+    def attach_mission(self, mission: MissionComponent) -> None:
+        self.mission = mission
+        self.commander.mission = mission
+        self.telemetry.builders[M.MAVLINK_MSG_ID_MISSION_CURRENT] = lambda snap: mission.mission_current(snap.time_us)
+
+    def attach_offboard(self, offboard: OffboardComponent) -> None:
+        self.offboard = offboard
+        self.commander.offboard = offboard
+
+    # ----- FlightContext for the command handlers -----------------------------------------
+
+    @property
+    def state(self) -> QuadState:
+        return self.sim.state
+
+    @property
+    def landed(self) -> bool:
+        return self.land_detector.state.landed
+
+    def set_home(self, home: Home) -> None:
+        self.commander.home = home
+        self.telemetry.send_now(M.MAVLINK_MSG_ID_HOME_POSITION)
+
+    # ----- input ----------------------------------------------------------------------------
+
+    def handle(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
+        """Act on one received message; replies go to the outbox."""
+        msg_id = msg.get_msgId()
+        handler = self._handlers.get(msg_id)
+        if handler is not None:
+            handler(link, msg, now_us)
+        elif msg_id in _PARAM_MESSAGES:
+            broadcast = msg_id == M.MAVLINK_MSG_ID_PARAM_SET  # PX4 announces every change on all links
+            self.outbox.extend((None if broadcast else link, reply) for reply in self.param_protocol.on_message(msg))
+        elif msg_id in _MISSION_MESSAGES:
+            self._on_mission_message(link, msg, now_us)
+        elif msg_id in _OFFBOARD_MESSAGES and self.offboard is not None:
+            self.offboard.on_message(msg, now_us)
+        else:
+            self.unhandled_messages += 1
+
+    def _on_command(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
+        ack = self.commands.on_message(msg, link, now_us)
+        if ack is not None:
+            self.outbox.append((link, ack))
+        self._flush_events()
+
+    def _on_set_mode(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
+        """SET_MODE (#11) has no ACK: the next HEARTBEAT shows the outcome."""
+        if msg.target_system == self.system_id:
+            main, sub = (msg.custom_mode >> 16) & 0xFF, (msg.custom_mode >> 24) & 0xFF
+            self._flight_commands.set_mode_bits(msg.base_mode, main, sub, now_us)
+            self._flush_events()
+
+    def _on_heartbeat(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
+        if msg.type == M.MAV_TYPE_GCS:
+            self._last_gcs_heartbeat_us = now_us
+            if self._link_lost:
+                self._link_lost = False
+                self._announce(Event(now_us, 5, "Data link regained"))
+
+    def _on_ping(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
+        if msg.target_system == 0:
+            self.outbox.append((link, M.MAVLink_ping_message(msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent())))
+
+    def _on_ftp(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
+        reply = ftp_nak(msg, self.system_id)
+        if reply is not None:
+            self.outbox.append((link, reply))
+
+    def _on_mission_message(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
+        if self.mission is not None:
+            self.outbox.extend((link, reply) for reply in self.mission.on_message(msg, now_us))
+        elif msg.get_msgId() != M.MAVLINK_MSG_ID_MISSION_ACK and msg.target_system == self.system_id:
+            mission_type = getattr(msg, "mission_type", 0)
+            self.outbox.append((link, M.MAVLink_mission_ack_message(
+                msg.get_srcSystem(), msg.get_srcComponent(), M.MAV_MISSION_UNSUPPORTED, mission_type)))
+
+    # ----- commands -------------------------------------------------------------------------
+
+    def _command_handlers(self) -> dict:
+        t = self.telemetry
+        handlers = self._flight_commands.handlers()
+        handlers.update({
+            M.MAV_CMD_SET_MESSAGE_INTERVAL: t.set_message_interval,
+            M.MAV_CMD_GET_MESSAGE_INTERVAL: t.get_message_interval,
+            M.MAV_CMD_REQUEST_MESSAGE: t.request_message,
+            M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: t.request_message,
+            M.MAV_CMD_GET_HOME_POSITION: t.request_message,
+        })
+        handlers.update({command: self._mission_command for command in _MISSION_COMMANDS})
+        return handlers
+
+    def _mission_command(self, cmd: Command, now_us: int) -> Decision:
+        if self.mission is None:
+            return Decision(M.MAV_RESULT_UNSUPPORTED, "no mission support in this autopilot")
+        decision = self.mission.on_command(cmd, now_us)
+        if decision.accepted and cmd.command == M.MAV_CMD_MISSION_START:
+            return self.commander.set_mode(FlightMode.MISSION, self.state, self.landed, now_us)
+        return decision
+
+    def _state_token(self) -> tuple[bool, FlightMode]:
+        return (self.commander.armed, self.commander.mode)
+
+    def _param_refused(self, refusal: Refusal) -> None:
+        self._announce(Event(self.sim.time_us, 4, f"[pm] {refusal.reason}"))
+
+    # ----- the step -------------------------------------------------------------------------
+
+    def step(self, now_us: int) -> None:
+        """One physics step ending at now_us + PHYSICS_DT_US."""
+        state = self.sim.state
+        if now_us >= self._next_commander_us:
+            self._next_commander_us += _COMMANDER_PERIOD_US
+            self._run_commander(state, now_us)
+        armed = self.commander.armed
+        if armed and self.setpoint is not None:
+            rotors = self.flight_control.update(state, self.setpoint, now_us)
+        else:
+            rotors = _ROTORS_IDLE if armed else _MOTORS_OFF
+        self.sim.step(rotors, _PHYSICS_DT_S)
+        after = self.sim.state
+        thrust = self.flight_control.snapshot.thrust_norm if self.setpoint is not None else 0.0
+        descending = self.setpoint is not None and self.setpoint.vel_ned_mps[2] > 0.0
+        self.land_detector.update(after, thrust, descending, after.time_us)
+        self.battery.update(rotors, armed, _PHYSICS_DT_S)
+        self.telemetry.update(now_us)
+        self.outbox.extend(self.telemetry.drain())
+        self.outbox.extend((None, msg) for msg in self.param_protocol.tick())
+        if self.mission is not None:
+            self.outbox.extend((None, msg) for msg in self.mission.tick(now_us))
+
+    def _run_commander(self, state: QuadState, now_us: int) -> None:
+        crash = self.sim.crash
+        if crash is not None and not self._crash_reported:
+            self._crash_reported = True
+            self._announce(Event(now_us, 2, f"Crash: the vehicle hit {crash.what}"))
+        self._check_link_loss(now_us)
+        previous = self.setpoint
+        self.setpoint = self.commander.update(state, self.landed, crash is not None, now_us)
+        if previous is None and self.setpoint is not None:
+            self.flight_control.reset()
+        self._flush_events()
+
+    def _check_link_loss(self, now_us: int) -> None:
+        """NAV_DLL_ACT after COM_DL_LOSS_T without a GCS heartbeat, once per loss, only in flight."""
+        action = self.store.get("NAV_DLL_ACT")
+        last = self._last_gcs_heartbeat_us
+        if action == 0 or last is None or self._link_lost or not self.commander.armed or self.landed:
+            return
+        if now_us - last < self.store.get("COM_DL_LOSS_T") * 1e6:
+            return
+        self._link_lost = True
+        self._announce(Event(now_us, 2, "Failsafe: data link lost"))
+        c, state = self.commander, self.state
+        if action == DLL_ACTION_HOLD:
+            c.set_mode(FlightMode.LOITER, state, False, now_us)
+        elif action == DLL_ACTION_RETURN:
+            c.return_home(state, False, now_us)
+        elif action == DLL_ACTION_LAND:
+            c.land(state, now_us)
+
+    def _flush_events(self) -> None:
+        for event in self.commander.drain_events():
+            self._announce(event)
+
+    def _announce(self, event: Event) -> None:
+        self.events.append(event)
+        self.outbox.extend((None, msg) for msg in statustext(int(event.severity), event.text))
+
+    def drain_outbox(self) -> list[Outbound]:
+        out, self.outbox = self.outbox, []
+        return out
+
+    def drain_events(self) -> list[Event]:
+        events, self.events = self.events, []
+        return events
+
+    # ----- reporting ------------------------------------------------------------------------
+
+    def _snapshot(self) -> VehicleSnapshot:
+        c = self.commander
+        landed = self.landed
+        return VehicleSnapshot(
+            time_us=self.sim.time_us, system_id=self.system_id, state=self.sim.state, armed=c.armed, mode=c.mode,
+            landed=landed, failsafe=self._link_lost, crashed=self.sim.crash is not None,
+            prearm_ok=c.prearm_failure(landed, self.sim.time_us) is None, home=c.home, origin=self.origin,
+            battery=self.battery.state, comm_errors=self.comm_errors,
+        )
+
+    def log_sample(self) -> LogSample:
+        """The current row of the Rerun time series."""
+        s = self.sim.state
+        sp = self.setpoint
+        control = self.flight_control.snapshot
+        return LogSample(
+            time_us=s.time_us, pos_ned_m=s.pos_ned_m, pos_sp_ned_m=sp.pos_ned_m if sp else _NAN3,
+            vel_ned_mps=s.vel_ned_mps, vel_sp_ned_mps=control.vel_sp_ned_mps if sp else _NAN3,
+            q_wxyz=s.q_wxyz, euler_deg=tuple(math.degrees(a) for a in quat_to_euler(s.q_wxyz)),
+            rate_frd_radps=s.rate_frd_radps, rate_sp_frd_radps=control.rate_sp_frd_radps if sp else _NAN3,
+            rotor_cmd=s.rotor_cmd, armed=self.commander.armed,
+        )
