@@ -64,8 +64,13 @@ class _Transfer:
         self.error: str | None = None
         self.result: int | None = None
 
+    HANDLED: frozenset[str] = frozenset()
+
     def _accepts(self, msg) -> bool:
-        return not self.done and self._started and self.target.sent_us(msg) and getattr(msg, "mission_type", 0) == self.mission_type
+        """Only the mission messages this transfer expects, from the target, for our mission type."""
+        if self.done or not self._started or msg.get_type() not in self.HANDLED:
+            return False
+        return self.target.sent_us(msg) and msg.mission_type == self.mission_type
 
     def _step(self, now_us: int) -> None:
         """The transfer made progress now: the step timer and its retry count start again."""
@@ -105,6 +110,8 @@ class _Transfer:
 
 class MissionUploader(_Transfer):
     """Uploads `items` (seq 0..N-1, one mission_type) to the target vehicle."""
+
+    HANDLED = frozenset({"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"})
 
     def __init__(self, items: list[MissionItem], target: Target, mission_type: int = 0,
                  timeout_us: int = TIMEOUT_US, retries: int = RETRIES) -> None:
@@ -168,6 +175,8 @@ class MissionUploader(_Transfer):
 
 class MissionDownloader(_Transfer):
     """Downloads the target vehicle's mission; `items` holds it once `succeeded`."""
+
+    HANDLED = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK"})
 
     def __init__(self, target: Target, mission_type: int = 0, timeout_us: int = TIMEOUT_US, retries: int = RETRIES) -> None:
         super().__init__(target, mission_type, timeout_us, retries)
