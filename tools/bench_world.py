@@ -18,7 +18,8 @@ import numpy as np
 from sim.world import World, parse_map
 from sim.world.forest import ForestSpec, forest_map_text
 
-BATCH_SIZES = (1, 100, 1_000, 10_000, 100_000)
+BATCH_SIZES = (100, 1_000, 10_000, 100_000)
+SINGLE_CALLS = 1_000
 FOREST = ForestSpec(size_m=(50.0, 40.0, 8.0), trees=100)
 
 
@@ -42,23 +43,24 @@ def best_time_s(call, repeats: int) -> float:
 
 
 def measure(world: World, rng: np.random.Generator, repeats: int, length_m: float) -> list[dict]:
+    """One row of segment_free called once per segment, then one row per segments_free batch size."""
     boxes = len(world.blocks)
-    rows = []
+    a, b = planner_like_segments(world, rng, SINGLE_CALLS, length_m)
+    seconds = best_time_s(lambda: [world.segment_free(a[i], b[i]) for i in range(SINGLE_CALLS)], repeats)
+    rows = [_row("segment_free", SINGLE_CALLS, boxes, seconds, world.segments_free(a, b))]
     for count in BATCH_SIZES:
         a, b = planner_like_segments(world, rng, count, length_m)
-        if count == 1:
-            seconds = best_time_s(lambda: world.segment_free(a[0], b[0]), repeats * 200)
-            label = "segment_free"
-        else:
-            seconds = best_time_s(lambda: world.segments_free(a, b), repeats)
-            label = "segments_free"
-        free_share = float(world.segments_free(a, b).mean())
-        rows.append({
-            "call": label, "segments": count, "obstacles": boxes, "seconds": seconds,
-            "us_per_segment": 1e6 * seconds / count, "segment_box_tests_per_s": count * boxes / seconds,
-            "free_share": free_share,
-        })
+        seconds = best_time_s(lambda: world.segments_free(a, b), repeats)
+        rows.append(_row("segments_free", count, boxes, seconds, world.segments_free(a, b)))
     return rows
+
+
+def _row(call: str, segments: int, boxes: int, seconds: float, free: np.ndarray) -> dict:
+    return {
+        "call": call, "segments": segments, "obstacles": boxes, "seconds": seconds,
+        "us_per_segment": 1e6 * seconds / segments, "segment_box_tests_per_s": segments * boxes / seconds,
+        "free_share": float(free.mean()),
+    }
 
 
 def main() -> int:
@@ -73,7 +75,7 @@ def main() -> int:
     for row in rows:
         print(f"{row['call']:<14} {row['segments']:>9} {row['obstacles']:>9} {row['us_per_segment']:>11.3f} "
               f"{row['segment_box_tests_per_s'] / 1e6:>9.1f} {row['free_share']:>6.2f}")
-    batch = max(rows, key=lambda r: r["segment_box_tests_per_s"])
+    batch = max(rows[1:], key=lambda r: r["segment_box_tests_per_s"])
     print(json.dumps({
         "benchmark": "world_segments", "obstacles": batch["obstacles"], "segment_length_m": args.length,
         "best_batch_segments": batch["segments"], "segment_box_tests_per_s": round(batch["segment_box_tests_per_s"]),

@@ -49,25 +49,40 @@ def segments_hit_any_box(a_m: np.ndarray, b_m: np.ndarray, lows: np.ndarray, hig
     return hit
 
 
+def segment_hits_any_box(a_m: np.ndarray, b_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> bool:
+    """One segment a->b ((3,) each) against all boxes: the batch test without the batching overhead."""
+    candidates = np.flatnonzero(np.all((np.minimum(a_m, b_m) <= highs) & (np.maximum(a_m, b_m) >= lows), axis=1))
+    if candidates.size == 0:
+        return False
+    origin = np.broadcast_to(a_m, (candidates.size, 3))
+    return bool(_slab_hits(origin, b_m - origin, lows[candidates], highs[candidates]).any())
+
+
 def _segments_hit_chunk(a_m: np.ndarray, b_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
-    # Bounding-box overlap first: it is exact for the three face axes, rejects most pairs
-    # cheaply, and guarantees that on an axis the segment does not move along, it already
-    # lies inside the slab, so only the moving axes need the division.
     seg_idx, box_idx = np.nonzero(_overlaps(np.minimum(a_m, b_m), np.maximum(a_m, b_m), lows, highs))
     hit = np.zeros(len(a_m), dtype=bool)
     if seg_idx.size == 0:
         return hit
     origin = a_m[seg_idx]
-    direction = b_m[seg_idx] - origin
-    moving = direction != 0.0
-    safe_direction = np.where(moving, direction, 1.0)
-    t_low = (lows[box_idx] - origin) / safe_direction
-    t_high = (highs[box_idx] - origin) / safe_direction
-    t_enter = np.where(moving, np.minimum(t_low, t_high), -np.inf).max(axis=1)
-    t_exit = np.where(moving, np.maximum(t_low, t_high), np.inf).min(axis=1)
-    meets = np.maximum(t_enter, 0.0) <= np.minimum(t_exit, 1.0)
+    meets = _slab_hits(origin, b_m[seg_idx] - origin, lows[box_idx], highs[box_idx])
     hit[seg_idx[meets]] = True
     return hit
+
+
+def _slab_hits(origin: np.ndarray, direction: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
+    """(P,) bool: segment origin + t * direction, t in [0, 1], meets the closed box, for P pairs.
+
+    Only for pairs whose bounding boxes overlap: that overlap is exact for the three face
+    axes and guarantees that on an axis the segment does not move along, it already lies
+    inside the slab, so only the moving axes need the division.
+    """
+    moving = direction != 0.0
+    safe_direction = np.where(moving, direction, 1.0)
+    t_low = (lows - origin) / safe_direction
+    t_high = (highs - origin) / safe_direction
+    t_enter = np.where(moving, np.minimum(t_low, t_high), -np.inf).max(axis=1)
+    t_exit = np.where(moving, np.maximum(t_low, t_high), np.inf).min(axis=1)
+    return np.maximum(t_enter, 0.0) <= np.minimum(t_exit, 1.0)
 
 
 def nearest_box_distance(points_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

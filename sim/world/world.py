@@ -45,6 +45,7 @@ class World:
         self.free_min_m = world_map.boundary.min_m + self.inflation_m
         """(3,) the shrunk boundary: free points lie strictly between free_min_m and free_max_m."""
         self.free_max_m = world_map.boundary.max_m - self.inflation_m
+        self._free_bounds = (tuple(self.free_min_m.tolist()), tuple(self.free_max_m.tolist()))
         if np.any(self.free_min_m >= self.free_max_m):
             raise UserError(
                 f"{world_map.name}: the boundary {world_map.boundary.describe()} shrunk by the margin "
@@ -69,7 +70,17 @@ class World:
 
     def segment_free(self, a_m, b_m) -> bool:
         """True when the whole closed segment a->b (each (3,)) is in free space."""
-        return bool(self.segments_free(np.reshape(a_m, (1, 3)), np.reshape(b_m, (1, 3)))[0])
+        a = np.asarray(a_m, dtype=np.float64).reshape(3)
+        b = np.asarray(b_m, dtype=np.float64).reshape(3)
+        if not (self._inside_free_boundary_one(a) and self._inside_free_boundary_one(b)):
+            return False
+        return not geometry.segment_hits_any_box(a, b, self.inflated_min_m, self.inflated_max_m)
+
+    def _inside_free_boundary_one(self, point_m: np.ndarray) -> bool:
+        # Plain floats: six comparisons cost less than one numpy call on a (3,) vector.
+        x, y, z = point_m.tolist()
+        (x0, y0, z0), (x1, y1, z1) = self._free_bounds
+        return x0 < x < x1 and y0 < y < y1 and z0 < z < z1
 
     def segments_free(self, a_m: np.ndarray, b_m: np.ndarray) -> np.ndarray:
         """(N,) bool for segments a[i]->b[i] ((N, 3) each): exact, against every inflated block.

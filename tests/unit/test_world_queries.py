@@ -145,6 +145,7 @@ def test_degenerate_and_axis_parallel_segments_raise_no_warnings():
     with warnings.catch_warnings(), np.errstate(all="raise"):
         warnings.simplefilter("error")
         assert world.segments_free(a, b).tolist() == [False, True, True, False, False]
+        assert [world.segment_free(sa, sb) for sa, sb in zip(a, b)] == [False, True, True, False, False]
 
 
 def test_batches_larger_than_a_chunk_match_single_queries(rng):
