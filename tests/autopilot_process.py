@@ -1,0 +1,151 @@
+"""Run `treehop-autopilot` as a real subprocess for sitl and compat tests.
+
+    from tests.autopilot_process import running_autopilot, mavlink_client
+
+    with running_autopilot(instance=3, map_path=MAP, start_enu_m=(2.0, 2.0, 1.0), speedup=20,
+                           run_dir=tmp_path) as ap:
+        mav = mavlink_client(ap)                  # pymavlink on the API link (udpin 14540+I, ids 245/190)
+        ...
+    # leaving the block sends SIGTERM and asserts a clean exit (status 0) within the timeout
+
+`start_autopilot` returns once a HEARTBEAT from system I+1 arrived on the API port 14540+I,
+then frees that port so the test's own client (pymavlink, MAVSDK) can bind it.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pymavlink.dialects.v20 import common as mavlink
+
+API_REMOTE_BASE = 14540
+API_BIND_BASE = 14580
+GCS_BIND_BASE = 18570
+
+
+@dataclass
+class AutopilotProcess:
+    """A started autopilot: its Popen, instance, ports and (optional) run folder."""
+
+    proc: subprocess.Popen
+    instance: int
+    run_dir: Path | None
+    speedup: float
+    stderr_path: Path
+    stopped: bool = field(default=False)
+
+    @property
+    def system_id(self) -> int:
+        return self.instance + 1
+
+    @property
+    def api_client_port(self) -> int:
+        """Where the autopilot sends API-link telemetry (a client binds it: udpin)."""
+        return API_REMOTE_BASE + self.instance
+
+    @property
+    def api_port(self) -> int:
+        """The autopilot's own API-link port (a client may also send to it: udpout)."""
+        return API_BIND_BASE + self.instance
+
+    @property
+    def gcs_port(self) -> int:
+        return GCS_BIND_BASE + self.instance
+
+    def stderr(self) -> str:
+        return self.stderr_path.read_text(errors="replace")
+
+    def stop(self, timeout_s: float = 15.0) -> str:
+        """SIGTERM, wait for exit, assert status 0; returns what it wrote to stderr."""
+        if not self.stopped:
+            self.stopped = True
+            if self.proc.poll() is None:
+                self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+                raise AssertionError(f"autopilot instance {self.instance} ignored SIGTERM for {timeout_s} s") from None
+        assert self.proc.returncode == 0, f"autopilot exited with {self.proc.returncode}: {self.stderr()}"
+        return self.stderr()
+
+
+def autopilot_command(instance: int, map_path: Path, start_enu_m: Sequence[float], speedup: float,
+                      run_dir: Path | None = None, extra_args: Sequence[str] = ()) -> list[str]:
+    cmd = [sys.executable, "-m", "autopilot", "--map", str(map_path), "--start", ",".join(f"{v:g}" for v in start_enu_m),
+           "--instance", str(instance), "--speedup", f"{speedup:g}"]
+    if run_dir is not None:
+        cmd += ["--run-dir", str(run_dir)]
+    return cmd + list(extra_args)
+
+
+def start_autopilot(instance: int, map_path: Path, start_enu_m: Sequence[float], speedup: float = 20.0,
+                    run_dir: Path | None = None, extra_args: Sequence[str] = (), timeout_s: float = 20.0) -> AutopilotProcess:
+    """Start the autopilot and wait (bounded) for its first heartbeat on the API port."""
+    listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    listener.bind(("127.0.0.1", API_REMOTE_BASE + instance))
+    stderr_file = tempfile.NamedTemporaryFile(prefix=f"autopilot{instance}-", suffix=".stderr", delete=False)
+    proc = subprocess.Popen(autopilot_command(instance, map_path, start_enu_m, speedup, run_dir, extra_args),
+                            stdout=subprocess.DEVNULL, stderr=stderr_file, env={**os.environ, "CI": "true"})
+    ap = AutopilotProcess(proc, instance, run_dir, speedup, Path(stderr_file.name))
+    try:
+        _wait_for_heartbeat(listener, ap, timeout_s)
+    except BaseException:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+        raise
+    finally:
+        listener.close()
+        stderr_file.close()
+    return ap
+
+
+def _wait_for_heartbeat(sock: socket.socket, ap: AutopilotProcess, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if ap.proc.poll() is not None:
+            raise AssertionError(f"autopilot exited with {ap.proc.returncode} before its first heartbeat: {ap.stderr()}")
+        sock.settimeout(0.2)
+        try:
+            data = sock.recv(65535)
+        except TimeoutError:
+            continue
+        parser = mavlink.MAVLink(None)
+        parser.robust_parsing = True
+        for msg in parser.parse_buffer(data) or []:
+            if msg.get_msgId() == mavlink.MAVLINK_MSG_ID_HEARTBEAT and msg.get_srcSystem() == ap.system_id:
+                return
+    raise AssertionError(f"no heartbeat from autopilot instance {ap.instance} within {timeout_s} s: {ap.stderr()}")
+
+
+@contextmanager
+def running_autopilot(instance: int, map_path: Path, start_enu_m: Sequence[float], speedup: float = 20.0,
+                      run_dir: Path | None = None, extra_args: Sequence[str] = ()) -> Iterator[AutopilotProcess]:
+    """start_autopilot, then stop() (clean exit asserted) when the block ends, even on failure."""
+    ap = start_autopilot(instance, map_path, start_enu_m, speedup, run_dir, extra_args)
+    try:
+        yield ap
+    finally:
+        if ap.proc.poll() is None or not ap.stopped:
+            ap.stop()
+
+
+def mavlink_client(ap: AutopilotProcess, source_system: int = 245, source_component: int = 190):
+    """A pymavlink connection on the API link (binds 14540+I), with MAVSDK's default ids."""
+    from pymavlink import mavutil
+
+    return mavutil.mavlink_connection(f"udpin:127.0.0.1:{ap.api_client_port}", source_system=source_system,
+                                      source_component=source_component, dialect="common")
