@@ -1,0 +1,92 @@
+"""`treehop-gcs plan` as a user runs it: files with the right headers, gcs.rrd read back, one-line errors."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pyarrow as pa
+import pytest
+from rerun.chunk import RrdReader
+
+from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
+
+pytestmark = pytest.mark.unit
+
+WINDOW = SHIPPED_MAPS_DIR / "window.txt"
+
+
+def treehop_gcs(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "gcs", *args], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=120)
+
+
+def read_component(path, entity: str, component: str) -> tuple[list[int], list]:
+    """(plan_iter values or [], rows) of one entity's component, in file order."""
+    times, rows = [], []
+    for chunk in RrdReader(path).stream().filter(content=entity, components=component):
+        batch = chunk.to_record_batch()
+        rows += batch.column(component).to_pylist()
+        if "plan_iter" in batch.schema.names:
+            times += batch.column("plan_iter").cast(pa.int64()).to_pylist()
+    return times, rows
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("plan") / "run"
+    result = treehop_gcs("plan", str(WINDOW), "--seed", "3", "-o", str(out))
+    assert result.returncode == 0, result.stderr
+    assert "mission:" in result.stdout and "planner best:" in result.stdout
+    return out
+
+
+def test_plan_writes_the_run_folder(run_dir) -> None:
+    expected = ["gcs.rrd", "mission.plan", "mission.waypoints", "path.csv", "path_short.csv", "plan.json", "trajectory.csv"]
+    assert sorted(path.name for path in run_dir.iterdir()) == expected
+    assert (run_dir / "trajectory.csv").read_text().splitlines()[0] == "t,x,y,z,vx,vy,vz,ax,ay,az"
+    assert (run_dir / "path.csv").read_text().splitlines()[0] == "x,y,z"
+    assert (run_dir / "path_short.csv").read_text().splitlines()[0] == "x,y,z"
+    assert (run_dir / "mission.waypoints").read_text().startswith("QGC WPL 110\n")
+    assert json.loads((run_dir / "mission.plan").read_text())["fileType"] == "Plan"
+    stats = json.loads((run_dir / "plan.json").read_text())
+    assert stats["seed"] == 3 and stats["start_enu_m"] == [6.0, 1.5, 1.5]  # the map's own start
+
+
+def test_gcs_rrd_holds_the_plan(run_dir) -> None:
+    path = run_dir / "gcs.rrd"
+    (recording,) = RrdReader(path).recordings()
+    assert recording.application_id == "treehop" and len(recording.recording_id) == 36
+    _, half_sizes = read_component(path, "/world/map/obstacles", "Boxes3D:half_sizes")
+    assert len(half_sizes) == 1 and len(half_sizes[0]) == 8  # window.txt has 8 blocks
+    iterations, trees = read_component(path, "/world/plan/tree", "LineStrips3D:strips")
+    assert len(trees) > 10 and iterations == sorted(iterations)
+    assert len(trees[-1]) > len(trees[0])  # the tree grew
+    _, strips = read_component(path, "/world/plan/trajectory", "LineStrips3D:strips")
+    trajectory = np.loadtxt(run_dir / "trajectory.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(np.array(strips[0][0]), trajectory[:, 1:4], atol=1e-5)
+    _, arrows = read_component(path, "/world/plan/velocity", "Arrows3D:vectors")
+    assert len(arrows[0]) > 5
+    for entity, component in [("/world/plan/path_raw", "LineStrips3D:strips"), ("/world/plan/path_short", "LineStrips3D:strips"), ("/plan/best_cost_m", "Scalars:scalars")]:
+        assert read_component(path, entity, component)[1], entity
+
+
+def test_start_inside_an_obstacle_is_one_line_and_exit_2(tmp_path) -> None:
+    result = treehop_gcs("plan", str(WINDOW), "--start", "6,6.2,1", "-o", str(tmp_path / "run"))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "window.txt:10" in lines[0] and "Traceback" not in result.stderr
+    assert not (tmp_path / "run").exists()
+
+
+def test_start_within_the_margin_suggests_a_smaller_margin(tmp_path) -> None:
+    result = treehop_gcs("plan", str(WINDOW), "--start", "6,5.5,1", "-o", str(tmp_path / "run"))
+    assert result.returncode == 2
+    (line,) = result.stderr.strip().splitlines()
+    assert "clearance" in line and "--margin" in line
+
+
+def test_malformed_goal_flag_is_one_line(tmp_path) -> None:
+    result = treehop_gcs("plan", str(WINDOW), "--goal", "1,2", "-o", str(tmp_path / "run"))
+    assert result.returncode == 2
+    (line,) = result.stderr.strip().splitlines()
+    assert "--goal '1,2'" in line

@@ -1,0 +1,122 @@
+"""RRT*: the paper's adaptive parameters, determinism per seed, free paths, consistent costs after rewiring."""
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+import pytest
+
+from gcs.planner.config import PlannerConfig
+from gcs.planner.rrt_star import RrtStar, path_length_m
+from gcs.planner.sampling import GoalBiasedSampler
+from gcs.planner.validity import MotionValidator, StateValidityChecker
+from sim.world import Block, Box, World, WorldMap, load_map
+from tests.conftest import SHIPPED_MAPS_DIR
+
+pytestmark = pytest.mark.unit
+
+
+def solve(world: World, start, goal, config: PlannerConfig, seed: int):
+    planner = RrtStar(config, StateValidityChecker(world), MotionValidator(world), (world.free_min_m, world.free_max_m), time.perf_counter)
+    return planner.solve(np.asarray(start, float), np.asarray(goal, float), np.random.default_rng(seed))
+
+
+@pytest.fixture(scope="module")
+def window_world() -> World:
+    return World(load_map(SHIPPED_MAPS_DIR / "window.txt"), margin_m=0.5)
+
+
+def small(name: str, world: World, iterations: int = 600) -> PlannerConfig:
+    distance_m = float(np.linalg.norm(world.world_map.goal_enu_m - world.world_map.start_enu_m))
+    return dataclasses.replace(PlannerConfig.named(name, distance_m), max_iterations=iterations)
+
+
+def test_paper_parameters_follow_the_start_goal_distance() -> None:
+    config = PlannerConfig.paper(42.89)  # map4's start-goal distance (course-p2a.md section 8)
+    assert config.max_iterations == 6433
+    assert config.step_m == pytest.approx(1.5)
+    assert config.goal_radius_m == pytest.approx(1.5)
+    assert config.search_radius_m == pytest.approx(6.9)
+    assert config.goal_bias == 0.15
+    short = PlannerConfig.paper(4.0)
+    assert (short.max_iterations, short.step_m, short.goal_radius_m) == (4500, pytest.approx(0.4), 0.8)
+
+
+def test_rewiring_radius_shrinks_within_its_bounds() -> None:
+    config = PlannerConfig.paper(20.0)
+    radii = [config.radius_m(n) for n in (1, 2, 10, 100, 1000, 100000)]
+    assert radii[0] == config.search_radius_m
+    assert all(config.min_radius_m <= r <= config.search_radius_m for r in radii)
+    assert radii[2] > radii[3] > radii[4] >= radii[5]
+
+
+@pytest.mark.parametrize("name", ["paper", "best"])
+def test_same_seed_same_tree_and_path(window_world: World, name: str) -> None:
+    start, goal = window_world.world_map.start_enu_m, window_world.world_map.goal_enu_m
+    first = solve(window_world, start, goal, small(name, window_world), seed=7)
+    again = solve(window_world, start, goal, small(name, window_world), seed=7)
+    other = solve(window_world, start, goal, small(name, window_world), seed=8)
+    assert first.path_enu_m is not None
+    np.testing.assert_array_equal(first.path_enu_m, again.path_enu_m)
+    np.testing.assert_array_equal(first.tree.parent[: first.tree.size], again.tree.parent[: again.tree.size])
+    assert first.tree.size != other.tree.size or not np.array_equal(first.path_enu_m, other.path_enu_m)
+
+
+@pytest.mark.parametrize("name", ["paper", "best"])
+def test_path_is_free_and_joins_start_to_goal(window_world: World, name: str) -> None:
+    start, goal = window_world.world_map.start_enu_m, window_world.world_map.goal_enu_m
+    result = solve(window_world, start, goal, small(name, window_world), seed=1)
+    path = result.path_enu_m
+    np.testing.assert_array_equal(path[0], start)
+    np.testing.assert_array_equal(path[-1], goal)
+    assert window_world.segments_free(path[:-1], path[1:]).all()
+    assert result.cost_m == pytest.approx(result.cost_history[-1].cost_m)
+    assert result.first_solution_iteration is not None and result.first_solution_time_s <= result.planning_time_s
+
+
+def test_costs_after_rewiring_are_the_lengths_along_the_parents(window_world: World) -> None:
+    start, goal = window_world.world_map.start_enu_m, window_world.world_map.goal_enu_m
+    tree = solve(window_world, start, goal, small("paper", window_world, 1500), seed=3).tree
+    rewires = len(tree.events) - (tree.size - 1)
+    assert rewires > 0
+    children = np.arange(1, tree.size)
+    edge_m = np.linalg.norm(tree.pos_enu_m[children] - tree.pos_enu_m[tree.parent[children]], axis=1)
+    np.testing.assert_allclose(tree.cost_m[children], tree.cost_m[tree.parent[children]] + edge_m, atol=1e-9)
+
+
+def test_best_cost_never_increases(window_world: World) -> None:
+    start, goal = window_world.world_map.start_enu_m, window_world.world_map.goal_enu_m
+    history = solve(window_world, start, goal, small("best", window_world, 1500), seed=2).cost_history
+    costs = [sample.cost_m for sample in history]
+    assert len(costs) >= 2 and costs == sorted(costs, reverse=True)
+    assert [s.iteration for s in history] == sorted(s.iteration for s in history)
+
+
+def test_enclosed_goal_gives_no_path_and_the_closest_approach() -> None:
+    walls = [((4, 0, 0), (4.2, 10, 5)), ((4, 0, 0), (10, 0.2, 5)), ((4, 9.8, 0), (10, 10, 5))]
+    world_map = WorldMap(
+        boundary=Box(np.zeros(3), np.array([10.0, 10.0, 5.0])),
+        blocks=tuple(Block(Box(np.array(lo, float), np.array(hi, float)), (255, 0, 0), i + 1) for i, (lo, hi) in enumerate(walls)),
+    )
+    world = World(world_map, margin_m=0.2)
+    config = dataclasses.replace(PlannerConfig.paper(6.0), max_iterations=300)
+    result = solve(world, (2.0, 5.0, 2.5), (8.0, 5.0, 2.5), config, seed=0)
+    assert result.path_enu_m is None and math.isinf(result.cost_m)
+    assert 3.0 < result.closest_approach_m < 6.0  # the wall at x = 4 inflated to 4.7 keeps it 3.3 m or more away
+
+
+def test_informed_samples_lie_where_a_shorter_path_can_pass(window_world: World) -> None:
+    start, goal = window_world.world_map.start_enu_m, window_world.world_map.goal_enu_m
+    config = dataclasses.replace(small("best", window_world), goal_bias=0.0)
+    sampler = GoalBiasedSampler(config, StateValidityChecker(window_world), start, goal, (window_world.free_min_m, window_world.free_max_m), np.random.default_rng(0))
+    best_m = 1.1 * float(np.linalg.norm(goal - start))
+    sampler.set_best_cost(best_m)
+    samples = np.array([sampler.sample() for _ in range(500)])
+    assert window_world.points_free(samples).all()
+    through_m = np.linalg.norm(samples - start, axis=1) + np.linalg.norm(samples - goal, axis=1)
+    assert through_m.max() <= best_m
+
+
+def test_path_length_of_a_polyline() -> None:
+    assert path_length_m(np.array([[0, 0, 0], [3, 4, 0], [3, 4, 2.0]])) == pytest.approx(7.0)
