@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from sim.errors import UserError
+from sim.world import geometry
 from sim.world.types import WorldMap
 from sim.world.world import World
 
@@ -78,19 +79,19 @@ def _wall(index: int, walls_m: np.ndarray) -> str:
 
 
 def _check_blocks(world: World, point: np.ndarray, where: str) -> None:
-    inflated_hit = np.all((point >= world.inflated_min_m) & (point <= world.inflated_max_m), axis=1)
-    if not inflated_hit.any():
+    inside_inflated = np.flatnonzero(np.all((point >= world.inflated_min_m) & (point <= world.inflated_max_m), axis=1))
+    if inside_inflated.size == 0:
         return
-    candidates = np.flatnonzero(inflated_hit)
-    gap = np.maximum(np.maximum(world.world_map.blocks_min_m[candidates] - point, point - world.world_map.blocks_max_m[candidates]), 0.0)
-    distances = np.linalg.norm(gap, axis=1)
-    nearest = int(np.argmin(distances))
-    block = world.blocks[int(candidates[nearest])]
-    clearance = float(distances[nearest])
-    obstacle = f"the obstacle on {world.world_map.name}:{block.line} {block.box.describe()}"
-    if clearance == 0.0:
+    raw = world.world_map
+    nearest, distance = geometry.nearest_box_distance(
+        point[None, :], raw.blocks_min_m[inside_inflated], raw.blocks_max_m[inside_inflated]
+    )
+    block = world.blocks[int(inside_inflated[nearest[0]])]
+    clearance_m = float(distance[0])
+    obstacle = f"the obstacle on {raw.name}:{block.line} {block.box.describe()}"
+    if clearance_m == 0.0:
         raise UserError(f"{where} is inside {obstacle} (clearance 0 m): move it")
     raise UserError(
-        f"{where} has clearance {clearance:.3g} m to {obstacle}, inside its {world.margin_m:g} m margin plus "
+        f"{where} has clearance {clearance_m:.3g} m to {obstacle}, inside its {world.margin_m:g} m margin plus "
         f"the vehicle box: move it or lower --margin"
     )

@@ -1,10 +1,11 @@
 """Seeded random forests in the course map format: square trunks under box canopies (ENU metres).
 
 Trunks are placed so that, seen from above, any two leave a gap of at least `min_gap_m`
-along x or y and none comes nearer than `min_gap_m` to the boundary walls. With the gap
-wider than the vehicle box plus twice the margin, the inflated trunks are disjoint and
-keep clear of the walls, so the layer under the canopies stays connected and every
-generated forest is solvable from a start to a goal kept clear of the trees.
+along x or y and none comes nearer than `min_gap_m` to the boundary walls. When that gap is
+wider than the vehicle box plus twice the margin (1.6 m against 1.3 m by default) the
+inflated trunks are disjoint and clear of the walls, and when the canopy base is above
+twice the vertical inflation (3 m against 1.5 m), the layer under the canopies is one
+connected free region: every such forest is solvable between endpoints kept clear of trees.
 """
 
 from __future__ import annotations

@@ -43,7 +43,7 @@ def load_map(path: str | pathlib.Path) -> WorldMap:
     """Read and parse a map file; raises MapError naming the file, line and problem."""
     path = pathlib.Path(path)
     try:
-        text = path.read_bytes().decode("utf-8")
+        text = path.read_bytes().decode("utf-8-sig")  # an editor's byte-order mark is not a keyword
     except OSError as error:
         raise MapError(path, 0, f"cannot read the map file: {error.strerror or error}") from None
     except UnicodeDecodeError:
