@@ -119,8 +119,10 @@ def plan_flight(
     short_path = simplify_path(raw_path, config, MotionValidator(_shortcut_world(world, config)), rng)
     checked = free_spline(short_path, world, config.spline_spacing_m)
     trajectory = time_trajectory(checked.spline, options.vmax_mps, options.amax_mps2, config.curvature_speed_limit)
-    home = np.array([start[0], start[1], world_map.support_height_m(*start, *options.vehicle_half_extents_m[:2])])
-    land = np.array([goal[0], goal[1], world_map.support_height_m(*goal, *options.vehicle_half_extents_m[:2])])
+    # Home and the landing point are where the vehicle's centre rests: on the support surface, half its height up.
+    half_x, half_y, half_z = options.vehicle_half_extents_m
+    home = np.array([start[0], start[1], world_map.support_height_m(*start, half_x, half_y) + half_z])
+    land = np.array([goal[0], goal[1], world_map.support_height_m(*goal, half_x, half_y) + half_z])
     geometry = MissionGeometry(LocalProjection(*options.home), home, land)
     items = encode_mission(trajectory, world, geometry, options.waypoint_spacing_s)
     stats = PlanStats(
