@@ -72,6 +72,7 @@ class FlightLink:
     def command(self, command: int, *params: float, what: str) -> None:
         """Send COMMAND_LONG until its COMMAND_ACK arrives; anything but ACCEPTED is a FlightError."""
         padded = (tuple(params) + (_NAN,) * 7)[:7]
+        texts_before = len(self.view.status_texts)
         for confirmation in range(COMMAND_RETRIES):
             self.mav.command_long_send(self.target_system, mavlink.MAV_COMP_ID_AUTOPILOT1, command, confirmation, *padded)
             result = self._wait_ack(command, COMMAND_TRY_TIMEOUT_S)
@@ -79,7 +80,7 @@ class FlightLink:
                 continue
             if result != mavlink.MAV_RESULT_ACCEPTED:
                 name = mavlink.enums["MAV_RESULT"].get(result)
-                reason = self._latest_status_text()
+                reason = "; ".join(self.view.status_texts[texts_before:])  # what the vehicle said since
                 raise FlightError(f"{what} refused ({name.name if name else result}){': ' + reason if reason else ''}")
             return
         raise FlightError(f"{what}: no COMMAND_ACK after {COMMAND_RETRIES} tries")
@@ -93,9 +94,6 @@ class FlightLink:
                         return int(message.result)
                     deadline_s = time.monotonic() + 3.0
         return None
-
-    def _latest_status_text(self) -> str:
-        return self.view.status_texts[-1] if self.view.status_texts else ""
 
     def set_mode(self, main_mode: int, sub_mode: int, what: str) -> None:
         base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if self.view.armed else 0)

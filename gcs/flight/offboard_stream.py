@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
+from gcs.trajectory.types import Trajectory
 from sim.frames import enu_to_ned
 
 SETPOINT_PERIOD_US = 20_000  # 50 Hz
@@ -26,8 +27,9 @@ class TrajectorySample:
     acc_enu_mps2: tuple[float, float, float]
 
 
-def sample_trajectory(t_s: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray, at_s: float) -> TrajectorySample:
+def sample_trajectory(trajectory: Trajectory, at_s: float) -> TrajectorySample:
     """Linear interpolation of the sampled trajectory at `at_s`, held at rest beyond its ends."""
+    t_s, pos, vel, acc = trajectory.t_s, trajectory.pos_enu_m, trajectory.vel_enu_mps, trajectory.acc_enu_mps2
     if at_s <= t_s[0]:
         return TrajectorySample(tuple(pos[0]), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     if at_s >= t_s[-1]:
@@ -42,23 +44,19 @@ def sample_trajectory(t_s: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np
 class OffboardStream:
     """Decides when a setpoint is due and builds it; `start_us` is when the trajectory's t = 0 is flown."""
 
-    def __init__(self, t_s: np.ndarray, pos_enu_m: np.ndarray, vel_enu_mps: np.ndarray, acc_enu_mps2: np.ndarray,
-                 yaw_rad: float, target_system: int) -> None:
+    def __init__(self, trajectory: Trajectory, yaw_rad: float, target_system: int) -> None:
         self._target_system = target_system
-        self._t_s, self._pos, self._vel, self._acc = t_s, pos_enu_m, vel_enu_mps, acc_enu_mps2
+        self._trajectory = trajectory
         self._yaw_rad = yaw_rad
         self.start_us: int | None = None
         self._next_due_us = 0
         self.sent = 0
 
-    @property
-    def duration_s(self) -> float:
-        return float(self._t_s[-1] - self._t_s[0])
-
     def setpoint_at(self, now_us: int) -> TrajectorySample:
         """Before `start_us` is set, the trajectory's first point (hold at the start)."""
-        at_s = self._t_s[0] if self.start_us is None else self._t_s[0] + (now_us - self.start_us) * 1e-6
-        return sample_trajectory(self._t_s, self._pos, self._vel, self._acc, at_s)
+        t0_s = float(self._trajectory.t_s[0])
+        at_s = t0_s if self.start_us is None else t0_s + (now_us - self.start_us) * 1e-6
+        return sample_trajectory(self._trajectory, at_s)
 
     def due(self, now_us: int) -> mavlink.MAVLink_set_position_target_local_ned_message | None:
         """The message to send now, or None if the next one is not due yet on simulated time."""

@@ -1,7 +1,8 @@
 """The flight, step by step, as a MAVLink ground station flies a PX4 vehicle.
 
-Ready (heartbeat, health, home) -> upload the mission and read it back -> arm -> take off to the
-start -> fly (AUTO.MISSION, or OFFBOARD streaming the trajectory) -> land at the goal -> disarmed.
+Ready (heartbeat, health, home) -> upload the mission and read it back (mission mode) -> arm ->
+take off to the start -> fly (AUTO.MISSION, or OFFBOARD streaming the trajectory) -> land at the
+goal -> disarmed.
 Every wait is bounded; a failure raises FlightError with the reason.
 """
 
@@ -20,6 +21,7 @@ from gcs.flight.status_line import StatusLine
 from gcs.flight.vehicle_view import (PX4_MAIN_MODE_AUTO, PX4_MAIN_MODE_OFFBOARD, PX4_SUB_MODE_LOITER,
                                      PX4_SUB_MODE_MISSION)
 from gcs.mission.items import MissionItem
+from gcs.trajectory.types import Trajectory
 
 READY_TIMEOUT_S = 20.0
 TAKEOFF_TOLERANCE_M = 0.15
@@ -35,17 +37,18 @@ class FlightInputs:
     """What the procedure flies: the mission items and the timed trajectory (ENU), with home and goal."""
 
     mission_items: list[MissionItem]
-    t_s: np.ndarray
-    pos_enu_m: np.ndarray
-    vel_enu_mps: np.ndarray
-    acc_enu_mps2: np.ndarray
+    trajectory: Trajectory
     home_enu_m: np.ndarray
     goal_enu_m: np.ndarray
     mode: str  # "mission" or "offboard"
 
     @property
     def duration_us(self) -> int:
-        return int((self.t_s[-1] - self.t_s[0]) * 1e6)
+        return int(self.trajectory.duration_s * 1e6)
+
+    @property
+    def start_enu_m(self) -> np.ndarray:
+        return self.trajectory.pos_enu_m[0]
 
 
 def wait_until_ready(link: FlightLink, start_enu_m: np.ndarray) -> None:
@@ -72,9 +75,11 @@ class FlightProcedure:
         self.status = status
 
     def run(self) -> None:
-        self.sync_mission()
+        offboard = self.inputs.mode == "offboard"
+        if not offboard:
+            self.sync_mission()
         self.arm_and_take_off()
-        if self.inputs.mode == "offboard":
+        if offboard:
             self.fly_offboard()
         else:
             self.fly_mission()
@@ -99,7 +104,7 @@ class FlightProcedure:
 
     def arm_and_take_off(self) -> None:
         link = self.link
-        takeoff_height_m = float(self.inputs.pos_enu_m[0][2] - self.inputs.home_enu_m[2])
+        takeoff_height_m = float(self.inputs.start_enu_m[2] - self.inputs.home_enu_m[2])
         link.set_param("MIS_TAKEOFF_ALT", takeoff_height_m)
         link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, what="arming")
         link.wait_until(lambda: self.view.armed, 5.0, "the armed flag in the heartbeat")
@@ -107,7 +112,7 @@ class FlightProcedure:
         self.record.takeoff_wall_s = time.monotonic()
         link.command(mavlink.MAV_CMD_NAV_TAKEOFF, what="take-off")
         self._note(f"armed, taking off to {takeoff_height_m:.2f} m")
-        target_z = float(self.inputs.pos_enu_m[0][2])
+        target_z = float(self.inputs.start_enu_m[2])
         def at_start_height() -> bool:
             self._check_crash()
             p = self.view.position
@@ -138,8 +143,7 @@ class FlightProcedure:
     def fly_offboard(self) -> None:
         link, view, inputs = self.link, self.view, self.inputs
         yaw_rad = 0.0
-        stream = OffboardStream(inputs.t_s, inputs.pos_enu_m, inputs.vel_enu_mps, inputs.acc_enu_mps2, yaw_rad,
-                                link.target_system)
+        stream = OffboardStream(inputs.trajectory, yaw_rad, link.target_system)
         def send_due() -> None:
             message = stream.due(view.time_us)
             if message is not None:
