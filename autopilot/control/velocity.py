@@ -30,7 +30,6 @@ class VelocityControl:
         self._force_min_mps2 = 0.0
         self._force_max_mps2 = math.inf
         self._integral: list[float] = [0.0, 0.0, 0.0]
-        self._saturation: list[float] = [0.0, 0.0, 0.0]
 
     def set_gains(self, p_xy: float, i_xy: float, d_xy: float, p_z: float, i_z: float, d_z: float) -> None:
         self._p_xy, self._i_xy, self._d_xy = p_xy, i_xy, d_xy
@@ -46,7 +45,6 @@ class VelocityControl:
 
     def reset(self) -> None:
         self._integral = [0.0, 0.0, 0.0]
-        self._saturation = [0.0, 0.0, 0.0]
 
     @property
     def integral(self) -> Vec3:
@@ -55,18 +53,19 @@ class VelocityControl:
 
     def update(self, vel_ned_mps: Vec3, acc_ned_mps2: Vec3, vel_sp_ned_mps: Vec3, acc_ff_ned_mps2: Vec3,
                dt_s: float) -> Vec3:
-        """Acceleration setpoint NED (m/s^2), limited; integrates over dt_s."""
-        raw = [self._axis(i, vel_ned_mps, acc_ned_mps2, vel_sp_ned_mps, acc_ff_ned_mps2, dt_s) for i in range(3)]
+        """Acceleration setpoint NED (m/s^2), limited; then integrates the error over dt_s."""
+        errors = [sp - v for sp, v in zip(vel_sp_ned_mps, vel_ned_mps)]
+        raw = [self._axis(i, errors[i], acc_ned_mps2[i], acc_ff_ned_mps2[i]) for i in range(3)]
         limited = self._limit(raw)
-        self._saturation = [saturation_sign(u, lim) for u, lim in zip(raw, limited)]
+        for i in range(3):
+            self._integral[i] = integrate_unless_saturated(self._integral[i], errors[i], dt_s,
+                                                           saturation_sign(raw[i], limited[i]))
         return limited
 
-    def _axis(self, i: int, vel: Vec3, acc: Vec3, vel_sp: Vec3, acc_ff: Vec3, dt_s: float) -> float:
+    def _axis(self, i: int, error: float, acc: float, acc_ff: float) -> float:
         p, ki, d = (self._p_z, self._i_z, self._d_z) if i == 2 else (self._p_xy, self._i_xy, self._d_xy)
-        error = vel_sp[i] - vel[i]
-        ff = 0.0 if math.isnan(acc_ff[i]) else acc_ff[i]
-        self._integral[i] = integrate_unless_saturated(self._integral[i], error, dt_s, self._saturation[i])
-        return ff + p * error + ki * self._integral[i] + d * (ff - acc[i])
+        ff = 0.0 if math.isnan(acc_ff) else acc_ff
+        return ff + p * error + ki * self._integral[i] + d * (ff - acc)
 
     def _limit(self, acc: list[float]) -> Vec3:
         g, acc_max = self._g, self._acc_max_mps2

@@ -1,0 +1,71 @@
+"""The mixer: exact when unsaturated, thrust and roll/pitch before yaw when saturated."""
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from autopilot.control.allocation import ControlAllocator
+from sim.quadrotor import load_vehicle
+
+pytestmark = pytest.mark.unit
+
+TELLO = load_vehicle("tello")
+
+
+def produced(vehicle, u):
+    """(collective, roll, pitch, yaw) in the allocator's normalised units, from the geometry."""
+    roll_levers = [-y for _, y in vehicle.rotor_pos_frd_m]
+    pitch_levers = [x for x, _ in vehicle.rotor_pos_frd_m]
+    return (sum(u) / 4.0,
+            sum(l * c for l, c in zip(roll_levers, u)) / sum(abs(l) for l in roll_levers),
+            sum(l * c for l, c in zip(pitch_levers, u)) / sum(abs(l) for l in pitch_levers),
+            sum(s * c for s, c in zip(vehicle.rotor_yaw_sign, u)) / 4.0)
+
+
+def test_tello_mixer_is_the_course_mixer():
+    t, tx, ty, tz = 0.5, 0.05, -0.03, 0.02
+    u = ControlAllocator(TELLO).allocate(t, (tx, ty, tz))
+    course = (t - tx + ty + tz, t + tx - ty + tz, t + tx + ty - tz, t - tx - ty - tz)
+    assert u == pytest.approx(course)
+
+
+@pytest.mark.parametrize("preset", ["tello", "x500"])
+@given(thrust=st.floats(0.3, 0.7), roll=st.floats(-0.1, 0.1), pitch=st.floats(-0.1, 0.1), yaw=st.floats(-0.1, 0.1))
+def test_unsaturated_commands_reproduce_the_commanded_thrust_and_torques(preset, thrust, roll, pitch, yaw):
+    vehicle = load_vehicle(preset)
+    allocator = ControlAllocator(vehicle)
+    u = allocator.allocate(thrust, (roll, pitch, yaw))
+    assert produced(vehicle, u) == pytest.approx((thrust, roll, pitch, yaw), abs=1e-12)
+    assert allocator.saturation == (0.0, 0.0, 0.0)
+
+
+@given(thrust=st.floats(-1.0, 2.0), roll=st.floats(-3.0, 3.0), pitch=st.floats(-3.0, 3.0), yaw=st.floats(-3.0, 3.0))
+def test_commands_always_stay_within_0_and_1(thrust, roll, pitch, yaw):
+    u = ControlAllocator(TELLO).allocate(thrust, (roll, pitch, yaw))
+    assert all(0.0 <= c <= 1.0 for c in u)
+
+
+def test_yaw_gives_way_first_when_saturated():
+    allocator = ControlAllocator(TELLO)
+    u = allocator.allocate(0.8, (0.1, 0.0, 0.3))
+    thrust, roll, pitch, yaw = produced(TELLO, u)
+    assert (thrust, roll, pitch) == pytest.approx((0.8, 0.1, 0.0))
+    assert 0.0 < yaw < 0.3
+    assert max(u) == pytest.approx(1.0)
+    assert allocator.saturation == (0.0, 0.0, 1.0)
+
+
+def test_roll_and_pitch_beyond_authority_are_scaled_together_and_thrust_shifts():
+    allocator = ControlAllocator(TELLO)
+    u = allocator.allocate(0.9, (0.8, 0.4, 0.2))
+    thrust, roll, pitch, yaw = produced(TELLO, u)
+    assert roll / pitch == pytest.approx(2.0)  # direction of the torque kept
+    assert max(u) - min(u) == pytest.approx(1.0)
+    assert thrust == pytest.approx(0.5)  # the collective moved down to make room
+    assert yaw == pytest.approx(0.0)
+    assert allocator.saturation == (1.0, 1.0, 1.0)
+
+
+def test_thrust_shifts_only_as_far_as_roll_needs():
+    u = ControlAllocator(TELLO).allocate(0.95, (0.1, 0.0, 0.0))
+    assert produced(TELLO, u)[:2] == pytest.approx((0.9, 0.1))
