@@ -78,8 +78,9 @@ def _slab_hits(origin: np.ndarray, direction: np.ndarray, lows: np.ndarray, high
     """
     moving = direction != 0.0
     safe_direction = np.where(moving, direction, 1.0)
-    t_low = (lows - origin) / safe_direction
-    t_high = (highs - origin) / safe_direction
+    with np.errstate(over="ignore"):  # a subnormal direction component gives +-inf, the right limit
+        t_low = (lows - origin) / safe_direction
+        t_high = (highs - origin) / safe_direction
     t_enter = np.where(moving, np.minimum(t_low, t_high), -np.inf).max(axis=1)
     t_exit = np.where(moving, np.maximum(t_low, t_high), np.inf).min(axis=1)
     return np.maximum(t_enter, 0.0) <= np.minimum(t_exit, 1.0)

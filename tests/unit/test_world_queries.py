@@ -202,3 +202,12 @@ def test_query_shapes_are_checked():
         world.points_free(np.zeros(3))
     with pytest.raises(ValueError, match="differ in shape"):
         world.segments_free(np.zeros((2, 3)), np.zeros((3, 3)))
+
+
+def test_a_subnormal_direction_is_exact_and_quiet():
+    world = World(make_map([((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))]), margin_m=0.0, vehicle_half_extents_m=(0.0, 0.0, 0.0))
+    tiny = 5e-310
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert not world.segment_free((2.0, 0.0, 0.5), (-2.0, tiny, 0.5))  # on the y = 0 face
+        assert world.segments_free(np.array([[2.0, -tiny, 0.5]]), np.array([[-2.0, -2 * tiny, 0.5]])).tolist() == [True]
