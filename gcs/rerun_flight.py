@@ -25,14 +25,12 @@ def flight_blueprint() -> rrb.Blueprint:
         rrb.Horizontal(
             rrb.Spatial3DView(name="3D", origin="/world"),
             rrb.Vertical(
-                rrb.Horizontal(series("position x (east)", "/autopilot/position/x"),
-                               series("position y (north)", "/autopilot/position/y"),
-                               series("position z (up)", "/autopilot/position/z")),
-                rrb.Horizontal(series("velocity x", "/autopilot/velocity/x"),
-                               series("velocity y", "/autopilot/velocity/y"),
-                               series("velocity z", "/autopilot/velocity/z")),
+                rrb.Horizontal(*(series(f"position {axis} (desired, actual)", f"/autopilot/position/{axis}")
+                                 for axis in ("north", "east", "down"))),
+                rrb.Horizontal(*(series(f"velocity {axis} (desired, actual)", f"/autopilot/velocity/{axis}")
+                                 for axis in ("north", "east", "down"))),
                 rrb.Horizontal(series("tracking error", "/gcs/tracking_error_m"),
-                               series("rotor commands", "/autopilot/rotor_cmd")),
+                               series("rotor commands", "/autopilot/rotors")),
                 rrb.TextLogView(name="events", origin="/"),
                 row_shares=[1, 1, 1, 0.6],
             ),

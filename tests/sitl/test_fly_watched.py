@@ -1,0 +1,54 @@
+"""A third-party pymavlink client watches the autopilot's telemetry on the GCS link while treehop-gcs flies it."""
+
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+from pymavlink import mavutil
+
+from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
+
+pytestmark = pytest.mark.sitl
+
+INSTANCE = 55
+GCS_LINK_PORT = 18570 + INSTANCE
+WATCH_TIMEOUT_S = 180
+
+
+def test_a_pymavlink_client_sees_the_flight_from_its_own_port(tmp_path) -> None:
+    argv = [sys.executable, "-m", "gcs", "fly", str(SHIPPED_MAPS_DIR / "forest.txt"), "--spawn-autopilot",
+            "--speedup", "20", "--instance", str(INSTANCE), "--run-dir", str(tmp_path)]
+    flight = subprocess.Popen(argv, cwd=PROJECT_ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                              env={**os.environ, "MAVLINK20": "1"})
+    watcher = mavutil.mavlink_connection(f"udpout:127.0.0.1:{GCS_LINK_PORT}", source_system=201, source_component=190)
+    highest_m, armed_seen, modes, last_heartbeat_s = 0.0, False, set(), 0.0
+    deadline_s = time.monotonic() + WATCH_TIMEOUT_S
+    try:
+        while flight.poll() is None and time.monotonic() < deadline_s:
+            if time.monotonic() - last_heartbeat_s > 0.5:
+                try:
+                    watcher.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                except ConnectionRefusedError:
+                    pass  # the autopilot is not up yet
+                last_heartbeat_s = time.monotonic()
+            try:
+                msg = watcher.recv_match(type=["HEARTBEAT", "LOCAL_POSITION_NED"], blocking=True, timeout=0.2)
+            except ConnectionRefusedError:
+                continue
+            if msg is None or msg.get_srcSystem() != INSTANCE + 1:
+                continue
+            if msg.get_type() == "HEARTBEAT":
+                armed_seen |= bool(msg.base_mode & mavutil.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+                modes.add(msg.custom_mode)
+            else:
+                highest_m = max(highest_m, -msg.z)
+        output = flight.communicate(timeout=WATCH_TIMEOUT_S)[0]
+    finally:
+        if flight.poll() is None:
+            flight.kill()
+        watcher.close()
+    assert flight.returncode == 0, output[-3000:]
+    assert armed_seen and highest_m > 1.0
+    assert (4 << 16) | (4 << 24) in modes, "the watcher never saw AUTO.MISSION in the heartbeat"
