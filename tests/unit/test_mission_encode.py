@@ -49,7 +49,7 @@ def test_positions_are_the_trajectory_and_altitudes_are_above_home(window_plan) 
     world_map, plan = window_plan
     origin = LocalProjection(*plan.options.home)
     home_z_m = float(plan.home_enu_m[2])
-    assert home_z_m == world_map.support_height_m(*plan.start_enu_m, 0.15, 0.15)
+    assert home_z_m == world_map.support_height_m(*plan.start_enu_m, 0.15, 0.15) + 0.25  # the resting centre
     takeoff = to_enu(plan.mission_items[0], origin, home_z_m)
     np.testing.assert_allclose(takeoff, plan.start_enu_m, atol=0.02)
     waypoints = np.array([to_enu(item, origin, home_z_m) for item in plan.mission_items if item.command == mavlink.MAV_CMD_NAV_WAYPOINT])
