@@ -235,8 +235,8 @@ class Commander:
         if not self.armed or landed:
             self.mode = FlightMode.RTL
             return ACCEPT
-        path = self.trail.return_path(state.pos_ned_m)
-        if len(self.trail) == 0 or self.trail.overflowed or not self._ends_at_home(path[-1]):
+        path = self._up_to_home(self.trail.return_path(state.pos_ned_m))
+        if len(self.trail) == 0 or self.trail.overflowed or path is None:
             path = self._climb_and_return_path(state.pos_ned_m)
             self._event(now_us, Severity.WARNING, "RTL: no usable breadcrumb trail, climbing to RTL_RETURN_ALT and returning direct")
         else:
@@ -342,16 +342,24 @@ class Commander:
         self.mode = mode
 
     def _fly(self, path: list[Vec3], speed_mps: float, then: FlightMode) -> None:
-        self._follower = PathFollower(path, speed_mps, _HORIZONTAL_ACCEL_MPS2)
+        get = self._params.get
+        self._follower = PathFollower(path, speed_mps, _HORIZONTAL_ACCEL_MPS2, get("MPC_Z_VEL_MAX_UP"), get("MPC_Z_VEL_MAX_DN"))
         self._follower_then = then
         self._hold_point = (path[-1], self._yaw_target_rad)
 
     def _cruise_mps(self) -> float:
         return self.cruise_override_mps if self.cruise_override_mps is not None else self._params.get("MPC_XY_CRUISE")
 
-    def _ends_at_home(self, point_ned_m: Vec3) -> bool:
+    def _up_to_home(self, path: list[Vec3]) -> list[Vec3] | None:
+        """The return path as far as it first comes above home, ending straight above home (None: never).
+
+        The rest of the trail is the takeoff climb; the vehicle lands from there instead.
+        """
         hn, he, _ = self.home.pos_ned_m
-        return math.hypot(point_ned_m[0] - hn, point_ned_m[1] - he) <= _RTL_HOME_TOLERANCE_M
+        for k, (n, e, d) in enumerate(path):
+            if math.hypot(n - hn, e - he) <= _RTL_HOME_TOLERANCE_M:
+                return [*path[: k + 1], (hn, he, d)]
+        return None
 
     def _climb_and_return_path(self, pos_ned_m: Vec3) -> list[Vec3]:
         hn, he, hd = self.home.pos_ned_m

@@ -91,6 +91,8 @@ class CommandDispatcher:
 
     `state_token()` returns something that changes whenever the vehicle's arming state or mode
     changes; `retransmit_window_us` is how long (simulated time) a duplicate is recognised.
+    Commands in `always_run` (requests for messages) are never treated as duplicates: a client
+    repeats them because the answer was lost, so the answer must go out again.
     """
 
     def __init__(
@@ -100,7 +102,9 @@ class CommandDispatcher:
         handlers: dict[int, Handler],
         state_token: Callable[[], Hashable],
         retransmit_window_us: int,
+        always_run: frozenset[int] = frozenset(),
     ) -> None:
+        self._always_run = always_run
         self._own_system = own_system
         self._own_component = own_component
         self._handlers = handlers
@@ -119,10 +123,11 @@ class CommandDispatcher:
             return None
         command = command_from_message(msg, link)
         sender = (command.source_system, command.source_component)
-        key = (command.command, _nan_safe(command.params), command.frame)
+        key = (command.command, _nan_safe(command.params), command.frame, link)
         previous = self._last_by_sender.get(sender)
         if (
-            previous is not None
+            command.command not in self._always_run
+            and previous is not None
             and previous.key == key
             and now_us - previous.time_us <= self._window_us
             and previous.state_after == self._state_token()

@@ -53,6 +53,10 @@ _PARAM_MESSAGES = frozenset((
     M.MAVLINK_MSG_ID_PARAM_REQUEST_LIST, M.MAVLINK_MSG_ID_PARAM_REQUEST_READ, M.MAVLINK_MSG_ID_PARAM_SET,
 ))
 _MISSION_COMMANDS = (M.MAV_CMD_MISSION_START, M.MAV_CMD_DO_SET_MISSION_CURRENT)
+_REQUEST_COMMANDS = frozenset((
+    M.MAV_CMD_REQUEST_MESSAGE, M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, M.MAV_CMD_GET_HOME_POSITION,
+    M.MAV_CMD_GET_MESSAGE_INTERVAL, M.MAV_CMD_SET_MESSAGE_INTERVAL,
+))
 
 Outbound = tuple[int | None, mavlink.MAVLink_message]
 
@@ -95,7 +99,8 @@ class Vehicle:
         self.telemetry = TelemetryService(link_rates_hz, self._snapshot, state.time_us)
         self.param_protocol = ParamProtocol(store, system_id, on_refusal=self._param_refused)
         self._flight_commands = FlightCommands(self)
-        self.commands = CommandDispatcher(system_id, 1, self._command_handlers(), self._state_token, retransmit_window_us)
+        self.commands = CommandDispatcher(system_id, 1, self._command_handlers(), self._state_token,
+                                          retransmit_window_us, _REQUEST_COMMANDS)
         self.mission: MissionComponent | None = None
         self.offboard: OffboardComponent | None = None
         self.setpoint: TrajectorySetpoint | None = None
@@ -159,6 +164,7 @@ class Vehicle:
 
     def _on_command(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
         ack = self.commands.on_message(msg, link, now_us)
+        self.outbox.extend(self.telemetry.drain())  # a requested message goes out before its ACK
         if ack is not None:
             self.outbox.append((link, ack))
         self._flush_events()
@@ -199,13 +205,9 @@ class Vehicle:
     def _command_handlers(self) -> dict:
         t = self.telemetry
         handlers = self._flight_commands.handlers()
-        handlers.update({
-            M.MAV_CMD_SET_MESSAGE_INTERVAL: t.set_message_interval,
-            M.MAV_CMD_GET_MESSAGE_INTERVAL: t.get_message_interval,
-            M.MAV_CMD_REQUEST_MESSAGE: t.request_message,
-            M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: t.request_message,
-            M.MAV_CMD_GET_HOME_POSITION: t.request_message,
-        })
+        handlers.update({command: t.request_message for command in _REQUEST_COMMANDS})
+        handlers[M.MAV_CMD_SET_MESSAGE_INTERVAL] = t.set_message_interval
+        handlers[M.MAV_CMD_GET_MESSAGE_INTERVAL] = t.get_message_interval
         handlers.update({command: self._mission_command for command in _MISSION_COMMANDS})
         return handlers
 

@@ -149,3 +149,28 @@ def mavlink_client(ap: AutopilotProcess, source_system: int = 245, source_compon
 
     return mavutil.mavlink_connection(f"udpin:127.0.0.1:{ap.api_client_port}", source_system=source_system,
                                       source_component=source_component, dialect="common")
+
+
+def in_process_vehicle(instance: int = 0, spawn_ned_m: tuple[float, float, float] = (0.0, 0.0, -0.1),
+                       retransmit_window_us: int = 3_000_000):
+    """The same Vehicle the process runs, on an open floor, for protocol tests driven by a fake clock."""
+    from autopilot.params import ParamStore
+    from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ
+    from autopilot.vehicle import Vehicle
+    from sim.geodesy import DEFAULT_HOME, LocalProjection
+    from sim.quadrotor import QuadrotorSim, load_vehicle
+
+    store = ParamStore.default()
+    sim = QuadrotorSim(load_vehicle(), None, spawn_ned_m)
+    return Vehicle(sim, store, LocalProjection(*DEFAULT_HOME), instance + 1, [GCS_RATES_HZ, ONBOARD_RATES_HZ],
+                   ceiling_down_m=-50.0, retransmit_window_us=retransmit_window_us)
+
+
+def over_the_wire(msg, source_system: int = 245, source_component: int = 190):
+    """`msg` packed as a client would send it and decoded as the autopilot's link decodes it."""
+    from autopilot.link import parse_datagram
+
+    encoder = mavlink.MAVLink(None, srcSystem=source_system, srcComponent=source_component)
+    (decoded,), bad = parse_datagram(msg.pack(encoder))
+    assert not bad
+    return decoded
