@@ -54,10 +54,10 @@ class Phase(enum.Enum):
 
 @dataclass(frozen=True, slots=True)
 class _Passed:
-    """A waypoint the reference flew through that the vehicle has yet to reach."""
+    """An item the reference is past but the vehicle has yet to reach (dir_out None: a DO item, due next)."""
 
     step: Step
-    dir_out: Vec3
+    dir_out: Vec3 | None
 
 
 class MissionExecutive:
@@ -156,7 +156,10 @@ class MissionExecutive:
     def _begin(self, idx: int, state: QuadState, now_us: int, speed_mps: float = 0.0) -> None:
         """Start item idx from the current reference point (DO items take effect and pass at once)."""
         while idx < len(self._steps) and self._steps[idx].kind is Kind.SPEED:
-            self._mark_reached(idx)
+            if self._passed:  # reported in order, after the waypoints still to be passed
+                self._passed.append(_Passed(self._steps[idx], None))
+            else:
+                self._mark_reached(idx)
             idx += 1
         if idx >= len(self._steps):
             self._idx = len(self._steps) - 1
@@ -184,8 +187,7 @@ class MissionExecutive:
             return Leg(here, (here[0], here[1], target[2]), self._params.get("MPC_TKO_SPEED"), 0.0, True, accel)
         previous = self._leg
         curvature_start = previous.curvature_end_pm if previous is not None and not previous.stop else (0.0, 0.0, 0.0)
-        end_mps = 0.0 if step.stop else step.speed_mps
-        leg = Leg(here, target, step.speed_mps, end_mps, step.stop, accel, curvature_start, step.curvature_ned_pm)
+        leg = Leg(here, target, step.speed_mps, step.pass_mps, step.stop, accel, curvature_start, step.curvature_ned_pm)
         leg.speed_mps = speed_mps
         return leg
 
@@ -229,6 +231,9 @@ class MissionExecutive:
     def _report_passed(self, state: QuadState) -> None:
         while self._passed:
             passed = self._passed[0]
+            if passed.dir_out is None:
+                self._mark_reached(self._passed.pop(0).step.seq)
+                continue
             offset = [p - w for p, w in zip(state.pos_ned_m, passed.step.pos_ned_m)]
             beyond = sum(o * d for o, d in zip(offset, passed.dir_out)) >= 0.0
             if not beyond and math.sqrt(sum(o * o for o in offset)) > passed.step.radius_m:

@@ -52,7 +52,7 @@ class Leg:
             speed = min(speed, max(self.cruise_mps, self.speed_mps))  # level off at cruise, not beyond
         ds = 0.5 * (self.speed_mps + max(speed, 0.0)) * dt_s
         remaining = self.length_m - self.s_m
-        if ds < remaining - _EPS_M and speed > 0.0:
+        if ds < remaining - _EPS_M and (speed > 0.0 or accel >= 0.0):
             self.s_m, self.speed_mps, self.accel_now_mps2 = self.s_m + ds, speed, accel
             return 0.0
         used = _time_to_cover(remaining, self.speed_mps, accel, dt_s)

@@ -2,7 +2,10 @@
 
 import enum
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.linalg import solve_banded
 
 from .geometry import GLOBAL_FRAMES, MissionFrames
 from .store import StoredItem
@@ -46,8 +49,11 @@ class Step:
     """One item, ready to fly.
 
     `pos_ned_m` components are NaN where the item leaves them to the vehicle (a takeoff's
-    north/east, a land's altitude, or all of them for 'here'). `speed_mps` is the path speed to
-    arrive with (the DO_CHANGE_SPEED in force); `stop` says the vehicle comes to rest here;
+    north/east, a land's altitude, or all of them for 'here'). `speed_mps` is the speed of the
+    leg that ends here (the DO_CHANGE_SPEED in force); `pass_mps` the speed to pass the point
+    with: 0 where `stop` says the vehicle comes to rest, else the mean of the speeds of the legs
+    either side chosen so that every leg, flown at a constant path acceleration, takes the time
+    its length and speed give (see `_pass_speeds`), so the plan's timing is kept;
     `curvature_ned_pm` is the path's curvature vector (1/m, towards the turn centre) at a
     flown-through waypoint, for the centripetal feed-forward.
     """
@@ -60,6 +66,7 @@ class Step:
     radius_m: float
     yaw_rad: float
     stop: bool
+    pass_mps: float = 0.0
     curvature_ned_pm: Vec3 = ZERO3
 
 
@@ -112,7 +119,54 @@ def _with_stops_and_curvature(steps: list[Step]) -> tuple[Step, ...]:
             curvature = _curvature(before.pos_ned_m, step.pos_ned_m, after.pos_ned_m)
         out[i] = Step(step.seq, step.kind, step.pos_ned_m, step.speed_mps, step.hold_s, step.radius_m,
                       step.yaw_rad, stop=not through, curvature_ned_pm=curvature)
-    return tuple(out)
+    return _with_pass_speeds(out, nav)
+
+
+def _with_pass_speeds(steps: list[Step], nav: list[int]) -> tuple[Step, ...]:
+    """Pass speeds for each run of flown-through waypoints between two stops."""
+    run: list[int] = []
+    for i in nav:
+        if not steps[i].stop:
+            run.append(i)
+            continue
+        if run and steps[i].kind in _FLOWN:
+            speeds = _pass_speeds([steps[j].speed_mps for j in run] + [steps[i].speed_mps])
+            for j, pass_mps in zip(run, speeds):
+                steps[j] = replace(steps[j], pass_mps=pass_mps)
+        run = []
+    return tuple(steps)
+
+
+SMOOTHING = 0.2
+"""Weight of speed changes against leg timing in `_pass_speeds`."""
+END_TIE = 0.5
+"""Weight of the last joint's speed against the speed of the final (stopping) leg."""
+
+
+def _pass_speeds(leg_speeds_mps: list[float]) -> list[float]:
+    """Speeds at the n-1 joints of n legs, flown from rest; the last leg brakes to a stop on its own.
+
+    A leg from speed a to speed b at constant acceleration takes 2 L / (a + b); it should take
+    L / v for its speed v, so the joint speeds u solve, in least squares, (u[k-1] + u[k]) / 2
+    = v[k] for every leg but the last (u[-1] = 0 at the start), with a SMOOTHING weight on
+    u[k] - u[k-1] that damps the alternating solution and an END_TIE of the last joint to the
+    last leg's speed. The normal equations are tridiagonal: one banded solve, O(n).
+    """
+    v = np.asarray(leg_speeds_mps, dtype=float)
+    n = len(v) - 1
+    if n == 0:
+        return []
+    w2 = SMOOTHING * SMOOTHING
+    inner = np.arange(n) < n - 1  # joint j also starts leg j+1, which has a timing row
+    diag = 0.25 * (1 + inner) + w2 * (1 + inner)
+    rhs = 0.5 * v[:-1] + 0.5 * np.where(inner, v[1:], 0.0)
+    diag[-1] += END_TIE**2
+    rhs[-1] += END_TIE**2 * v[-1]
+    bands = np.zeros((3, n))
+    bands[0, 1:] = bands[2, :-1] = 0.25 - w2
+    bands[1] = diag
+    u = solve_banded((1, 1), bands, rhs)
+    return np.maximum(u, 0.1 * np.minimum(v[:-1], v[1:])).tolist()
 
 
 def _curvature(a: Vec3, b: Vec3, c: Vec3) -> Vec3:
