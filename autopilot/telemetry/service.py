@@ -21,6 +21,8 @@ _LEGACY_REQUESTS = {
     M.MAV_CMD_GET_HOME_POSITION: M.MAVLINK_MSG_ID_HOME_POSITION,
 }
 _REQUEST_ONLY = (M.MAVLINK_MSG_ID_AUTOPILOT_VERSION,)
+STREAMABLE_IDS = frozenset(BUILDERS) - frozenset(_REQUEST_ONLY)
+"""Messages SET_MESSAGE_INTERVAL may stream; AUTOPILOT_VERSION is sent on request only."""
 
 
 class TelemetryService:
@@ -29,8 +31,7 @@ class TelemetryService:
     def __init__(self, link_rates_hz: list[Mapping[int, float]], snapshot: Callable[[], VehicleSnapshot],
                  start_us: int = 0) -> None:
         self.builders: dict[int, Builder] = dict(BUILDERS)
-        streamable = [msg_id for msg_id in self.builders if msg_id not in _REQUEST_ONLY]
-        self._schedules = [StreamSchedule(rates, streamable, start_us) for rates in link_rates_hz]
+        self._schedules = [StreamSchedule(rates, STREAMABLE_IDS, start_us) for rates in link_rates_hz]
         self._snapshot = snapshot
         self.outbox: list[tuple[int, mavlink.MAVLink_message]] = []
 
