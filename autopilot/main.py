@@ -26,6 +26,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from autopilot.link import UdpLink
+from autopilot.mission.component import MissionService
+from autopilot.mission.geometry import MissionFrames, NedBox
+from autopilot.offboard import OffboardInput
 from autopilot.params import ParamStore, load_params_file
 from autopilot.rerun_log import AutopilotRerunLog
 from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ
@@ -132,6 +135,10 @@ def build(args: argparse.Namespace) -> Autopilot:
     ceiling_down = -(float(world_map.boundary.max_m[2]) - hz - _CEILING_CLEARANCE_M)
     vehicle = Vehicle(sim, store, LocalProjection(*args.home), system_id, rates, ceiling_down,
                       retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * args.speedup * 1e6))
+    frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2],
+                           NedBox.from_enu(world_map.boundary.min_m, world_map.boundary.max_m))
+    vehicle.attach_mission(MissionService(frames, store, system_id))
+    vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store))
     tlog = rerun = None
     if args.run_dir is not None:
         args.run_dir.mkdir(parents=True, exist_ok=True)

@@ -76,6 +76,9 @@ class MissionComponent(SetpointSource, Protocol):
     def mission_current(self, now_us: int) -> mavlink.MAVLink_message:
         """MISSION_CURRENT as it is now (the telemetry stream sends it at its interval)."""
 
+    def take_rtl_request(self) -> bool:
+        """True once when the mission reached NAV_RETURN_TO_LAUNCH: the vehicle then enters AUTO.RTL."""
+
 
 class OffboardComponent(SetpointSource, Protocol):
     def on_message(self, msg: mavlink.MAVLink_message, now_us: int) -> None:
@@ -258,6 +261,8 @@ class Vehicle:
         self._check_link_loss(now_us)
         previous = self.setpoint
         self.setpoint = self.commander.update(state, self.landed, crash is not None, now_us)
+        if self.mission is not None and self.commander.mode is FlightMode.MISSION and self.mission.take_rtl_request():
+            self.commander.return_home(state, self.landed, now_us)
         if previous is None and self.setpoint is not None:
             self.flight_control.reset()
         self._flush_events()

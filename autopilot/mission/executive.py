@@ -125,6 +125,10 @@ class MissionExecutive:
             return MISSION_STATE_ACTIVE
         return MISSION_STATE_PAUSED if self.started else MISSION_STATE_NOT_STARTED
 
+    def engaged(self, now_us: int) -> bool:
+        """True while the commander is flying this source (it asked for a setpoint lately)."""
+        return self._last_us is not None and 0 <= now_us - self._last_us <= RESUME_GAP_US
+
     def pop_reached(self) -> list[int]:
         """The items reached since the last call, in order (for MISSION_ITEM_REACHED)."""
         reached, self._reached = self._reached, []

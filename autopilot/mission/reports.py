@@ -1,9 +1,10 @@
 """MissionReporter: the vehicle's mission broadcasts, MISSION_CURRENT and MISSION_ITEM_REACHED (pure).
 
-MISSION_CURRENT goes out at 1 Hz and at once whenever the current item, the mission or its
-state changes (MAVSDK's set_current_mission_item waits for it). Each MISSION_ITEM_REACHED is
-sent when it happens, and the latest one is repeated at 1 Hz up to REACHED_REPEATS times, as
-PX4 does, so a lossy link still learns the mission's progress.
+MISSION_CURRENT is built on request (the telemetry stream sends it at 1 Hz) and also sent at
+once whenever the current item, the mission or its state changes (MAVSDK's
+set_current_mission_item waits for it). Each MISSION_ITEM_REACHED is sent when it happens, and
+the latest one is repeated at 1 Hz up to REACHED_REPEATS times, as PX4 does, so a lossy link
+still learns the mission's progress.
 """
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -11,20 +12,19 @@ from pymavlink.dialects.v20 import common as mavlink
 from .executive import MissionExecutive
 from .store import MissionStore
 
-PERIOD_US = 1_000_000
+REPEAT_PERIOD_US = 1_000_000
 REACHED_REPEATS = 10
 NO_MISSION_TOTAL = 65535
 MISSION_MODE_IN_MISSION, MISSION_MODE_SUSPENDED = 1, 2
 
 
 class MissionReporter:
-    """Call `tick(now_us, in_mission_mode)` every loop; it returns the messages to broadcast."""
+    """`tick(now_us, in_mission_mode)` every loop returns the messages due; `current(...)` builds MISSION_CURRENT."""
 
     def __init__(self, store: MissionStore, executive: MissionExecutive) -> None:
         self._store, self._executive = store, executive
-        self._current_key: tuple[int, int, int, int] | None = None
-        self._current_sent_us = 0
-        self._last_reached: int | None = None
+        self._current_key: tuple[int, int, int, bool] | None = None
+        self._last_reached = 0
         self._reached_sent_us = 0
         self._repeats_left = 0
 
@@ -33,15 +33,21 @@ class MissionReporter:
         for seq in self._executive.pop_reached():
             out.append(mavlink.MAVLink_mission_item_reached_message(seq))
             self._last_reached, self._reached_sent_us, self._repeats_left = seq, now_us, REACHED_REPEATS
-        if self._repeats_left and now_us - self._reached_sent_us >= PERIOD_US:
+        if self._repeats_left and now_us - self._reached_sent_us >= REPEAT_PERIOD_US:
             out.append(mavlink.MAVLink_mission_item_reached_message(self._last_reached))
             self._reached_sent_us, self._repeats_left = now_us, self._repeats_left - 1
-        store = self._store
-        state = self._executive.mission_state(in_mission_mode)
-        key = (store.current_seq, store.revision, state, in_mission_mode)
-        if key != self._current_key or now_us - self._current_sent_us >= PERIOD_US:
-            total = store.count if store.count else NO_MISSION_TOTAL
-            mode = MISSION_MODE_IN_MISSION if in_mission_mode else MISSION_MODE_SUSPENDED
-            out.append(mavlink.MAVLink_mission_current_message(store.current_seq, total, state, mode))
-            self._current_key, self._current_sent_us = key, now_us
+        if self._key(in_mission_mode) != self._current_key:
+            out.append(self.current(in_mission_mode))
         return out
+
+    def current(self, in_mission_mode: bool) -> mavlink.MAVLink_message:
+        """MISSION_CURRENT now: seq, total (65535 without a mission), mission_state and mission_mode."""
+        store = self._store
+        self._current_key = key = self._key(in_mission_mode)
+        total = store.count if store.count else NO_MISSION_TOTAL
+        mode = MISSION_MODE_IN_MISSION if in_mission_mode else MISSION_MODE_SUSPENDED
+        return mavlink.MAVLink_mission_current_message(store.current_seq, total, key[2], mode)
+
+    def _key(self, in_mission_mode: bool) -> tuple[int, int, int, bool]:
+        store = self._store
+        return (store.current_seq, store.revision, self._executive.mission_state(in_mission_mode), in_mission_mode)
