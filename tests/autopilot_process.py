@@ -174,3 +174,23 @@ def over_the_wire(msg, source_system: int = 245, source_component: int = 190):
     (decoded,), bad = parse_datagram(msg.pack(encoder))
     assert not bad
     return decoded
+
+
+def send_command(mav, system_id: int, command_id: int, *params: float, timeout_s: float = 3.0):
+    """COMMAND_LONG to (system_id, 1), unset params NaN as MAVSDK sends them.
+
+    Returns (its COMMAND_ACK, every other message that arrived before it), so a reply sent
+    ahead of the ACK (AUTOPILOT_VERSION, MESSAGE_INTERVAL) is not lost to recv_match.
+    """
+    p = list(params) + [float("nan")] * (7 - len(params))
+    mav.mav.command_long_send(system_id, 1, command_id, 0, *p)
+    seen = []
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        msg = mav.recv_match(blocking=True, timeout=0.5)
+        if msg is None:
+            continue
+        if msg.get_type() == "COMMAND_ACK" and msg.command == command_id:
+            return msg, seen
+        seen.append(msg)
+    raise AssertionError(f"no COMMAND_ACK for command {command_id} within {timeout_s} s")
