@@ -3,7 +3,7 @@
     from gcs.planning import PlanOptions, FlightPlan, plan_flight
     plan = plan_flight(world_map, start_enu_m, goal_enu_m, PlanOptions(seed=0))
 
-RRT* in the inflated world, shortcutting (with a small extra buffer when the config asks for one),
+RRT* in the inflated world (plus a 2 cm buffer), shortcutting and pulling the path taut,
 the quintic B-spline repaired until free in the inflated world, trapezoidal timing with uniform time
 scaling, then the mission. Every failure a user can cause raises UserError with one line.
 """
@@ -20,15 +20,18 @@ from gcs.mission.encode import DEFAULT_WAYPOINT_SPACING_S, MissionGeometry, enco
 from gcs.mission.items import MissionItem
 from gcs.planner.config import PlannerConfig, PlannerName
 from gcs.planner.rrt_star import CostSample, RrtStar, RrtStarResult, path_length_m
-from gcs.planner.simplify import reduce_vertices, shortcut
+from gcs.planner.simplify import reduce_vertices, shortcut, tighten
 from gcs.planner.tree import Tree
 from gcs.planner.validity import MotionValidator, StateValidityChecker
-from gcs.trajectory.repair import free_spline
+from gcs.trajectory.repair import densify, free_spline
 from gcs.trajectory.sampling import time_trajectory
 from gcs.trajectory.types import Trajectory
 from sim.errors import UserError
 from sim.geodesy import DEFAULT_HOME, LocalProjection
 from sim.world import DEFAULT_VEHICLE_HALF_EXTENTS_M, World, WorldMap, check_endpoint
+
+
+PLANNING_BUFFER_M = 0.02  # extra clearance the planner keeps beyond the margin (see _nested_worlds)
 
 
 @dataclass(frozen=True, slots=True)
@@ -112,12 +115,14 @@ def plan_flight(
     world = World(world_map, options.margin_m, options.vehicle_half_extents_m)
     start, goal = _endpoints(world, start_enu_m, goal_enu_m)
     config = planner_config(options, float(np.linalg.norm(goal - start)))
+    planning_world, check_world = _nested_worlds(world, start, goal)
     rng = np.random.default_rng(options.seed)
-    motion = MotionValidator(world)
-    result = RrtStar(config, StateValidityChecker(world), motion, (world.free_min_m, world.free_max_m), clock).solve(start, goal, rng)
+    motion = MotionValidator(planning_world)
+    bounds = (planning_world.free_min_m, planning_world.free_max_m)
+    result = RrtStar(config, StateValidityChecker(planning_world), motion, bounds, clock).solve(start, goal, rng)
     raw_path = _solved_path(result, config)
-    short_path = simplify_path(raw_path, config, MotionValidator(_shortcut_world(world, config)), rng)
-    checked = free_spline(short_path, world, config.spline_spacing_m)
+    short_path = simplify_path(raw_path, config, motion, rng)
+    checked = free_spline(short_path, check_world, config.spline_spacing_m)
     trajectory = time_trajectory(checked.spline, options.vmax_mps, options.amax_mps2, config.curvature_speed_limit)
     # Home and the landing point are where the vehicle's centre rests: on the support surface, half its height up.
     half_x, half_y, half_z = options.vehicle_half_extents_m
@@ -152,9 +157,11 @@ def planner_config(options: PlanOptions, distance_m: float) -> PlannerConfig:
 
 
 def simplify_path(raw_path: np.ndarray, config: PlannerConfig, motion: MotionValidator, rng: np.random.Generator) -> np.ndarray:
-    """The config's simplification: optional vertex reduction, then random shortcuts, then reduction again."""
+    """The config's simplification: vertex reduction, random shortcuts, pulling taut, reduction again (each optional)."""
     path = reduce_vertices(raw_path, motion) if config.reduce_vertices else raw_path
     path = shortcut(path, motion, rng, config.shortcut_iterations, config.shortcut_continuous)
+    if config.tighten_rounds:
+        path = tighten(densify(path, config.tighten_spacing_m), motion, config.tighten_rounds, halvings=10)
     return reduce_vertices(path, motion) if config.reduce_vertices else path
 
 
@@ -177,11 +184,19 @@ def _endpoints(world: World, start_enu_m, goal_enu_m) -> tuple[np.ndarray, np.nd
     return start, goal
 
 
-def _shortcut_world(world: World, config: PlannerConfig) -> World:
-    """The world a shortcut must be free in: inflated by the config's buffer as well."""
-    if config.shortcut_buffer_m <= 0.0:
-        return world
-    return World(world.world_map, world.margin_m + config.shortcut_buffer_m, world.vehicle_half_extents_m)
+def _nested_worlds(world: World, start: np.ndarray, goal: np.ndarray) -> tuple[World, World]:
+    """(planning world, spline-check world): the margin plus PLANNING_BUFFER_M and plus half of it.
+
+    The planner's paths keep that hair of clearance, so the spline that converges to them under repair
+    can be held to half of it, and the chords between its samples (mission legs) stay free in `world`.
+    Without the buffer when start or goal lies inside it.
+    """
+    planning, check = (
+        World(world.world_map, world.margin_m + extra_m, world.vehicle_half_extents_m) for extra_m in (PLANNING_BUFFER_M, 0.5 * PLANNING_BUFFER_M)
+    )
+    if not planning.points_free(np.vstack([start, goal])).all():
+        return world, world
+    return planning, check
 
 
 def _solved_path(result: RrtStarResult, config: PlannerConfig) -> np.ndarray:

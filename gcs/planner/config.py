@@ -32,7 +32,8 @@ class PlannerConfig:
     reduce_vertices: bool = False  # greedy removal of every vertex its neighbours can skip
     shortcut_iterations: int = 0  # random shortcut attempts after the vertex reduction
     shortcut_continuous: bool = False  # shortcut between points anywhere on the path, not only vertices
-    shortcut_buffer_m: float = 0.0  # extra inflation a shortcut must clear: room for the spline to round corners
+    tighten_rounds: int = 0  # rounds pulling every vertex toward its neighbours' chord while free
+    tighten_spacing_m: float = 0.25  # the path is split to at most this before pulling it taut
     spline_spacing_m: float = 0.0  # split the shortcut path's segments to at most this before fitting the spline
     curvature_speed_limit: bool = False  # slow down in curves (lateral acceleration) instead of only scaling time
 
@@ -63,8 +64,8 @@ class PlannerConfig:
             reduce_vertices=True,
             shortcut_iterations=300,
             shortcut_continuous=True,
-            shortcut_buffer_m=0.02,
-            spline_spacing_m=1.0,
+            tighten_rounds=60,
+            spline_spacing_m=0.5,
             curvature_speed_limit=True,
         )
 

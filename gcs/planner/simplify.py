@@ -9,6 +9,9 @@ import numpy as np
 from gcs.planner.validity import MotionValidator
 
 _MIN_GAIN_M = 1e-9
+_ALL_AXES = np.array([1.0, 1.0, 1.0])
+_VERTICAL = np.array([0.0, 0.0, 1.0])
+_HORIZONTAL = np.array([1.0, 1.0, 0.0])
 
 
 def reduce_vertices(path_enu_m: np.ndarray, motion: MotionValidator) -> np.ndarray:
@@ -81,3 +84,50 @@ def _drop_repeats(path: np.ndarray) -> np.ndarray:
 
 def _length_m(path: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+
+
+def tighten(path_enu_m: np.ndarray, motion: MotionValidator, rounds: int, halvings: int = 6) -> np.ndarray:
+    """Pull the path taut: move every interior vertex toward the segment joining its neighbours while free.
+
+    The length of a vertex's two segments is convex in the vertex and smallest on that segment, so a
+    move toward it never lengthens the path. Vertices of one parity move together (their neighbours,
+    of the other parity, stay put), so each trial is one batch check. A move is tried at fractions
+    1, 1/2, ... 1/2^halvings of the way to the closest point of the segment.
+    """
+    path = np.asarray(path_enu_m, dtype=float).copy()
+    for _ in range(rounds):
+        for parity in (1, 2):
+            index = np.arange(parity, len(path) - 1, 2)
+            if len(index):
+                _move_toward_chords(path, index, motion, halvings)
+    return _drop_repeats(path)
+
+
+def _move_toward_chords(path: np.ndarray, index: np.ndarray, motion: MotionValidator, halvings: int) -> None:
+    """Move path[index] in place toward the closest points of their neighbours' chords, as far as stays free.
+
+    A vertex whose whole move is blocked then tries its vertical part alone and its horizontal part
+    alone: most map obstacles are upright boxes, so this slides it along a wall or under a canopy.
+    """
+    before, after = path[index - 1], path[index + 1]
+    delta = _closest_on_segments(path[index], before, after) - path[index]
+    pending = np.linalg.norm(delta, axis=1) > 1e-9
+    for mask, tries in ((_ALL_AXES, halvings + 1), (_VERTICAL, 3), (_HORIZONTAL, 3)):
+        fraction = 1.0
+        for _ in range(tries):
+            trial = np.flatnonzero(pending)
+            if len(trial) == 0:
+                return
+            candidate = path[index[trial]] + fraction * delta[trial] * mask
+            free = motion.check_motions(before[trial], candidate) & motion.check_motions(candidate, after[trial])
+            path[index[trial[free]]] = candidate[free]
+            pending[trial[free]] = False
+            fraction *= 0.5
+
+
+def _closest_on_segments(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """For each row, the point of segment a-b closest to `points` (N, 3)."""
+    ab = b - a
+    denominator = np.einsum("ij,ij->i", ab, ab)
+    t = np.divide(np.einsum("ij,ij->i", points - a, ab), denominator, out=np.zeros(len(a)), where=denominator > 0.0)
+    return a + np.clip(t, 0.0, 1.0)[:, None] * ab

@@ -14,7 +14,7 @@ from tests.conftest import SHIPPED_MAPS_DIR
 
 pytestmark = pytest.mark.unit
 
-OPTIONS = PlanOptions(seed=0, max_iterations=700)
+OPTIONS = PlanOptions(seed=0, max_iterations=1500)
 
 
 @pytest.fixture(scope="module")
