@@ -5,19 +5,25 @@ paper's 2 m/s and 1 m/s^2 by default). Each starts at rest: its phase speeds up 
 smoothstep over `ramp_s`, so the vehicle can start hovering at the first point. The setpoints
 carry position, velocity and acceleration feed-forward, NED metres, yaw 0.
 
-`track` flies one trajectory with the real dynamics and the full cascade, free-running on
-simulated time, and measures the position error at every physics step.
+`track` flies any reference (these, or a planner's trajectory) with the real dynamics, contact
+and the full cascade, free-running on simulated time, and measures the position error at
+every physics step.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
 
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.flight_control import FlightControl
 from autopilot.params import ParamStore
-from sim.quadrotor import PHYSICS_DT_US, QuadrotorSim, VehicleParams
+from sim.frames import ned_to_enu
+from sim.quadrotor import PHYSICS_DT_US, CrashEvent, QuadrotorSim, VehicleParams
+from sim.world import World
 
 Vec3 = tuple[float, float, float]
 _Derivatives = tuple[Vec3, Vec3, Vec3]  # a path point and its first two derivatives in the phase
@@ -85,33 +91,56 @@ def _grid(count: int = 2000) -> list[float]:
     return [2.0 * math.pi * i / count for i in range(count)]
 
 
+class Reference(Protocol):
+    """Anything that gives a setpoint for each time since its start (s) and has a duration (s)."""
+
+    @property
+    def duration_s(self) -> float: ...
+
+    def setpoint(self, t_s: float) -> TrajectorySetpoint: ...
+
+
 @dataclass(frozen=True, slots=True)
 class TrackingResult:
-    """Position error over the flight (m), the number of physics steps, and the crash if any."""
+    """Position error over the flight (m), the physics steps flown, the crash if any, and the smallest
+    distance (m) from the flown positions to a raw block (inf without a world or blocks)."""
 
     rms_error_m: float
     max_error_m: float
     steps: int
-    crashed: bool
+    crash: CrashEvent | None
+    min_clearance_m: float
+
+    @property
+    def crashed(self) -> bool:
+        return self.crash is not None
 
 
-def track(reference: ReferenceTrajectory, vehicle: VehicleParams, params: ParamStore,
+def track(reference: Reference, vehicle: VehicleParams, params: ParamStore, world: World | None = None,
           settle_s: float = 1.0) -> TrackingResult:
-    """Fly the reference from a hover at its first point (no world: open floor far below) and measure."""
+    """Fly the reference from a hover at its first point and measure the error at every physics step.
+
+    Without a world the vehicle flies over an open floor at down = 0.
+    """
     start = reference.setpoint(0.0)
-    sim = QuadrotorSim(vehicle, None, start.pos_ned_m)
+    sim = QuadrotorSim(vehicle, world, start.pos_ned_m)
     control = FlightControl(params, vehicle)
     dt_s = PHYSICS_DT_US * 1e-6
-    steps = round(reference.duration_s / dt_s)
-    squared, worst = 0.0, 0.0
     for _ in range(round(settle_s / dt_s)):
         sim.step(control.update(sim.state, start, sim.time_us), dt_s)
+    steps = round(reference.duration_s / dt_s)
     t0_us = sim.time_us
+    squared, worst = 0.0, 0.0
+    flown: list[Vec3] = []
     for _ in range(steps):
         sp = reference.setpoint((sim.time_us - t0_us) * 1e-6)
         sim.step(control.update(sim.state, sp, sim.time_us), dt_s)
-        ref = reference.setpoint((sim.time_us - t0_us) * 1e-6).pos_ned_m
-        error = math.dist(sim.state.pos_ned_m, ref)
+        pos = sim.state.pos_ned_m
+        error = math.dist(pos, reference.setpoint((sim.time_us - t0_us) * 1e-6).pos_ned_m)
         squared += error * error
         worst = max(worst, error)
-    return TrackingResult(math.sqrt(squared / steps), worst, steps, sim.crash is not None)
+        flown.append(pos)
+    clearance = math.inf
+    if world is not None and flown:
+        clearance = float(world.clearance_m(ned_to_enu(np.array(flown))).min())
+    return TrackingResult(math.sqrt(squared / steps), worst, steps, sim.crash, clearance)
