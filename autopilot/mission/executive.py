@@ -37,6 +37,9 @@ NAN = math.nan
 RESUME_GAP_US = 100_000
 _LAND_STILL_MPS = 0.1
 _LAND_STILL_US = 1_000_000
+ACC_FF_SMOOTHING_S = 0.2
+"""Time constant of the acceleration feed-forward: each leg's constant acceleration steps at its
+joints, and a stepped feed-forward kicks the velocity loop's derivative term into oscillation."""
 MISSION_STATE_NO_MISSION, MISSION_STATE_NOT_STARTED, MISSION_STATE_ACTIVE = 1, 2, 3
 MISSION_STATE_PAUSED, MISSION_STATE_COMPLETE = 4, 5
 
@@ -77,6 +80,7 @@ class MissionExecutive:
         self._descent_started_us = 0
         self._descent_still_since_us: int | None = None
         self._scale = 1.0
+        self._acc_ff: Vec3 = (0.0, 0.0, 0.0)
         self._passed: list[_Passed] = []
         self._reached: list[int] = []
         self.started = False
@@ -107,8 +111,10 @@ class MissionExecutive:
         self._report_passed(state)
         if self._phase is Phase.FLY:
             pos, vel, acc = self._leg.sample()
-            scale = self._scale
-            return TrajectorySetpoint(pos, tuple(v * scale for v in vel), tuple(a * scale * scale for a in acc), self._yaw_rad)
+            scale, blend = self._scale, min(dt_s / ACC_FF_SMOOTHING_S, 1.0)
+            self._acc_ff = tuple(f + (a * scale * scale - f) * blend for f, a in zip(self._acc_ff, acc))
+            return TrajectorySetpoint(pos, tuple(v * scale for v in vel), self._acc_ff, self._yaw_rad)
+        self._acc_ff = (0.0, 0.0, 0.0)
         if self._phase is Phase.DESCEND:
             return self._descend(state, now_us)
         return TrajectorySetpoint(self._hold_ned_m, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), self._yaw_rad)
