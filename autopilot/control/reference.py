@@ -12,6 +12,7 @@ every physics step.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 from typing import Protocol
@@ -21,7 +22,7 @@ import numpy as np
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.flight_control import FlightControl
 from autopilot.params import ParamStore
-from sim.frames import ned_to_enu
+from sim.frames import enu_to_ned, ned_to_enu
 from sim.quadrotor import PHYSICS_DT_US, CrashEvent, QuadrotorSim, VehicleParams
 from sim.world import World
 
@@ -89,6 +90,26 @@ def climbing_helix(speed_mps: float = 2.0, acc_mps2: float = 1.0, climb_mps: flo
 
 def _grid(count: int = 2000) -> list[float]:
     return [2.0 * math.pi * i / count for i in range(count)]
+
+
+class SampledReference:
+    """A sampled trajectory (a planner's: times s, ENU positions m, velocities m/s, accelerations m/s^2,
+    arrays (N,) and (N, 3)) as NED TrajectorySetpoints, linearly interpolated between samples."""
+
+    def __init__(self, t_s: np.ndarray, pos_enu_m: np.ndarray, vel_enu_mps: np.ndarray, acc_enu_mps2: np.ndarray) -> None:
+        self._t = [float(t) for t in t_s]
+        self._rows = [[tuple(map(float, row)) for row in enu_to_ned(np.asarray(a, dtype=float))]
+                      for a in (pos_enu_m, vel_enu_mps, acc_enu_mps2)]
+
+    @property
+    def duration_s(self) -> float:
+        return self._t[-1]
+
+    def setpoint(self, t_s: float) -> TrajectorySetpoint:
+        i = min(max(bisect.bisect_right(self._t, t_s) - 1, 0), len(self._t) - 2)
+        f = min(max((t_s - self._t[i]) / (self._t[i + 1] - self._t[i]), 0.0), 1.0)
+        pos, vel, acc = (tuple(a + f * (b - a) for a, b in zip(rows[i], rows[i + 1])) for rows in self._rows)
+        return TrajectorySetpoint(pos, vel, acc, 0.0, 0.0)  # type: ignore[arg-type]
 
 
 class Reference(Protocol):

@@ -1,0 +1,139 @@
+"""Benchmark the simulated vehicle: closed-loop speed and trajectory tracking.
+
+    python tools/bench_sim.py [--quick] [--map maps/forest.txt]
+
+(1) Real-time factor of physics + the full cascade, free-running on one core, for each vehicle
+preset: a figure-eight flown with setpoints refreshed at 100 Hz (as the mission executive
+does), best of three runs, with the time split into physics and control.
+(2) Tracking: RMS and maximum position error for each vehicle and gain preset on the analytic
+figure-eight and climbing helix (2 m/s, 1 m/s^2), and on a planner trajectory through the map
+(when gcs.planning is importable), flown inside that map with crash detection on.
+Targets: >= 50x real time; RMS <= 0.10 m and max <= 0.30 m.
+
+Prints a table, then one JSON line.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ["MAVLINK20"] = "1"
+
+import argparse
+import json
+import pathlib
+import sys
+import time
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
+
+from autopilot.control.reference import SampledReference, climbing_helix, figure_eight, track  # noqa: E402
+from autopilot.flight_control import FlightControl  # noqa: E402
+from autopilot.params import ParamStore  # noqa: E402
+from autopilot.params.tables.control import GAIN_PRESET_PAPER, GAIN_PRESET_PARAMS  # noqa: E402
+from sim.quadrotor import PHYSICS_DT_US, PHYSICS_RATE_HZ, QuadrotorSim, load_vehicle  # noqa: E402
+from sim.world import World, load_map  # noqa: E402
+
+GAIN_PRESETS = {"tuned": GAIN_PRESET_PARAMS, "paper": GAIN_PRESET_PAPER}
+SETPOINT_PERIOD_US = 10_000
+RTF_TARGET = 50.0
+RMS_TARGET_M, MAX_TARGET_M = 0.10, 0.30
+
+
+def speed_case(preset: str, sim_seconds: float, repeats: int) -> dict:
+    """Time physics + cascade over a figure-eight; the best of `repeats` runs, split physics / control."""
+    vehicle = load_vehicle(preset)
+    reference = figure_eight()
+    steps = round(sim_seconds * PHYSICS_RATE_HZ)
+    best = None
+    for _ in range(repeats):
+        sim = QuadrotorSim(vehicle, None, reference.setpoint(0.0).pos_ned_m)
+        control = FlightControl(ParamStore.default(vehicle), vehicle)
+        dt_s = PHYSICS_DT_US * 1e-6
+        control_s = physics_s = 0.0
+        setpoint = reference.setpoint(0.0)
+        clock = time.perf_counter
+        began = clock()
+        for _ in range(steps):
+            now_us = sim.time_us
+            if now_us % SETPOINT_PERIOD_US == 0:
+                setpoint = reference.setpoint(now_us * 1e-6)
+            t0 = clock()
+            cmd = control.update(sim.state, setpoint, now_us)
+            t1 = clock()
+            sim.step(cmd, dt_s)
+            t2 = clock()
+            control_s += t1 - t0
+            physics_s += t2 - t1
+        wall_s = clock() - began
+        if best is None or wall_s < best[0]:
+            best = (wall_s, control_s, physics_s)
+    wall_s, control_s, physics_s = best
+    return {"case": f"speed/{preset}", "real_time_factor": round(sim_seconds / wall_s, 1),
+            "us_per_step": round(wall_s / steps * 1e6, 2), "control_us_per_step": round(control_s / steps * 1e6, 2),
+            "physics_us_per_step": round(physics_s / steps * 1e6, 2), "tracking_rms_m": None, "tracking_max_m": None}
+
+
+def tracking_case(name: str, reference, preset: str, gains: str, world: World | None) -> dict:
+    vehicle = load_vehicle(preset)
+    store = ParamStore.default(vehicle)
+    store.set("TH_GAIN_PRESET", GAIN_PRESETS[gains])
+    began = time.perf_counter()
+    result = track(reference, vehicle, store, world)
+    wall_s = time.perf_counter() - began
+    case = {"case": f"track/{preset}/{gains}/{name}", "real_time_factor": round(result.steps / PHYSICS_RATE_HZ / wall_s, 1),
+            "tracking_rms_m": round(result.rms_error_m, 4), "tracking_max_m": round(result.max_error_m, 4),
+            "crash": result.crash.what if result.crash else None}
+    if world is not None:
+        case["min_clearance_m"] = round(result.min_clearance_m, 3)
+    return case
+
+
+def planner_reference(map_path: pathlib.Path):
+    """The planner's trajectory through the map's own start and goal, or None without gcs.planning."""
+    try:
+        from gcs.planning import plan_flight
+    except ImportError:
+        return None, None
+    world_map = load_map(map_path)
+    plan = plan_flight(world_map, world_map.start_enu_m, world_map.goal_enu_m)
+    t = plan.trajectory
+    return SampledReference(t.t_s, t.pos_enu_m, t.vel_enu_mps, t.acc_enu_mps2), World(world_map)
+
+
+def print_table(cases: list[dict]) -> None:
+    print(f"{'case':44} {'x real time':>11} {'us/step':>8} {'rms m':>7} {'max m':>7}  note")
+    for c in cases:
+        rms, worst = c["tracking_rms_m"], c["tracking_max_m"]
+        note = c.get("crash") or ""
+        if "control_us_per_step" in c:
+            note = f"control {c['control_us_per_step']} us + physics {c['physics_us_per_step']} us"
+        if "min_clearance_m" in c:
+            note = f"min clearance {c['min_clearance_m']} m {note}"
+        print(f"{c['case']:44} {c['real_time_factor']:>11} {c.get('us_per_step', ''):>8} "
+              f"{'' if rms is None else rms:>7} {'' if worst is None else worst:>7}  {note}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="one speed run of 5 s simulated time per preset")
+    parser.add_argument("--map", type=pathlib.Path, default=pathlib.Path(__file__).resolve().parent.parent / "maps" / "forest.txt")
+    args = parser.parse_args()
+    cases = [speed_case(preset, 5.0 if args.quick else 20.0, 1 if args.quick else 3) for preset in ("tello", "x500")]
+    references = {"figure_eight": figure_eight(), "climbing_helix": climbing_helix()}
+    for preset in ("tello", "x500"):
+        for gains in GAIN_PRESETS:
+            if preset == "x500" and gains == "paper":
+                continue  # the paper's gains are the tello's; the x500 has its own airframe rate gains
+            cases += [tracking_case(name, ref, preset, gains, None) for name, ref in references.items()]
+    planned, world = planner_reference(args.map)
+    if planned is not None:
+        cases += [tracking_case(f"planner:{args.map.stem}", planned, "tello", gains, world) for gains in GAIN_PRESETS]
+    print_table(cases)
+    print(json.dumps({"benchmark": "bench_sim", "physics_rate_hz": PHYSICS_RATE_HZ,
+                      "targets": {"real_time_factor": RTF_TARGET, "tracking_rms_m": RMS_TARGET_M,
+                                  "tracking_max_m": MAX_TARGET_M}, "cases": cases}))
+
+
+if __name__ == "__main__":
+    main()
