@@ -1,0 +1,94 @@
+"""MAVProxy 1.8 drives the real autopilot process on its GCS link: connects, completes the parameter
+download, reads and writes a parameter, arms and takes off with its own commands."""
+
+import queue
+import re
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.autopilot_process import running_autopilot
+from tests.conftest import SHIPPED_MAPS_DIR
+
+pytestmark = pytest.mark.compat
+
+INSTANCE = 17
+OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
+MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
+
+
+class Console:
+    """MAVProxy's console: commands on stdin, every output line collected by a reader thread."""
+
+    def __init__(self, proc: subprocess.Popen) -> None:
+        self._proc = proc
+        self._lines: queue.Queue[str] = queue.Queue()
+        self.transcript: list[str] = []
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        for line in self._proc.stdout:
+            self._lines.put(line.rstrip("\n"))
+
+    def send(self, command: str) -> None:
+        self._proc.stdin.write(command + "\n")
+        self._proc.stdin.flush()
+
+    def expect(self, pattern: str, timeout_s: float = 15.0) -> re.Match:
+        deadline = time.monotonic() + timeout_s
+        regex = re.compile(pattern)
+        while time.monotonic() < deadline:
+            try:
+                line = self._lines.get(timeout=0.2)
+            except queue.Empty:
+                continue
+            self.transcript.append(line)
+            if match := regex.search(line):
+                return match
+        raise AssertionError(f"MAVProxy never printed /{pattern}/; it printed:\n" + "\n".join(self.transcript[-40:]))
+
+    def show_until(self, name: str, value: float, tries: int = 10) -> bool:
+        """`param show name` until it prints value (a set is echoed asynchronously)."""
+        for _ in range(tries):
+            self.send(f"param show {name}")
+            if float(self.expect(rf"{name}\s+([-\d.]+)").group(1)) == value:
+                return True
+            time.sleep(0.3)
+        return False
+
+
+def test_mavproxy_downloads_parameters_arms_and_takes_off(tmp_path):
+    with running_autopilot(INSTANCE, OPEN_MAP, (5.0, 5.0, 1.5), speedup=5) as ap:
+        # MAVProxy parses in Python: the GCS link's rates (PX4 SITL's) at speed-up 5 are what it keeps up with.
+        proc = subprocess.Popen([sys.executable, str(MAVPROXY), f"--master=udpout:127.0.0.1:{ap.gcs_port}"],
+                                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                cwd=tmp_path)
+        try:
+            console = Console(proc)
+            console.expect(rf"Detected vehicle {ap.system_id}:1")
+            count = int(console.expect(r"Received (\d+) parameters").group(1))
+            console.send("param show MIS_TAKEOFF_ALT")
+            assert float(console.expect(r"MIS_TAKEOFF_ALT\s+([-\d.]+)").group(1)) == 2.5
+            console.send("param set COM_DISARM_PRFLT 0")
+            assert console.show_until("COM_DISARM_PRFLT", 0.0)
+            console.send("arm throttle")
+            console.expect(r"COMPONENT_ARM_DISARM: ACCEPTED")
+            console.send("takeoff 2")
+            console.expect(r"NAV_TAKEOFF: ACCEPTED")
+            console.expect(r"Takeoff complete, holding", timeout_s=20)
+            console.send("status GLOBAL_POSITION_INT")
+            relative_mm = int(console.expect(r"GLOBAL_POSITION_INT \{.*relative_alt : (-?\d+)").group(1))
+        finally:
+            proc.stdin.close()
+            proc.terminate()
+            try:
+                proc.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+    assert count > 50
+    assert relative_mm == pytest.approx(2000, abs=250)
