@@ -1,10 +1,11 @@
 """FlightControl: the cascade wired at its loop rates, fed by a TrajectorySetpoint, on simulated time.
 
 Loop rates (PX4 runs its rate loop at the gyro rate and the slower loops below it):
-- rate loop and mixer: every call, meant to be every physics step (500 Hz);
+- rate loop and mixer: RATE_LOOP_HZ, the physics rate (500 Hz): every physics step;
 - attitude loop: ATTITUDE_LOOP_HZ (250 Hz);
 - position and velocity loops and thrust/attitude setpoint: POSITION_LOOP_HZ (100 Hz).
-A loop runs when its period is due on `now_us`, with dt the time since it last ran.
+A loop runs when its period is due on `now_us`, with dt the time since it last ran; between
+runs of the rate loop, update returns the previous rotor commands.
 
 Gains and limits come from the ParamStore; the store's change counter is compared on every
 call, so a changed parameter takes effect on the next control step. TH_GAIN_PRESET = 1
@@ -25,8 +26,10 @@ from autopilot.control.thrust_attitude import ThrustAttitude
 from autopilot.control.velocity import VelocityControl
 from autopilot.params import ParamStore
 from autopilot.params.tables.control import GAIN_PRESET_PAPER, PAPER_GAINS
-from sim.quadrotor import QuadState, VehicleParams
+from sim.frames import quat_to_euler
+from sim.quadrotor import PHYSICS_RATE_HZ, QuadState, VehicleParams
 
+RATE_LOOP_HZ = PHYSICS_RATE_HZ
 ATTITUDE_LOOP_HZ = 250
 POSITION_LOOP_HZ = 100
 
@@ -67,6 +70,9 @@ class FlightControl:
         self._attitude = AttitudeControl()
         self._rate = RateControl()
         self._allocator = ControlAllocator(vehicle)
+        self._position_timer = LoopTimer(POSITION_LOOP_HZ)
+        self._attitude_timer = LoopTimer(ATTITUDE_LOOP_HZ)
+        self._rate_timer = LoopTimer(RATE_LOOP_HZ)
         self._params_version = -1
         self.reset()
 
@@ -74,9 +80,8 @@ class FlightControl:
         """Forget integrators, filters, the held heading and the loop schedule."""
         for stage in (self._position, self._velocity, self._thrust_attitude, self._attitude, self._rate):
             stage.reset()
-        self._next_position_us: int | None = None
-        self._next_attitude_us: int | None = None
-        self._last_position_us = self._last_attitude_us = self._last_rate_us = 0
+        for timer in (self._position_timer, self._attitude_timer, self._rate_timer):
+            timer.reset()
         self._yaw_hold_rad = math.nan
         self._vel_sp: Vec3 = (0.0, 0.0, 0.0)
         self._acc_sp: Vec3 = (0.0, 0.0, 0.0)
@@ -96,19 +101,15 @@ class FlightControl:
         """Rotor commands in [0, 1] for this step; runs each loop whose period is due at now_us."""
         if self._params.version != self._params_version:
             self._apply_params()
-        if self._next_position_us is None or now_us >= self._next_position_us:
-            dt = self._elapsed_s(now_us, self._last_position_us, POSITION_LOOP_HZ)
-            self._last_position_us = now_us
-            self._next_position_us = _next_due(self._next_position_us, now_us, POSITION_LOOP_HZ)
-            self._run_position(state, setpoint, dt)
-        if self._next_attitude_us is None or now_us >= self._next_attitude_us:
-            self._last_attitude_us = now_us
-            self._next_attitude_us = _next_due(self._next_attitude_us, now_us, ATTITUDE_LOOP_HZ)
+        dt_s = self._position_timer.due(now_us)
+        if dt_s is not None:
+            self._run_position(state, setpoint, dt_s)
+        if self._attitude_timer.due(now_us) is not None:
             self._rate_sp = self._attitude.update(state.q_wxyz, self._q_sp, self._yawspeed_ff)
-        dt = self._elapsed_s(now_us, self._last_rate_us, 0)
-        self._last_rate_us = now_us
-        self._torque = self._rate.update(state.rate_frd_radps, self._rate_sp, dt, self._allocator.saturation)
-        self._rotor_cmd = self._allocator.allocate(self._thrust, self._torque)
+        dt_s = self._rate_timer.due(now_us)
+        if dt_s is not None:
+            self._torque = self._rate.update(state.rate_frd_radps, self._rate_sp, dt_s, self._allocator.saturation)
+            self._rotor_cmd = self._allocator.allocate(self._thrust, self._torque)
         return self._rotor_cmd
 
     def _run_position(self, state: QuadState, sp: TrajectorySetpoint, dt_s: float) -> None:
@@ -125,16 +126,9 @@ class FlightControl:
             self._yaw_hold_rad = math.nan
             return sp.yaw_rad
         if math.isnan(self._yaw_hold_rad):
-            w, x, y, z = state.q_wxyz
-            self._yaw_hold_rad = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+            self._yaw_hold_rad = quat_to_euler(state.q_wxyz)[2]
         self._yaw_hold_rad += self._yawspeed_ff * dt_s
         return self._yaw_hold_rad
-
-    def _elapsed_s(self, now_us: int, last_us: int, rate_hz: int) -> float:
-        """Seconds since a loop last ran; its nominal period (or one physics step) on its first run."""
-        if last_us == 0 or now_us <= last_us:
-            return 1.0 / (rate_hz or 500)
-        return (now_us - last_us) * 1e-6
 
     def _apply_params(self) -> None:
         self._params_version = self._params.version
@@ -158,9 +152,25 @@ class FlightControl:
         self._rate.set_derivative_cutoff(get("IMU_DGYRO_CUTOFF"))
 
 
-def _next_due(previous_due_us: int | None, now_us: int, rate_hz: int) -> int:
-    """The next run time on a fixed schedule; a loop that fell a whole period behind restarts from now."""
-    period_us = 1_000_000 // rate_hz
-    if previous_due_us is None or now_us - previous_due_us >= period_us:
-        return now_us + period_us
-    return previous_due_us + period_us
+class LoopTimer:
+    """When a loop running at rate_hz is due on simulated time, on a fixed schedule."""
+
+    def __init__(self, rate_hz: int) -> None:
+        self._period_us = 1_000_000 // rate_hz
+        self.reset()
+
+    def reset(self) -> None:
+        self._next_us: int | None = None
+        self._last_us: int | None = None
+
+    def due(self, now_us: int) -> float | None:
+        """None if not yet due; else the seconds since the last run (the period on the first).
+
+        A loop that fell a whole period behind restarts its schedule from now rather than bursting."""
+        if self._next_us is not None and now_us < self._next_us:
+            return None
+        period = self._period_us
+        last, self._last_us = self._last_us, now_us
+        behind = self._next_us is None or now_us - self._next_us >= period
+        self._next_us = now_us + period if behind else self._next_us + period  # type: ignore[operator]
+        return period * 1e-6 if last is None or now_us <= last else (now_us - last) * 1e-6

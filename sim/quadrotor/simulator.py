@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 
 from sim.errors import UserError
+from sim.frames import quat_to_euler
 from sim.quadrotor.contact import Contact, ContactModel
 from sim.quadrotor.motors import MotorLag
 from sim.quadrotor.params import VehicleParams
@@ -134,8 +135,7 @@ class QuadrotorSim:
     def _settle(self, support_down_m: float) -> None:
         """Rest on the surface: level at the current heading, no motion."""
         s = self._s
-        qw, qx, qy, qz = s[6:10]
-        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        yaw = quat_to_euler(s[6:10])[2]  # type: ignore[arg-type]
         self._s = _spawn_state((s[0], s[1], support_down_m - self._half_down_m), yaw)
         self.landed = True
 
