@@ -194,10 +194,10 @@ class MissionExecutive:
         target = tuple(here[i] if math.isnan(step.pos_ned_m[i]) else step.pos_ned_m[i] for i in range(3))
         accel = self._params.get("MPC_ACC_HOR")
         if step.kind is Kind.TAKEOFF:
-            return Leg(here, (here[0], here[1], target[2]), self._params.get("MPC_TKO_SPEED"), 0.0, True, accel)
+            return Leg(here, (here[0], here[1], target[2]), self._params.get("MPC_TKO_SPEED"), 0.0, accel)
         previous = self._leg
         curvature_start = previous.curvature_end_pm if previous is not None and not previous.stop else (0.0, 0.0, 0.0)
-        leg = Leg(here, target, step.speed_mps, step.pass_mps, step.stop, accel, curvature_start, step.curvature_ned_pm)
+        leg = Leg(here, target, step.speed_mps, step.pass_mps, accel, curvature_start, step.curvature_ned_pm)
         leg.speed_mps = speed_mps
         return leg
 

@@ -1,9 +1,11 @@
 """Leg: a reference point moving along one straight path segment with a speed profile (pure).
 
-Flown-through legs change speed at a constant path acceleration spread over the whole leg, so a
-densely sampled planner trajectory (each waypoint carrying its planned speed) is reproduced
-with its timing. Legs that end in a stop cruise and then brake to rest exactly at the end.
-Path accelerations are limited to `accel_mps2` (MPC_ACC_HOR).
+A leg starts at the speed the reference has and ends at `end_mps` (0 for a stop). When the
+mean of the two is within SPREAD_TOLERANCE of the leg's own speed, as along a densely sampled
+planner trajectory, the speed changes at one constant path acceleration spread over the whole
+leg, which flies the leg in the time the plan gave it. Otherwise (sparse waypoints, stops) it
+goes to the leg's speed, cruises, and changes to the end speed just in time, braking to rest
+exactly at the end of a stop. Path accelerations are limited to `accel_mps2` (MPC_ACC_HOR).
 """
 
 import math
@@ -11,17 +13,17 @@ from dataclasses import dataclass
 
 Vec3 = tuple[float, float, float]
 _EPS_M = 1e-9
+SPREAD_TOLERANCE = 0.15
 
 
 @dataclass(slots=True)
 class Leg:
-    """From `start_ned_m` to `end_ned_m`; `end_mps` is the speed to arrive with (0 when `stop`)."""
+    """From `start_ned_m` to `end_ned_m` at `cruise_mps`, arriving with `end_mps`; curvatures in 1/m."""
 
     start_ned_m: Vec3
     end_ned_m: Vec3
     cruise_mps: float
     end_mps: float
-    stop: bool
     accel_mps2: float
     curvature_start_pm: Vec3 = (0.0, 0.0, 0.0)
     curvature_end_pm: Vec3 = (0.0, 0.0, 0.0)
@@ -30,12 +32,17 @@ class Leg:
     accel_now_mps2: float = 0.0
     length_m: float = 0.0
     dir_ned: Vec3 = (0.0, 0.0, 0.0)
+    _spread: bool | None = None
 
     def __post_init__(self) -> None:
         delta = tuple(b - a for a, b in zip(self.start_ned_m, self.end_ned_m))
         self.length_m = math.sqrt(sum(d * d for d in delta))
         if self.length_m > _EPS_M:
             self.dir_ned = tuple(d / self.length_m for d in delta)
+
+    @property
+    def stop(self) -> bool:
+        return self.end_mps == 0.0
 
     @property
     def done(self) -> bool:
@@ -46,10 +53,13 @@ class Leg:
         if self.done:
             self._finish()
             return dt_s
-        accel = self._path_accel()
+        if self._spread is None:
+            mean_mps = 0.5 * (self.speed_mps + self.end_mps)
+            self._spread = abs(mean_mps - self.cruise_mps) <= SPREAD_TOLERANCE * self.cruise_mps
+        accel, level_off = self._path_accel()
         speed = self.speed_mps + accel * dt_s
-        if self.stop and accel > 0.0:
-            speed = min(speed, max(self.cruise_mps, self.speed_mps))  # level off at cruise, not beyond
+        if level_off and (speed - self.cruise_mps) * accel > 0.0:
+            speed = self.cruise_mps
         ds = 0.5 * (self.speed_mps + max(speed, 0.0)) * dt_s
         remaining = self.length_m - self.s_m
         if ds < remaining - _EPS_M and (speed > 0.0 or accel >= 0.0):
@@ -76,16 +86,20 @@ class Leg:
             self.speed_mps = 0.0
         self.accel_now_mps2 = 0.0
 
-    def _path_accel(self) -> float:
+    def _path_accel(self) -> tuple[float, bool]:
+        """(path acceleration now, whether it is levelling off at the cruise speed)."""
         remaining = max(self.length_m - self.s_m, _EPS_M)
         v, a_max = self.speed_mps, self.accel_mps2
-        if not self.stop:
-            return min(max((self.end_mps ** 2 - v * v) / (2.0 * remaining), -a_max), a_max)
-        if v * v >= 2.0 * a_max * remaining:
-            return -v * v / (2.0 * remaining)  # brake to rest exactly at the end
-        if v < self.cruise_mps:
-            return a_max
-        return -a_max if v > self.cruise_mps + 1e-6 else 0.0
+        to_end = (self.end_mps ** 2 - v * v) / (2.0 * remaining)  # constant acceleration that meets end_mps
+        if self._spread:
+            return min(max(to_end, -a_max), a_max), False
+        if to_end <= -a_max:
+            return to_end, False  # brake now, exactly onto the end speed
+        if to_end >= a_max:
+            return a_max, False
+        if abs(v - self.cruise_mps) < 1e-9:
+            return 0.0, False
+        return (a_max if v < self.cruise_mps else -a_max), True
 
 
 def _time_to_cover(distance_m: float, speed_mps: float, accel_mps2: float, limit_s: float) -> float:
