@@ -160,6 +160,6 @@ def test_reports_send_mission_current_on_change_and_repeat_the_last_reached():
     assert [(m.seq, m.mission_state, m.mission_mode) for m in current] == [(1, 3, 1), (1, 5, 1)]
     repeats = [m for t in range(1, 15) for m in f.reporter.tick(f.now_us + t * 1_000_000, True)
                if m.get_type() == "MISSION_ITEM_REACHED"]
-    assert [m.seq for m in repeats] == [1] * REACHED_REPEATS
+    assert set(m.seq for m in repeats) == {1} and reached.count(1) + len(repeats) == 1 + REACHED_REPEATS
     f.store.clear()
     assert f.reporter.current(False).total == 65535
