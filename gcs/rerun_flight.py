@@ -2,7 +2,7 @@
 
 Everything is on the `sim_time` timeline (the autopilot's simulated time, from telemetry), in
 integer nanoseconds so rows line up with the autopilot's own file. Position reports are buffered
-and sent with `send_columns` once a (wall-clock) second, never logged one by one.
+and sent with `send_columns` ten times a (wall-clock) second, never logged one by one.
 """
 
 import time
@@ -14,7 +14,7 @@ import rerun.blueprint as rrb
 from gcs.flight.recorder import FlightRecord
 from gcs.flight.summary import distance_to_polyline_m
 
-FLUSH_PERIOD_S = 1.0
+FLUSH_PERIOD_S = 0.1  # short, so one flush never stalls the offboard stream (1 s of loss is 50 ms at 20x)
 
 
 def flight_blueprint() -> rrb.Blueprint:

@@ -97,9 +97,11 @@ class FlightProcedure:
         items = self.inputs.mission_items
         upload_mission(self.link, items)
         downloaded = download_mission(self.link)
-        if downloaded != items:
-            first = next(i for i, (a, b) in enumerate(zip(downloaded + [None] * len(items), items)) if a != b)
-            raise FlightError(f"the mission read back differs from the one uploaded, first at item {first}")
+        if len(downloaded) != len(items):
+            raise FlightError(f"the mission read back has {len(downloaded)} items, not the {len(items)} uploaded")
+        differing = [a.seq for a, b in zip(downloaded, items) if a.wire_fields() != b.wire_fields()]
+        if differing:
+            raise FlightError(f"the mission read back differs from the one uploaded, first at item {differing[0]}")
         self._note(f"mission of {len(items)} items uploaded and read back identical")
 
     def arm_and_take_off(self) -> None:
@@ -153,6 +155,7 @@ class FlightProcedure:
             primed_us = view.time_us + OFFBOARD_PRIME_US
             link.wait_until(lambda: view.time_us >= primed_us, 10.0, "the offboard stream to prime")
             link.set_mode(PX4_MAIN_MODE_OFFBOARD, 0, what="offboard mode")
+            link.wait_until(lambda: view.in_mode(PX4_MAIN_MODE_OFFBOARD), 5.0, "OFFBOARD in the heartbeat")
             stream.start_us = view.time_us
             self.record.follow_start_us = stream.start_us
             self._note("offboard trajectory started")

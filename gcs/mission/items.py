@@ -1,6 +1,9 @@
 """One mission item, as MISSION_ITEM_INT carries it on the wire and as the mission files store it."""
 
-from dataclasses import dataclass
+import struct
+from dataclasses import astuple, dataclass
+
+_FLOAT32 = struct.Struct("<f")
 
 
 @dataclass(frozen=True, slots=True)
@@ -26,3 +29,9 @@ class MissionItem:
     y: int
     z: float
     mission_type: int = 0
+
+    def wire_fields(self) -> tuple:
+        """The fields as MISSION_ITEM_INT carries them: floats as float32 bytes, so NaN equals NaN and a
+        float64 value equals what comes back after a round trip. Two items are the same on the wire
+        exactly when these are equal."""
+        return tuple(_FLOAT32.pack(v) if isinstance(v, float) else v for v in astuple(self))
