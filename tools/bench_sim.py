@@ -4,7 +4,8 @@
 
 (1) Real-time factor of physics + the full cascade, free-running on one core, for each vehicle
 preset: a figure-eight flown with setpoints refreshed at 100 Hz (as the mission executive
-does), best of three runs, with the time split into physics and control.
+does), best of three runs, with the time split into physics and control. The machine may be
+shared: cpu_real_time_factor counts only this process's CPU time.
 (2) Tracking: RMS and maximum position error for each vehicle and gain preset on the analytic
 figure-eight and climbing helix (2 m/s, 1 m/s^2), and on a planner trajectory through the map
 (when gcs.planning is importable), flown inside that map with crash detection on.
@@ -53,7 +54,7 @@ def speed_case(preset: str, sim_seconds: float, repeats: int) -> dict:
         control_s = physics_s = 0.0
         setpoint = reference.setpoint(0.0)
         clock = time.perf_counter
-        began = clock()
+        began, began_cpu = clock(), time.process_time()
         for _ in range(steps):
             now_us = sim.time_us
             if now_us % SETPOINT_PERIOD_US == 0:
@@ -65,11 +66,12 @@ def speed_case(preset: str, sim_seconds: float, repeats: int) -> dict:
             t2 = clock()
             control_s += t1 - t0
             physics_s += t2 - t1
-        wall_s = clock() - began
+        wall_s, cpu_s = clock() - began, time.process_time() - began_cpu
         if best is None or wall_s < best[0]:
-            best = (wall_s, control_s, physics_s)
-    wall_s, control_s, physics_s = best
+            best = (wall_s, cpu_s, control_s, physics_s)
+    wall_s, cpu_s, control_s, physics_s = best
     return {"case": f"speed/{preset}", "real_time_factor": round(sim_seconds / wall_s, 1),
+            "cpu_real_time_factor": round(sim_seconds / cpu_s, 1),
             "us_per_step": round(wall_s / steps * 1e6, 2), "control_us_per_step": round(control_s / steps * 1e6, 2),
             "physics_us_per_step": round(physics_s / steps * 1e6, 2), "tracking_rms_m": None, "tracking_max_m": None}
 
@@ -107,7 +109,8 @@ def print_table(cases: list[dict]) -> None:
         rms, worst = c["tracking_rms_m"], c["tracking_max_m"]
         note = c.get("crash") or ""
         if "control_us_per_step" in c:
-            note = f"control {c['control_us_per_step']} us + physics {c['physics_us_per_step']} us"
+            note = (f"control {c['control_us_per_step']} us + physics {c['physics_us_per_step']} us; "
+                    f"{c['cpu_real_time_factor']}x on CPU time")
         if "min_clearance_m" in c:
             note = f"min clearance {c['min_clearance_m']} m {note}"
         print(f"{c['case']:44} {c['real_time_factor']:>11} {c.get('us_per_step', ''):>8} "

@@ -13,8 +13,6 @@ signs tell the rate controller which axes were cut, for its anti-windup.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from sim.quadrotor import VehicleParams
@@ -43,33 +41,29 @@ class ControlAllocator:
     def allocate(self, thrust: float, torque: Vec3) -> Rotors:
         """Rotor commands for normalised collective thrust and torque; sets `saturation` (+1 cut, -1 raised, 0)."""
         roll, pitch, yaw = torque
-        rp = [roll * r + pitch * p for r, p in zip(self._roll_col, self._pitch_col)]
+        r, p = self._roll_col, self._pitch_col
+        rp = (roll * r[0] + pitch * p[0], roll * r[1] + pitch * p[1],
+              roll * r[2] + pitch * p[2], roll * r[3] + pitch * p[3])
         spread = max(rp) - min(rp)
-        rp_scale = 1.0 / spread if spread > 1.0 else 1.0
-        if rp_scale < 1.0:
-            rp = [v * rp_scale for v in rp]
-        low, high = _room(self._thrust_col, rp)
+        rp_saturated = spread > 1.0
+        if rp_saturated:
+            rp = (rp[0] / spread, rp[1] / spread, rp[2] / spread, rp[3] / spread)
+        t = self._thrust_col
+        # The collective range that keeps every rotor's t_i * T + rp_i in [0, 1] (t_i > 0).
+        low = max(-rp[0] / t[0], -rp[1] / t[1], -rp[2] / t[2], -rp[3] / t[3])
+        high = min((1.0 - rp[0]) / t[0], (1.0 - rp[1]) / t[1], (1.0 - rp[2]) / t[2], (1.0 - rp[3]) / t[3])
         collective = min(max(thrust, low), high)
-        base = [collective * t + v for t, v in zip(self._thrust_col, rp)]
-        yaw_part = [yaw * y for y in self._yaw_col]
-        yaw_scale = _fit_scale(base, yaw_part)
-        u = (base[0] + yaw_scale * yaw_part[0], base[1] + yaw_scale * yaw_part[1],
-             base[2] + yaw_scale * yaw_part[2], base[3] + yaw_scale * yaw_part[3])
-        self.saturation = (_sign(roll) if rp_scale < 1.0 else 0.0, _sign(pitch) if rp_scale < 1.0 else 0.0,
-                           _sign(yaw) if yaw_scale < 1.0 else 0.0)
-        return tuple(min(1.0, max(0.0, v)) for v in u)  # type: ignore[return-value]
+        base = (collective * t[0] + rp[0], collective * t[1] + rp[1], collective * t[2] + rp[2], collective * t[3] + rp[3])
+        y = self._yaw_col
+        extra = (yaw * y[0], yaw * y[1], yaw * y[2], yaw * y[3])
+        k = _fit_scale(base, extra)
+        self.saturation = (_sign(roll) if rp_saturated else 0.0, _sign(pitch) if rp_saturated else 0.0,
+                           _sign(yaw) if k < 1.0 else 0.0)
+        return (_unit(base[0] + k * extra[0]), _unit(base[1] + k * extra[1]),
+                _unit(base[2] + k * extra[2]), _unit(base[3] + k * extra[3]))
 
 
-def _room(thrust_col: tuple[float, ...], offsets: list[float]) -> tuple[float, float]:
-    """The collective range for which every rotor's thrust_col * T + offset stays in [0, 1]."""
-    low, high = -math.inf, math.inf
-    for t, v in zip(thrust_col, offsets):
-        low = max(low, -v / t)
-        high = min(high, (1.0 - v) / t)
-    return low, high
-
-
-def _fit_scale(base: list[float], extra: list[float]) -> float:
+def _fit_scale(base: Rotors, extra: Rotors) -> float:
     """The largest k in [0, 1] keeping every base + k * extra within [0, 1]."""
     k = 1.0
     for b, e in zip(base, extra):
@@ -78,6 +72,11 @@ def _fit_scale(base: list[float], extra: list[float]) -> float:
         elif e < 0.0 and b + k * e < 0.0:
             k = max(0.0, -b / e)
     return k
+
+
+def _unit(value: float) -> float:
+    """Clamp to [0, 1] against rounding at the limits."""
+    return 0.0 if value < 0.0 else 1.0 if value > 1.0 else value
 
 
 def _sign(value: float) -> float:

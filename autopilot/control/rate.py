@@ -23,6 +23,8 @@ class RateControl:
         self._d: Vec3 = (0.0, 0.0, 0.0)
         self._int_lim: Vec3 = (0.0, 0.0, 0.0)
         self._cutoff_hz = math.inf
+        self._alpha_dt_s = -1.0
+        self._alpha = 1.0
         self._integral = [0.0, 0.0, 0.0]
         self._rate_dot = [0.0, 0.0, 0.0]
         self._last_rate: Vec3 | None = None
@@ -36,6 +38,7 @@ class RateControl:
 
     def set_derivative_cutoff(self, cutoff_hz: float) -> None:
         self._cutoff_hz = cutoff_hz
+        self._alpha_dt_s = -1.0  # the filter coefficient is recomputed on the next update
 
     def reset(self) -> None:
         self._integral = [0.0, 0.0, 0.0]
@@ -62,7 +65,10 @@ class RateControl:
         self._last_rate = rate
         if last is None or dt_s <= 0.0:
             return
-        alpha = 1.0 - math.exp(-2.0 * math.pi * self._cutoff_hz * dt_s)
+        if dt_s != self._alpha_dt_s:
+            self._alpha_dt_s = dt_s
+            self._alpha = 1.0 - math.exp(-2.0 * math.pi * self._cutoff_hz * dt_s)
+        alpha = self._alpha
         for axis in range(3):
             raw = (rate[axis] - last[axis]) / dt_s
             self._rate_dot[axis] += alpha * (raw - self._rate_dot[axis])

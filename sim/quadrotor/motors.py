@@ -37,6 +37,8 @@ class MotorLag:
             # Mean of the exponential approach over the step, as a fraction of the initial gap.
             self._mean_gain = self._tau_s / dt_s * (1.0 - self._decay)
         decay, mean_gain = self._decay, self._mean_gain
-        mean = tuple(c + (u - c) * mean_gain for u, c in zip(self.output, cmd))
-        self.output = tuple(c + (u - c) * decay for u, c in zip(self.output, cmd))  # type: ignore[assignment]
-        return mean  # type: ignore[return-value]
+        u0, u1, u2, u3 = self.output
+        c0, c1, c2, c3 = cmd
+        d0, d1, d2, d3 = u0 - c0, u1 - c1, u2 - c2, u3 - c3
+        self.output = (c0 + d0 * decay, c1 + d1 * decay, c2 + d2 * decay, c3 + d3 * decay)
+        return (c0 + d0 * mean_gain, c1 + d1 * mean_gain, c2 + d2 * mean_gain, c3 + d3 * mean_gain)

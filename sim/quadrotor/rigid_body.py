@@ -29,7 +29,13 @@ class BodyConstants:
 
 def derivative(s: State, thrust_n: float, tx: float, ty: float, tz: float, c: BodyConstants) -> State:
     """d(state)/dt under thrust (N) and body torque (tx, ty, tz) in N m."""
-    _, _, _, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
+    return _derivative(s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], thrust_n, tx, ty, tz, c)
+
+
+def _derivative(vn: float, ve: float, vd: float, qw: float, qx: float, qy: float, qz: float,
+                p: float, q: float, r: float, thrust_n: float, tx: float, ty: float, tz: float,
+                c: BodyConstants) -> State:
+    # Position does not enter the derivative, so the RK4 stages pass only velocity, attitude and rates.
     inv_m = 1.0 / c.mass_kg
     # Body -z axis in NED (third column of R(q), negated) times the thrust.
     a_thrust = -thrust_n * inv_m
@@ -51,15 +57,22 @@ def derivative(s: State, thrust_n: float, tx: float, ty: float, tz: float, c: Bo
     )
 
 
+def _stage(s: State, h: float, k: State, thrust_n: float, tx: float, ty: float, tz: float, c: BodyConstants) -> State:
+    """The derivative at s + h * k."""
+    return _derivative(s[3] + h * k[3], s[4] + h * k[4], s[5] + h * k[5], s[6] + h * k[6], s[7] + h * k[7],
+                       s[8] + h * k[8], s[9] + h * k[9], s[10] + h * k[10], s[11] + h * k[11], s[12] + h * k[12],
+                       thrust_n, tx, ty, tz, c)
+
+
 def rk4_step(s: State, thrust_n: float, torque_frd_nm: tuple[float, float, float], dt_s: float,
              c: BodyConstants) -> State:
     """One classical RK4 step of length dt_s with the inputs held; the quaternion is renormalised."""
     tx, ty, tz = torque_frd_nm
     h2 = 0.5 * dt_s
     k1 = derivative(s, thrust_n, tx, ty, tz, c)
-    k2 = derivative(tuple(x + h2 * d for x, d in zip(s, k1)), thrust_n, tx, ty, tz, c)  # type: ignore[arg-type]
-    k3 = derivative(tuple(x + h2 * d for x, d in zip(s, k2)), thrust_n, tx, ty, tz, c)  # type: ignore[arg-type]
-    k4 = derivative(tuple(x + dt_s * d for x, d in zip(s, k3)), thrust_n, tx, ty, tz, c)  # type: ignore[arg-type]
+    k2 = _stage(s, h2, k1, thrust_n, tx, ty, tz, c)
+    k3 = _stage(s, h2, k2, thrust_n, tx, ty, tz, c)
+    k4 = _stage(s, dt_s, k3, thrust_n, tx, ty, tz, c)
     h6 = dt_s / 6.0
     out = [x + h6 * (a + 2.0 * (b + e) + f) for x, a, b, e, f in zip(s, k1, k2, k3, k4)]
     qw, qx, qy, qz = out[6:10]

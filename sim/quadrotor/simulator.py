@@ -101,7 +101,9 @@ class QuadrotorSim:
         self._state_cache = None
         if self.crash is not None:
             return
-        self._cmd = tuple(min(1.0, max(0.0, u)) for u in rotor_cmd)  # type: ignore[assignment]
+        c0, c1, c2, c3 = rotor_cmd
+        # max(0.0, nan) is 0.0: a NaN command counts as zero.
+        self._cmd = (min(1.0, max(0.0, c0)), min(1.0, max(0.0, c1)), min(1.0, max(0.0, c2)), min(1.0, max(0.0, c3)))
         u = self._motors.step(self._cmd, dt_s)
         (kf, kx, ky, kz) = self._mix
         thrust_n = kf * (u[0] + u[1] + u[2] + u[3])
