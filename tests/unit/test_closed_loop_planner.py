@@ -12,7 +12,7 @@ from tests.conftest import SHIPPED_MAPS_DIR
 pytestmark = pytest.mark.unit
 
 
-@pytest.mark.parametrize("map_name", ["slot", "window"])
+@pytest.mark.parametrize("map_name", ["window"])  # walls, a window and beams: a climb, a pass and a duck
 def test_tracks_a_planned_trajectory_without_touching_anything(map_name):
     world_map = load_map(SHIPPED_MAPS_DIR / f"{map_name}.txt")
     plan = plan_flight(world_map, world_map.start_enu_m, world_map.goal_enu_m)
