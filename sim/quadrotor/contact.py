@@ -64,9 +64,6 @@ class ContactModel:
         self._near: list[_NedBox] = []
         self._near_centre: Vec3 | None = None
 
-    def floor_down_m(self) -> float:
-        return self._floor_d
-
     def check(self, pos_ned_m: Vec3, vel_down_mps: float, prev_bottom_down_m: float) -> Contact | None:
         """The contact of the box at pos_ned_m, which was at prev_bottom_down_m a step earlier; None if free."""
         n, e, d = pos_ned_m
@@ -74,7 +71,7 @@ class ContactModel:
         wall = self._wall_hit(n, e, d)
         if wall is not None:
             return Contact(None, wall)
-        support_d = self._floor_d if d + hd >= self._floor_d else None
+        support_d, surface = (self._floor_d, "the floor") if d + hd >= self._floor_d else (None, "")
         for n0, n1, e0, e1, top, bottom, label in self._nearby(n, e, d):
             if n + hn < n0 or n - hn > n1 or e + he < e0 or e - he > e1:
                 continue
@@ -82,11 +79,11 @@ class ContactModel:
                 continue
             if prev_bottom_down_m > top + _TOP_FACE_EPS_M:
                 return Contact(None, label)
-            support_d = top if support_d is None else min(support_d, top)
+            if support_d is None or top < support_d:
+                support_d, surface = top, f"the top of {label}"
         if support_d is None:
             return None
         if vel_down_mps > MAX_TOUCHDOWN_SPEED_MPS:
-            surface = "the floor" if support_d == self._floor_d else "a block's top face"
             return Contact(None, f"{surface} at {vel_down_mps:.1f} m/s (touchdown faster than {MAX_TOUCHDOWN_SPEED_MPS} m/s)")
         return Contact(support_d, None)
 

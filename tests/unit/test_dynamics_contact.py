@@ -79,6 +79,9 @@ def test_a_hard_touchdown_is_a_crash():
     run(sim, (0.0,) * 4, 1.0)
     assert sim.crash is not None and not sim.landed
     assert "the floor at" in sim.crash.what
+    on_block = QuadrotorSim(TELLO, world(), on_floor(3.0, 3.0, up_m=2.5))
+    run(on_block, (0.0,) * 4, 1.0)
+    assert on_block.crash is not None and "the top of the block at test.txt:3" in on_block.crash.what
 
 
 def test_climbing_into_a_block_is_a_crash_naming_its_line_and_the_vehicle_stops():
