@@ -11,14 +11,12 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import pkgutil
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 
 from autopilot.params import tables
 from autopilot.params.spec import ParamError, ParamSpec
 from sim.errors import UserError
 from sim.quadrotor import VehicleParams
-
-Listener = Callable[[str, float | int], None]
 
 
 def default_table() -> tuple[ParamSpec, ...]:
@@ -39,7 +37,6 @@ class ParamStore:
             names = [spec.name for spec in self._specs]
             raise ValueError(f"parameter names defined twice: {sorted({n for n in names if names.count(n) > 1})}")
         self._values: list[float | int] = [spec.default for spec in self._specs]
-        self._listeners: list[Listener] = []
         self.version = 0
 
     @classmethod
@@ -95,8 +92,6 @@ class ParamStore:
         if stored != self._values[index]:
             self._values[index] = stored
             self.version += 1
-            for listener in self._listeners:
-                listener(name, stored)
         return stored
 
     def set_many(self, values: dict[str, float | int]) -> None:
@@ -107,7 +102,3 @@ class ParamStore:
 
     def items(self) -> tuple[tuple[str, float | int], ...]:
         return tuple((spec.name, value) for spec, value in zip(self._specs, self._values))
-
-    def add_listener(self, listener: Listener) -> None:
-        """listener(name, value) runs after each accepted change."""
-        self._listeners.append(listener)

@@ -53,15 +53,12 @@ def test_bad_values_are_refused_with_the_reason_and_change_nothing(name, value, 
     assert store.items() == before and store.version == version
 
 
-def test_accepted_changes_bump_the_version_and_reach_listeners():
+def test_accepted_changes_bump_the_version():
     store = ParamStore.default()
-    heard = []
-    store.add_listener(lambda name, value: heard.append((name, value)))
     assert store.set("MPC_XY_P", 1.2) == 1.2
     assert store.set("TH_GAIN_PRESET", 1.0) == 1 and isinstance(store.get("TH_GAIN_PRESET"), int)
-    store.set("MPC_XY_P", 1.2)  # no change: no event
+    store.set("MPC_XY_P", 1.2)  # no change: the version stays
     assert store.version == 2
-    assert heard == [("MPC_XY_P", 1.2), ("TH_GAIN_PRESET", 1)]
 
 
 def test_indices_are_stable_and_lookups_agree():
