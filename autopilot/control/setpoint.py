@@ -29,8 +29,3 @@ class TrajectorySetpoint:
     def hold(cls, pos_ned_m: Vec3, yaw_rad: float = NAN) -> TrajectorySetpoint:
         """Hold a position (velocity and acceleration zero)."""
         return cls(pos_ned_m, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), yaw_rad)
-
-    @classmethod
-    def velocity(cls, vel_ned_mps: Vec3, yaw_rad: float = NAN) -> TrajectorySetpoint:
-        """Fly a velocity, no position control."""
-        return cls(NAN3, vel_ned_mps, NAN3, yaw_rad)
