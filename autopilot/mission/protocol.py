@@ -2,7 +2,8 @@
 
 Upload is MISSION_COUNT -> MISSION_REQUEST_INT(seq) -> MISSION_ITEM_INT(seq) ... -> MISSION_ACK;
 download is MISSION_REQUEST_LIST -> MISSION_COUNT -> (MISSION_REQUEST_INT -> MISSION_ITEM_INT)* ->
-MISSION_ACK. The legacy MISSION_ITEM / MISSION_REQUEST are served in kind. Rules follow PX4's
+MISSION_ACK; the download ends when the last item is sent (MAVProxy sends no final ACK), and
+requests outside a transfer are answered from the stored mission. The legacy MISSION_ITEM / MISSION_REQUEST are served in kind. Rules follow PX4's
 mavlink_mission.cpp and the MAVLink mission service:
 
 - an upload replaces the stored mission only once every item arrived and passed validation;
@@ -198,6 +199,8 @@ class MissionServer:
             return [self._ack(peer, INVALID_SEQUENCE)]
         if down is not None:
             down.heard_us = now_us
+            if msg.seq == len(items) - 1:
+                self._download = None  # done; a repeated request for the last item is still served from the store
         legacy = msg.get_type() == "MISSION_REQUEST"
         return [(_legacy_message if legacy else _int_message)(items[msg.seq], peer)]
 

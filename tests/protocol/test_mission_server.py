@@ -329,3 +329,15 @@ def test_messages_for_another_vehicle_are_ignored_without_a_reply():
     assert v.send(count(3, dst=(2, 1))) == [] and v.send(count(3, dst=(1, 50))) == []
     assert v.server.ignored == 2 and not v.server.busy
     assert v.send(count(1, dst=(1, 0)))[0].get_type() == "MISSION_REQUEST_INT"
+
+
+def test_a_download_ends_with_its_last_item_and_the_last_item_can_be_requested_again():
+    v = Vehicle()
+    items = mission(3)
+    v.upload(items)
+    v.send(mavlink.MAVLink_mission_request_list_message(*VEHICLE, 0))
+    for it in items:
+        v.send(mavlink.MAVLink_mission_request_int_message(*VEHICLE, it.seq, 0))
+    assert not v.server.busy and v.advance(6_000_000) == []  # no final ACK needed, no timeout either
+    (again,) = v.send(mavlink.MAVLink_mission_request_int_message(*VEHICLE, 2, 0))
+    assert again.get_type() == "MISSION_ITEM_INT" and again.seq == 2
