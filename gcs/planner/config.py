@@ -26,6 +26,8 @@ class PlannerConfig:
     gamma_m: float  # r(n) = gamma * (ln n / n)^(1/3), clipped to [min_radius_m, search_radius_m]
     goal_bias: float = 0.15  # probability of sampling the goal itself
     goal_bias_after_solution: bool = True  # keep sampling the goal once a solution exists
+    bridge_fraction: float = 0.0  # share of samples from the bridge test (narrow passages) until the first solution
+    bridge_sigma_m: float = 0.6  # spread of the bridge test's segment ends
     informed: bool = False  # after the first solution, sample only where a better path can pass
     sample_batch: int = 64  # samples drawn from the generator at a time
     time_budget_s: float | None = None  # stop growing after this long, even before max_iterations
@@ -61,6 +63,7 @@ class PlannerConfig:
             name="best",
             goal_bias_after_solution=False,
             informed=True,
+            bridge_fraction=0.4,
             reduce_vertices=True,
             shortcut_iterations=300,
             shortcut_continuous=True,

@@ -11,9 +11,12 @@ import numpy as np
 from gcs.planner.config import PlannerConfig
 from gcs.planner.validity import StateValidityChecker
 
+_BRIDGE_PAIRS = 4096  # segments tried per batch: bounds the cost where passages are wide and few pass
+
 
 class GoalBiasedSampler:
-    """Uniform free points inside `bounds_enu_m` (min, max corners); the goal with probability `goal_bias`; informed when asked."""
+    """Uniform free points inside `bounds_enu_m` (min, max corners); the goal with probability `goal_bias`;
+    bridge-test points in narrow passages before the first solution and informed ones after it, when asked."""
 
     def __init__(
         self,
@@ -54,6 +57,10 @@ class GoalBiasedSampler:
         self._goal_flags = self._rng.random(size) < bias
         if solved and self._config.informed:
             self._batch = self._free_points(size, self._informed_candidates)
+        elif not solved and self._config.bridge_fraction > 0.0:
+            bridges = self._bridge_points(round(size * self._config.bridge_fraction))
+            mixed = np.vstack([bridges, self._free_points(size - len(bridges), self._uniform_candidates)])
+            self._batch = mixed[self._rng.permutation(size)]
         else:
             self._batch = self._free_points(size, self._uniform_candidates)
         self._next = 0
@@ -70,6 +77,16 @@ class GoalBiasedSampler:
 
     def _uniform_candidates(self, size: int) -> np.ndarray:
         return self._rng.uniform(self._box_min, self._box_max, size=(size, 3))
+
+    def _bridge_points(self, most: int) -> np.ndarray:
+        """Up to `most` points from one round of the bridge test: free midpoints of short random segments
+        whose two ends are both blocked. They concentrate in narrow passages (a slot between two blocks,
+        a gap under a beam) that uniform sampling almost never hits; in open maps few pass, at a bounded cost."""
+        ends = self._rng.uniform(self._box_min, self._box_max, size=(_BRIDGE_PAIRS, 3))
+        other = ends + self._rng.normal(0.0, self._config.bridge_sigma_m, size=ends.shape)
+        blocked = ~self._checker.are_valid(ends) & ~self._checker.are_valid(other)
+        middle = 0.5 * (ends[blocked] + other[blocked])
+        return middle[self._checker.are_valid(middle)][:most] if len(middle) else middle
 
     def _informed_candidates(self, size: int) -> np.ndarray:
         # Sample whichever of the box and the spheroid is smaller, rejecting by the other one.
