@@ -124,7 +124,7 @@ def build(args: argparse.Namespace) -> Autopilot:
     hx, hy, hz = vehicle_params.box_half_extents_m
     x, y, z = (float(v) for v in start)
     spawn_ned = enu_to_ned((x, y, world_map.support_height_m(x, y, z, hx, hy) + hz))
-    store = ParamStore.default()
+    store = ParamStore.default(vehicle_params)
     if args.params is not None:
         load_params_file(store, args.params)
     system_id = args.instance + 1
