@@ -193,3 +193,34 @@ def test_arm_command_through_mavlink_names_the_prearm_failure(vehicle, clock):
     text = "".join(m.text for m in chunks)
     assert text.startswith("Arming denied: arming is not possible in LAND")
 
+
+
+def gcs_heartbeat():
+    from tests.autopilot_process import over_the_wire
+
+    return over_the_wire(M.MAVLink_heartbeat_message(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3), 255, 190)
+
+
+def test_data_link_loss_runs_nav_dll_act_once_after_com_dl_loss_t(vehicle, clock):
+    vehicle.store.set("NAV_DLL_ACT", 3)  # land
+    vehicle.store.set("COM_DL_LOSS_T", 5.0)
+    arm_and_take_off(vehicle, clock)
+    vehicle.handle(0, gcs_heartbeat(), clock.now_us)
+    fly(vehicle, clock, 4.5)
+    assert vehicle.commander.mode is FlightMode.LOITER
+    assert fly(vehicle, clock, 1.0, until=lambda v: v.commander.mode is FlightMode.LAND)
+    assert "Failsafe: data link lost" in texts(vehicle)
+    vehicle.handle(0, gcs_heartbeat(), clock.now_us)
+    assert "Data link regained" in texts(vehicle)
+
+
+def test_a_crash_is_announced_and_disarms(vehicle, clock):
+    arm_and_take_off(vehicle, clock)
+    vehicle.commander.disarm(False, clock.now_us, force=True)
+    assert fly(vehicle, clock, 5.0, until=lambda v: v.sim.crash is not None)
+    fly(vehicle, clock, 0.1)
+    events = texts(vehicle)
+    assert any(t.startswith("Crash: the vehicle hit") for t in events)
+    heartbeat = vehicle.telemetry.builders[M.MAVLINK_MSG_ID_HEARTBEAT](vehicle._snapshot())
+    assert heartbeat.system_status == M.MAV_STATE_EMERGENCY
+    assert vehicle.commander.arm(vehicle.landed, clock.now_us).reason == "Arming denied: vehicle crashed: restart the autopilot"

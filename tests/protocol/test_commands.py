@@ -172,3 +172,16 @@ def test_change_speed_outside_the_limit_is_denied(vehicle):
     assert the_ack(send(vehicle, command_long(M.MAV_CMD_DO_CHANGE_SPEED, 1, 50.0, -1, 0))).result == M.MAV_RESULT_DENIED
     assert the_ack(send(vehicle, command_long(M.MAV_CMD_DO_CHANGE_SPEED, 1, 2.0, -1, 0))).result == 0
     assert vehicle.commander.cruise_override_mps == 2.0
+
+
+def test_mission_messages_get_mission_ack_unsupported_without_a_mission_component(vehicle):
+    out = send(vehicle, over_the_wire(M.MAVLink_mission_count_message(SYS, 1, 3, 0)))
+    (ack,) = [m for _, m in out]
+    assert ack.get_msgId() == M.MAVLINK_MSG_ID_MISSION_ACK and ack.type == M.MAV_MISSION_UNSUPPORTED
+    assert (ack.target_system, ack.target_component) == (245, 190)
+
+
+def test_ping_is_answered_to_its_sender(vehicle):
+    out = send(vehicle, over_the_wire(M.MAVLink_ping_message(123456, 7, 0, 0)))
+    (pong,) = [m for _, m in out]
+    assert (pong.time_usec, pong.seq, pong.target_system, pong.target_component) == (123456, 7, 245, 190)
