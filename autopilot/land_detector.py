@@ -2,7 +2,9 @@
 MulticopterLandDetector, simplified).
 
 - ground contact: no vertical movement (|v_down| < LNDMC_Z_VEL_MAX) while the thrust is low
-  (below MPC_THR_MIN + 30 % of the way to hover thrust) or while a descent is commanded;
+  (below MPC_THR_MIN + 30 % of the way to hover thrust) or while a descent is commanded that is
+  clearly faster than that (at least 1.1 LNDMC_Z_VEL_MAX, as PX4's `_in_descend`): a vehicle told to
+  sink that does not sink stands on something. A slow descent along a trajectory is not a landing;
 - maybe landed: ground contact, no horizontal movement (< LNDMC_XY_VEL_MAX) and no rotation
   (every body rate < LNDMC_ROT_MAX);
 - landed: maybe landed without a break for LNDMC_TRIG_TIME; any break clears it at once,
@@ -21,6 +23,8 @@ from sim.quadrotor import QuadState, VehicleParams
 
 LOW_THRUST_FRACTION = 0.3
 """How far from MPC_THR_MIN towards hover thrust still counts as low thrust (PX4's 0.3)."""
+DESCEND_FACTOR = 1.1
+"""A commanded descent counts once it is this many times LNDMC_Z_VEL_MAX (PX4's 1.1)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,12 +46,13 @@ class LandDetector:
         self._maybe_since_us: int | None = None
         self.state = LandState(landed, landed, landed)
 
-    def update(self, state: QuadState, thrust_norm: float, descending: bool, now_us: int) -> LandState:
-        """descending: the controller is commanding a descent (a down velocity setpoint)."""
+    def update(self, state: QuadState, thrust_norm: float, descent_sp_mps: float, now_us: int) -> LandState:
+        """descent_sp_mps: the commanded down velocity (m/s, NED; 0 or NaN when none is commanded)."""
         if self._params.version != self._params_version:
             self._read_params()
         vn, ve, vd = state.vel_ned_mps
         low_thrust = thrust_norm < self._low_thrust
+        descending = descent_sp_mps >= DESCEND_FACTOR * self._z_vel_max  # False for NaN
         ground_contact = abs(vd) < self._z_vel_max and (low_thrust or descending)
         still = math.hypot(vn, ve) < self._xy_vel_max and all(abs(r) < self._rot_max for r in state.rate_frd_radps)
         maybe_landed = ground_contact and still

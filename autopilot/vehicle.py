@@ -17,7 +17,7 @@ from typing import Protocol
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.commander import Commander, Decision, Event, FlightMode, Home, SetpointSource, yaw_of
+from autopilot.commander import Commander, Decision, Event, FlightMode, Home, SetpointSource, Severity, yaw_of
 from autopilot.commands import Command, CommandDispatcher, FlightCommands
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.flight_control import FlightControl
@@ -184,7 +184,7 @@ class Vehicle:
             self._last_gcs_heartbeat_us = now_us
             if self._link_lost:
                 self._link_lost = False
-                self._announce(Event(now_us, 5, "Data link regained"))
+                self._announce(Event(now_us, Severity.NOTICE, "Data link regained"))
 
     def _on_ping(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
         if msg.target_system == 0:
@@ -226,7 +226,7 @@ class Vehicle:
         return (self.commander.armed, self.commander.mode)
 
     def _param_refused(self, refusal: Refusal) -> None:
-        self._announce(Event(self.sim.time_us, 4, f"[pm] {refusal.reason}"))
+        self._announce(Event(self.sim.time_us, Severity.WARNING, f"[pm] {refusal.reason}"))
 
     # ----- the step -------------------------------------------------------------------------
 
@@ -244,8 +244,8 @@ class Vehicle:
         self.sim.step(rotors, _PHYSICS_DT_S)
         after = self.sim.state
         thrust = self.flight_control.snapshot.thrust_norm if self.setpoint is not None else 0.0
-        descending = self.setpoint is not None and self.setpoint.vel_ned_mps[2] > 0.0
-        self.land_detector.update(after, thrust, descending, after.time_us)
+        descent_sp_mps = self.setpoint.vel_ned_mps[2] if self.setpoint is not None else 0.0
+        self.land_detector.update(after, thrust, descent_sp_mps, after.time_us)
         self.battery.update(rotors, armed, _PHYSICS_DT_S)
         self.telemetry.update(now_us)
         self.outbox.extend(self.telemetry.drain())
@@ -257,7 +257,7 @@ class Vehicle:
         crash = self.sim.crash
         if crash is not None and not self._crash_reported:
             self._crash_reported = True
-            self._announce(Event(now_us, 2, f"Crash: the vehicle hit {crash.what}"))
+            self._announce(Event(now_us, Severity.CRITICAL, f"Crash: the vehicle hit {crash.what}"))
         self._check_link_loss(now_us)
         previous = self.setpoint
         self.setpoint = self.commander.update(state, self.landed, crash is not None, now_us)
@@ -276,7 +276,7 @@ class Vehicle:
         if now_us - last < self.store.get("COM_DL_LOSS_T") * 1e6:
             return
         self._link_lost = True
-        self._announce(Event(now_us, 2, "Failsafe: data link lost"))
+        self._announce(Event(now_us, Severity.CRITICAL, "Failsafe: data link lost"))
         c, state = self.commander, self.state
         if action == DLL_ACTION_HOLD:
             c.set_mode(FlightMode.LOITER, state, False, now_us)

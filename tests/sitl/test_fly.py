@@ -21,8 +21,13 @@ pytestmark = pytest.mark.sitl
 
 MARGIN_M = 0.5
 FLIGHT_TIMEOUT_S = 240
-# The course's map1 has no start and goal of its own: a pair students used, across the window wall.
-SHARED_MAP_ENDPOINTS = {"map1": ["--start", "5.0,17.0,3.0", "--goal", "3.954360487979886,-3.822833826909669,4.058209137433761"]}
+# The course's maps carry no start/goal lines. map1 has none at all: a pair students used, across the
+# window wall. map4's are the starter code's defaults.
+SHARED_MAP_ENDPOINTS = {
+    "map1": ["--start", "5.0,17.0,3.0", "--goal", "3.954360487979886,-3.822833826909669,4.058209137433761"],
+    "map4": ["--start", "7.954360487979886,6.822833826909669,1.058209137433761",
+             "--goal", "44.304797815557095,29.328280798754054,4.454834705539382"],
+}
 
 
 def flight_cases() -> list[tuple[pathlib.Path, list[str]]]:

@@ -121,7 +121,7 @@ def test_takes_off_and_lands_with_velocity_setpoints_and_the_land_detector_agree
     def watch(state):
         if flight.sim.landed and not touchdown_us:
             touchdown_us.append(state.time_us)
-        if detector.update(state, flight.control.snapshot.thrust_norm, True, state.time_us).landed and not detected_us:
+        if detector.update(state, flight.control.snapshot.thrust_norm, 0.5, state.time_us).landed and not detected_us:
             detected_us.append(state.time_us)
 
     detector.reset(landed=False)

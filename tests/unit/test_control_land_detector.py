@@ -25,16 +25,24 @@ def airborne_detector(store: ParamStore | None = None) -> LandDetector:
 def test_landed_only_after_the_trigger_time_at_rest_with_low_thrust():
     detector = airborne_detector()
     still = state()
-    first = detector.update(still, 0.1, False, 0)
+    first = detector.update(still, 0.1, 0.0, 0)
     assert first.ground_contact and first.maybe_landed and not first.landed
-    assert not detector.update(still, 0.1, False, 999_999).landed
-    assert detector.update(still, 0.1, False, 1_000_000).landed
+    assert not detector.update(still, 0.1, 0.0, 999_999).landed
+    assert detector.update(still, 0.1, 0.0, 1_000_000).landed
 
 
 def test_hovering_still_is_not_ground_contact_but_a_stalled_descent_is():
     detector = airborne_detector()
-    assert not detector.update(state(), TELLO.hover_cmd, False, 0).ground_contact
-    assert detector.update(state(), TELLO.hover_cmd, True, 0).ground_contact
+    assert not detector.update(state(), TELLO.hover_cmd, 0.0, 0).ground_contact
+    assert detector.update(state(), TELLO.hover_cmd, 0.5, 0).ground_contact
+
+
+def test_a_slow_commanded_descent_while_hovering_is_not_a_landing():
+    """A trajectory's gentle down velocity (below 1.1 LNDMC_Z_VEL_MAX) must never disarm a flying vehicle."""
+    detector = airborne_detector()
+    slow_sink = state(vel_ned_mps=(0.3, 0.0, 0.05))
+    for now_us in range(0, 3_000_000, 10_000):
+        assert not detector.update(slow_sink, TELLO.hover_cmd, 0.05, now_us).ground_contact
 
 
 @pytest.mark.parametrize("moving", [
@@ -45,12 +53,12 @@ def test_hovering_still_is_not_ground_contact_but_a_stalled_descent_is():
 def test_movement_breaks_landed_at_once(moving):
     detector = LandDetector(ParamStore.default(), TELLO)
     assert detector.state.landed
-    assert not detector.update(moving, 0.1, False, 0).landed
+    assert not detector.update(moving, 0.1, 0.0, 0).landed
 
 
 def test_the_trigger_time_is_a_live_parameter():
     store = ParamStore.default()
     detector = airborne_detector(store)
     store.set("LNDMC_TRIG_TIME", 0.2)
-    detector.update(state(), 0.1, False, 0)
-    assert detector.update(state(), 0.1, False, 200_000).landed
+    detector.update(state(), 0.1, 0.0, 0)
+    assert detector.update(state(), 0.1, 0.0, 200_000).landed
