@@ -23,7 +23,6 @@ NAN = math.nan
 # PX4's MAV_RESULT values (pymavlink's enum names them too; kept literal so this core needs no dialect).
 ACCEPTED, TEMPORARILY_REJECTED, DENIED, UNSUPPORTED, FAILED = 0, 1, 2, 3, 4
 
-_TAKEOFF_DONE_TOLERANCE_M = 0.2
 _HORIZONTAL_ACCEL_MPS2 = 2.0
 _RTL_HOME_TOLERANCE_M = 2.0
 

@@ -165,6 +165,7 @@ def _nan_safe(params: tuple[float, ...]) -> tuple:
 # ----- the flight commands PX4's Commander handles ----------------------------------------
 
 _FORCE_MAGIC = (21196.0, 2989.0)  # PX4 / MAVSDK force value, QGC's force-arm value
+_ALTITUDE_RANGE_M = (-500.0, 10_000.0)  # AMSL; anything outside is a mistake, not a place
 _GLOBAL_AMSL_FRAMES = (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT)
 _GLOBAL_RELATIVE_FRAMES = (
     mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
@@ -245,6 +246,9 @@ class FlightCommands:
         target = self._global_target(cmd)
         if target is None:
             return Decision(MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME, f"DO_REPOSITION: frame {cmd.frame} is not a global frame")
+        problem = _global_position_problem(cmd)
+        if problem is not None:
+            return Decision(mavlink.MAV_RESULT_DENIED, f"DO_REPOSITION: {problem}")
         speed = cmd.param(1, -1.0)
         if speed > 0.0:
             v.commander.set_cruise_speed(speed)
@@ -257,10 +261,10 @@ class FlightCommands:
         if frame not in _GLOBAL_AMSL_FRAMES and frame not in _GLOBAL_RELATIVE_FRAMES:
             return None
         scale = 1e-7 if cmd.is_int else 1.0
-        lat, lon, alt = cmd.param(5), cmd.param(6), cmd.param(7)
+        lat, lon, alt = cmd.param(5) * scale, cmd.param(6) * scale, cmd.param(7)
         n, e, d = v.state.pos_ned_m
         if not (math.isnan(lat) or math.isnan(lon)) and (lat, lon) != (0.0, 0.0):
-            n, e, _ = v.origin.to_local(lat * scale, lon * scale, 0.0)
+            n, e, _ = v.origin.to_local(lat, lon, 0.0)
         if not math.isnan(alt):
             d = v.commander.home.pos_ned_m[2] - alt if frame in _GLOBAL_RELATIVE_FRAMES else v.origin.ref_alt_m - alt
         return (n, e, d)
@@ -284,11 +288,14 @@ class FlightCommands:
         if cmd.param(1) == 1.0:
             v.set_home(Home(v.state.pos_ned_m, yaw_of(v.state)))
             return Decision(mavlink.MAV_RESULT_ACCEPTED)
-        lat, lon, alt = cmd.param(5), cmd.param(6), cmd.param(7)
         scale = 1e-7 if cmd.is_int else 1.0
+        lat, lon, alt = cmd.param(5) * scale, cmd.param(6) * scale, cmd.param(7)
         if math.isnan(lat) or math.isnan(lon) or math.isnan(alt):
             return Decision(mavlink.MAV_RESULT_DENIED, "DO_SET_HOME: p1 = 0 needs latitude, longitude and altitude")
-        v.set_home(Home(v.origin.to_local(lat * scale, lon * scale, alt), v.commander.home.yaw_rad))
+        problem = _global_position_problem(cmd)
+        if problem is not None:
+            return Decision(mavlink.MAV_RESULT_DENIED, f"DO_SET_HOME: {problem}")
+        v.set_home(Home(v.origin.to_local(lat, lon, alt), v.commander.home.yaw_rad))
         return Decision(mavlink.MAV_RESULT_ACCEPTED)
 
     def terminate(self, cmd: Command, now_us: int) -> Decision:
@@ -297,3 +304,17 @@ class FlightCommands:
         if cmd.param(1, 0.0) >= 0.5:
             v.commander.disarm(v.landed, now_us, force=True, why="by flight termination")
         return Decision(mavlink.MAV_RESULT_ACCEPTED)
+
+
+def _global_position_problem(cmd: Command) -> str | None:
+    """Why p5-p7 (x, y, z of COMMAND_INT) are not a position on Earth, or None."""
+    scale = 1e-7 if cmd.is_int else 1.0
+    lat, lon, alt = cmd.param(5) * scale, cmd.param(6) * scale, cmd.param(7)
+    if not math.isnan(lat) and not -90.0 <= lat <= 90.0:
+        return f"latitude {lat} is outside [-90, 90]"
+    if not math.isnan(lon) and not -180.0 <= lon <= 180.0:
+        return f"longitude {lon} is outside [-180, 180]"
+    low, high = _ALTITUDE_RANGE_M
+    if not math.isnan(alt) and not low <= alt <= high:
+        return f"altitude {alt} m is outside [{low:g}, {high:g}]"
+    return None

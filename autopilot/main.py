@@ -17,10 +17,13 @@ import os
 os.environ["MAVLINK20"] = "1"  # before pymavlink is imported anywhere
 
 import argparse
+import math
 import select
 import signal
 import sys
+import struct
 import time
+import traceback
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
@@ -102,6 +105,7 @@ class Autopilot:
     tlog: TlogWriter | None
     rerun: AutopilotRerunLog | None
     steps: int = 0
+    internal_errors: int = 0
 
     def close(self) -> None:
         if self.rerun is not None:
@@ -129,7 +133,7 @@ def build(args: argparse.Namespace) -> Autopilot:
         load_params_file(store, args.params)
     system_id = args.instance + 1
     store.set("MAV_SYS_ID", system_id)
-    sim = QuadrotorSim(vehicle_params, world, spawn_ned, yaw_rad=args.yaw * 3.141592653589793 / 180.0)
+    sim = QuadrotorSim(vehicle_params, world, spawn_ned, yaw_rad=math.radians(args.yaw))
     driver = RealTimeDriver(args.speedup)
     rates = [GCS_RATES_HZ, ONBOARD_RATES_HZ] + [GCS_RATES_HZ] * len(args.out)
     ceiling_down = -(float(world_map.boundary.max_m[2]) - hz - _CEILING_CLEARANCE_M)
@@ -188,18 +192,29 @@ def _serve(ap: Autopilot, ready: list, now_us: int) -> None:
     for index, link in enumerate(ap.links):
         if link.socket in ready:
             for msg in link.poll(now_us):
-                ap.vehicle.handle(index, msg, now_us)
+                try:
+                    ap.vehicle.handle(index, msg, now_us)
+                except Exception:
+                    _report_bug(ap, f"handling {msg.get_type()}")
     ap.vehicle.comm_errors = sum(link.stats().bad_datagrams for link in ap.links)
     _send(ap, now_us)
 
 
 def _send(ap: Autopilot, now_us: int) -> None:
     for target, msg in ap.vehicle.drain_outbox():
-        if target is None:
-            for link in ap.links:
+        try:
+            for link in ap.links if target is None else (ap.links[target],):
                 link.send(msg, now_us)
-        else:
-            ap.links[target].send(msg, now_us)
+        except (struct.error, ValueError, TypeError):
+            _report_bug(ap, f"packing {msg.get_type()}")
+
+
+def _report_bug(ap: Autopilot, what: str) -> None:
+    """A bug triggered by one message costs that message, not the flight; the first is printed in full."""
+    ap.internal_errors += 1
+    if ap.internal_errors == 1:
+        print(f"treehop-autopilot: internal error while {what} (reported once; the loop continues):", file=sys.stderr)
+        traceback.print_exc()
 
 
 def _log(ap: Autopilot, now_us: int) -> None:
@@ -229,5 +244,6 @@ def main(argv: list[str] | None = None) -> int:
         ap.close()
     bad = sum(link.stats().bad_datagrams for link in ap.links)
     print(f"treehop-autopilot: stopped at {ap.clock.now_us() / 1e6:.1f} s simulated after {ap.steps} steps; "
-          f"{ap.driver.late_count} late re-anchors; {bad} bad datagrams", file=sys.stderr)
+          f"{ap.driver.late_count} late re-anchors; {bad} bad datagrams; {ap.internal_errors} internal errors",
+          file=sys.stderr)
     return 0

@@ -6,6 +6,7 @@ fields follow the spec's units: degE7, mm, cm/s, cdeg, mV, cA.
 """
 
 import math
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -225,7 +226,7 @@ def statustext(severity: int, text: str) -> list[mavlink.MAVLink_message]:
     if len(data) <= _STATUSTEXT_CHUNK:
         return [M.MAVLink_statustext_message(severity, data)]
     chunks = [data[i : i + _STATUSTEXT_CHUNK] for i in range(0, len(data), _STATUSTEXT_CHUNK)]
-    text_id = (hash(text) & 0x7FFF) + 1
+    text_id = (zlib.crc32(data) & 0xFFFF) or 1
     return [M.MAVLink_statustext_message(severity, chunk, text_id, seq) for seq, chunk in enumerate(chunks)]
 
 
