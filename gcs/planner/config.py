@@ -41,7 +41,8 @@ class PlannerConfig:
 
     @staticmethod
     def paper(distance_m: float) -> "PlannerConfig":
-        """The seed paper's adaptive parameters for start-goal distance `distance_m` (course-p2a.md section 8)."""
+        """The seed paper's adaptive parameters for start-goal distance `distance_m` (course-p2a.md section 8),
+        with the seed code's 200 random vertex shortcuts."""
         step_m = min(1.5, distance_m / 10.0)
         search_radius_m = 4.6 * step_m
         return PlannerConfig(
@@ -57,7 +58,8 @@ class PlannerConfig:
 
     @staticmethod
     def best(distance_m: float) -> "PlannerConfig":
-        """The paper's parameters plus informed sampling, vertex reduction and continuous shortcutting."""
+        """The paper's parameters plus bridge-test then informed sampling, vertex reduction, continuous
+        shortcuts, pulling the path taut, evenly spaced spline knots and curvature-limited timing."""
         return dataclasses.replace(
             PlannerConfig.paper(distance_m),
             name="best",
