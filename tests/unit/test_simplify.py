@@ -10,8 +10,9 @@ from hypothesis import strategies as st
 
 from gcs.planner.config import PlannerConfig
 from gcs.planner.rrt_star import RrtStar, path_length_m
-from gcs.planner.simplify import reduce_vertices, shortcut
+from gcs.planner.simplify import reduce_vertices, shortcut, tighten
 from gcs.planner.validity import MotionValidator, StateValidityChecker
+from gcs.trajectory.repair import densify
 from sim.world import World, load_map
 from tests.conftest import SHIPPED_MAPS_DIR
 
@@ -55,3 +56,13 @@ def test_reduction_then_shortcuts_shorten_a_raw_rrt_path(forest) -> None:
     assert world.segments_free(reduced[:-1], reduced[1:]).all()
     short = shortcut(reduced, motion, np.random.default_rng(0), iterations=200, continuous=True)
     assert path_length_m(short) <= path_length_m(reduced)
+
+
+def test_pulling_taut_shortens_without_leaving_free_space(forest) -> None:
+    world, path = forest
+    motion = MotionValidator(world)
+    dense = densify(path, 0.25)
+    taut = tighten(dense, motion, rounds=20)
+    assert path_length_m(taut) < path_length_m(dense) - 0.1
+    assert world.segments_free(taut[:-1], taut[1:]).all()
+    np.testing.assert_array_equal(taut[[0, -1]], path[[0, -1]])
