@@ -62,6 +62,8 @@ class PlanStats:
     amax_mps2: float
     iterations: int
     nodes: int
+    state_checks: int
+    motion_checks: int
     time_to_first_solution_s: float | None
     planning_time_s: float
     total_time_s: float
@@ -133,6 +135,7 @@ def plan_flight(
     stats = PlanStats(
         planner=config.as_dict(), seed=options.seed, margin_m=options.margin_m, vmax_mps=options.vmax_mps,
         amax_mps2=options.amax_mps2, iterations=result.iterations, nodes=result.tree.size,
+        state_checks=result.state_checks, motion_checks=result.motion_checks,
         time_to_first_solution_s=result.first_solution_time_s, planning_time_s=result.planning_time_s,
         total_time_s=clock() - began_s, raw_length_m=path_length_m(raw_path), short_length_m=path_length_m(short_path),
         trajectory_length_m=trajectory.length_m, duration_s=trajectory.duration_s, max_speed_mps=trajectory.max_speed_mps,

@@ -27,6 +27,7 @@ def log_plan(rec: rr.RecordingStream, world_map: WorldMap, world: World, plan: F
     rec.log("world/plan/goal", rr.Points3D([plan.goal_enu_m], radii=0.15, colors=[(255, 0, 0)]), static=True)
     rec.log("world/plan/path_raw", rr.LineStrips3D([plan.raw_path_enu_m], radii=0.03, colors=[_PATH_COLOUR]), static=True)
     rec.log("world/plan/path_short", rr.LineStrips3D([plan.short_path_enu_m], radii=0.04, colors=[_SHORT_COLOUR]), static=True)
+    rec.log("world/plan/spline_waypoints", rr.Points3D(plan.spline_waypoints_enu_m, radii=0.05, colors=[_SHORT_COLOUR]), static=True)
     trajectory = plan.trajectory
     rec.log("world/plan/trajectory", rr.LineStrips3D([trajectory.pos_enu_m], radii=0.03, colors=[_TRAJECTORY_COLOUR]), static=True)
     every = max(1, round(_ARROW_SPACING_S / float(trajectory.t_s[1] - trajectory.t_s[0])))

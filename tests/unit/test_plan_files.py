@@ -8,7 +8,7 @@ import pytest
 
 from gcs.mission.items import MissionItem
 from gcs.mission.plan_file import plan_document, read_plan, write_plan
-from gcs.mission.wpl_file import read_wpl, wpl_text, write_wpl
+from gcs.mission.wpl_file import read_wpl, write_wpl
 from gcs.plan_files import write_plan_files
 from gcs.planning import PlanOptions, plan_flight
 from sim.errors import UserError
