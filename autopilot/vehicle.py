@@ -231,27 +231,35 @@ class Vehicle:
     # ----- the step -------------------------------------------------------------------------
 
     def step(self, now_us: int) -> None:
-        """One physics step ending at now_us + PHYSICS_DT_US."""
+        """One physics step ending at now_us + PHYSICS_DT_US.
+
+        The land detector, battery and commander run at COMMANDER_RATE_HZ (PX4 runs its land
+        detector at 50 Hz too); flight control and physics every step.
+        """
         state = self.sim.state
         if now_us >= self._next_commander_us:
             self._next_commander_us += _COMMANDER_PERIOD_US
+            self._sense(state, now_us)
             self._run_commander(state, now_us)
-        armed = self.commander.armed
-        if armed and self.setpoint is not None:
+        if self.commander.armed and self.setpoint is not None:
             rotors = self.flight_control.update(state, self.setpoint, now_us)
         else:
-            rotors = _ROTORS_IDLE if armed else _MOTORS_OFF
+            rotors = _ROTORS_IDLE if self.commander.armed else _MOTORS_OFF
         self.sim.step(rotors, _PHYSICS_DT_S)
-        after = self.sim.state
-        thrust = self.flight_control.snapshot.thrust_norm if self.setpoint is not None else 0.0
-        descent_sp_mps = self.setpoint.vel_ned_mps[2] if self.setpoint is not None else 0.0
-        self.land_detector.update(after, thrust, descent_sp_mps, after.time_us)
-        self.battery.update(rotors, armed, _PHYSICS_DT_S)
         self.telemetry.update(now_us)
-        self.outbox.extend(self.telemetry.drain())
-        self.outbox.extend((None, msg) for msg in self.param_protocol.tick())
+        if self.telemetry.outbox:
+            self.outbox.extend(self.telemetry.drain())
+        if self.param_protocol.streaming:
+            self.outbox.extend((None, msg) for msg in self.param_protocol.tick())
         if self.mission is not None:
             self.outbox.extend((None, msg) for msg in self.mission.tick(now_us))
+
+    def _sense(self, state: QuadState, now_us: int) -> None:
+        flying = self.commander.armed and self.setpoint is not None
+        thrust = self.flight_control.snapshot.thrust_norm if flying else 0.0
+        descending = flying and self.setpoint.vel_ned_mps[2] > 0.0
+        self.land_detector.update(state, thrust, descending, now_us)
+        self.battery.update(state.rotor_cmd, self.commander.armed, _COMMANDER_PERIOD_US * 1e-6)
 
     def _run_commander(self, state: QuadState, now_us: int) -> None:
         crash = self.sim.crash

@@ -147,8 +147,16 @@ def mavlink_client(ap: AutopilotProcess, source_system: int = 245, source_compon
     """A pymavlink connection on the API link (binds 14540+I), with MAVSDK's default ids."""
     from pymavlink import mavutil
 
-    return mavutil.mavlink_connection(f"udpin:127.0.0.1:{ap.api_client_port}", source_system=source_system,
-                                      source_component=source_component, dialect="common")
+    connection = mavutil.mavlink_connection(f"udpin:127.0.0.1:{ap.api_client_port}", source_system=source_system,
+                                            source_component=source_component, dialect="common")
+    enlarge_receive_buffer(connection.port)
+    return connection
+
+
+def enlarge_receive_buffer(sock: socket.socket) -> None:
+    """At speed-up 20 the API link sends ~6500 messages per wall second; a Python reader on a loaded
+    machine falls behind for a moment, and the default buffer would drop what it has not read yet."""
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 * 1024 * 1024)
 
 
 def in_process_vehicle(instance: int = 0, spawn_ned_m: tuple[float, float, float] = (0.0, 0.0, -0.1),

@@ -7,7 +7,7 @@ Runs the real `treehop-autopilot` process and measures, with pymavlink clients o
 - full PARAM_REQUEST_LIST download time at speed-up 1;
 - every API-link stream's rate over 30 s of simulated time at speed-up 10, against PX4's rate;
 - the simulation rate achieved (simulated seconds per wall second / requested speed-up) at
-  speed-up 1, 10 and 40 while two clients (GCS link and API link) read all telemetry;
+  speed-up 1, 10 and 20 while hovering, with two clients (GCS link and API link) reading all telemetry;
 - the in-process cost of one vehicle step (physics + control + telemetry) while hovering.
 Prints a table, then one JSON line. Targets: ACK median <= 5 ms, download <= 1 s, streams
 within 5 %, loop rate 1.00 at speed-up 1 and 10.
@@ -21,6 +21,7 @@ import argparse
 import json
 import math
 import signal
+import socket
 import statistics
 import subprocess
 import sys
@@ -54,6 +55,7 @@ def stop(proc: subprocess.Popen) -> str:
 
 def api_client(instance: int):
     mav = mavutil.mavlink_connection(f"udpin:127.0.0.1:{14540 + instance}", source_system=245, source_component=190)
+    mav.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 * 1024 * 1024)  # a slow reader must not lose messages
     if mav.wait_heartbeat(timeout=20) is None:
         raise SystemExit("no heartbeat from the autopilot")
     return mav
@@ -129,19 +131,22 @@ class Drain(threading.Thread):
 
 
 def loop_rate(mav, wall_seconds: float, speedup: float) -> float:
-    """Simulated seconds per wall second, divided by the requested speed-up (1.0 = keeps its rate)."""
+    """Simulated seconds per wall second, divided by the requested speed-up (1.0 = keeps its rate).
+
+    The slope of simulated time against arrival time over every ATTITUDE received, so a reader
+    that is late for a moment does not bend the result.
+    """
     while mav.recv_match(blocking=False) is not None:
         pass  # what queued up before the measurement started would count as simulated time for free
-    first = last = None
+    wall, sim = [], []
     deadline = time.perf_counter() + wall_seconds
     while time.perf_counter() < deadline:
         msg = mav.recv_match(type="ATTITUDE", blocking=True, timeout=2)
         if msg is None:
             raise SystemExit("telemetry stopped")
-        sample = (time.perf_counter(), msg.time_boot_ms / 1e3)
-        first = first or sample
-        last = sample
-    return (last[1] - first[1]) / (last[0] - first[0]) / speedup
+        wall.append(time.perf_counter())
+        sim.append(msg.time_boot_ms / 1e3)
+    return statistics.linear_regression(wall, sim).slope / speedup
 
 
 def step_cost_us(seconds: float = 10.0) -> float:
@@ -165,13 +170,24 @@ def step_cost_us(seconds: float = 10.0) -> float:
     return (time.perf_counter() - started) / steps * 1e6
 
 
+def command(mav, system_id: int, command_id: int, *params: float) -> int:
+    mav.mav.command_long_send(system_id, 1, command_id, 0, *(list(params) + [NAN] * (7 - len(params))))
+    while (ack := mav.recv_match(type="COMMAND_ACK", blocking=True, timeout=3)) is not None:
+        if ack.command == command_id:
+            return ack.result
+    raise SystemExit(f"no COMMAND_ACK for {command_id}")
+
+
 def measure_loop(instance: int, map_path: Path, speedup: float, wall_seconds: float) -> tuple[float, str]:
+    """The loop rate while hovering (flight control running) with a second client on the GCS link."""
     proc = start(instance, map_path, speedup)
     mav = api_client(instance)
     drain = Drain(instance)
     drain.start()
     try:
-        time.sleep(1.0)
+        if command(mav, instance + 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 1) or command(mav, instance + 1, M.MAV_CMD_NAV_TAKEOFF):
+            raise SystemExit("arming or takeoff was refused")
+        time.sleep(0.5)
         ratio = loop_rate(mav, wall_seconds, speedup)
     finally:
         drain.running = False
@@ -204,7 +220,7 @@ def main() -> int:
     finally:
         mav.close()
         stop(proc)
-    loop = {speedup: measure_loop(args.instance, args.map, speedup, 6.0) for speedup in (1, 10, 40)}
+    loop = {speedup: measure_loop(args.instance, args.map, speedup, 6.0) for speedup in (1, 10, 20)}
     step_us = step_cost_us()
 
     latencies.sort()
@@ -219,7 +235,7 @@ def main() -> int:
         (f"parameter download ({count} params), speed-up 1", f"{download_s * 1e3:.1f} ms", "<= 1 s"),
         (f"worst stream rate error ({worst_name}), 30 s sim at x10", f"{errors[worst_name] * 100:+.2f} %", "within 5 %"),
     ]
-    rows += [(f"loop rate at speed-up {s}, two clients", f"{ratio:.3f}", "1.00" if s <= 10 else "headroom")
+    rows += [(f"loop rate hovering at speed-up {s}, two clients", f"{ratio:.3f}", "1.00" if s <= 10 else "tests run here")
              for s, (ratio, _) in loop.items()]
     rows.append(("vehicle step while hovering, in process", f"{step_us:.1f} us", "<= 100 us at x20"))
     width = max(len(r[0]) for r in rows)
