@@ -14,6 +14,7 @@ from gcs.flight.vehicle_view import VehicleView
 from gcs.link.connection import GcsConnection
 
 HEARTBEAT_LOSS_S = 3.0  # what MAVSDK and QGC allow before they call a link lost
+LISTEN_GAP_S = 0.5
 COMMAND_TRY_TIMEOUT_S = 0.5
 COMMAND_RETRIES = 4
 _NAN = math.nan
@@ -34,6 +35,7 @@ class FlightLink:
         self._observers = observers
         self.tickers: list[Callable[[], None]] = []  # run after every pump: streams that must not pause
         self._last_heartbeat_wall_s = time.monotonic()
+        self._last_pump_wall_s = time.monotonic()
         self._seen_heartbeats = 0
 
     @property
@@ -55,12 +57,21 @@ class FlightLink:
         for ticker in self.tickers:
             ticker()
         now_s = time.monotonic()
+        if now_s - self._last_pump_wall_s > LISTEN_GAP_S:
+            # We were busy (planning): what the socket kept is not the whole story, so the wait starts now.
+            self._last_heartbeat_wall_s = now_s
+        self._last_pump_wall_s = now_s
         if self.view.heartbeats != self._seen_heartbeats:
             self._seen_heartbeats = self.view.heartbeats
             self._last_heartbeat_wall_s = now_s
         elif self.view.system_id is not None and now_s - self._last_heartbeat_wall_s > HEARTBEAT_LOSS_S:
             raise FlightError(f"link lost: no heartbeat from system {self.view.system_id} for {HEARTBEAT_LOSS_S:.0f} s")
         return messages
+
+    def drain(self) -> None:
+        """Read what piled up while we were busy (planning), so the next exchange is answered at once."""
+        while len(self.pump(0.0)) > 0:
+            pass
 
     def wait_until(self, done: Callable[[], bool], timeout_s: float, what: str) -> None:
         deadline_s = time.monotonic() + timeout_s

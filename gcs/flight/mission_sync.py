@@ -1,16 +1,29 @@
 """Upload and read back the mission over the flight's link, driving the pure transfer clients on the wall clock."""
 
 import time
+from collections.abc import Callable
+
+from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.flight.flight_link import FlightError, FlightLink
 from gcs.link.connection import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from gcs.link.mission_transfer import MissionDownloader, MissionUploader, Target
 from gcs.mission.items import MissionItem
 
-TRANSFER_TIMEOUT_S = 60.0  # a bound on the whole transfer; the clients' own retries fail it much sooner
+Transfer = MissionUploader | MissionDownloader
+# A timeout on either side, not a refusal of the mission: None (ours), OPERATION_CANCELLED (the vehicle's),
+# ERROR (an item that arrived after the vehicle had already given up).
+RETRYABLE_RESULTS = (None, mavlink.MAV_MISSION_OPERATION_CANCELLED, mavlink.MAV_MISSION_ERROR)
+
+TRANSFER_TIMEOUT_S = 30.0  # a bound on the whole transfer; the clients' own retries fail it much sooner
+# A vehicle running at 20x gives up on a silent transfer after 5 s of its time, a quarter of a wall second:
+# a busy ground station can miss that, and then starts the whole transfer again (the stored mission is
+# untouched by a failed one, so a fresh try is always safe).
+TRANSFER_ATTEMPTS = 3
 
 
-def _run(link: FlightLink, transfer: MissionUploader | MissionDownloader, what: str) -> None:
+def _run(link: FlightLink, transfer: Transfer, what: str) -> None:
+    link.drain()
     deadline_s = time.monotonic() + TRANSFER_TIMEOUT_S
     while not transfer.done:
         if time.monotonic() > deadline_s:
@@ -29,11 +42,22 @@ def _target(link: FlightLink) -> Target:
     return Target(link.target_system, own_sysid=GCS_SYSTEM_ID, own_compid=GCS_COMPONENT_ID)
 
 
+def _run_with_retries(link: FlightLink, make: Callable[[], Transfer], what: str) -> Transfer:
+    attempt = 1
+    while True:
+        transfer = make()
+        try:
+            _run(link, transfer, what)
+            return transfer
+        except FlightError:
+            if attempt == TRANSFER_ATTEMPTS or transfer.result not in RETRYABLE_RESULTS:
+                raise
+            attempt += 1
+
+
 def upload_mission(link: FlightLink, items: list[MissionItem]) -> None:
-    _run(link, MissionUploader(items, _target(link)), "mission upload")
+    _run_with_retries(link, lambda: MissionUploader(items, _target(link)), "mission upload")
 
 
 def download_mission(link: FlightLink) -> list[MissionItem]:
-    downloader = MissionDownloader(_target(link))
-    _run(link, downloader, "mission download")
-    return downloader.items
+    return _run_with_retries(link, lambda: MissionDownloader(_target(link)), "mission download").items

@@ -51,10 +51,22 @@ class FlightInputs:
         return self.trajectory.pos_enu_m[0]
 
 
+# Streams the ground station does not read. At 20x they are thousands of datagrams a second, which
+# would only delay the ones it does read; it turns them off on its own link, as MAVSDK and QGC set rates.
+UNREAD_STREAMS = (
+    mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
+    mavlink.MAVLINK_MSG_ID_HIGHRES_IMU, mavlink.MAVLINK_MSG_ID_GPS_RAW_INT, mavlink.MAVLINK_MSG_ID_VFR_HUD,
+    mavlink.MAVLINK_MSG_ID_ALTITUDE, mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, mavlink.MAVLINK_MSG_ID_BATTERY_STATUS,
+)
+STREAM_DISABLED = -1
+
+
 def wait_until_ready(link: FlightLink, start_enu_m: np.ndarray) -> None:
     """Heartbeat, health, home and a position, with the vehicle standing below the start."""
     link.wait_until(lambda: link.view.system_id is not None, READY_TIMEOUT_S, "a vehicle heartbeat")
     view = link.view
+    for message_id in UNREAD_STREAMS:
+        link.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, message_id, STREAM_DISABLED, what=f"turning off stream {message_id}")
     link.mav.command_long_send(link.target_system, mavlink.MAV_COMP_ID_AUTOPILOT1, mavlink.MAV_CMD_REQUEST_MESSAGE,
                                0, mavlink.MAVLINK_MSG_ID_HOME_POSITION, *([math.nan] * 6))
     link.wait_until(lambda: view.sensors_healthy and view.home is not None and view.position is not None,
@@ -108,8 +120,9 @@ class FlightProcedure:
         link = self.link
         takeoff_height_m = float(self.inputs.start_enu_m[2] - self.inputs.home_enu_m[2])
         link.set_param("MIS_TAKEOFF_ALT", takeoff_height_m)
+        # Take off straight after the ACK: a vehicle armed on the ground disarms itself after
+        # COM_DISARM_PRFLT, which at 20x is half a wall second.
         link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, what="arming")
-        link.wait_until(lambda: self.view.armed, 5.0, "the armed flag in the heartbeat")
         self.record.takeoff_start_us = self.view.time_us
         self.record.takeoff_wall_s = time.monotonic()
         link.command(mavlink.MAV_CMD_NAV_TAKEOFF, what="take-off")

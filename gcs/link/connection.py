@@ -24,6 +24,7 @@ from sim.errors import UserError
 GCS_SYSTEM_ID = 255
 GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
 _DATAGRAM_MAX_BYTES = 65535
+RECEIVE_BUFFER_BYTES = 1024 * 1024
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,6 +77,8 @@ class GcsConnection:
             self._socket.close()
             raise UserError(f"cannot listen on {url}: {error.strerror}; is another ground station using it?") from None
         self._socket.setblocking(False)
+        # At 20x a vehicle sends thousands of datagrams a second; a larger buffer rides out short pauses.
+        self._socket.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
         self.mav = mavlink.MAVLink(_DatagramSink(self), srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
         self._parser = mavlink.MAVLink(None)
         self._parser.robust_parsing = True
