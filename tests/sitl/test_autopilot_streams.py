@@ -1,11 +1,13 @@
 """The real autopilot over real UDP at speedup 20: every stream's rate, SET/GET_MESSAGE_INTERVAL, REQUEST_MESSAGE."""
 
+import socket
 import time
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.telemetry.streams import ONBOARD_RATES_HZ
+from autopilot.link import parse_datagram
 from tests.autopilot_process import mavlink_client, running_autopilot, send_command
 from tests.conftest import SHIPPED_MAPS_DIR
 
@@ -18,9 +20,21 @@ START = (5.0, 5.0, 1.5)
 WINDOW_SIM_S = 30.0
 
 
+OUT_PORT = 24511
+
+
 @pytest.fixture(scope="module")
-def autopilot():
-    with running_autopilot(INSTANCE, OPEN_MAP, START, speedup=20) as ap:
+def out_listener():
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", OUT_PORT))
+    sock.settimeout(0.5)
+    yield sock
+    sock.close()
+
+
+@pytest.fixture(scope="module")
+def autopilot(out_listener):
+    with running_autopilot(INSTANCE, OPEN_MAP, START, speedup=20, extra_args=["--out", f"udp:127.0.0.1:{OUT_PORT}"]) as ap:
         yield ap
 
 
@@ -100,3 +114,15 @@ def test_request_message_answers_autopilot_version_and_denies_unknown_ids(mav):
     (version,) = [m for m in seen if m.get_type() == "AUTOPILOT_VERSION"]
     assert version.capabilities & M.MAV_PROTOCOL_CAPABILITY_MISSION_INT and version.get_srcComponent() == 1
     assert result(mav, M.MAV_CMD_REQUEST_MESSAGE, 300) == M.MAV_RESULT_DENIED
+
+
+def test_an_out_target_receives_the_gcs_streams(autopilot, out_listener):
+    kinds = set()
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and not {"HEARTBEAT", "ATTITUDE", "SYS_STATUS"} <= kinds:
+        try:
+            messages, _ = parse_datagram(out_listener.recv(65535))
+        except TimeoutError:
+            continue
+        kinds.update(m.get_type() for m in messages if m.get_srcSystem() == autopilot.system_id)
+    assert {"HEARTBEAT", "ATTITUDE", "SYS_STATUS"} <= kinds
