@@ -161,8 +161,8 @@ class Commander:
             return "vehicle is not landed"
         if self.mode not in _ARMABLE_MODES:
             return f"arming is not possible in {self.mode.name}: switch to LOITER first"
-        source = self._source_for(self.mode)
         if self.mode in (FlightMode.MISSION, FlightMode.OFFBOARD):
+            source = self._source_for(self.mode)
             return "no setpoint source" if source is None else source.engage_refusal(now_us)
         return None
 
@@ -218,8 +218,8 @@ class Commander:
             return self._refuse(DENIED, f"Takeoff denied: height {height} m must be positive", now_us)
         n, e, d = state.pos_ned_m
         target_d = min(d, self.home.pos_ned_m[2] - height)
-        self._fly([(n, e, d), (n, e, target_d)], self._params.get("MPC_TKO_SPEED"), FlightMode.LOITER)
         self._yaw_target_rad = yaw_of(state)
+        self._fly([(n, e, d), (n, e, target_d)], self._params.get("MPC_TKO_SPEED"), FlightMode.LOITER)
         self.mode = FlightMode.TAKEOFF
         self._event(now_us, Severity.INFO, f"Takeoff to {height:.1f} m above home")
         return ACCEPT
@@ -240,8 +240,8 @@ class Commander:
             self._event(now_us, Severity.WARNING, "RTL: no usable breadcrumb trail, climbing to RTL_RETURN_ALT and returning direct")
         else:
             self._event(now_us, Severity.INFO, f"RTL: returning along the flown path ({len(path)} breadcrumbs)")
-        self._fly(path, self._cruise_mps(), FlightMode.LAND)
         self._yaw_target_rad = yaw_of(state)
+        self._fly(path, self._cruise_mps(), FlightMode.LAND)
         self.mode = FlightMode.RTL
         return ACCEPT
 
@@ -249,8 +249,8 @@ class Commander:
         """DO_REPOSITION: fly straight to the target and hold there (in LOITER, as PX4)."""
         if not self.armed or landed:
             return self._refuse(TEMPORARILY_REJECTED, "Reposition denied: take off first", now_us)
-        self._fly([state.pos_ned_m, target_ned_m], self._cruise_mps(), FlightMode.LOITER)
         self._yaw_target_rad = yaw_rad if math.isfinite(yaw_rad) else yaw_of(state)
+        self._fly([state.pos_ned_m, target_ned_m], self._cruise_mps(), FlightMode.LOITER)
         self.mode = FlightMode.LOITER
         return ACCEPT
 
@@ -279,7 +279,7 @@ class Commander:
         if self.mode in (FlightMode.MISSION, FlightMode.OFFBOARD):
             return self._source_setpoint(state, now_us)
         if self._follower is not None:
-            return self._follow(state, landed, dt_s, now_us)
+            return self._follow(state, dt_s, now_us)
         if landed:
             return None
         if self.mode is FlightMode.LAND:
@@ -309,7 +309,8 @@ class Commander:
             return self._hold_setpoint()
         return setpoint
 
-    def _follow(self, state: QuadState, landed: bool, dt_s: float, now_us: int) -> TrajectorySetpoint:
+    def _follow(self, state: QuadState, dt_s: float, now_us: int) -> TrajectorySetpoint:
+        """Fly the path; at its end switch to the follow-up mode, holding (or landing at) the end point."""
         follower = self._follower
         pos, vel = follower.update(state.pos_ned_m, dt_s)
         if follower.done:
@@ -317,7 +318,6 @@ class Commander:
             then = self._follower_then
             if self.mode is FlightMode.TAKEOFF:
                 self._event(now_us, Severity.INFO, "Takeoff complete, holding")
-            self._hold_point = (follower.end_ned_m, self._yaw_target_rad)
             self.mode = then
             if then is FlightMode.LAND:
                 return self._land_setpoint()
@@ -341,6 +341,7 @@ class Commander:
         self.mode = mode
 
     def _fly(self, path: list[Vec3], speed_mps: float, then: FlightMode) -> None:
+        """Start following `path`; afterwards `then`, at the path's end and the current yaw target."""
         get = self._params.get
         self._follower = PathFollower(path, speed_mps, _HORIZONTAL_ACCEL_MPS2, get("MPC_Z_VEL_MAX_UP"), get("MPC_Z_VEL_MAX_DN"))
         self._follower_then = then
