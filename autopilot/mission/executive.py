@@ -30,7 +30,7 @@ from sim.quadrotor import QuadState
 
 from .geometry import MissionFrames
 from .leg import Leg, Vec3
-from .plan import Kind, PlanSettings, Step, compile_plan
+from .plan import Kind, PlanSettings, Step, compile_plan, corner_speed_limit
 from .store import MissionStore
 
 NAN = math.nan
@@ -197,7 +197,8 @@ class MissionExecutive:
             return Leg(here, (here[0], here[1], target[2]), self._params.get("MPC_TKO_SPEED"), 0.0, accel)
         previous = self._leg
         curvature_start = previous.curvature_end_pm if previous is not None and not previous.stop else (0.0, 0.0, 0.0)
-        leg = Leg(here, target, step.speed_mps, step.pass_mps, accel, curvature_start, step.curvature_ned_pm)
+        pass_mps = step.pass_mps if step.next_ned_m is None else min(step.pass_mps, corner_speed_limit(here, target, step.next_ned_m, accel))
+        leg = Leg(here, target, step.speed_mps, pass_mps, accel, curvature_start, step.curvature_ned_pm)
         leg.speed_mps = speed_mps
         return leg
 

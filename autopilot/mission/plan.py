@@ -53,9 +53,11 @@ class Step:
     leg that ends here (the DO_CHANGE_SPEED in force); `pass_mps` the speed to pass the point
     with: 0 where `stop` says the vehicle comes to rest, else the mean of the speeds of the legs
     either side chosen so that every leg, flown at a constant path acceleration, takes the time
-    its length and speed give (see `_pass_speeds`), so the plan's timing is kept;
+    its length and speed give (see `_pass_speeds`), so the plan's timing is kept; the
+    executive caps it at the corner's speed limit (`corner_speed_limit`);
     `curvature_ned_pm` is the path's curvature vector (1/m, towards the turn centre) at a
-    flown-through waypoint, for the centripetal feed-forward.
+    flown-through waypoint, for the centripetal feed-forward, and `next_ned_m` the point the
+    path turns towards there.
     """
 
     seq: int
@@ -68,6 +70,7 @@ class Step:
     stop: bool
     pass_mps: float = 0.0
     curvature_ned_pm: Vec3 = ZERO3
+    next_ned_m: Vec3 | None = None
 
 
 def compile_plan(items: tuple[StoredItem, ...], frames: MissionFrames, settings: PlanSettings) -> tuple[Step, ...]:
@@ -118,7 +121,7 @@ def _with_stops_and_curvature(steps: list[Step]) -> tuple[Step, ...]:
         if through and before is not None and before.kind in _FLOWN:
             curvature = _curvature(before.pos_ned_m, step.pos_ned_m, after.pos_ned_m)
         out[i] = Step(step.seq, step.kind, step.pos_ned_m, step.speed_mps, step.hold_s, step.radius_m,
-                      step.yaw_rad, stop=not through, curvature_ned_pm=curvature)
+                      step.yaw_rad, stop=not through, curvature_ned_pm=curvature, next_ned_m=after.pos_ned_m if through else None)
     return _with_pass_speeds(out, nav)
 
 
@@ -167,6 +170,27 @@ def _pass_speeds(leg_speeds_mps: list[float]) -> list[float]:
     bands[1] = diag
     u = solve_banded((1, 1), bands, rhs)
     return np.maximum(u, 0.1 * np.minimum(v[:-1], v[1:])).tolist()
+
+
+CORNER_STEP_S = 1.0
+"""A flown-through corner may step the reference velocity by what MPC_ACC_HOR gives in this time."""
+
+
+def corner_speed_limit(a: Vec3, b: Vec3, c: Vec3, accel_mps2: float) -> float:
+    """The speed at which turning at b from the leg a->b onto b->c steps the velocity by accel_mps2 * CORNER_STEP_S.
+
+    The direction of travel changes at once at a waypoint, so the velocity steps by
+    2 v sin(angle / 2): along a planner's densely sampled curve that is about its centripetal
+    acceleration times the sample spacing (no limit), at a sharp corner a near stop.
+    """
+    u = [q - p for p, q in zip(a, b)]
+    w = [q - p for p, q in zip(b, c)]
+    norms = math.sqrt(sum(x * x for x in u)) * math.sqrt(sum(x * x for x in w))
+    if norms < 1e-12:
+        return math.inf
+    cos_turn = max(-1.0, min(1.0, sum(x * y for x, y in zip(u, w)) / norms))
+    step_per_mps = math.sqrt(2.0 * (1.0 - cos_turn))  # 2 sin(angle / 2)
+    return accel_mps2 * CORNER_STEP_S / step_per_mps if step_per_mps > 1e-9 else math.inf
 
 
 def _curvature(a: Vec3, b: Vec3, c: Vec3) -> Vec3:
