@@ -27,13 +27,13 @@ import traceback
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from autopilot.link import UdpLink
 from autopilot.mission.component import MissionService
 from autopilot.mission.geometry import MissionFrames, NedBox
 from autopilot.offboard import OffboardInput
 from autopilot.params import ParamStore, load_params_file
-from autopilot.rerun_log import AutopilotRerunLog
 from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ
 from autopilot.tlog import TlogWriter
 from autopilot.vehicle import Vehicle
@@ -44,6 +44,9 @@ from sim.geodesy import DEFAULT_HOME, LocalProjection
 from sim.quadrotor import DEFAULT_PRESET, PHYSICS_DT_US, QuadrotorSim, load_vehicle
 from sim.world import World, load_map
 from sim.world.endpoint import check_endpoint
+
+if TYPE_CHECKING:
+    from autopilot.rerun_log import AutopilotRerunLog
 
 GCS_BIND_BASE, GCS_REMOTE_PORT = 18570, 14550
 API_BIND_BASE, API_REMOTE_BASE = 14580, 14540
@@ -103,7 +106,7 @@ class Autopilot:
     clock: SimClock
     driver: RealTimeDriver
     tlog: TlogWriter | None
-    rerun: AutopilotRerunLog | None
+    rerun: "AutopilotRerunLog | None"
     steps: int = 0
     internal_errors: int = 0
 
@@ -149,6 +152,8 @@ def build(args: argparse.Namespace) -> Autopilot:
         tlog = TlogWriter(args.run_dir / TLOG_NAME, epoch_unix_us=int(time.time() * 1e6))
     links = open_links(args, system_id, tlog)
     if args.run_dir is not None:
+        from autopilot.rerun_log import AutopilotRerunLog  # rerun takes ~0.4 s to import: only when logging
+
         recording_id = args.rerun_recording_id or str(uuid.uuid4())
         rerun = AutopilotRerunLog(args.run_dir / RRD_NAME, recording_id, vehicle_params.box_half_extents_m)
     return Autopilot(vehicle, links, SimClock(), driver, tlog, rerun)

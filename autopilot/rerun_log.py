@@ -20,13 +20,13 @@ Entities (3D in the map's ENU frame, z up; series in the autopilot's NED/FRD fra
   autopilot/events            TextLog: STATUSTEXT events (arming, modes, failsafes, crashes)
 """
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
 from scipy.spatial.transform import Rotation
 
+from autopilot.vehicle import LogSample
 from sim.frames import ned_to_enu
 
 APPLICATION_ID = "treehop"
@@ -37,23 +37,6 @@ _AXES_NED = ("north", "east", "down")
 _AXES_FRD = ("roll", "pitch", "yaw")
 _LEVELS = {2: rr.TextLogLevel.CRITICAL, 4: rr.TextLogLevel.WARN, 5: rr.TextLogLevel.INFO, 6: rr.TextLogLevel.INFO}
 _VEHICLE_RGBA = (230, 120, 30, 255)
-
-
-@dataclass(frozen=True, slots=True)
-class LogSample:
-    """One row of the autopilot's time series; NaN where a quantity is not controlled."""
-
-    time_us: int
-    pos_ned_m: tuple[float, float, float]
-    pos_sp_ned_m: tuple[float, float, float]
-    vel_ned_mps: tuple[float, float, float]
-    vel_sp_ned_mps: tuple[float, float, float]
-    q_wxyz: tuple[float, float, float, float]
-    euler_deg: tuple[float, float, float]
-    rate_frd_radps: tuple[float, float, float]
-    rate_sp_frd_radps: tuple[float, float, float]
-    rotor_cmd: tuple[float, float, float, float]
-    armed: bool
 
 
 class AutopilotRerunLog:

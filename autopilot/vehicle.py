@@ -13,6 +13,7 @@ refuses AUTO.MISSION and OFFBOARD with a reason.
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Protocol
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -25,7 +26,6 @@ from autopilot.land_detector import LandDetector
 from autopilot.param_protocol import ParamProtocol, Refusal, ftp_nak
 from autopilot.params import ParamStore
 from autopilot.params.tables.commander import DLL_ACTION_HOLD, DLL_ACTION_LAND, DLL_ACTION_RETURN
-from autopilot.rerun_log import LogSample
 from autopilot.telemetry.battery import BatteryModel
 from autopilot.telemetry.messages import VehicleSnapshot, statustext
 from autopilot.telemetry.service import TelemetryService
@@ -59,6 +59,23 @@ _REQUEST_COMMANDS = frozenset((
 ))
 
 Outbound = tuple[int | None, mavlink.MAVLink_message]
+
+
+@dataclass(frozen=True, slots=True)
+class LogSample:
+    """One row of the autopilot's time series; NaN where a quantity is not controlled."""
+
+    time_us: int
+    pos_ned_m: tuple[float, float, float]
+    pos_sp_ned_m: tuple[float, float, float]
+    vel_ned_mps: tuple[float, float, float]
+    vel_sp_ned_mps: tuple[float, float, float]
+    q_wxyz: tuple[float, float, float, float]
+    euler_deg: tuple[float, float, float]
+    rate_frd_radps: tuple[float, float, float]
+    rate_sp_frd_radps: tuple[float, float, float]
+    rotor_cmd: tuple[float, float, float, float]
+    armed: bool
 
 
 class MissionComponent(SetpointSource, Protocol):
