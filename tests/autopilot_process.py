@@ -160,8 +160,12 @@ def enlarge_receive_buffer(sock: socket.socket) -> None:
 
 
 def in_process_vehicle(instance: int = 0, spawn_ned_m: tuple[float, float, float] = (0.0, 0.0, -0.1),
-                       retransmit_window_us: int = 3_000_000):
-    """The same Vehicle the process runs, on an open floor, for protocol tests driven by a fake clock."""
+                       retransmit_window_us: int = 3_000_000, world=None):
+    """The same Vehicle the process runs, for protocol tests driven by a fake clock.
+
+    `world` is a sim.world World or WorldMap (None: an open floor); the vehicle settles on the
+    surface below `spawn_ned_m`.
+    """
     from autopilot.params import ParamStore
     from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ
     from autopilot.vehicle import Vehicle
@@ -169,7 +173,7 @@ def in_process_vehicle(instance: int = 0, spawn_ned_m: tuple[float, float, float
     from sim.quadrotor import QuadrotorSim, load_vehicle
 
     store = ParamStore.default()
-    sim = QuadrotorSim(load_vehicle(), None, spawn_ned_m)
+    sim = QuadrotorSim(load_vehicle(), world, spawn_ned_m)
     return Vehicle(sim, store, LocalProjection(*DEFAULT_HOME), instance + 1, [GCS_RATES_HZ, ONBOARD_RATES_HZ],
                    ceiling_down_m=-50.0, retransmit_window_us=retransmit_window_us)
 

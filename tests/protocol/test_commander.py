@@ -224,3 +224,35 @@ def test_a_crash_is_announced_and_disarms(vehicle, clock):
     heartbeat = vehicle.telemetry.builders[M.MAVLINK_MSG_ID_HEARTBEAT](vehicle._snapshot())
     assert heartbeat.system_status == M.MAV_STATE_EMERGENCY
     assert vehicle.commander.arm(vehicle.landed, clock.now_us).reason == "Arming denied: vehicle crashed: restart the autopilot"
+
+
+def fly_out_around_the_cube():
+    """open.txt has a floating cube at ENU x 8-10, y 8-10, z 1-3 and the start at ENU (5, 5): fly north,
+    then east, so that the straight way home crosses the cube."""
+    from sim.world import load_map
+    from tests.conftest import SHIPPED_MAPS_DIR
+
+    vehicle = in_process_vehicle(spawn_ned_m=(5.0, 5.0, -0.25), world=load_map(SHIPPED_MAPS_DIR / "open.txt"))
+    clock = Clock()
+    vehicle.store.set("MIS_TAKEOFF_ALT", 2.0)
+    arm_and_take_off(vehicle, clock)
+    d = vehicle.state.pos_ned_m[2]
+    for target in ((12.0, 5.0, d), (12.0, 12.0, d)):
+        vehicle.commander.reposition(target, math.nan, vehicle.state, vehicle.landed, clock.now_us)
+        assert fly(vehicle, clock, 30.0, until=lambda v: math.dist(v.state.pos_ned_m, target) < 0.3 and settled(v))
+    return vehicle, clock
+
+
+def test_the_straight_way_home_in_that_map_crashes():
+    vehicle, clock = fly_out_around_the_cube()
+    home = vehicle.commander.home.pos_ned_m
+    vehicle.commander.reposition((home[0], home[1], vehicle.state.pos_ned_m[2]), math.nan, vehicle.state, False, clock.now_us)
+    assert fly(vehicle, clock, 30.0, until=lambda v: v.sim.crash is not None)
+
+
+def test_rtl_in_a_cluttered_map_goes_around_the_obstacle_a_straight_line_would_hit():
+    vehicle, clock = fly_out_around_the_cube()
+    assert vehicle.commander.return_home(vehicle.state, vehicle.landed, clock.now_us).accepted
+    assert fly(vehicle, clock, 60.0, until=lambda v: v.landed or v.sim.crash is not None)
+    assert vehicle.sim.crash is None
+    assert math.hypot(vehicle.state.pos_ned_m[0] - 5.0, vehicle.state.pos_ned_m[1] - 5.0) < 0.5
