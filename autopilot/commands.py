@@ -1,10 +1,10 @@
 """COMMAND_LONG / COMMAND_INT: targeting, dispatch, exactly one COMMAND_ACK each, retransmission dedup (pure).
 
 MAVSDK resends an unacknowledged command up to three times with identical contents and the
-`confirmation` field left at 0, so a duplicate is recognised by its contents: the same command
-with the same parameters from the same sender, arriving within the retransmit window while the
-vehicle state its first execution left behind is unchanged. It is answered with the stored
-result and not run again. A command for another system or component gets no ACK, as in PX4.
+`confirmation` field left at 0, so a duplicate is recognised by its contents: the same accepted
+command with the same parameters from the same sender, arriving within the retransmit window
+while the vehicle state its first execution left behind is unchanged. It is answered with the
+stored result and not run again. A command for another system or component gets no ACK, as in PX4.
 """
 
 import math
@@ -135,7 +135,12 @@ class CommandDispatcher:
             self.duplicates += 1
             return self._ack(command, previous.decision)
         decision = self._run(command, now_us)
-        self._last_by_sender[sender] = _Executed(key, decision, now_us, self._state_token())
+        if decision.accepted:
+            self._last_by_sender[sender] = _Executed(key, decision, now_us, self._state_token())
+        else:
+            # A refused command changed nothing; sent again it is a retry after fixing the cause
+            # (TEMPORARILY_REJECTED invites exactly that), so it must run again.
+            self._last_by_sender.pop(sender, None)
         return self._ack(command, decision)
 
     def _run(self, command: Command, now_us: int) -> Decision:

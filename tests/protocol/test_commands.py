@@ -185,3 +185,29 @@ def test_ping_is_answered_to_its_sender(vehicle):
     out = send(vehicle, over_the_wire(M.MAVLink_ping_message(123456, 7, 0, 0)))
     (pong,) = [m for _, m in out]
     assert (pong.time_usec, pong.seq, pong.target_system, pong.target_component) == (123456, 7, 245, 190)
+
+
+class Stream:
+    """An offboard source whose readiness the test switches."""
+
+    def __init__(self):
+        self.refusal = "no setpoint stream"
+
+    def engage_refusal(self, now_us):
+        return self.refusal
+
+    def setpoint(self, state, now_us):
+        return None
+
+
+def test_a_refused_command_sent_again_runs_again(vehicle):
+    stream = Stream()
+    vehicle.commander.offboard = stream
+    stream.refusal = None
+    assert the_ack(send(vehicle, command_long(M.MAV_CMD_DO_SET_MODE, 1, 6, 0))).result == 0
+    stream.refusal = "no setpoint stream"
+    arm = command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert the_ack(send(vehicle, arm)).result == M.MAV_RESULT_TEMPORARILY_REJECTED
+    stream.refusal = None  # the cause is fixed; arming state and mode are as they were
+    assert the_ack(send(vehicle, command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1), now_us=1000)).result == 0
+    assert vehicle.commander.armed and vehicle.commands.duplicates == 0
