@@ -140,7 +140,11 @@ def build(args: argparse.Namespace) -> Autopilot:
     driver = RealTimeDriver(args.speedup)
     rates = [GCS_RATES_HZ, ONBOARD_RATES_HZ] + [GCS_RATES_HZ] * len(args.out)
     ceiling_down = -(float(world_map.boundary.max_m[2]) - hz - _CEILING_CLEARANCE_M)
-    vehicle = Vehicle(sim, store, LocalProjection(*args.home), system_id, rates, ceiling_down,
+    try:
+        origin = LocalProjection(*args.home)
+    except ValueError as exc:
+        raise UserError(f"--home {','.join(f'{v:g}' for v in args.home)}: {exc}: give LAT,LON,ALT in degrees and metres") from None
+    vehicle = Vehicle(sim, store, origin, system_id, rates, ceiling_down,
                       retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * args.speedup * 1e6))
     frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2],
                            NedBox.from_enu(world_map.boundary.min_m, world_map.boundary.max_m))

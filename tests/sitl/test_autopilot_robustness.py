@@ -67,6 +67,7 @@ def test_a_port_in_use_is_one_line_and_exit_status_2():
 @pytest.mark.parametrize("args, expected", [
     (["--start", "9,9,2"], "inside the obstacle"),
     (["--start", "5,5,1.5", "--vehicle", "no_such_vehicle"], "no_such_vehicle"),
+    (["--home", "100,8,400"], "--home 100,8,400"),
 ])
 def test_user_mistakes_are_one_line_and_exit_status_2(args, expected):
     done = run_to_exit(["--map", str(OPEN_MAP), "--instance", "15", *args])
