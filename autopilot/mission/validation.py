@@ -2,7 +2,7 @@
 
 import math
 
-from .geometry import FRAME_LOCAL_NED, FRAME_MISSION, GLOBAL_FRAMES, POSITION_FRAMES, MissionFrames
+from .geometry import FRAME_MISSION, GLOBAL_FRAMES, POSITION_FRAMES, MissionFrames
 from .store import StoredItem
 
 # MAV_MISSION_RESULT
@@ -35,12 +35,6 @@ FENCE_RALLY_COMMANDS = frozenset({5000, 5001, 5002, 5003, 5004, 5100})
 # DO_CHANGE_SPEED param2: -1 keeps the speed, -2 returns to the default (MPC_XY_CRUISE)
 SPEED_UNCHANGED = -1.0
 SPEED_DEFAULT = -2.0
-
-INT32_MAX = 2**31 - 1
-
-
-def is_unset(value: float) -> bool:
-    return math.isnan(value)
 
 
 class ItemValidator:

@@ -26,11 +26,9 @@ def wire(msg, src=GCS):
     return mavlink.MAVLink(None).decode(bytearray(msg.pack(sender)))
 
 
-def test_frames() -> MissionFrames:
+def map_frames() -> MissionFrames:
+    """The default home as map origin and home, and a 120 x 120 x 40 m map around it."""
     return MissionFrames(LocalProjection(*DEFAULT_HOME), DEFAULT_HOME[2], NedBox((-60.0, -60.0, -40.0), (60.0, 60.0, 0.0)))
-
-
-test_frames.__test__ = False
 
 
 class Vehicle:
@@ -38,7 +36,7 @@ class Vehicle:
 
     def __init__(self, **server_args) -> None:
         self.store = MissionStore()
-        self.server = MissionServer(self.store, ItemValidator(test_frames()), *VEHICLE, **server_args)
+        self.server = MissionServer(self.store, ItemValidator(map_frames()), *VEHICLE, **server_args)
         self.now_us = 0
 
     def send(self, msg, src=GCS) -> list:

@@ -17,7 +17,7 @@ from autopilot.mission.store import MissionStore
 from autopilot.mission.validation import ItemValidator
 from gcs.link.mission_transfer import MissionDownloader, MissionUploader, Target
 from gcs.mission.items import MissionItem
-from tests.protocol.test_mission_server import GCS, LAT0, LON0, VEHICLE, test_frames, wire
+from tests.protocol.test_mission_server import GCS, LAT0, LON0, VEHICLE, map_frames, wire
 
 pytestmark = pytest.mark.protocol
 
@@ -77,7 +77,7 @@ def run(client, server: MissionServer, limit_us: int, up: Channel | None = None,
 
 
 def new_server(store: MissionStore | None = None) -> MissionServer:
-    return MissionServer(store or MissionStore(), ItemValidator(test_frames()), *VEHICLE)
+    return MissionServer(store or MissionStore(), ItemValidator(map_frames()), *VEHICLE)
 
 
 @pytest.mark.parametrize("seed", range(5))

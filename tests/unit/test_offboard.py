@@ -15,7 +15,6 @@ from tests.autopilot_process import over_the_wire
 
 pytestmark = pytest.mark.unit
 
-NAN = math.nan
 HOME_ALT_M = DEFAULT_HOME[2] + 0.25
 FRAMES = MissionFrames(LocalProjection(*DEFAULT_HOME), HOME_ALT_M)
 
