@@ -152,8 +152,11 @@ def build(args: argparse.Namespace) -> Autopilot:
     vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store))
     tlog = rerun = None
     if args.run_dir is not None:
-        args.run_dir.mkdir(parents=True, exist_ok=True)
-        tlog = TlogWriter(args.run_dir / TLOG_NAME, epoch_unix_us=int(time.time() * 1e6))
+        try:
+            args.run_dir.mkdir(parents=True, exist_ok=True)
+            tlog = TlogWriter(args.run_dir / TLOG_NAME, epoch_unix_us=int(time.time() * 1e6))
+        except OSError as exc:
+            raise UserError(f"--run-dir {args.run_dir}: {exc.strerror}: choose a folder you can write") from None
     links = open_links(args, system_id, tlog)
     if args.run_dir is not None:
         from autopilot.rerun_log import AutopilotRerunLog  # rerun takes ~0.4 s to import: only when logging
