@@ -11,6 +11,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.commander import ACCEPTED, DENIED, Decision
 from autopilot.commands import Command
+from autopilot.control.setpoint import TrajectorySetpoint
 from sim.quadrotor import QuadState
 
 from .executive import MissionExecutive, ParamReader
@@ -40,7 +41,7 @@ class MissionService:
             if first >= 0 and not self.store.set_current(int(first)):
                 return Decision(DENIED, f"Mission start denied: item {first:g} does not exist ({self.store.count} items)")
             return Decision(ACCEPTED)
-        result = self.server.set_current_command(cmd.param(1, -1.0), cmd.param(2, 0.0))
+        result = self.server.set_current_command(cmd.param(1, -1.0))
         reason = None if result == ACCEPTED else f"Set mission current denied: item {cmd.param(1, -1.0):g} does not exist"
         return Decision(result, reason)
 
@@ -53,7 +54,7 @@ class MissionService:
     def engage_refusal(self, now_us: int) -> str | None:
         return self.executive.engage_refusal(now_us)
 
-    def setpoint(self, state: QuadState, now_us: int):
+    def setpoint(self, state: QuadState, now_us: int) -> TrajectorySetpoint | None:
         return self.executive.setpoint(state, now_us)
 
     def take_rtl_request(self) -> bool:

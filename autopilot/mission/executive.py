@@ -105,7 +105,7 @@ class MissionExecutive:
             self._advance(state, now_us, dt_s)
         if self._phase is Phase.WAIT and now_us >= self._wait_until_us:
             self._mark_reached(self._idx)
-            self._begin(self._idx + 1, state, now_us)
+            self._begin(self._idx + 1, now_us)
             if self._phase is Phase.FLY:
                 self._advance(state, now_us, 0.0)
         self._report_passed(state)
@@ -158,12 +158,12 @@ class MissionExecutive:
         if self.complete:
             self._phase = Phase.DONE
             return
-        self._begin(self._store.current_seq, state, now_us)
+        self._begin(self._store.current_seq, now_us)
         if self._leg is not None:  # keep the speed the vehicle already has along the new leg
             along = sum(v * d for v, d in zip(state.vel_ned_mps, self._leg.dir_ned))
             self._leg.speed_mps = min(max(along, 0.0), self._leg.cruise_mps)
 
-    def _begin(self, idx: int, state: QuadState, now_us: int, speed_mps: float = 0.0) -> None:
+    def _begin(self, idx: int, now_us: int, speed_mps: float = 0.0) -> None:
         """Start item idx from the current reference point (DO items take effect and pass at once)."""
         while idx < len(self._steps) and self._steps[idx].kind is Kind.SPEED:
             if self._passed:  # reported in order, after the waypoints still to be passed
@@ -197,7 +197,9 @@ class MissionExecutive:
             return Leg(here, (here[0], here[1], target[2]), self._params.get("MPC_TKO_SPEED"), 0.0, accel)
         previous = self._leg
         curvature_start = previous.curvature_end_pm if previous is not None and not previous.stop else (0.0, 0.0, 0.0)
-        pass_mps = step.pass_mps if step.next_ned_m is None else min(step.pass_mps, corner_speed_limit(here, target, step.next_ned_m, accel))
+        pass_mps = step.pass_mps
+        if step.next_ned_m is not None:
+            pass_mps = min(pass_mps, corner_speed_limit(here, target, step.next_ned_m, accel))
         leg = Leg(here, target, step.speed_mps, pass_mps, accel, curvature_start, step.curvature_ned_pm)
         leg.speed_mps = speed_mps
         return leg
@@ -219,8 +221,8 @@ class MissionExecutive:
         step, leg = self._steps[self._idx], self._leg
         self._hold_ned_m = leg.end_ned_m
         if not step.stop:
-            self._passed.append(_Passed(step, _unit_to_next(self._steps, self._idx, leg)))
-            self._begin(self._idx + 1, state, now_us, leg.speed_mps)
+            self._passed.append(_Passed(step, _unit_to(leg.end_ned_m, step.next_ned_m, leg.dir_ned)))
+            self._begin(self._idx + 1, now_us, leg.speed_mps)
             return True
         if not self._vehicle_at(step, leg.end_ned_m, state):
             return False
@@ -231,7 +233,7 @@ class MissionExecutive:
             self._phase, self._wait_until_us = Phase.WAIT, now_us + int(step.hold_s * 1e6)
         else:
             self._mark_reached(self._idx)
-            self._begin(self._idx + 1, state, now_us)
+            self._begin(self._idx + 1, now_us)
         return True
 
     def _vehicle_at(self, step: Step, target: Vec3, state: QuadState) -> bool:
@@ -275,14 +277,8 @@ class MissionExecutive:
         self.started = True
 
 
-def _unit_to_next(steps: tuple[Step, ...], idx: int, leg: Leg) -> Vec3:
-    """Direction from waypoint idx towards the next positional item (the incoming leg's if none)."""
-    here = steps[idx].pos_ned_m
-    for step in steps[idx + 1:]:
-        if step.kind in (Kind.WAYPOINT, Kind.LOITER):
-            delta = [b - a for a, b in zip(here, step.pos_ned_m)]
-            norm = math.sqrt(sum(d * d for d in delta))
-            if norm > 1e-9:
-                return tuple(d / norm for d in delta)
-            break
-    return leg.dir_ned
+def _unit_to(start: Vec3, end: Vec3, fallback: Vec3) -> Vec3:
+    """The unit vector from start towards end (fallback when they coincide)."""
+    delta = [b - a for a, b in zip(start, end)]
+    norm = math.sqrt(sum(d * d for d in delta))
+    return tuple(d / norm for d in delta) if norm > 1e-9 else fallback

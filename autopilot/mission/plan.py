@@ -120,8 +120,7 @@ def _with_stops_and_curvature(steps: list[Step]) -> tuple[Step, ...]:
         curvature = ZERO3
         if through and before is not None and before.kind in _FLOWN:
             curvature = _curvature(before.pos_ned_m, step.pos_ned_m, after.pos_ned_m)
-        out[i] = Step(step.seq, step.kind, step.pos_ned_m, step.speed_mps, step.hold_s, step.radius_m,
-                      step.yaw_rad, stop=not through, curvature_ned_pm=curvature, next_ned_m=after.pos_ned_m if through else None)
+        out[i] = replace(step, stop=not through, curvature_ned_pm=curvature, next_ned_m=after.pos_ned_m if through else None)
     return _with_pass_speeds(out, nav)
 
 
@@ -132,7 +131,7 @@ def _with_pass_speeds(steps: list[Step], nav: list[int]) -> tuple[Step, ...]:
         if not steps[i].stop:
             run.append(i)
             continue
-        if run and steps[i].kind in _FLOWN:
+        if run:  # the stop that ends a run is a waypoint or loiter: flying through needs one next
             speeds = _pass_speeds([steps[j].speed_mps for j in run] + [steps[i].speed_mps])
             for j, pass_mps in zip(run, speeds):
                 steps[j] = replace(steps[j], pass_mps=pass_mps)

@@ -123,8 +123,11 @@ class MissionServer:
             return [_status("Mission download timed out")]
         return []
 
-    def set_current_command(self, param1: float, param2: float) -> int:
-        """MAV_CMD_DO_SET_MISSION_CURRENT: p1 = seq (-1 or NaN keeps it), p2 = 1 restarts; returns MAV_RESULT."""
+    def set_current_command(self, param1: float) -> int:
+        """MAV_CMD_DO_SET_MISSION_CURRENT p1 (the seq; -1 or NaN keeps the current one); returns MAV_RESULT.
+
+        Any set-current restarts the mission at that item, so p2 (reset) needs nothing more.
+        """
         seq = self._store.current_seq if not param1 >= 0 else int(param1)
         return MAV_RESULT_ACCEPTED if self._store.set_current(seq) else MAV_RESULT_DENIED
 

@@ -154,9 +154,9 @@ def test_set_current_moves_the_current_item_and_a_bad_seq_gets_statustext():
 def test_do_set_mission_current_command_accepts_a_seq_and_denies_one_out_of_range():
     v = Vehicle()
     v.upload(mission(4))
-    assert v.server.set_current_command(3.0, 0.0) == mavlink.MAV_RESULT_ACCEPTED and v.store.current_seq == 3
-    assert v.server.set_current_command(-1.0, 1.0) == mavlink.MAV_RESULT_ACCEPTED and v.store.current_seq == 3
-    assert v.server.set_current_command(4.0, 0.0) == mavlink.MAV_RESULT_DENIED and v.store.current_seq == 3
+    assert v.server.set_current_command(3.0) == mavlink.MAV_RESULT_ACCEPTED and v.store.current_seq == 3
+    assert v.server.set_current_command(-1.0) == mavlink.MAV_RESULT_ACCEPTED and v.store.current_seq == 3
+    assert v.server.set_current_command(4.0) == mavlink.MAV_RESULT_DENIED and v.store.current_seq == 3
 
 
 @pytest.mark.parametrize("mission_type", [mavlink.MAV_MISSION_TYPE_FENCE, mavlink.MAV_MISSION_TYPE_RALLY])
