@@ -43,7 +43,8 @@ class Target:
     own_sysid: int | None = None
     own_compid: int | None = None
 
-    def sent_us(self, msg) -> bool:
+    def is_reply(self, msg) -> bool:
+        """msg comes from the vehicle and is addressed to us (or to everyone)."""
         if msg.get_srcSystem() != self.sysid or msg.get_srcComponent() != self.compid:
             return False
         own = (self.own_sysid, self.own_compid)
@@ -70,7 +71,7 @@ class _Transfer:
         """Only the mission messages this transfer expects, from the target, for our mission type."""
         if self.done or not self._started or msg.get_type() not in self.HANDLED:
             return False
-        return self.target.sent_us(msg) and msg.mission_type == self.mission_type
+        return self.target.is_reply(msg) and msg.mission_type == self.mission_type
 
     def _step(self, now_us: int) -> None:
         """The transfer made progress now: the step timer and its retry count start again."""
@@ -100,8 +101,10 @@ class _Transfer:
         self._fail(f"the vehicle refused the transfer: {result_name(msg.type)}", msg.type)
 
     def cancel(self, now_us: int) -> list:
-        """Abandon the transfer; the vehicle is told with MISSION_ACK(OPERATION_CANCELLED)."""
-        if self.done or not self._started:
+        """Abandon the transfer; the vehicle is told with MISSION_ACK(OPERATION_CANCELLED). A finished one stays as it was."""
+        if self.done:
+            return []
+        if not self._started:
             self._fail("cancelled")
             return []
         self._fail("cancelled", OPERATION_CANCELLED)

@@ -253,3 +253,9 @@ def test_a_thousand_items_transfer_both_ways_on_a_clean_link():
     downloader = MissionDownloader(TARGET)
     run(downloader, server, 200_000_000)
     assert uploader.succeeded and downloader.succeeded and len(downloader.items) == 1000
+
+
+def test_cancelling_a_finished_upload_changes_nothing():
+    uploader = MissionUploader(items_of(3), TARGET)
+    run(uploader, new_server(), 5_000_000)
+    assert uploader.cancel(6_000_000) == [] and uploader.succeeded and uploader.error is None
