@@ -25,7 +25,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from .geometry import DEG_E7, FRAME_LOCAL_NED, GLOBAL_FRAMES, LOCAL_E4
 from .store import MISSION_CAPACITY, Mission, MissionStore, StoredItem
-from .validation import ACCEPTED, DENIED, ERROR, INVALID_PARAM5_X, INVALID_SEQUENCE, NO_SPACE, UNSUPPORTED
+from .validation import ACCEPTED, DENIED, ERROR, INVALID_PARAM5_X, INVALID_PARAM6_Y, INVALID_SEQUENCE, NO_SPACE, UNSUPPORTED
 from .validation import OPERATION_CANCELLED
 
 MISSION_TYPE_MISSION = 0
@@ -259,7 +259,7 @@ def _item_from_legacy(msg) -> tuple[StoredItem | None, int]:
             scaled.append(0)
             continue
         if not abs(value * scale) < 2**31:  # also catches NaN
-            return None, INVALID_PARAM5_X + offset
+            return None, (INVALID_PARAM5_X, INVALID_PARAM6_Y)[offset]
         scaled.append(round(value * scale))
     item = StoredItem(
         msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,

@@ -12,7 +12,10 @@ UNSUPPORTED_FRAME = 2
 UNSUPPORTED = 3
 NO_SPACE = 4
 INVALID_PARAM1 = 6
+INVALID_PARAM2 = 7
 INVALID_PARAM5_X = 10
+INVALID_PARAM6_Y = 11
+INVALID_PARAM7_Z = 12
 INVALID_SEQUENCE = 13
 DENIED = 14
 OPERATION_CANCELLED = 15
@@ -66,21 +69,23 @@ class ItemValidator:
         here = item.frame in GLOBAL_FRAMES and item.x == 0 and item.y == 0
         if item.command == NAV_LAND and here:
             return ACCEPTED  # land where the vehicle is
-        if item.frame in GLOBAL_FRAMES and (abs(item.x) > 90 * 10**7 or abs(item.y) > 180 * 10**7):
-            return INVALID_PARAM5_X if abs(item.x) > 90 * 10**7 else INVALID_PARAM5_X + 1
+        if item.frame in GLOBAL_FRAMES and abs(item.x) > 90 * 10**7:
+            return INVALID_PARAM5_X
+        if item.frame in GLOBAL_FRAMES and abs(item.y) > 180 * 10**7:
+            return INVALID_PARAM6_Y
         z_matters = item.command != NAV_LAND
         if z_matters and not math.isfinite(item.z):
-            return INVALID_PARAM5_X + 2
+            return INVALID_PARAM7_Z
         bounds = self._frames.bounds
         if bounds is None:
             return ACCEPTED
-        if here:  # a takeoff straight up from where the vehicle stands: only its altitude is known
+        if here and item.command == NAV_TAKEOFF:  # straight up from where the vehicle stands: only the altitude is known
             down_m = self._frames.down_m(item.frame, item.z)
             inside = bounds.min_ned_m[2] <= down_m <= bounds.max_ned_m[2]
-            return ACCEPTED if inside else INVALID_PARAM5_X + 2
+            return ACCEPTED if inside else INVALID_PARAM7_Z
         pos_ned_m = self._frames.position_ned_m(item.frame, item.x, item.y, item.z if z_matters else 0.0)
         axis = bounds.axis_outside(pos_ned_m if z_matters else (pos_ned_m[0], pos_ned_m[1], bounds.min_ned_m[2]))
-        return ACCEPTED if axis is None else INVALID_PARAM5_X + axis
+        return ACCEPTED if axis is None else INVALID_PARAM5_X + axis  # 10, 11, 12 name north, east, down
 
 
 def _check_params(item: StoredItem) -> int:
@@ -90,12 +95,12 @@ def _check_params(item: StoredItem) -> int:
         if p1 < 0 or math.isinf(p1):
             return INVALID_PARAM1
         if p2 < 0 or math.isinf(p2):
-            return INVALID_PARAM1 + 1
+            return INVALID_PARAM2
     elif item.command in (NAV_LOITER_TIME, NAV_DELAY):
         if not (math.isfinite(p1) and p1 >= 0):
             return INVALID_PARAM1
     elif item.command == DO_CHANGE_SPEED:
         speed_ok = math.isfinite(p2) and (p2 > 0 or p2 in (SPEED_UNCHANGED, SPEED_DEFAULT))
         if not speed_ok:
-            return INVALID_PARAM1 + 1
+            return INVALID_PARAM2
     return ACCEPTED

@@ -306,6 +306,7 @@ OUTSIDE = 61.0
     (waypoint(0, command=22, params=(NAN,) * 4, x=0, y=0, up_m=2.5), mavlink.MAV_MISSION_ACCEPTED),
     (waypoint(0, command=21, params=(NAN,) * 4, x=0, y=0, z=NAN), mavlink.MAV_MISSION_ACCEPTED),
     (waypoint(0, command=20, frame=2, params=(NAN,) * 4, x=0, y=0, z=NAN), mavlink.MAV_MISSION_ACCEPTED),
+    (waypoint(0, x=0, y=0), mavlink.MAV_MISSION_INVALID_PARAM5_X),  # only takeoff and land mean "here" at 0, 0
 ])
 def test_items_are_validated_on_arrival_with_the_specific_result(item, result):
     v = Vehicle()
