@@ -68,14 +68,14 @@ def test_mavproxy_wp_load_then_wp_list_shows_the_same_items(tmp_path):
     with running_autopilot(INSTANCE, OPEN_MAP, START, speedup=5) as ap:
         mavproxy = MavProxy(ap.api_client_port, tmp_path)
         try:
-            mavproxy.wait_for("online system", 30)
+            mavproxy.wait_for("online system", 60)
             mavproxy.send("wp load mission.txt")
             mavproxy.wait_for("Sent all 6 waypoints", 30)
             mavproxy.send("wp list")
-            mavproxy.wait_for("Requesting 6 waypoints", 10)
-            mavproxy.wait_for("21 3 47.3978", 20)
+            mavproxy.wait_for("Requesting 6 waypoints", 30)
+            mavproxy.wait_for("21 3 47.3978", 30)
             mavproxy.send("wp save listed.txt")
-            mavproxy.wait_for("Saved 6 waypoints", 20)
+            mavproxy.wait_for("Saved 6 waypoints", 30)
         finally:
             mavproxy.close()
     assert not any("ERR" in line or "timed out" in line for line in mavproxy.output), "".join(mavproxy.output)

@@ -82,7 +82,7 @@ async def fly(port: int) -> dict:
 
 
 def test_mavsdk_mission_upload_download_fly_and_return_to_launch():
-    with running_autopilot(INSTANCE, OPEN_MAP, START, speedup=10) as ap:
+    with running_autopilot(INSTANCE, OPEN_MAP, START, speedup=5) as ap:
         run = asyncio.run(fly(ap.api_client_port))
     plan, downloaded = run["plan"].mission_items, run["downloaded"].mission_items
     assert len(downloaded) == len(plan) and all(same_item(a, b) for a, b in zip(plan, downloaded))

@@ -1,7 +1,9 @@
 """OFFBOARD over real UDP: a pymavlink client streams a figure-eight (position + velocity + acceleration).
 
 The stream is driven by the autopilot's own clock: every LOCAL_POSITION_NED (30 Hz simulated)
-is answered with the setpoint for its time_boot_ms, so the rate holds at any speedup.
+is answered with the setpoint for its time_boot_ms, so the rate holds at any speedup. At speedup
+10 the default COM_OF_LOSS_T (1 s) would leave this process only 100 ms of wall time to fall
+behind on a busy machine, so the test sets it to 3 s over MAVLink first (loss is unit-tested).
 """
 
 import math
@@ -17,6 +19,8 @@ from tests.conftest import SHIPPED_MAPS_DIR
 pytestmark = pytest.mark.sitl
 
 INSTANCE = 23
+SPEEDUP = 10
+LOSS_TIMEOUT_S = 3.0
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
 START = (5.0, 5.0, 1.5)
 HEIGHT_M = 2.0
@@ -50,6 +54,16 @@ def send(mav, ap, time_ms: int, pos, vel, acc) -> None:
                                                *pos, *vel, *acc, 0.0, 0.0)
 
 
+def set_param(mav, ap, name: str, value: float) -> None:
+    mav.mav.param_set_send(ap.system_id, 1, name.encode(), value, mavlink.MAV_PARAM_TYPE_REAL32)
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline:
+        echo = mav.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.5)
+        if echo is not None and echo.param_id == name and echo.param_value == pytest.approx(value):
+            return
+    raise AssertionError(f"no PARAM_VALUE echo for {name}")
+
+
 def command(mav, ap, cmd: int, *params: float) -> int:
     mav.mav.command_long_send(ap.system_id, 1, cmd, 0, *params, *[0.0] * (7 - len(params)))
     deadline = time.monotonic() + 5.0
@@ -61,11 +75,12 @@ def command(mav, ap, cmd: int, *params: float) -> int:
 
 
 def test_offboard_flies_a_figure_eight():
-    with running_autopilot(INSTANCE, OPEN_MAP, START, speedup=10) as ap:
+    with running_autopilot(INSTANCE, OPEN_MAP, START, speedup=SPEEDUP) as ap:
         mav = mavlink_client(ap)
         assert mav.wait_heartbeat(timeout=5) is not None
         home = mav.recv_match(type="LOCAL_POSITION_NED", blocking=True, timeout=5)
         centre = np.array([home.x, home.y, home.z - HEIGHT_M])
+        set_param(mav, ap, "COM_OF_LOSS_T", LOSS_TIMEOUT_S)
         send(mav, ap, home.time_boot_ms, centre, np.zeros(3), np.zeros(3))
         assert command(mav, ap, mavlink.MAV_CMD_DO_SET_MODE, 1.0, 6.0, 0.0) == mavlink.MAV_RESULT_ACCEPTED
         assert command(mav, ap, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == mavlink.MAV_RESULT_ACCEPTED
