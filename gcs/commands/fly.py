@@ -1,8 +1,10 @@
 """`treehop-gcs fly`: plan, upload, fly and watch; the run folder with both sides' logs and summary.json."""
 
 import argparse
+import contextlib
 import dataclasses
 import pathlib
+import sys
 import time
 import uuid
 
@@ -10,7 +12,7 @@ import numpy as np
 
 from gcs.commands.plan import add_plan_arguments, endpoints_from_args, plan_options_from_args
 from gcs.flight.flight_link import FlightError, FlightLink
-from gcs.flight.landing_guard import land_on_interrupt
+from gcs.flight.landing_guard import FlightInterrupted, land_on_interrupt
 from gcs.flight.procedure import FlightInputs, FlightProcedure, wait_until_ready
 from gcs.flight.recorder import FlightRecord
 from gcs.flight.recording import open_recording
@@ -29,6 +31,7 @@ from sim.world import World, load_map
 QGC_LISTEN_URL = "udpin:0.0.0.0:14550"
 API_PORT_BASE = 14540
 HEARTBEAT_TIMEOUT_S = 15.0
+EXIT_INTERRUPTED = 130
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -58,55 +61,63 @@ def run(args: argparse.Namespace) -> int:
     run_dir = args.run_dir or pathlib.Path("runs") / f"{args.map.stem}-{time.strftime('%Y%m%d-%H%M%S')}"
     run_dir.mkdir(parents=True, exist_ok=True)
     recording_id = str(uuid.uuid4())
-    autopilot = None
-    if args.spawn_autopilot:
-        launch = AutopilotLaunch(args.map, tuple(float(v) for v in start_enu_m), args.instance, args.speedup,
-                                 run_dir, recording_id)
-        autopilot = SpawnedAutopilot(launch)
-    url = args.connect or (f"udpin:127.0.0.1:{API_PORT_BASE + args.instance}" if autopilot else QGC_LISTEN_URL)
-    tlog = None if autopilot else (run_dir / "flight.tlog").open("wb")  # a spawned autopilot writes its own
-    try:
+    with contextlib.ExitStack() as cleanup:
+        autopilot = None
+        if args.spawn_autopilot:
+            autopilot = SpawnedAutopilot(AutopilotLaunch(args.map, tuple(float(v) for v in start_enu_m), args.instance,
+                                                         args.speedup, run_dir, recording_id))
+            cleanup.callback(autopilot.stop)
+        url = args.connect or (f"udpin:127.0.0.1:{API_PORT_BASE + args.instance}" if autopilot else QGC_LISTEN_URL)
+        # A spawned autopilot writes flight.tlog itself; for any other vehicle the ground station does.
+        tlog = None if autopilot else cleanup.enter_context((run_dir / "flight.tlog").open("wb"))
         connection = GcsConnection(url, tlog)
+        cleanup.callback(connection.close)
         record = FlightRecord()
         link = FlightLink(connection, observers=(record.observe,))
-        _wait_for_vehicle(link, url, autopilot)
-        wait_until_ready(link, start_enu_m)
+        _connect(link, url, start_enu_m, autopilot)
         rec = open_recording(run_dir / "gcs.rrd", recording_id, viewer=args.viewer)
-        origin = _map_origin(link)
-        plan = plan_flight(world_map, start_enu_m, goal_enu_m, dataclasses.replace(options, home=origin))
+        cleanup.callback(rec.disconnect)
+        plan = plan_flight(world_map, start_enu_m, goal_enu_m, dataclasses.replace(options, home=_map_origin(link)))
         write_plan_files(plan, run_dir)
         log_plan(rec, world_map, world, plan)
         print(f"planned {len(plan.mission_items)} mission items, {plan.stats.trajectory_length_m:.2f} m, "
               f"{plan.stats.duration_s:.1f} s; flying in {args.mode} mode")
-        traj = plan.trajectory
-        inputs = FlightInputs(plan.mission_items, traj, plan.home_enu_m, plan.goal_enu_m, args.mode)
-        flight_log = FlightLog(rec, record, traj.pos_enu_m, goal_enu_m)
+        flight_log = FlightLog(rec, record, plan.trajectory.pos_enu_m, goal_enu_m)
         link.tickers.append(flight_log.tick)
-        status = StatusLine()
-        failure = None
-        try:
-            with land_on_interrupt(link, status):
-                FlightProcedure(link, inputs, record, status).run()
-        except FlightError as error:
-            failure = str(error)
-            status.event(f"flight failed: {failure}")
+        failure, interrupted = _fly(link, FlightInputs(plan.mission_items, plan.trajectory, plan.home_enu_m,
+                                                       plan.goal_enu_m, args.mode), record)
         flight_log.flush()
         summary = summarize(record, FlightFacts(str(args.map), start_enu_m, goal_enu_m, options.seed, args.mode,
-                                                args.speedup, traj.pos_enu_m, len(link.view.crash_reports),
+                                                args.speedup, plan.trajectory.pos_enu_m, len(link.view.crash_reports),
                                                 time.monotonic() - wall_start_s), world)
         summary.write(run_dir / "summary.json")
-        rec.disconnect()
         print(summary.table())
         print(f"run folder: {run_dir}\nopen the recording: rerun {run_dir}/*.rrd")
-        if failure:
-            print(f"treehop-gcs: flight failed: {failure}", file=__import__("sys").stderr)
-            return 1
-        return 0 if summary.reached_goal else 1
-    finally:
-        if autopilot is not None:
-            autopilot.stop()
-        if tlog is not None:
-            tlog.close()
+    if failure:
+        print(f"treehop-gcs: flight failed: {failure}", file=sys.stderr)
+        return EXIT_INTERRUPTED if interrupted else 1
+    return 0 if summary.reached_goal else 1
+
+
+def _fly(link: FlightLink, inputs: FlightInputs, record: FlightRecord) -> tuple[str | None, bool]:
+    """Fly; (the reason it failed or None, whether the user interrupted it)."""
+    status = StatusLine()
+    try:
+        with land_on_interrupt(link, status):
+            FlightProcedure(link, inputs, record, status).run()
+    except (FlightError, FlightInterrupted) as error:
+        status.event(f"flight failed: {error}")
+        return str(error), isinstance(error, FlightInterrupted)
+    return None, False
+
+
+def _connect(link: FlightLink, url: str, start_enu_m: np.ndarray, autopilot: SpawnedAutopilot | None) -> None:
+    """A heartbeat, then health, home and a position below the start; a user's problem if they never come."""
+    _wait_for_vehicle(link, url, autopilot)
+    try:
+        wait_until_ready(link, start_enu_m)
+    except FlightError as error:
+        raise UserError(f"the vehicle on {url} is not ready to fly: {error}") from None
 
 
 def _wait_for_vehicle(link: FlightLink, url: str, autopilot: SpawnedAutopilot | None) -> None:

@@ -40,8 +40,10 @@ class SpawnedAutopilot:
     def __init__(self, launch: AutopilotLaunch) -> None:
         self._log_path = launch.run_dir / "autopilot.log"
         self._log = self._log_path.open("wb")
+        # Its own session, so a Ctrl-C at the terminal reaches only the ground station, which lands
+        # the vehicle first and then stops the autopilot itself.
         self.process = subprocess.Popen(launch.argv(), stdin=subprocess.DEVNULL, stdout=self._log,
-                                        stderr=subprocess.STDOUT)
+                                        stderr=subprocess.STDOUT, start_new_session=True)
 
     def check_alive(self) -> None:
         code = self.process.poll()

@@ -10,6 +10,7 @@
 """
 
 import json
+import math
 import pathlib
 from dataclasses import asdict, dataclass
 
@@ -42,7 +43,9 @@ class FlightSummary:
     achieved_speedup: float  # simulated flight time over the wall time it took
 
     def write(self, path: pathlib.Path) -> None:
-        path.write_text(json.dumps(asdict(self), indent=2) + "\n")
+        """JSON, with a figure that could not be measured (no flight, no landing) as null."""
+        fields = {name: None if isinstance(v, float) and not math.isfinite(v) else v for name, v in asdict(self).items()}
+        path.write_text(json.dumps(fields, indent=2, allow_nan=False) + "\n")
 
     def table(self) -> str:
         rows = [(name, _format(value)) for name, value in asdict(self).items()]

@@ -1,0 +1,41 @@
+"""Ctrl-C during a flight: the ground station lands the vehicle, disarms it, stops its autopilot and exits 130."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
+
+pytestmark = pytest.mark.sitl
+
+INSTANCE = 56
+
+
+def test_ctrl_c_lands_and_disarms_before_exiting(tmp_path) -> None:
+    argv = [sys.executable, "-m", "gcs", "fly", str(SHIPPED_MAPS_DIR / "window.txt"), "--spawn-autopilot",
+            "--speedup", "10", "--instance", str(INSTANCE), "--run-dir", str(tmp_path)]
+    flight = subprocess.Popen(argv, cwd=PROJECT_ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                              env={**os.environ, "MAVLINK20": "1"})
+    lines = []
+    deadline_s = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline_s and (line := flight.stdout.readline()):
+            lines.append(line)
+            if line.startswith("mission started"):
+                time.sleep(0.5)  # a few simulated seconds into the mission
+                flight.send_signal(signal.SIGINT)
+                break
+        output = "".join(lines) + flight.communicate(timeout=90)[0]
+    finally:
+        if flight.poll() is None:
+            flight.kill()
+    assert flight.returncode == 130, output[-3000:]
+    assert "the vehicle landed and disarmed" in output
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert not summary["reached_goal"] and summary["collisions"] == 0 and summary["tracking_max_m"] is None
+    assert "stopped at" in (tmp_path / "autopilot.log").read_text()
