@@ -39,4 +39,4 @@ def _start_viewer(url: str) -> None:
     except OSError as error:
         print(f"treehop-gcs: could not start the Rerun viewer ({error}); attach one with: rerun {url}", file=sys.stderr)
         return
-    print(f"live viewer: {url} (attach another with: rerun {url})")
+    print(f"serving the flight live at {url}; started a viewer (attach another with: rerun {url})")

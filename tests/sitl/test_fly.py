@@ -5,16 +5,15 @@ read back: summary.json, both .rrd files (one recording, overlapping sim_time), 
 """
 
 import json
-import os
 import pathlib
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 from pymavlink import mavutil
 
 from tests.conftest import PROJECT_ROOT, shared_maps, shipped_maps
+from tests.flight_process import FLIGHT_ENV, fly_argv
 from tests.rrd_reader import entity_paths, recording_ids, timeline_range_ns
 
 pytestmark = pytest.mark.sitl
@@ -37,10 +36,8 @@ def flight_cases() -> list[tuple[pathlib.Path, list[str]]]:
 
 
 def fly(map_path: pathlib.Path, mode: str, instance: int, run_dir: pathlib.Path, *extra: str) -> subprocess.CompletedProcess:
-    argv = [sys.executable, "-m", "gcs", "fly", str(map_path), "--spawn-autopilot", "--speedup", "20",
-            "--instance", str(instance), "--mode", mode, "--run-dir", str(run_dir), "--seed", "1", *extra]
-    return subprocess.run(argv, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=FLIGHT_TIMEOUT_S,
-                          env={**os.environ, "MAVLINK20": "1"})
+    return subprocess.run(fly_argv(map_path, run_dir, instance, "--seed", "1", *extra, mode=mode), cwd=PROJECT_ROOT,
+                          capture_output=True, text=True, timeout=FLIGHT_TIMEOUT_S, env=FLIGHT_ENV)
 
 
 def tlog_path_length_m(tlog: pathlib.Path) -> tuple[int, float]:

@@ -1,15 +1,14 @@
 """Ctrl-C during a flight: the ground station lands the vehicle, disarms it, stops its autopilot and exits 130."""
 
 import json
-import os
 import signal
 import subprocess
-import sys
 import time
 
 import pytest
 
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
+from tests.flight_process import FLIGHT_ENV, fly_argv
 
 pytestmark = pytest.mark.sitl
 
@@ -17,10 +16,9 @@ INSTANCE = 56
 
 
 def test_ctrl_c_lands_and_disarms_before_exiting(tmp_path) -> None:
-    argv = [sys.executable, "-m", "gcs", "fly", str(SHIPPED_MAPS_DIR / "window.txt"), "--spawn-autopilot",
-            "--speedup", "10", "--instance", str(INSTANCE), "--run-dir", str(tmp_path)]
+    argv = fly_argv(SHIPPED_MAPS_DIR / "window.txt", tmp_path, INSTANCE, speedup=10)
     flight = subprocess.Popen(argv, cwd=PROJECT_ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                              env={**os.environ, "MAVLINK20": "1"})
+                              env=FLIGHT_ENV)
     lines = []
     deadline_s = time.monotonic() + 120
     try:

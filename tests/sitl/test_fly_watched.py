@@ -1,14 +1,13 @@
 """A third-party pymavlink client watches the autopilot's telemetry on the GCS link while treehop-gcs flies it."""
 
-import os
 import subprocess
-import sys
 import time
 
 import pytest
 from pymavlink import mavutil
 
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
+from tests.flight_process import FLIGHT_ENV, fly_argv
 
 pytestmark = pytest.mark.sitl
 
@@ -18,10 +17,9 @@ WATCH_TIMEOUT_S = 180
 
 
 def test_a_pymavlink_client_sees_the_flight_from_its_own_port(tmp_path) -> None:
-    argv = [sys.executable, "-m", "gcs", "fly", str(SHIPPED_MAPS_DIR / "forest.txt"), "--spawn-autopilot",
-            "--speedup", "20", "--instance", str(INSTANCE), "--run-dir", str(tmp_path)]
+    argv = fly_argv(SHIPPED_MAPS_DIR / "forest.txt", tmp_path, INSTANCE, speedup=20)
     flight = subprocess.Popen(argv, cwd=PROJECT_ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                              env={**os.environ, "MAVLINK20": "1"})
+                              env=FLIGHT_ENV)
     watcher = mavutil.mavlink_connection(f"udpout:127.0.0.1:{GCS_LINK_PORT}", source_system=201, source_component=190)
     highest_m, armed_seen, modes, last_heartbeat_s = 0.0, False, set(), 0.0
     deadline_s = time.monotonic() + WATCH_TIMEOUT_S
