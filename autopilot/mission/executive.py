@@ -37,9 +37,9 @@ NAN = math.nan
 RESUME_GAP_US = 100_000
 _LAND_STILL_MPS = 0.1
 _LAND_STILL_US = 1_000_000
-ACC_FF_SMOOTHING_S = 0.2
-"""Time constant of the acceleration feed-forward: each leg's constant acceleration steps at its
-joints, and a stepped feed-forward kicks the velocity loop's derivative term into oscillation."""
+ACC_FF_SMOOTHING_S = 0.1
+"""Time constant of the acceleration feed-forward: cruise-and-brake legs step their acceleration,
+and a stepped feed-forward kicks the velocity loop's derivative term into oscillation."""
 MISSION_STATE_NO_MISSION, MISSION_STATE_NOT_STARTED, MISSION_STATE_ACTIVE = 1, 2, 3
 MISSION_STATE_PAUSED, MISSION_STATE_COMPLETE = 4, 5
 
@@ -202,7 +202,25 @@ class MissionExecutive:
             pass_mps = min(pass_mps, corner_speed_limit(here, target, step.next_ned_m, accel))
         leg = Leg(here, target, step.speed_mps, pass_mps, accel, curvature_start, step.curvature_ned_pm)
         leg.speed_mps = speed_mps
+        own_mps2 = leg.nominal_accel_mps2()
+        leg.ff_start_mps2 = previous.ff_end_mps2 if previous is not None and not previous.stop else own_mps2
+        leg.ff_end_mps2 = own_mps2 if leg.stop else 0.5 * (own_mps2 + self._next_leg_accel(step, target, pass_mps, accel))
+        leg.tangent_start = previous.tangent_end if previous is not None and not previous.stop else leg.dir_ned
+        if not leg.stop:
+            after = _unit_to(target, step.next_ned_m, leg.dir_ned)
+            leg.tangent_end = _unit_to((0.0, 0.0, 0.0), tuple(a + b for a, b in zip(leg.dir_ned, after)), leg.dir_ned)
+        else:
+            leg.tangent_end = leg.dir_ned
         return leg
+
+    def _next_leg_accel(self, step: Step, here: Vec3, speed_mps: float, accel_mps2: float) -> float:
+        """The nominal path acceleration of the leg after a flown-through waypoint (0 if it is not flown)."""
+        following = next((s for s in self._steps[self._idx + 1:] if s.kind is not Kind.SPEED), None)
+        if following is None or following.kind not in (Kind.WAYPOINT, Kind.LOITER):
+            return 0.0
+        nominal = Leg(here, following.pos_ned_m, following.speed_mps, following.pass_mps, accel_mps2)
+        nominal.speed_mps = speed_mps
+        return nominal.nominal_accel_mps2()
 
     # -- flying -------------------------------------------------------------------------------
 

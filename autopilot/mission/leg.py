@@ -6,6 +6,12 @@ planner trajectory, the speed changes at one constant path acceleration spread o
 leg, which flies the leg in the time the plan gave it. Otherwise (sparse waypoints, stops) it
 goes to the leg's speed, cruises, and changes to the end speed just in time, braking to rest
 exactly at the end of a stop. Path accelerations are limited to `accel_mps2` (MPC_ACC_HOR).
+
+The reference moves at the leg's constant acceleration, but a spread leg's acceleration
+feed-forward runs linearly from `ff_start_mps2` to `ff_end_mps2` (the means with the legs
+either side), and its velocity feed-forward turns from `tangent_start` to `tangent_end` (the
+mean directions of the legs either side), so along a dense trajectory the feed-forward is
+continuous, as the plan's is.
 """
 
 import math
@@ -32,6 +38,10 @@ class Leg:
     accel_now_mps2: float = 0.0
     length_m: float = 0.0
     dir_ned: Vec3 = (0.0, 0.0, 0.0)
+    ff_start_mps2: float | None = None
+    ff_end_mps2: float | None = None
+    tangent_start: Vec3 | None = None
+    tangent_end: Vec3 | None = None
     _spread: bool | None = None
 
     def __post_init__(self) -> None:
@@ -70,14 +80,27 @@ class Leg:
         self._finish()
         return max(dt_s - used, 0.0)
 
+    def nominal_accel_mps2(self) -> float:
+        """The constant path acceleration that takes the current speed to end_mps over the whole leg."""
+        if self.length_m <= _EPS_M:
+            return 0.0
+        accel = (self.end_mps ** 2 - self.speed_mps ** 2) / (2.0 * self.length_m)
+        return min(max(accel, -self.accel_mps2), self.accel_mps2)
+
     def sample(self) -> tuple[Vec3, Vec3, Vec3]:
         """Reference (position, velocity, acceleration) in NED, including the centripetal feed-forward."""
         s, v = self.s_m, self.speed_mps
         pos = tuple(p + d * s for p, d in zip(self.start_ned_m, self.dir_ned))
-        vel = tuple(d * v for d in self.dir_ned)
         frac = s / self.length_m if self.length_m > _EPS_M else 1.0
+        heading = self.dir_ned
+        if self._spread and self.tangent_start is not None:
+            heading = _unit(tuple(a + (b - a) * frac for a, b in zip(self.tangent_start, self.tangent_end)), heading)
+        vel = tuple(d * v for d in heading)
         curv = tuple(a + (b - a) * frac for a, b in zip(self.curvature_start_pm, self.curvature_end_pm))
-        acc = tuple(d * self.accel_now_mps2 + c * v * v for d, c in zip(self.dir_ned, curv))
+        tangential = self.accel_now_mps2
+        if self._spread and self.ff_start_mps2 is not None:
+            tangential = self.ff_start_mps2 + (self.ff_end_mps2 - self.ff_start_mps2) * frac
+        acc = tuple(d * tangential + c * v * v for d, c in zip(heading, curv))
         return pos, vel, acc
 
     def _finish(self) -> None:
@@ -100,6 +123,11 @@ class Leg:
         if abs(v - self.cruise_mps) < 1e-9:
             return 0.0, False
         return (a_max if v < self.cruise_mps else -a_max), True
+
+
+def _unit(v: Vec3, fallback: Vec3) -> Vec3:
+    norm = math.sqrt(sum(x * x for x in v))
+    return tuple(x / norm for x in v) if norm > 1e-9 else fallback
 
 
 def _time_to_cover(distance_m: float, speed_mps: float, accel_mps2: float, limit_s: float) -> float:
