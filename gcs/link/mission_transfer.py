@@ -100,6 +100,18 @@ class _Transfer:
     def _ack_failure(self, msg) -> None:
         self._fail(f"the vehicle refused the transfer: {result_name(msg.type)}", msg.type)
 
+    def tick(self, now_us: int) -> list:
+        """Start the transfer on the first call; afterwards re-send what the current step is waiting on."""
+        if self.done:
+            return []
+        if not self._started:
+            self._started = True
+            self._step(now_us)
+            return [self._opening()]
+        if self._timed_out(now_us):
+            return self._retry()
+        return [self._ack(OPERATION_CANCELLED)] if self.done and self._vehicle_busy() else []  # gave up: free the vehicle
+
     def cancel(self, now_us: int) -> list:
         """Abandon the transfer; the vehicle is told with MISSION_ACK(OPERATION_CANCELLED). A finished one stays as it was."""
         if self.done:
@@ -125,20 +137,18 @@ class MissionUploader(_Transfer):
         if problem is not None:
             self._fail(problem)
 
-    def tick(self, now_us: int) -> list:
-        if self.done:
-            return []
-        if not self._started:
-            self._started = True
-            self._step(now_us)
-            return [self._count()]
-        if not self._timed_out(now_us):
-            return [self._ack(OPERATION_CANCELLED)] if self.done and self._sent_up_to >= 0 else []
+    def _opening(self):
+        return self._count()
+
+    def _retry(self) -> list:
         if self._sent_up_to < 0:
             return [self._count()]
         if self._sent_up_to == len(self._items) - 1:
             return [self._item(self._sent_up_to)]  # the final ACK is late: the vehicle re-ACKs a repeated last item
         return []
+
+    def _vehicle_busy(self) -> bool:
+        return self._sent_up_to >= 0
 
     def on_message(self, msg, now_us: int) -> list:
         if not self._accepts(msg):
@@ -190,16 +200,14 @@ class MissionDownloader(_Transfer):
     def items(self) -> list[MissionItem]:
         return list(self._received) if self.succeeded else []
 
-    def tick(self, now_us: int) -> list:
-        if self.done:
-            return []
-        if not self._started:
-            self._started = True
-            self._step(now_us)
-            return [self._request_list()]
-        if not self._timed_out(now_us):
-            return [self._ack(OPERATION_CANCELLED)] if self.done else []
+    def _opening(self):
+        return self._request_list()
+
+    def _retry(self) -> list:
         return [self._request_list() if self._count is None else self._request(len(self._received))]
+
+    def _vehicle_busy(self) -> bool:
+        return True
 
     def on_message(self, msg, now_us: int) -> list:
         if not self._accepts(msg):

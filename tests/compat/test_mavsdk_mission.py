@@ -6,6 +6,7 @@ returns to launch, lands and disarms near home.
 """
 
 import asyncio
+import contextlib
 import math
 
 import pytest
@@ -47,16 +48,23 @@ def same_item(a: MissionItem, b: MissionItem) -> bool:
             and (math.isnan(a.speed_m_s) and math.isnan(b.speed_m_s) or math.isclose(a.speed_m_s, b.speed_m_s, abs_tol=1e-4)))
 
 
-async def fly(port: int) -> dict:
+@contextlib.asynccontextmanager
+async def connected(port: int):
+    """(drone, its home as a PositionVelocityNed) once MAVSDK sees the autopilot and a valid local position."""
     config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
     async with Mavsdk(config) as mavsdk:
         await mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}")
         drone = await mavsdk.first_autopilot(timeout_s=15.0)
         assert drone is not None, "MAVSDK found no autopilot"
-        mission, action, telemetry = MissionAsync(drone), ActionAsync(drone), TelemetryAsync(drone)
-        async for home in telemetry.subscribe_position_velocity_ned():
+        async for home in TelemetryAsync(drone).subscribe_position_velocity_ned():
             if math.isfinite(home.position.north_m):
                 break
+        yield drone, home
+
+
+async def fly(port: int) -> dict:
+    async with connected(port) as (drone, home):
+        mission, action, telemetry = MissionAsync(drone), ActionAsync(drone), TelemetryAsync(drone)
         plan = mission_plan(LocalProjection(*DEFAULT_HOME), (home.position.north_m, home.position.east_m))
         await mission.set_return_to_launch_after_mission(True)
         await mission.upload_mission(plan)

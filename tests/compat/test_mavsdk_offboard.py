@@ -8,12 +8,12 @@ import asyncio
 import math
 
 import pytest
-from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action.action import ActionAsync
 from mavsdk.asyncio.plugins.offboard.offboard import OffboardAsync, PositionNedYaw
 from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
 from tests.autopilot_process import running_autopilot
+from tests.compat.test_mavsdk_mission import connected
 from tests.conftest import SHIPPED_MAPS_DIR
 
 pytestmark = pytest.mark.compat
@@ -29,15 +29,8 @@ REACH_WITHIN_SIM_S = 10.0
 
 async def fly(port: int) -> tuple[float, float]:
     """(closest distance to the target within the time limit in m, simulated seconds it took)."""
-    config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
-    async with Mavsdk(config) as mavsdk:
-        await mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}")
-        drone = await mavsdk.first_autopilot(timeout_s=15.0)
-        assert drone is not None, "MAVSDK found no autopilot"
+    async with connected(port) as (drone, home):
         offboard, action, telemetry = OffboardAsync(drone), ActionAsync(drone), TelemetryAsync(drone)
-        async for home in telemetry.subscribe_position_velocity_ned():
-            if math.isfinite(home.position.north_m):
-                break
         h = home.position
         target = (h.north_m + OFFSET_NED_M[0], h.east_m + OFFSET_NED_M[1], h.down_m + OFFSET_NED_M[2])
         await action.arm()
