@@ -81,6 +81,7 @@ def test_offboard_flies_a_figure_eight():
         home = mav.recv_match(type="LOCAL_POSITION_NED", blocking=True, timeout=5)
         centre = np.array([home.x, home.y, home.z - HEIGHT_M])
         set_param(mav, ap, "COM_OF_LOSS_T", LOSS_TIMEOUT_S)
+        assert command(mav, ap, mavlink.MAV_CMD_DO_SET_MODE, 1.0, 6.0, 0.0) == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
         send(mav, ap, home.time_boot_ms, centre, np.zeros(3), np.zeros(3))
         assert command(mav, ap, mavlink.MAV_CMD_DO_SET_MODE, 1.0, 6.0, 0.0) == mavlink.MAV_RESULT_ACCEPTED
         assert command(mav, ap, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == mavlink.MAV_RESULT_ACCEPTED
