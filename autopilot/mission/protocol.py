@@ -3,8 +3,9 @@
 Upload is MISSION_COUNT -> MISSION_REQUEST_INT(seq) -> MISSION_ITEM_INT(seq) ... -> MISSION_ACK;
 download is MISSION_REQUEST_LIST -> MISSION_COUNT -> (MISSION_REQUEST_INT -> MISSION_ITEM_INT)* ->
 MISSION_ACK; the download ends when the last item is sent (MAVProxy sends no final ACK), and
-requests outside a transfer are answered from the stored mission. The legacy MISSION_ITEM / MISSION_REQUEST are served in kind. Rules follow PX4's
-mavlink_mission.cpp and the MAVLink mission service:
+requests outside a transfer are answered from the stored mission. The legacy MISSION_ITEM /
+MISSION_REQUEST are served in kind. Rules follow PX4's mavlink_mission.cpp and the MAVLink
+mission service:
 
 - an upload replaces the stored mission only once every item arrived and passed validation;
   an error, a cancel or 5 s of silence leaves the stored mission as it was;

@@ -39,7 +39,8 @@ def figure_eight(t_s: float, centre_ned_m: np.ndarray) -> tuple[np.ndarray, np.n
     w = 2.0 * math.pi / PERIOD_S
     if t_s < RAMP_S:
         x = math.pi * t_s / RAMP_S
-        phase, rate, rate_dot = w * (t_s / 2 - RAMP_S / (2 * math.pi) * math.sin(x)), w * (1 - math.cos(x)) / 2, w * math.pi / (2 * RAMP_S) * math.sin(x)
+        phase = w * (t_s / 2 - RAMP_S / (2 * math.pi) * math.sin(x))
+        rate, rate_dot = w * (1 - math.cos(x)) / 2, w * math.pi / (2 * RAMP_S) * math.sin(x)
     else:
         phase, rate, rate_dot = w * (t_s - RAMP_S / 2), w, 0.0
     s1, c1, s2, c2 = math.sin(phase), math.cos(phase), math.sin(2 * phase), math.cos(2 * phase)
