@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
+from autopilot.control.braking import Braking
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.rtl import BreadcrumbTrail, PathFollower, Vec3
 from sim.frames import quat_to_euler
@@ -145,6 +146,7 @@ class Commander:
         self._landed_since_us: int | None = boot_us
         self._flew_since_arming = False
         self._hold_point: tuple[Vec3, float] | None = None
+        self._braking: Braking | None = None
         self._follower: PathFollower | None = None
         self._follower_then: FlightMode = FlightMode.LOITER
         self._yaw_target_rad = home.yaw_rad
@@ -186,6 +188,7 @@ class Commander:
             return self._refuse(TEMPORARILY_REJECTED, "Disarming denied: not landed (force to kill)", now_us)
         self.armed = False
         self._follower = None
+        self._braking = None
         if self.mode in (FlightMode.TAKEOFF, FlightMode.LAND, FlightMode.RTL):
             self.mode = FlightMode.LOITER
         self._event(now_us, Severity.INFO, f"Disarmed {why}")
@@ -219,6 +222,7 @@ class Commander:
         n, e, d = state.pos_ned_m
         target_d = min(d, self.home.pos_ned_m[2] - height)
         self._yaw_target_rad = yaw_of(state)
+        self._braking = None
         self._fly([(n, e, d), (n, e, target_d)], self._params.get("MPC_TKO_SPEED"), FlightMode.LOITER)
         self.mode = FlightMode.TAKEOFF
         self._event(now_us, Severity.INFO, f"Takeoff to {height:.1f} m above home")
@@ -234,9 +238,10 @@ class Commander:
         if not self.armed or landed:
             self.mode = FlightMode.RTL
             return ACCEPT
-        path = self._up_to_home(self.trail.return_path(state.pos_ned_m))
+        start = self._brake(state, now_us)
+        path = self._up_to_home(self.trail.return_path(start))
         if len(self.trail) == 0 or self.trail.overflowed or path is None:
-            path = self._climb_and_return_path(state.pos_ned_m)
+            path = self._climb_and_return_path(start)
             self._event(now_us, Severity.WARNING, "RTL: no usable breadcrumb trail, climbing to RTL_RETURN_ALT and returning direct")
         else:
             self._event(now_us, Severity.INFO, f"RTL: returning along the flown path ({len(path)} breadcrumbs)")
@@ -250,7 +255,7 @@ class Commander:
         if not self.armed or landed:
             return self._refuse(TEMPORARILY_REJECTED, "Reposition denied: take off first", now_us)
         self._yaw_target_rad = yaw_rad if math.isfinite(yaw_rad) else yaw_of(state)
-        self._fly([state.pos_ned_m, target_ned_m], self._cruise_mps(), FlightMode.LOITER)
+        self._fly([self._brake(state, now_us), target_ned_m], self._cruise_mps(), FlightMode.LOITER)
         self.mode = FlightMode.LOITER
         return ACCEPT
 
@@ -278,6 +283,10 @@ class Commander:
             self.trail.record(state.pos_ned_m)
         if self.mode in (FlightMode.MISSION, FlightMode.OFFBOARD):
             return self._source_setpoint(state, now_us)
+        if self._braking is not None:
+            if not self._braking.done(now_us):
+                return self._braking_setpoint(now_us)
+            self._braking = None
         if self._follower is not None:
             return self._follow(state, dt_s, now_us)
         if landed:
@@ -323,6 +332,11 @@ class Commander:
                 return self._land_setpoint()
         return TrajectorySetpoint(pos, vel, yaw_rad=self._yaw_target_rad)
 
+    def _braking_setpoint(self, now_us: int) -> TrajectorySetpoint:
+        """On the way to the stopping point, turning to the heading the mode will hold."""
+        ref = self._braking.at(now_us)
+        return TrajectorySetpoint(ref.pos_ned_m, ref.vel_ned_mps, ref.acc_ned_mps2, yaw_rad=self._hold_point[1])
+
     def _hold_setpoint(self) -> TrajectorySetpoint:
         pos, yaw = self._hold_point
         return TrajectorySetpoint.hold(pos, yaw)
@@ -335,10 +349,19 @@ class Commander:
 
     def _enter(self, mode: FlightMode, state: QuadState, now_us: int) -> None:
         self._follower = None
-        self._hold_point = (state.pos_ned_m, yaw_of(state))
+        self._braking = None
+        stop = state.pos_ned_m if mode in (FlightMode.MISSION, FlightMode.OFFBOARD) else self._brake(state, now_us)
+        self._hold_point = (stop, yaw_of(state))
         if mode is not self.mode:
             self._event(now_us, Severity.INFO, f"Mode {mode.name}")
         self.mode = mode
+
+    def _brake(self, state: QuadState, now_us: int) -> Vec3:
+        """Start the smooth stop from the vehicle's motion (a mode entered at speed); returns the stopping point."""
+        get = self._params.get
+        acc = max(get("TH_BRAKE_ACC"), get("MPC_ACC_HOR"))
+        self._braking = Braking(state.pos_ned_m, state.vel_ned_mps, acc, get("MPC_JERK_AUTO"), now_us)
+        return self._braking.stop_ned_m
 
     def _fly(self, path: list[Vec3], speed_mps: float, then: FlightMode) -> None:
         """Start following `path`; afterwards `then`, at the path's end and the current yaw target."""

@@ -140,7 +140,8 @@ class FlightControl:
                                  gain("MPC_Z_VEL_P_ACC"), gain("MPC_Z_VEL_I_ACC"), gain("MPC_Z_VEL_D_ACC"))
         force_per_thrust = self._full_thrust_n / self._vehicle.mass_kg
         self._velocity.set_limits(get("TH_ACC_MAX"), math.radians(get("MPC_TILTMAX_AIR")),
-                                  get("MPC_THR_MIN") * force_per_thrust, get("MPC_THR_MAX") * force_per_thrust)
+                                  get("MPC_THR_MIN") * force_per_thrust, get("MPC_THR_MAX") * force_per_thrust,
+                                  get("MPC_ACC_HOR_MAX"))
         self._thrust_attitude.set_thrust_limits(get("MPC_THR_MIN"), get("MPC_THR_MAX"))
         self._attitude.set_gains(gain("MC_ROLL_P"), gain("MC_PITCH_P"), gain("MC_YAW_P"))
         self._attitude.set_rate_limits(math.radians(get("MC_ROLLRATE_MAX")), math.radians(get("MC_PITCHRATE_MAX")),

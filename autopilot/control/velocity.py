@@ -4,7 +4,12 @@ a_sp = a_ff + Kp * e + Ki * integral(e) + Kd * (a_ff - a) per axis, e = vel_sp -
 the rate of the velocity error from the measured acceleration). The output is then limited,
 vertical first as PX4 does: each axis to +-acc_max; the vertical acceleration
 to what the collective thrust range allows; the horizontal acceleration (norm, direction
-kept) to the tilt limit and to the thrust left over after the vertical demand. An axis whose
+kept) to acc_hor_max, to the tilt limit and to the thrust left over after the vertical demand.
+
+acc_hor_max is what keeps a step safe: a larger horizontal demand asks for a tilt change faster
+than the rotors' differential authority can turn the body, the rate loop then saturates the mixer,
+which gives up collective thrust to make room for the torque (so the vehicle sinks while tilted),
+and the attitude lags so far behind that the velocity loop overshoots. An axis whose
 output was limited stops integrating in the direction that would push further into the limit
 (conditional integration), so the integrators do not wind up.
 
@@ -26,6 +31,7 @@ class VelocityControl:
         self._p_xy = self._i_xy = self._d_xy = 0.0
         self._p_z = self._i_z = self._d_z = 0.0
         self._acc_max_mps2 = math.inf
+        self._acc_hor_max_mps2 = math.inf
         self._tan_tilt_max = math.inf
         self._force_min_mps2 = 0.0
         self._force_max_mps2 = math.inf
@@ -36,10 +42,11 @@ class VelocityControl:
         self._p_z, self._i_z, self._d_z = p_z, i_z, d_z
 
     def set_limits(self, acc_max_mps2: float, tilt_max_rad: float, specific_force_min_mps2: float,
-                   specific_force_max_mps2: float) -> None:
-        """Per-axis acceleration limit, thrust-vector tilt limit, and the collective thrust range as
-        specific force (thrust / mass, m/s^2)."""
+                   specific_force_max_mps2: float, acc_hor_max_mps2: float = math.inf) -> None:
+        """Per-axis acceleration limit, thrust-vector tilt limit, the collective thrust range as
+        specific force (thrust / mass, m/s^2), and the limit of the horizontal acceleration's norm."""
         self._acc_max_mps2 = acc_max_mps2
+        self._acc_hor_max_mps2 = acc_hor_max_mps2
         self._tan_tilt_max = math.tan(tilt_max_rad)
         self._force_min_mps2, self._force_max_mps2 = specific_force_min_mps2, specific_force_max_mps2
 
@@ -72,7 +79,7 @@ class VelocityControl:
         an, ae, ad = (clamp(a, -acc_max, acc_max) for a in acc)
         # Vertical first: the rotors push up only, within the collective thrust range.
         up_force = clamp(g - ad, self._force_min_mps2, self._force_max_mps2)
-        xy_max = min(up_force * self._tan_tilt_max,
+        xy_max = min(self._acc_hor_max_mps2, up_force * self._tan_tilt_max,
                      math.sqrt(max(0.0, self._force_max_mps2 ** 2 - up_force ** 2)))
         norm = math.hypot(an, ae)
         if norm > xy_max:

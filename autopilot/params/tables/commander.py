@@ -2,7 +2,10 @@
 
 Names and defaults are PX4's where PX4 has the same quantity (mavlink-interface section 6.4).
 MPC_XY_CRUISE defaults lower than PX4's 5 m/s because returns and repositions thread between
-obstacles at that speed; RTL_RETURN_ALT is capped by the map's ceiling when it is used.
+obstacles at that speed; RTL_RETURN_ALT is capped by the map's ceiling when it is used. A hold, land, return or reposition
+entered at speed first brakes to its stopping point at TH_BRAKE_ACC (or MPC_ACC_HOR if larger) with
+the jerk limit MPC_JERK_AUTO: about 1 m from 2 m/s and 2 m from 3 m/s with the defaults, a stop the
+tello tracks within a quarter of a metre.
 """
 
 from autopilot.params.spec import float_param, int_param
@@ -19,6 +22,9 @@ PARAMS = (
     float_param("MPC_TKO_SPEED", 1.5, 0.2, 5.0, "m/s", "Takeoff climb speed"),
     float_param("MPC_LAND_SPEED", 0.7, 0.2, 3.0, "m/s", "Landing descent speed"),
     float_param("MPC_XY_CRUISE", 3.0, 0.5, 12.0, "m/s", "Horizontal speed of returns and repositions"),
+    float_param("TH_BRAKE_ACC", 3.0, 0.5, 10.0, "m/s^2",
+                "Deceleration of the stop when a hold, land, return or reposition starts at speed"),
+    float_param("MPC_JERK_AUTO", 8.0, 1.0, 80.0, "m/s^3", "Jerk limit of that stop"),
     float_param("RTL_RETURN_ALT", 60.0, 0.0, 500.0, "m", "Return height above home when there is no breadcrumb trail"),
     int_param("MAV_SYS_ID", 1, 1, 250, "", "MAVLink system id (set from --instance at start)"),
 )

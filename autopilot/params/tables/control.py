@@ -29,6 +29,8 @@ PARAMS = (
     float_param("MPC_Z_VEL_MAX_UP", 3.0, 0.5, 8.0, "m/s", "Maximum climb rate setpoint"),
     float_param("MPC_Z_VEL_MAX_DN", 1.5, 0.5, 4.0, "m/s", "Maximum descent rate setpoint"),
     float_param("TH_ACC_MAX", 10.0, 1.0, 30.0, "m/s^2", "Limit of each axis of the velocity loop's acceleration output"),
+    float_param("MPC_ACC_HOR_MAX", 5.0, 1.0, 15.0, "m/s^2",
+                "Limit of the horizontal acceleration the velocity loop asks for (keeps steps within the attitude's reach)"),
     float_param("MPC_TILTMAX_AIR", 45.0, 5.0, 89.0, "deg", "Maximum tilt of the thrust vector in flight"),
     float_param("MPC_THR_MIN", 0.12, 0.0, 0.5, "", "Minimum collective thrust in flight, normalised to full thrust"),
     float_param("MPC_THR_MAX", 1.0, 0.2, 1.0, "", "Maximum collective thrust, normalised to full thrust"),
