@@ -28,6 +28,7 @@ class PlannerConfig:
     goal_bias_after_solution: bool = True  # keep sampling the goal once a solution exists
     bridge_fraction: float = 0.0  # share of samples from the bridge test (narrow passages) until the first solution
     bridge_sigma_m: float = 0.6  # spread of the bridge test's segment ends
+    bridge_after_samples: int = 512  # plain sampling first: most maps are solved before the bridge test pays
     informed: bool = False  # after the first solution, sample only where a better path can pass
     sample_batch: int = 64  # samples drawn from the generator at a time
     time_budget_s: float | None = None  # stop growing after this long, even before max_iterations
@@ -65,7 +66,7 @@ class PlannerConfig:
             name="best",
             goal_bias_after_solution=False,
             informed=True,
-            bridge_fraction=0.4,
+            bridge_fraction=0.15,
             reduce_vertices=True,
             shortcut_iterations=300,
             shortcut_continuous=True,

@@ -11,12 +11,13 @@ import numpy as np
 from gcs.planner.config import PlannerConfig
 from gcs.planner.validity import StateValidityChecker
 
-_BRIDGE_PAIRS = 4096  # segments tried per batch: bounds the cost where passages are wide and few pass
+_BRIDGE_BOX_TESTS = 1_000_000  # point-box tests a batch's bridge test may spend: its cost is bounded in any map
 
 
 class GoalBiasedSampler:
     """Uniform free points inside `bounds_enu_m` (min, max corners); the goal with probability `goal_bias`;
-    bridge-test points in narrow passages before the first solution and informed ones after it, when asked."""
+    bridge-test points in narrow passages while no solution has been found after a while, and informed
+    ones after the first solution, when asked."""
 
     def __init__(
         self,
@@ -38,6 +39,7 @@ class GoalBiasedSampler:
         self._batch = np.empty((0, 3))
         self._goal_flags = np.empty(0, dtype=bool)
         self._next = 0
+        self._drawn = 0
 
     def set_best_cost(self, cost_m: float) -> None:
         """The length of the best solution so far: informed sampling draws only where a shorter one can pass."""
@@ -57,13 +59,14 @@ class GoalBiasedSampler:
         self._goal_flags = self._rng.random(size) < bias
         if solved and self._config.informed:
             self._batch = self._free_points(size, self._informed_candidates)
-        elif not solved and self._config.bridge_fraction > 0.0:
+        elif not solved and self._config.bridge_fraction > 0.0 and self._drawn >= self._config.bridge_after_samples:
             bridges = self._bridge_points(round(size * self._config.bridge_fraction))
             mixed = np.vstack([bridges, self._free_points(size - len(bridges), self._uniform_candidates)])
             self._batch = mixed[self._rng.permutation(size)]
         else:
             self._batch = self._free_points(size, self._uniform_candidates)
         self._next = 0
+        self._drawn += size
 
     def _free_points(self, size: int, candidates) -> np.ndarray:
         found: list[np.ndarray] = []
@@ -82,7 +85,8 @@ class GoalBiasedSampler:
         """Up to `most` points from one round of the bridge test: free midpoints of short random segments
         whose two ends are both blocked. They concentrate in narrow passages (a slot between two blocks,
         a gap under a beam) that uniform sampling almost never hits; in open maps few pass, at a bounded cost."""
-        ends = self._rng.uniform(self._box_min, self._box_max, size=(_BRIDGE_PAIRS, 3))
+        pairs = max(8 * most, min(4096, _BRIDGE_BOX_TESTS // (3 * max(1, self._checker.world.world_map.blocks_min_m.shape[0]))))
+        ends = self._rng.uniform(self._box_min, self._box_max, size=(pairs, 3))
         other = ends + self._rng.normal(0.0, self._config.bridge_sigma_m, size=ends.shape)
         blocked = ~self._checker.are_valid(ends) & ~self._checker.are_valid(other)
         middle = 0.5 * (ends[blocked] + other[blocked])
