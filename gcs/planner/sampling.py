@@ -1,4 +1,5 @@
-"""The states RRT* grows toward: free points with goal bias, and informed sampling once a solution exists.
+"""The states RRT* grows toward: free points with goal bias, the bridge test for narrow passages, and
+informed sampling once a solution exists.
 
 Samples are drawn from the injected generator in batches (numpy pays per call, not per point) and
 handed out one at a time, so the same seed gives the same sequence.
@@ -40,6 +41,8 @@ class GoalBiasedSampler:
         self._goal_flags = np.empty(0, dtype=bool)
         self._next = 0
         self._drawn = 0
+        blocks = max(1, len(checker.world.blocks))
+        self._bridge_pairs = min(4096, _BRIDGE_BOX_TESTS // (3 * blocks))
 
     def set_best_cost(self, cost_m: float) -> None:
         """The length of the best solution so far: informed sampling draws only where a shorter one can pass."""
@@ -85,8 +88,7 @@ class GoalBiasedSampler:
         """Up to `most` points from one round of the bridge test: free midpoints of short random segments
         whose two ends are both blocked. They concentrate in narrow passages (a slot between two blocks,
         a gap under a beam) that uniform sampling almost never hits; in open maps few pass, at a bounded cost."""
-        pairs = max(8 * most, min(4096, _BRIDGE_BOX_TESTS // (3 * max(1, self._checker.world.world_map.blocks_min_m.shape[0]))))
-        ends = self._rng.uniform(self._box_min, self._box_max, size=(pairs, 3))
+        ends = self._rng.uniform(self._box_min, self._box_max, size=(max(8 * most, self._bridge_pairs), 3))
         other = ends + self._rng.normal(0.0, self._config.bridge_sigma_m, size=ends.shape)
         blocked = ~self._checker.are_valid(ends) & ~self._checker.are_valid(other)
         middle = 0.5 * (ends[blocked] + other[blocked])
