@@ -1,7 +1,8 @@
-"""Path simplification after RRT* (OMPL's PathSimplifier): vertex reduction and random shortcuts.
+"""Path simplification after RRT* (OMPL's PathSimplifier): vertex reduction, random shortcuts, pulling taut.
 
-Every change replaces a stretch of the path by one straight segment that the motion validator accepts,
-so the path stays free and, by the triangle inequality, never gets longer.
+Every change is accepted only when the motion validator passes the new segments, so the path stays
+free; shortcuts replace a stretch by a straight segment and taut-pulling moves a vertex toward its
+neighbours' chord, so by the triangle inequality and convexity the path never gets longer.
 """
 
 import numpy as np
