@@ -12,6 +12,7 @@ from mavsdk.asyncio.plugins.action.action import ActionAsync
 from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
 from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
+from sim.geodesy import LocalProjection
 from sim.world import load_map
 from tests.autopilot_process import running_autopilot
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
@@ -57,7 +58,6 @@ def test_mavsdk_uploads_and_flies_the_plan_to_the_goal(tmp_path) -> None:
     world_map = load_map(MAP)
     with running_autopilot(INSTANCE, MAP, tuple(world_map.start_enu_m), speedup=20, run_dir=tmp_path / "ap") as ap:
         lat_deg, lon_deg = asyncio.run(fly_plan(tmp_path / "mission.plan", ap.api_client_port))
-    from sim.geodesy import LocalProjection
 
     north_m, east_m, _ = LocalProjection(*plan_json["origin"]).to_local(lat_deg, lon_deg, 0.0)
     goal_x, goal_y, _ = plan_json["goal_enu_m"]

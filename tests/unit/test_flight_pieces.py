@@ -8,6 +8,7 @@ from gcs.flight.offboard_stream import SETPOINT_PERIOD_US, OffboardStream, sampl
 from gcs.flight.summary import distance_to_polyline_m, polyline_length_m
 from gcs.flight.vehicle_view import PX4_MAIN_MODE_AUTO, PX4_SUB_MODE_MISSION, VehicleView
 from gcs.link.connection import LinkUrl
+from gcs.trajectory.types import Trajectory
 from sim.errors import UserError
 
 pytestmark = pytest.mark.unit
@@ -54,24 +55,23 @@ def test_view_counts_only_critical_collision_texts_as_crashes() -> None:
     assert view.crash_reports == ["Crash: hit block line 7"]
 
 
-def straight_trajectory() -> tuple[np.ndarray, ...]:
+def straight_trajectory() -> Trajectory:
     t = np.linspace(0.0, 2.0, 101)
     pos = np.stack([t, np.zeros_like(t), np.full_like(t, 1.5)], axis=1)
     vel = np.tile([1.0, 0.0, 0.0], (len(t), 1))
-    return t, pos, vel, np.zeros_like(pos)
+    return Trajectory(t, pos, vel, np.zeros_like(pos))
 
 
 def test_sample_trajectory_interpolates_and_rests_beyond_the_ends() -> None:
-    t, pos, vel, acc = straight_trajectory()
-    middle = sample_trajectory(t, pos, vel, acc, 1.005)
+    trajectory = straight_trajectory()
+    middle = sample_trajectory(trajectory, 1.005)
     assert middle.pos_enu_m == pytest.approx((1.005, 0.0, 1.5)) and middle.vel_enu_mps == pytest.approx((1, 0, 0))
-    after = sample_trajectory(t, pos, vel, acc, 9.0)
+    after = sample_trajectory(trajectory, 9.0)
     assert after.pos_enu_m == pytest.approx((2.0, 0.0, 1.5)) and after.vel_enu_mps == (0.0, 0.0, 0.0)
 
 
 def test_offboard_stream_paces_at_50_hz_of_simulated_time_and_sends_ned() -> None:
-    t, pos, vel, acc = straight_trajectory()
-    stream = OffboardStream(t, pos, vel, acc, yaw_rad=0.0, target_system=3)
+    stream = OffboardStream(straight_trajectory(), yaw_rad=0.0, target_system=3)
     stream.start_us = 1_000_000
     sent = [m for now in range(1_000_000, 2_000_000, 1_000) if (m := stream.due(now)) is not None]
     assert len(sent) == 1_000_000 // SETPOINT_PERIOD_US
