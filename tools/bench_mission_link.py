@@ -189,6 +189,29 @@ def tracking(map_path: Path, seed: int) -> dict[str, tuple[float, float]]:
     }
 
 
+def results(instance: int, map_path: Path, seed: int, transfer_map: Path) -> tuple[list[tuple[str, str, str]], dict]:
+    """The table rows (measure, value, target) and the JSON fields of both measurements."""
+    times = transfer_times(instance, transfer_map)
+    track = tracking(map_path, seed)
+    rows = []
+    for n, (up_s, down_s) in times.items():
+        target = f"<= {TRANSFER_TARGET_S:g} s" if n == 1000 else ""
+        rows += [(f"upload {n} items, speed-up 1", f"{up_s:.3f} s", target),
+                 (f"download {n} items, speed-up 1", f"{down_s:.3f} s", target)]
+    (m_rms, m_max), (o_rms, o_max) = track["mission"], track["offboard"]
+    rows += [("mission tracking RMS / max", f"{m_rms:.3f} / {m_max:.3f} m", ""),
+             ("offboard tracking RMS / max", f"{o_rms:.3f} / {o_max:.3f} m", ""),
+             ("mission / offboard, RMS and max", f"{m_rms / o_rms:.2f}, {m_max / o_max:.2f}", f"<= {TRACKING_RATIO_TARGET:g}")]
+    fields = {
+        "transfer_s": {str(n): {"upload": up, "download": down} for n, (up, down) in times.items()},
+        "tracking_m": {"mission": {"rms": m_rms, "max": m_max}, "offboard": {"rms": o_rms, "max": o_max}},
+        "mission_over_offboard": {"rms": m_rms / o_rms, "max": m_max / o_max},
+        "plan": {"map": str(map_path.relative_to(ROOT)) if map_path.is_relative_to(ROOT) else str(map_path),
+                 "seed": seed, "items": track["items"], "duration_s": track["duration_s"]},
+    }
+    return rows, fields
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--instance", type=int, default=39)
@@ -196,24 +219,12 @@ def main() -> int:
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--transfer-map", type=Path, default=ROOT / "maps" / "open.txt")
     args = p.parse_args()
-    times = transfer_times(args.instance, args.transfer_map)
-    track = tracking(args.map, args.seed)
-    print(f"{'measure':<44}{'value':>12}{'target':>12}")
-    for n, (up_s, down_s) in times.items():
-        print(f"{f'upload {n} items (s, speed-up 1)':<44}{up_s:>12.3f}{TRANSFER_TARGET_S if n == 1000 else '':>12}")
-        print(f"{f'download {n} items (s, speed-up 1)':<44}{down_s:>12.3f}{TRANSFER_TARGET_S if n == 1000 else '':>12}")
-    (m_rms, m_max), (o_rms, o_max) = track["mission"], track["offboard"]
-    print(f"{'mission tracking RMS / max (m)':<44}{f'{m_rms:.3f} / {m_max:.3f}':>12}")
-    print(f"{'offboard tracking RMS / max (m)':<44}{f'{o_rms:.3f} / {o_max:.3f}':>12}")
-    print(f"{'mission / offboard RMS, max':<44}{f'{m_rms / o_rms:.2f}, {m_max / o_max:.2f}':>12}{TRACKING_RATIO_TARGET:>12}")
-    print(json.dumps({
-        "transfer_s": {str(n): {"upload": up, "download": down} for n, (up, down) in times.items()},
-        "tracking_m": {"mission": {"rms": m_rms, "max": m_max}, "offboard": {"rms": o_rms, "max": o_max}},
-        "mission_over_offboard": {"rms": m_rms / o_rms, "max": m_max / o_max},
-        "plan": {"map": str(args.map.relative_to(ROOT)) if args.map.is_relative_to(ROOT) else str(args.map),
-                 "seed": args.seed, "items": track["items"], "duration_s": track["duration_s"]},
-        "targets": {"transfer_1000_s": TRANSFER_TARGET_S, "tracking_ratio": TRACKING_RATIO_TARGET},
-    }))
+    rows, fields = results(args.instance, args.map, args.seed, args.transfer_map)
+    width = max(len(r[0]) for r in rows)
+    print(f"{'measure':<{width}}  {'value':>16}  target")
+    for name, value, target in rows:
+        print(f"{name:<{width}}  {value:>16}  {target}")
+    print(json.dumps(fields))
     return 0
 
 
