@@ -4,9 +4,9 @@ PX4's flight tasks never jump the position setpoint to where the vehicle is when
 or return starts at speed: they brake along the current velocity to the stopping point with
 limited acceleration and jerk, and hold there. A jump instead asks the cascade to stop dead from
 2-3 m/s, which it can only do by overshooting and swinging back. This is that braking
-reference: along the velocity direction, the deceleration rises at `jerk_mps3` to `acc_mps2`,
-holds, and falls back to zero exactly as the speed reaches zero (an S-curve), so the position,
-velocity and acceleration setpoints are all continuous. NED metres, m/s, m/s^2, seconds.
+reference: along the velocity direction, the deceleration rises from the present one at
+`jerk_mps3` to `acc_mps2`, holds, and falls back to zero exactly as the speed reaches zero (an
+S-curve), so the position, velocity and acceleration setpoints are all continuous. NED metres, m/s, m/s^2, seconds.
 """
 
 from __future__ import annotations
@@ -27,9 +27,14 @@ class BrakingState:
 
 
 class Braking:
-    """The stop from `pos_ned_m` moving at `vel_ned_mps`, started at `start_us` (simulated microseconds)."""
+    """The stop from `pos_ned_m` moving at `vel_ned_mps` and accelerating at `acc_ned_mps2`, from `start_us`.
 
-    def __init__(self, pos_ned_m: Vec3, vel_ned_mps: Vec3, acc_mps2: float, jerk_mps3: float, start_us: int) -> None:
+    The deceleration starts from the present acceleration along the direction of travel (so a vehicle
+    still speeding up is first eased off), which keeps the acceleration setpoint continuous too.
+    """
+
+    def __init__(self, pos_ned_m: Vec3, vel_ned_mps: Vec3, acc_ned_mps2: Vec3, acc_mps2: float, jerk_mps3: float,
+                 start_us: int) -> None:
         if not (acc_mps2 > 0.0 and jerk_mps3 > 0.0):
             raise ValueError(f"braking needs a positive acceleration and jerk, not {acc_mps2} m/s^2, {jerk_mps3} m/s^3")
         self._start_us = start_us
@@ -37,12 +42,10 @@ class Braking:
         speed = math.sqrt(sum(v * v for v in vel_ned_mps))
         self._v0 = speed
         self._unit: Vec3 = (0.0, 0.0, 0.0) if speed == 0.0 else tuple(v / speed for v in vel_ned_mps)  # type: ignore[assignment]
-        self._jerk = jerk_mps3
-        # A short stop never reaches acc_mps2: its deceleration peaks at sqrt(v0 * jerk).
-        self._acc = min(acc_mps2, math.sqrt(speed * jerk_mps3))
-        self._ramp_s = self._acc / jerk_mps3
-        self._hold_s = 0.0 if self._acc == 0.0 else max(0.0, speed / self._acc - self._ramp_s)
-        self.duration_s = 2.0 * self._ramp_s + self._hold_s
+        decel = min(acc_mps2, -sum(a * u for a, u in zip(acc_ned_mps2, self._unit)))
+        self._d0 = 0.0 if speed == 0.0 else decel
+        self._segments = _segments(speed, self._d0, acc_mps2, jerk_mps3)
+        self.duration_s = sum(duration for duration, _ in self._segments)
         self.stop_ned_m = self._along(self._profile(self.duration_s)[0])
 
     def done(self, now_us: int) -> bool:
@@ -50,9 +53,9 @@ class Braking:
         return (now_us - self._start_us) * 1e-6 >= self.duration_s
 
     def at(self, now_us: int) -> BrakingState:
-        s, v, a = self._profile((now_us - self._start_us) * 1e-6)
+        s, v, d = self._profile((now_us - self._start_us) * 1e-6)
         u = self._unit
-        return BrakingState(self._along(s), (u[0] * v, u[1] * v, u[2] * v), (-u[0] * a, -u[1] * a, -u[2] * a))
+        return BrakingState(self._along(s), (u[0] * v, u[1] * v, u[2] * v), (-u[0] * d, -u[1] * d, -u[2] * d))
 
     def _along(self, s_m: float) -> Vec3:
         p, u = self._p0, self._unit
@@ -60,19 +63,30 @@ class Braking:
 
     def _profile(self, t_s: float) -> tuple[float, float, float]:
         """(distance m, speed m/s, deceleration m/s^2) along the direction of travel, t_s after the start."""
-        j, a, ramp, hold = self._jerk, self._acc, self._ramp_s, self._hold_s
-        t = min(max(t_s, 0.0), self.duration_s)
-        # Rising deceleration.
-        t1 = min(t, ramp)
-        s, v = self._v0 * t1 - j * t1 ** 3 / 6.0, self._v0 - 0.5 * j * t1 * t1
-        if t <= ramp:
-            return s, v, j * t1
-        # Constant deceleration.
-        t2 = min(t - ramp, hold)
-        s, v = s + v * t2 - 0.5 * a * t2 * t2, v - a * t2
-        if t <= ramp + hold:
-            return s, v, a
-        # Falling deceleration, reaching zero speed at the end.
-        t3 = t - ramp - hold
-        s, v = s + v * t3 - 0.5 * a * t3 * t3 + j * t3 ** 3 / 6.0, v - a * t3 + 0.5 * j * t3 * t3
-        return s, max(v, 0.0), a - j * t3
+        s, v, d = 0.0, self._v0, self._d0
+        left = max(t_s, 0.0)
+        for duration, jerk in self._segments:
+            tau = min(left, duration)
+            s += v * tau - d * tau * tau / 2.0 - jerk * tau ** 3 / 6.0
+            v -= d * tau + jerk * tau * tau / 2.0
+            d += jerk * tau
+            left -= tau
+            if left <= 0.0:
+                break
+        return s, max(v, 0.0), d
+
+
+def _segments(speed: float, d0: float, acc: float, jerk: float) -> list[tuple[float, float]]:
+    """The stop as (duration s, rate of change of the deceleration m/s^3) pieces, from deceleration d0.
+
+    The deceleration ramps from d0 to a peak (acc, or less for a short stop), holds there, and ramps
+    back to zero just as the speed reaches zero."""
+    if speed <= 0.0:
+        return []
+    if d0 > 0.0 and d0 * d0 > 2.0 * jerk * speed:
+        # Already braking so hard that easing off at the jerk limit would stop too soon: ease off faster.
+        return [(2.0 * speed / d0, -d0 * d0 / (2.0 * speed))]
+    # Speed lost: (peak^2 - d0^2) / 2j rising, peak * hold, peak^2 / 2j falling.
+    peak = min(acc, math.sqrt((2.0 * jerk * speed + d0 * d0) / 2.0))
+    hold = max(0.0, (speed - (2.0 * peak * peak - d0 * d0) / (2.0 * jerk)) / peak)
+    return [((peak - d0) / jerk, jerk), (hold, 0.0), (peak / jerk, -jerk)]
