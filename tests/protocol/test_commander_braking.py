@@ -65,7 +65,7 @@ class Trace:
         self._descent_mps = 0.0
 
     def __call__(self, vehicle):
-        if vehicle.landed and self.touchdown_mps is None:
+        if vehicle.sim.landed and self.touchdown_mps is None:   # ground contact, not the land detector's verdict
             self.touchdown_mps = self._descent_mps
         self._descent_mps = vehicle.state.vel_ned_mps[2]
         self.flown.append(vehicle.state.pos_ned_m)
