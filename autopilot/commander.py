@@ -360,7 +360,8 @@ class Commander:
         """Start the smooth stop from the vehicle's motion (a mode entered at speed); returns the stopping point."""
         get = self._params.get
         acc = max(get("TH_BRAKE_ACC"), get("MPC_ACC_HOR"))
-        self._braking = Braking(state.pos_ned_m, state.vel_ned_mps, state.acc_ned_mps2, acc, get("MPC_JERK_AUTO"), now_us)
+        self._braking = Braking(state.pos_ned_m, state.vel_ned_mps, state.acc_ned_mps2, acc, get("MPC_JERK_AUTO"),
+                                now_us)
         return self._braking.stop_ned_m
 
     def _fly(self, path: list[Vec3], speed_mps: float, then: FlightMode) -> None:

@@ -6,7 +6,8 @@ limited acceleration and jerk, and hold there. A jump instead asks the cascade t
 2-3 m/s, which it can only do by overshooting and swinging back. This is that braking
 reference: along the velocity direction, the deceleration rises from the present one at
 `jerk_mps3` to `acc_mps2`, holds, and falls back to zero exactly as the speed reaches zero (an
-S-curve), so the position, velocity and acceleration setpoints are all continuous. NED metres, m/s, m/s^2, seconds.
+S-curve), so the position, velocity and acceleration setpoints are all continuous.
+NED metres, m/s, m/s^2, seconds.
 """
 
 from __future__ import annotations
@@ -41,9 +42,9 @@ class Braking:
         self._p0 = pos_ned_m
         speed = math.sqrt(sum(v * v for v in vel_ned_mps))
         self._v0 = speed
-        self._unit: Vec3 = (0.0, 0.0, 0.0) if speed == 0.0 else tuple(v / speed for v in vel_ned_mps)  # type: ignore[assignment]
-        decel = min(acc_mps2, -sum(a * u for a, u in zip(acc_ned_mps2, self._unit)))
-        self._d0 = 0.0 if speed == 0.0 else decel
+        scale = 0.0 if speed == 0.0 else 1.0 / speed
+        self._unit: Vec3 = (vel_ned_mps[0] * scale, vel_ned_mps[1] * scale, vel_ned_mps[2] * scale)
+        self._d0 = min(acc_mps2, -sum(a * u for a, u in zip(acc_ned_mps2, self._unit)))
         self._segments = _segments(speed, self._d0, acc_mps2, jerk_mps3)
         self.duration_s = sum(duration for duration, _ in self._segments)
         self.stop_ned_m = self._along(self._profile(self.duration_s)[0])

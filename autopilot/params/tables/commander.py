@@ -2,10 +2,10 @@
 
 Names and defaults are PX4's where PX4 has the same quantity (mavlink-interface section 6.4).
 MPC_XY_CRUISE defaults lower than PX4's 5 m/s because returns and repositions thread between
-obstacles at that speed; RTL_RETURN_ALT is capped by the map's ceiling when it is used. A hold, land, return or reposition
-entered at speed first brakes to its stopping point at TH_BRAKE_ACC (or MPC_ACC_HOR if larger) with
-the jerk limit MPC_JERK_AUTO: about 1 m from 2 m/s and 2 m from 3 m/s with the defaults, a stop the
-tello tracks within a quarter of a metre.
+obstacles at that speed; RTL_RETURN_ALT is capped by the map's ceiling when it is used.
+A hold, land, return or reposition entered at speed first brakes to its stopping point at
+TH_BRAKE_ACC (or MPC_ACC_HOR if larger) with the jerk limit MPC_JERK_AUTO: about 1 m from 2 m/s
+and 2 m from 3 m/s with the defaults, a stop the tello tracks within a quarter of a metre.
 """
 
 from autopilot.params.spec import float_param, int_param
