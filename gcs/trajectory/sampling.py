@@ -15,8 +15,8 @@ from gcs.trajectory.timing import (
     GridProfile,
     SpeedProfile,
     TrapezoidProfile,
-    curve_speed_limit,
     arc_grid_m,
+    curve_speed_limit,
     time_scale,
 )
 from gcs.trajectory.types import Trajectory
