@@ -5,10 +5,17 @@ The effectiveness matrix comes from the vehicle geometry: each rotor's share of 
 differential command on every rotor (for the course's Tello this is exactly the course
 mixer u1 = T - tx + ty + tz, ...). Its inverse, computed once, is the mixer.
 
-Desaturation, in priority order (PX4 without air mode): roll and pitch are scaled down
-together until their spread fits in [0, 1]; the collective is then shifted, as little as
-possible, so that roll and pitch fit; yaw gets whatever room is left. The returned saturation
-signs tell the rate controller which axes were cut, for its anti-windup.
+Desaturation, in priority order: roll and pitch (scaled together, so the torque keeps its
+direction) up to a reserved share of the rotor range, RESERVED_SPREAD; then the collective
+thrust as commanded; then the rest of roll and pitch; yaw gets whatever room is left. The
+returned saturation signs tell the rate controller which axes were cut, for its anti-windup.
+
+Why the collective comes before full roll and pitch: on a vehicle with little differential
+authority (the course's tello turns at most about 3.4 rad/s^2) the rate loop saturates the
+mixer in every large attitude change, and a mixer that lets roll and pitch take the whole range
+pins the collective at mid-range whatever thrust was asked for, so a tilted vehicle that asked
+for full thrust got half and fell. The reserve keeps the vehicle able to level itself at any
+thrust, as PX4's priority of roll and pitch over thrust does at its limits.
 """
 
 from __future__ import annotations
@@ -19,6 +26,9 @@ from sim.quadrotor import VehicleParams
 
 Vec3 = tuple[float, float, float]
 Rotors = tuple[float, float, float, float]
+
+RESERVED_SPREAD = 0.5
+"""The spread of rotor commands (max - min, of the full range 1) roll and pitch get before the collective."""
 
 
 class ControlAllocator:
@@ -45,18 +55,26 @@ class ControlAllocator:
         rp = (roll * r[0] + pitch * p[0], roll * r[1] + pitch * p[1],
               roll * r[2] + pitch * p[2], roll * r[3] + pitch * p[3])
         spread = max(rp) - min(rp)
-        rp_saturated = spread > 1.0
-        if rp_saturated:
-            rp = (rp[0] / spread, rp[1] / spread, rp[2] / spread, rp[3] / spread)
+        share = 1.0 if spread <= RESERVED_SPREAD else RESERVED_SPREAD / spread
+        reserved = (rp[0] * share, rp[1] * share, rp[2] * share, rp[3] * share)
         t = self._thrust_col
-        # The collective range that keeps every rotor's t_i * T + rp_i in [0, 1] (t_i > 0).
-        low = max(-rp[0] / t[0], -rp[1] / t[1], -rp[2] / t[2], -rp[3] / t[3])
-        high = min((1.0 - rp[0]) / t[0], (1.0 - rp[1]) / t[1], (1.0 - rp[2]) / t[2], (1.0 - rp[3]) / t[3])
+        # The collective range that keeps every rotor's t_i * T + reserved_i in [0, 1] (t_i > 0).
+        low = max(-reserved[0] / t[0], -reserved[1] / t[1], -reserved[2] / t[2], -reserved[3] / t[3])
+        high = min((1.0 - reserved[0]) / t[0], (1.0 - reserved[1]) / t[1], (1.0 - reserved[2]) / t[2],
+                   (1.0 - reserved[3]) / t[3])
         collective = min(max(thrust, low), high)
-        base = (collective * t[0] + rp[0], collective * t[1] + rp[1], collective * t[2] + rp[2], collective * t[3] + rp[3])
+        base = (collective * t[0] + reserved[0], collective * t[1] + reserved[1],
+                collective * t[2] + reserved[2], collective * t[3] + reserved[3])
+        k_rp = 1.0
+        if share < 1.0:
+            rest = (rp[0] - reserved[0], rp[1] - reserved[1], rp[2] - reserved[2], rp[3] - reserved[3])
+            k_rp = _fit_scale(base, rest)
+            base = (base[0] + k_rp * rest[0], base[1] + k_rp * rest[1], base[2] + k_rp * rest[2],
+                    base[3] + k_rp * rest[3])
         y = self._yaw_col
         extra = (yaw * y[0], yaw * y[1], yaw * y[2], yaw * y[3])
         k = _fit_scale(base, extra)
+        rp_saturated = k_rp < 1.0
         self.saturation = (_sign(roll) if rp_saturated else 0.0, _sign(pitch) if rp_saturated else 0.0,
                            _sign(yaw) if k < 1.0 else 0.0)
         return (_unit(base[0] + k * extra[0]), _unit(base[1] + k * extra[1]),

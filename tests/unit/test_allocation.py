@@ -1,10 +1,10 @@
-"""The mixer: exact when unsaturated, thrust and roll/pitch before yaw when saturated."""
+"""The mixer: exact when unsaturated; when saturated, a roll/pitch reserve, then thrust, then the rest of roll/pitch, then yaw."""
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from autopilot.control.allocation import ControlAllocator
+from autopilot.control.allocation import RESERVED_SPREAD, ControlAllocator
 from sim.quadrotor import load_vehicle
 
 pytestmark = pytest.mark.unit
@@ -55,15 +55,22 @@ def test_yaw_gives_way_first_when_saturated():
     assert allocator.saturation == (0.0, 0.0, 1.0)
 
 
-def test_roll_and_pitch_beyond_authority_are_scaled_together_and_thrust_shifts():
+def test_roll_and_pitch_beyond_authority_keep_their_direction_and_a_reserve_before_the_collective():
     allocator = ControlAllocator(TELLO)
     u = allocator.allocate(0.9, (0.8, 0.4, 0.2))
     thrust, roll, pitch, yaw = produced(TELLO, u)
     assert roll / pitch == pytest.approx(2.0)  # direction of the torque kept
-    assert max(u) - min(u) == pytest.approx(1.0)
-    assert thrust == pytest.approx(0.5)  # the collective moved down to make room
-    assert yaw == pytest.approx(0.0)
-    assert allocator.saturation == (1.0, 1.0, 1.0)
+    assert max(u) - min(u) >= RESERVED_SPREAD - 1e-12
+    assert thrust == pytest.approx(1.0 - RESERVED_SPREAD / 2.0)  # the collective gave way only for the reserve
+    assert allocator.saturation[:2] == (1.0, 1.0)
+
+
+@pytest.mark.parametrize("thrust", [0.6, 0.8, 1.0])
+def test_a_saturating_torque_does_not_pin_the_collective_at_mid_range(thrust):
+    # A tilted vehicle asking for more thrust while its rate loop saturates must get it, or it sinks.
+    u = ControlAllocator(TELLO).allocate(thrust, (3.0, 0.0, 0.0))
+    assert produced(TELLO, u)[0] == pytest.approx(min(thrust, 1.0 - RESERVED_SPREAD / 2.0))
+    assert produced(TELLO, u)[1] > 0.0
 
 
 def test_thrust_shifts_only_as_far_as_roll_needs():
