@@ -7,9 +7,9 @@ to what the collective thrust range allows; the horizontal acceleration (norm, d
 kept) to acc_hor_max, to the tilt limit and to the thrust left over after the vertical demand.
 
 acc_hor_max is what keeps a step safe: a larger horizontal demand asks for a tilt change faster
-than the rotors' differential authority can turn the body, the rate loop then saturates the mixer,
-which gives up collective thrust to make room for the torque (so the vehicle sinks while tilted),
-and the attitude lags so far behind that the velocity loop overshoots. An axis whose
+than the rotors' differential authority can turn the body, so the rate loop saturates the mixer
+(which then has only its roll/pitch reserve and the collective to share) and the attitude lags so
+far behind that the velocity loop overshoots and swings back. An axis whose
 output was limited stops integrating in the direction that would push further into the limit
 (conditional integration), so the integrators do not wind up.
 
