@@ -177,3 +177,21 @@ def test_a_reversal_step_does_not_dip(speed_mps):
     assert max(d for _, _, d in flown) - CRUISE_DOWN_M <= 0.2
     # It has caught the reference up again (the velocity integrator is still turning round against drag).
     assert math.dist(flown[-1], (n0 - speed_mps * seconds, e0, CRUISE_DOWN_M)) < 0.25
+
+
+def test_a_climbing_diagonal_step_from_the_ground_settles_without_falling_back():
+    # MAVSDK's offboard set_position_ned to 3.6 m away and 2 m up, straight from the ground: the climb
+    # and the tilt saturate the mixer together, which must not take the thrust the vertical axis needs.
+    vehicle = load_vehicle()
+    sim = QuadrotorSim(vehicle, None, (0.0, 0.0, -vehicle.box_half_extents_m[2]))
+    control = FlightControl(ParamStore.default(vehicle), vehicle)
+    target = (3.0, 2.0, sim.state.pos_ned_m[2] - 2.0)
+    lowest_once_up = None   # the largest down position after first reaching the target height
+    for _ in range(round(5.0 / DT_S)):
+        sim.step(control.update(sim.state, TrajectorySetpoint.hold(target, 0.0), sim.time_us), DT_S)
+        down = sim.state.pos_ned_m[2]
+        if lowest_once_up is not None or down <= target[2] + 0.2:
+            lowest_once_up = down if lowest_once_up is None else max(lowest_once_up, down)
+    assert sim.crash is None and not sim.landed
+    assert lowest_once_up is not None and lowest_once_up - target[2] <= 0.5   # never sank back towards the floor
+    assert math.dist(sim.state.pos_ned_m, target) < 0.3 and math.hypot(*sim.state.vel_ned_mps) < 0.2
