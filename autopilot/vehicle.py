@@ -274,8 +274,8 @@ class Vehicle:
     def _sense(self, state: QuadState, now_us: int) -> None:
         flying = self.commander.armed and self.setpoint is not None
         thrust = self.flight_control.snapshot.thrust_norm if flying else 0.0
-        descending = flying and self.setpoint.vel_ned_mps[2] > 0.0
-        self.land_detector.update(state, thrust, descending, now_us)
+        descent_sp_mps = self.setpoint.vel_ned_mps[2] if flying else 0.0
+        self.land_detector.update(state, thrust, descent_sp_mps, now_us)
         self.battery.update(state.rotor_cmd, self.commander.armed, _COMMANDER_PERIOD_US * 1e-6)
 
     def _run_commander(self, state: QuadState, now_us: int) -> None:
