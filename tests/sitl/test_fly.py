@@ -1,8 +1,8 @@
 """Whole flights: `treehop-gcs fly --spawn-autopilot` on every map, as a mission and as an offboard stream.
 
 Each flight runs both real processes over loopback UDP (missions at speed-up 20, offboard streams
-at 10), then the run folder is
-read back: summary.json, both .rrd files (one recording, overlapping sim_time), and flight.tlog.
+at 10), then the run folder is read back: summary.json, both .rrd files (one recording,
+overlapping sim_time), and flight.tlog.
 """
 
 import json
