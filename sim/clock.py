@@ -8,8 +8,10 @@ time relates to the wall clock:
 - `RealTimeDriver(speedup)`: simulated time runs `speedup` times faster than the wall clock
   (1 = real time, as PX4_SIM_SPEED_FACTOR). It keeps an absolute schedule, wall time =
   anchor + sim time / speedup, so sleeping errors do not accumulate. If the loop falls more
-  than `max_lag_s` (wall) behind, the schedule is re-anchored at the present instead of
-  sprinting to catch up, and `late_count` counts it.
+  than `max_catch_up_s` of simulated time behind (the machine stalled it), the schedule is
+  re-anchored at the present instead of sprinting to catch up, and `late_count` counts it:
+  simulated time pauses, as a lockstep simulator's does. A longer sprint would be a burst of
+  simulated time no client can answer in (at 20x, 1 s of it passes in 50 ms of wall time).
 
 The real-time driver is the only thing in treehop that reads the wall clock.
 """
@@ -60,12 +62,12 @@ class FreeRunningDriver:
 class RealTimeDriver:
     """Paces simulated time at `speedup` times the wall clock (see the module docstring)."""
 
-    def __init__(self, speedup: float = 1.0, *, max_lag_s: float = 0.25,
+    def __init__(self, speedup: float = 1.0, *, max_catch_up_s: float = 0.1,
                  wall_s: Callable[[], float] = time.monotonic, sleep_s: Callable[[float], None] = time.sleep) -> None:
         if not (isinstance(speedup, (int, float)) and math.isfinite(speedup) and speedup > 0.0):
             raise UserError(f"speed-up {speedup!r}: must be a positive number (1 = real time)")
         self.speedup = float(speedup)
-        self._max_lag_s = max_lag_s
+        self._max_lag_s = max_catch_up_s / self.speedup  # on the wall clock
         self._wall_s = wall_s
         self._sleep_s = sleep_s
         self._anchor: tuple[float, int] | None = None

@@ -58,7 +58,7 @@ def test_the_schedule_is_absolute_so_oversleeping_does_not_accumulate():
 
 def test_seconds_until_answers_without_sleeping():
     wall = FakeWall()
-    driver = RealTimeDriver(2.0, wall_s=wall, sleep_s=wall.sleep)
+    driver = RealTimeDriver(2.0, max_catch_up_s=1.0, wall_s=wall, sleep_s=wall.sleep)
     assert driver.seconds_until(0) == 0.0
     assert driver.seconds_until(1_000_000) == pytest.approx(0.5)
     wall.now_s += 0.6
@@ -68,11 +68,22 @@ def test_seconds_until_answers_without_sleeping():
 
 def test_falling_far_behind_reanchors_instead_of_sprinting():
     wall = FakeWall()
-    driver = RealTimeDriver(1.0, max_lag_s=0.25, wall_s=wall, sleep_s=wall.sleep)
+    driver = RealTimeDriver(1.0, max_catch_up_s=0.25, wall_s=wall, sleep_s=wall.sleep)
     driver.wait_until(0)
     wall.now_s += 5.0  # the process was stalled
     assert driver.seconds_until(1_000_000) == 0.0 and driver.late_count == 1
     assert driver.seconds_until(1_500_000) == pytest.approx(0.5)
+
+
+def test_the_catch_up_bound_is_simulated_time_so_a_fast_loop_never_bursts():
+    """At 20x, 0.1 s of simulated catch-up is 5 ms of wall time: a 20 ms stall re-anchors."""
+    wall = FakeWall()
+    driver = RealTimeDriver(20.0, wall_s=wall, sleep_s=wall.sleep)
+    driver.wait_until(0)
+    wall.now_s += 0.004
+    assert driver.seconds_until(0) == pytest.approx(-0.004) and driver.late_count == 0
+    wall.now_s += 0.016
+    assert driver.seconds_until(0) == 0.0 and driver.late_count == 1
 
 
 @pytest.mark.parametrize("speedup", [0.0, -1.0, float("nan"), float("inf"), "fast"])
