@@ -14,7 +14,7 @@ import numpy as np
 from gcs.planning import FlightPlan, PlanOptions, plan_flight
 from sim.errors import UserError
 from sim.geodesy import DEFAULT_HOME
-from sim.world import World, WorldMap, load_map
+from sim.world import World, WorldMap, load_map, parse_point, resolve_endpoint
 from sim.world.endpoint import format_point
 
 
@@ -55,7 +55,9 @@ def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:
 
 def endpoints_from_args(args: argparse.Namespace, world_map: WorldMap) -> tuple[np.ndarray, np.ndarray]:
     """--start/--goal, else the map's own `# start` / `# goal`; UserError when neither gives one."""
-    return _endpoint(args.start, world_map.start_enu_m, "start", world_map), _endpoint(args.goal, world_map.goal_enu_m, "goal", world_map)
+    start, goal = (resolve_endpoint(world_map, parse_point(text, role) if text is not None else None, role)
+                   for role, text in (("start", args.start), ("goal", args.goal)))
+    return start, goal
 
 
 def parse_triple(text: str, flag: str, form: str = "X,Y,Z") -> tuple[float, float, float]:
@@ -101,11 +103,3 @@ def summary(plan: FlightPlan, world_map: WorldMap, run_dir: pathlib.Path) -> str
         f"min clearance {stats.min_clearance_m:.2f} m",
         f"mission: {stats.mission_items} items; files in {run_dir}",
     ])
-
-
-def _endpoint(flag_value: str | None, map_value: np.ndarray | None, role: str, world_map: WorldMap) -> np.ndarray:
-    if flag_value is not None:
-        return np.array(parse_triple(flag_value, f"--{role}"))
-    if map_value is None:
-        raise UserError(f"{world_map.name} has no '# {role} x y z' line: give --{role} X,Y,Z")
-    return np.asarray(map_value, dtype=float)
