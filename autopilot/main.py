@@ -42,8 +42,7 @@ from sim.errors import UserError
 from sim.frames import enu_to_ned
 from sim.geodesy import DEFAULT_HOME, LocalProjection
 from sim.quadrotor import DEFAULT_PRESET, PHYSICS_DT_US, QuadrotorSim, load_vehicle
-from sim.world import World, load_map
-from sim.world.endpoint import check_endpoint
+from sim.world import World, check_endpoint, load_map, resolve_endpoint
 
 if TYPE_CHECKING:
     from autopilot.rerun_log import AutopilotRerunLog
@@ -124,9 +123,7 @@ def build(args: argparse.Namespace) -> Autopilot:
     vehicle_params = load_vehicle(args.vehicle)
     world_map = load_map(args.map)
     world = World(world_map, margin_m=0.0, vehicle_half_extents_m=vehicle_params.box_half_extents_m)
-    start = args.start if args.start is not None else world_map.start_enu_m
-    if start is None:
-        raise UserError(f"{args.map}: no '# start x y z' line: give --start X,Y,Z")
+    start = resolve_endpoint(world_map, args.start, "start")
     check_endpoint(world, start, "start")
     hx, hy, hz = vehicle_params.box_half_extents_m
     x, y, z = (float(v) for v in start)
