@@ -15,6 +15,7 @@ from gcs.link.connection import GcsConnection
 
 HEARTBEAT_LOSS_S = 3.0  # what MAVSDK and QGC allow before they call a link lost
 LISTEN_GAP_S = 0.5
+DRAINED_BELOW_MESSAGES = 8
 COMMAND_TRY_TIMEOUT_S = 0.5
 COMMAND_RETRIES = 4
 _NAN = math.nan
@@ -69,8 +70,11 @@ class FlightLink:
         return messages
 
     def drain(self) -> None:
-        """Read what piled up while we were busy (planning), so the next exchange is answered at once."""
-        while len(self.pump(0.0)) > 0:
+        """Read what piled up while we were busy (planning), so the next exchange is answered at once.
+
+        Telemetry keeps arriving while we read, so the backlog counts as gone once a read finds no
+        more than a few messages: what came in during the previous one."""
+        while len(self.pump(0.0)) > DRAINED_BELOW_MESSAGES:
             pass
 
     def wait_until(self, done: Callable[[], bool], timeout_s: float, what: str) -> None:
