@@ -121,7 +121,7 @@ def plan_flight(
     rng = np.random.default_rng(options.seed)
     motion = MotionValidator(planning_world)
     bounds = (planning_world.free_min_m, planning_world.free_max_m)
-    result = RrtStar(config, StateValidityChecker(planning_world), motion, bounds, clock).solve(start, goal, rng)
+    result = _solve(config, StateValidityChecker(planning_world), motion, bounds, clock, start, goal, rng)
     raw_path = _solved_path(result, config)
     short_path = simplify_path(raw_path, config, motion, rng)
     checked = free_spline(short_path, check_world, config.spline_spacing_m)
@@ -200,6 +200,20 @@ def _nested_worlds(world: World, start: np.ndarray, goal: np.ndarray) -> tuple[W
     if not planning.points_free(np.vstack([start, goal])).all():
         return world, world
     return planning, check
+
+
+def _solve(config: PlannerConfig, checker: StateValidityChecker, motion: MotionValidator,
+           bounds: tuple[np.ndarray, np.ndarray], clock: Callable[[], float], start: np.ndarray, goal: np.ndarray,
+           rng: np.random.Generator) -> RrtStarResult:
+    """RRT*; without a solution (and without a time budget), fresh trees with twice the iterations, as
+    `config.regrow_unsolved` allows. The generator's stream continues, so a seed still fixes the result."""
+    result = RrtStar(config, checker, motion, bounds, clock).solve(start, goal, rng)
+    for _ in range(config.regrow_unsolved if config.time_budget_s is None else 0):
+        if result.path_enu_m is not None:
+            break
+        config = dataclasses.replace(config, max_iterations=2 * config.max_iterations)
+        result = RrtStar(config, checker, motion, bounds, clock).solve(start, goal, rng)
+    return result
 
 
 def _solved_path(result: RrtStarResult, config: PlannerConfig) -> np.ndarray:

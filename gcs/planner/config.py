@@ -32,6 +32,7 @@ class PlannerConfig:
     informed: bool = False  # after the first solution, sample only where a better path can pass
     sample_batch: int = 64  # samples drawn from the generator at a time
     time_budget_s: float | None = None  # stop growing after this long, even before max_iterations
+    regrow_unsolved: int = 0  # no solution: grow a fresh tree with twice the iterations, up to this many times
     reduce_vertices: bool = False  # greedy removal of every vertex its neighbours can skip
     shortcut_iterations: int = 0  # random shortcut attempts after the vertex reduction
     shortcut_continuous: bool = False  # shortcut between points anywhere on the path, not only vertices
@@ -60,7 +61,8 @@ class PlannerConfig:
     @staticmethod
     def best(distance_m: float) -> "PlannerConfig":
         """The paper's parameters plus bridge-test then informed sampling, vertex reduction, continuous
-        shortcuts, pulling the path taut, evenly spaced spline knots and curvature-limited timing."""
+        shortcuts, pulling the path taut, evenly spaced spline knots, curvature-limited timing, and
+        more iterations when the first tree finds no path (a narrow slot can need them)."""
         return dataclasses.replace(
             PlannerConfig.paper(distance_m),
             name="best",
@@ -73,6 +75,7 @@ class PlannerConfig:
             tighten_rounds=60,
             spline_spacing_m=0.5,
             curvature_speed_limit=True,
+            regrow_unsolved=2,
         )
 
     @staticmethod

@@ -11,6 +11,8 @@ from gcs.planner.config import PlannerConfig
 from gcs.planner.rrt_star import RrtStar, path_length_m
 from gcs.planner.sampling import GoalBiasedSampler
 from gcs.planner.validity import MotionValidator, StateValidityChecker
+from gcs.planning import PlanOptions, plan_flight
+from sim.errors import UserError
 from sim.world import Block, Box, World, WorldMap, load_map
 from tests.conftest import SHIPPED_MAPS_DIR
 
@@ -120,3 +122,14 @@ def test_informed_samples_lie_where_a_shorter_path_can_pass(window_world: World)
 
 def test_path_length_of_a_polyline() -> None:
     assert path_length_m(np.array([[0, 0, 0], [3, 4, 0], [3, 4, 2.0]])) == pytest.approx(7.0)
+
+
+def test_best_grows_a_bigger_tree_when_the_first_finds_no_path() -> None:
+    """The slot map at 600 iterations: `paper` gives up; `best` regrows with 1200 and solves it, deterministically."""
+    slot = load_map(SHIPPED_MAPS_DIR / "slot.txt")
+    with pytest.raises(UserError, match="no path from start to goal within 600 iterations"):
+        plan_flight(slot, slot.start_enu_m, slot.goal_enu_m, PlanOptions(planner="paper", seed=0, max_iterations=600))
+    plans = [plan_flight(slot, slot.start_enu_m, slot.goal_enu_m, PlanOptions(planner="best", seed=0, max_iterations=600))
+             for _ in range(2)]
+    assert plans[0].stats.iterations == 1200
+    np.testing.assert_array_equal(plans[0].raw_path_enu_m, plans[1].raw_path_enu_m)
