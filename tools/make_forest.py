@@ -1,6 +1,6 @@
 """Write a seeded random forest map (course format, with `# start` / `# goal` lines).
 
-    python tools/make_forest.py --trees 120 --size 50,40,8 --seed 3 --output /tmp/forest120.txt
+    python tools/make_forest.py --trees 120 --size 50,40,8 --seed 3 --output forest120.txt
 
 The same options and seed always write the same file. Sizes are metres; trunk and canopy
 sizes vary by +-20% per tree. Exit status 2 with one line on stderr for bad options or a
