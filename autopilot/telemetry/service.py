@@ -72,8 +72,9 @@ class TelemetryService:
         return self._answer_interval(cmd.link, cmd.param(1))
 
     def _answer_interval(self, link: int, msg_id: float) -> Decision:
-        if not math.isfinite(msg_id) or not 0 <= msg_id < 2**24:
-            return Decision(DENIED, "the message id must be a number in [0, 2^24)")
+        # MESSAGE_INTERVAL's message_id is a uint16, so larger ids (MAVLink 2 allows 2^24) cannot be answered.
+        if not math.isfinite(msg_id) or not 0 <= msg_id < 2**16:
+            return Decision(DENIED, "the message id must be a number in [0, 65535]: MESSAGE_INTERVAL carries no larger one")
         interval = self._schedules[link].interval_us(int(msg_id))
         self.outbox.append((link, M.MAVLink_message_interval_message(int(msg_id), interval)))
         return ACCEPT

@@ -12,7 +12,7 @@ import numpy as np
 
 from gcs.commands.plan import add_plan_arguments, endpoints_from_args, plan_options_from_args
 from gcs.flight.flight_link import FlightError, FlightLink
-from gcs.flight.landing_guard import FlightInterrupted, land_on_interrupt
+from gcs.flight.landing_guard import FlightInterrupted, InterruptLanding, land_on_interrupt
 from gcs.flight.procedure import FlightInputs, FlightProcedure, wait_until_ready
 from gcs.flight.recorder import FlightRecord
 from gcs.flight.recording import open_recording
@@ -84,8 +84,9 @@ def run(args: argparse.Namespace) -> int:
               f"{plan.stats.duration_s:.1f} s; flying in {args.mode} mode")
         flight_log = FlightLog(rec, record, plan.trajectory.pos_enu_m, goal_enu_m)
         link.tickers.append(flight_log.tick)
+        landing = InterruptLanding(world, plan.trajectory.pos_enu_m, LocalProjection(*plan.options.home))
         failure, interrupted = _fly(link, FlightInputs(plan.mission_items, plan.trajectory, plan.home_enu_m,
-                                                       plan.goal_enu_m, args.mode), record)
+                                                       plan.goal_enu_m, args.mode), record, landing)
         flight_log.flush()
         summary = summarize(record, FlightFacts(str(args.map), start_enu_m, goal_enu_m, options.seed, args.mode,
                                                 args.speedup, plan.trajectory.pos_enu_m, len(link.view.crash_reports),
@@ -99,11 +100,11 @@ def run(args: argparse.Namespace) -> int:
     return 0 if summary.reached_goal else 1
 
 
-def _fly(link: FlightLink, inputs: FlightInputs, record: FlightRecord) -> tuple[str | None, bool]:
+def _fly(link: FlightLink, inputs: FlightInputs, record: FlightRecord, landing: InterruptLanding) -> tuple[str | None, bool]:
     """Fly; (the reason it failed or None, whether the user interrupted it)."""
     status = StatusLine()
     try:
-        with land_on_interrupt(link, status):
+        with land_on_interrupt(link, status, landing):
             FlightProcedure(link, inputs, record, status).run()
     except (FlightError, FlightInterrupted) as error:
         status.event(f"flight failed: {error}")

@@ -87,9 +87,27 @@ class FlightLink:
     def command(self, command: int, *params: float, what: str) -> None:
         """Send COMMAND_LONG until its COMMAND_ACK arrives; anything but ACCEPTED is a FlightError."""
         padded = (tuple(params) + (_NAN,) * 7)[:7]
+
+        def send(confirmation: int) -> None:
+            self.mav.command_long_send(self.target_system, mavlink.MAV_COMP_ID_AUTOPILOT1, command, confirmation, *padded)
+
+        self._until_acked(command, send, what)
+
+    def command_int(self, command: int, frame: int, params: tuple[float, float, float, float], lat_deg: float,
+                    lon_deg: float, alt_m: float, what: str) -> None:
+        """COMMAND_INT for a global position: latitude and longitude travel as degrees * 1e7 integers, which a
+        float COMMAND_LONG parameter (7 digits, about 0.5 m) cannot carry precisely."""
+
+        def send(_: int) -> None:
+            self.mav.command_int_send(self.target_system, mavlink.MAV_COMP_ID_AUTOPILOT1, frame, command, 0, 0, *params,
+                                      round(lat_deg * 1e7), round(lon_deg * 1e7), alt_m)
+
+        self._until_acked(command, send, what)
+
+    def _until_acked(self, command: int, send: Callable[[int], None], what: str) -> None:
         texts_before = len(self.view.status_texts)
         for confirmation in range(COMMAND_RETRIES):
-            self.mav.command_long_send(self.target_system, mavlink.MAV_COMP_ID_AUTOPILOT1, command, confirmation, *padded)
+            send(confirmation)
             result = self._wait_ack(command, COMMAND_TRY_TIMEOUT_S)
             if result is None:
                 continue

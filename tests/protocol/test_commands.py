@@ -137,6 +137,14 @@ def test_get_message_interval_reports_the_link_rates(vehicle):
     assert [m.interval_us for _, m in out if m.get_msgId() == M.MAVLINK_MSG_ID_MESSAGE_INTERVAL] == [20_000]
 
 
+@pytest.mark.parametrize("command, params", [(M.MAV_CMD_GET_MESSAGE_INTERVAL, (65536,)),
+                                             (M.MAV_CMD_REQUEST_MESSAGE, (M.MAVLINK_MSG_ID_MESSAGE_INTERVAL, 70_000))])
+def test_an_interval_for_an_id_message_interval_cannot_carry_is_denied(vehicle, command, params):
+    out = send(vehicle, command_long(command, *params))
+    assert the_ack(out).result == M.MAV_RESULT_DENIED
+    assert not [m for _, m in out if m.get_msgId() == M.MAVLINK_MSG_ID_MESSAGE_INTERVAL]
+
+
 def test_a_retransmitted_command_runs_once_and_is_acknowledged_again(vehicle):
     send(vehicle, command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1))
     first = send(vehicle, command_long(M.MAV_CMD_NAV_TAKEOFF), now_us=100_000)
