@@ -97,7 +97,7 @@ class FlightPlan:
     raw_path_enu_m: np.ndarray
     short_path_enu_m: np.ndarray
     spline_waypoints_enu_m: np.ndarray
-    tree: Tree
+    trees: tuple[Tree, ...]  # from the start, then (bidirectional) from the goal
     cost_history: tuple[CostSample, ...]
     trajectory: Trajectory
     mission_items: list[MissionItem]
@@ -134,7 +134,7 @@ def plan_flight(
     items = encode_mission(trajectory, world, geometry, options.waypoint_spacing_s)
     stats = PlanStats(
         planner=config.as_dict(), seed=options.seed, margin_m=options.margin_m, vmax_mps=options.vmax_mps,
-        amax_mps2=options.amax_mps2, iterations=result.iterations, nodes=result.tree.size,
+        amax_mps2=options.amax_mps2, iterations=result.iterations, nodes=sum(tree.size for tree in result.trees),
         state_checks=result.state_checks, motion_checks=result.motion_checks,
         time_to_first_solution_s=result.first_solution_time_s, planning_time_s=result.planning_time_s,
         total_time_s=clock() - began_s, raw_length_m=path_length_m(raw_path), short_length_m=path_length_m(short_path),
@@ -145,7 +145,7 @@ def plan_flight(
     )
     return FlightPlan(
         start_enu_m=start, goal_enu_m=goal, home_enu_m=home, config=config, options=options, raw_path_enu_m=raw_path,
-        short_path_enu_m=short_path, spline_waypoints_enu_m=checked.spline.waypoints_enu_m, tree=result.tree,
+        short_path_enu_m=short_path, spline_waypoints_enu_m=checked.spline.waypoints_enu_m, trees=result.trees,
         cost_history=result.cost_history, trajectory=trajectory, mission_items=items, stats=stats,
     )
 
@@ -220,7 +220,9 @@ def _solved_path(result: RrtStarResult, config: PlannerConfig) -> np.ndarray:
     if result.path_enu_m is not None:
         return result.path_enu_m
     budget = f"{result.planning_time_s:.3g} s" if config.time_budget_s is not None else f"{result.iterations} iterations"
+    reach = "the trees from start and goal came no closer than" if config.bidirectional else "the tree came no closer than"
+    apart = "to each other" if config.bidirectional else "to the goal"
     raise UserError(
-        f"no path from start to goal within {budget}: the tree came no closer than {result.closest_approach_m:.3g} m "
-        f"to the goal; raise --time-budget, try another --seed or lower --margin"
+        f"no path from start to goal within {budget}: {reach} {result.closest_approach_m:.3g} m {apart}; "
+        f"raise --time-budget, try another --seed or lower --margin"
     )

@@ -7,6 +7,7 @@ as snapshots of all edges (so a rewire shows as an edge moving), and the best co
 import numpy as np
 import rerun as rr
 
+from gcs.planner.tree import Tree
 from gcs.planning import FlightPlan
 from sim.world import World, WorldMap
 
@@ -60,24 +61,29 @@ def log_map(rec: rr.RecordingStream, world_map: WorldMap, world: World) -> None:
 
 
 def _log_tree_growth(rec: rr.RecordingStream, plan: FlightPlan) -> None:
-    """Replay the tree's events; log all edges about every 1/TREE_SNAPSHOTS of the run and at its end."""
-    tree = plan.tree
-    events = tree.events
+    """Replay the trees' events in iteration order; log all edges about every 1/TREE_SNAPSHOTS of the run and at its end."""
+    events = sorted(((event.iteration, side, event) for side, tree in enumerate(plan.trees) for event in tree.events),
+                    key=lambda entry: (entry[0], entry[1]))
     if not events:
         return
-    parent = np.full(tree.size, -1, dtype=np.int64)
-    every = max(1, events[-1].iteration // TREE_SNAPSHOTS)
+    parents = [np.full(tree.size, -1, dtype=np.int64) for tree in plan.trees]
+    every = max(1, events[-1][0] // TREE_SNAPSHOTS)
     next_mark = every
-    for index, event in enumerate(events):
-        parent[event.child] = event.parent
+    for index, (iteration, side, event) in enumerate(events):
+        parents[side][event.child] = event.parent
         is_last = index + 1 == len(events)
-        if is_last or (events[index + 1].iteration != event.iteration and event.iteration >= next_mark):
-            next_mark = event.iteration + every
-            children = np.flatnonzero(parent >= 0)
-            edges = np.stack([tree.pos_enu_m[children], tree.pos_enu_m[parent[children]]], axis=1)
-            rec.set_time("plan_iter", sequence=event.iteration)
+        if is_last or (events[index + 1][0] != iteration and iteration >= next_mark):
+            next_mark = iteration + every
+            edges = np.concatenate([_edges(tree, parent) for tree, parent in zip(plan.trees, parents)])
+            rec.set_time("plan_iter", sequence=iteration)
             rec.log("world/plan/tree", rr.LineStrips3D(edges, radii=0.01, colors=[_TREE_COLOUR]))
     rec.disable_timeline("plan_iter")
+
+
+def _edges(tree: Tree, parent: np.ndarray) -> np.ndarray:
+    """(E, 2, 3) child-parent segments of the nodes that have a parent so far."""
+    children = np.flatnonzero(parent >= 0)
+    return np.stack([tree.pos_enu_m[children], tree.pos_enu_m[parent[children]]], axis=1)
 
 
 def _log_cost(rec: rr.RecordingStream, plan: FlightPlan) -> None:

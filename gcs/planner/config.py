@@ -26,10 +26,13 @@ class PlannerConfig:
     gamma_m: float  # r(n) = gamma * (ln n / n)^(1/3), clipped to [min_radius_m, search_radius_m]
     goal_bias: float = 0.15  # probability of sampling the goal itself
     goal_bias_after_solution: bool = True  # keep sampling the goal once a solution exists
+    goal_reach_m: float = 0.0  # beyond goal_radius_m, a new node this close to the goal (bidirectional: to the other
+                               # tree's nearest node) with a free straight line to it reaches it too
     bridge_fraction: float = 0.0  # share of samples from the bridge test (narrow passages) until the first solution
     bridge_sigma_m: float = 0.6  # spread of the bridge test's segment ends
     bridge_after_samples: int = 512  # plain sampling first: most maps are solved before the bridge test pays
     informed: bool = False  # after the first solution, sample only where a better path can pass
+    bidirectional: bool = False  # grow a second tree from the goal and join the two wherever a segment is free
     sample_batch: int = 64  # samples drawn from the generator at a time
     time_budget_s: float | None = None  # stop growing after this long, even before max_iterations
     regrow_unsolved: int = 0  # no solution: grow a fresh tree with twice the iterations, up to this many times
@@ -60,13 +63,16 @@ class PlannerConfig:
 
     @staticmethod
     def best(distance_m: float) -> "PlannerConfig":
-        """The paper's parameters plus bridge-test then informed sampling, vertex reduction, continuous
-        shortcuts, pulling the path taut, evenly spaced spline knots, curvature-limited timing, and
-        more iterations when the first tree finds no path (a narrow slot can need them)."""
+        """The paper's parameters plus a second tree from the goal joined wherever it can see the first,
+        bridge-test then informed sampling, vertex reduction, continuous shortcuts, pulling the path
+        taut, evenly spaced spline knots, curvature-limited timing, and more iterations when the first
+        trees find no path (a narrow slot can need them)."""
         return dataclasses.replace(
             PlannerConfig.paper(distance_m),
             name="best",
             goal_bias_after_solution=False,
+            goal_reach_m=distance_m,
+            bidirectional=True,
             informed=True,
             bridge_fraction=0.15,
             reduce_vertices=True,

@@ -1,8 +1,11 @@
-"""RRT* (Karaman and Frazzoli), as the seed paper runs it, with informed sampling on a switch.
+"""RRT* (Karaman and Frazzoli), as the seed paper runs it, with informed sampling and a bidirectional
+variant on switches.
 
 Grows a tree from the start toward sampled free points, chooses each new node's cheapest free parent
 among its neighbours within r(n), rewires the neighbours through it, and keeps going after the first
 solution until the iteration count or the time budget is used up, recording the best cost over time.
+Bidirectional (as B-RRT* and RRT*-Connect do), a second tree grows from the goal, the two take turns,
+and each new node is joined to the other tree's nodes near it wherever the segment is free.
 """
 
 import math
@@ -31,13 +34,13 @@ class RrtStarResult:
     """What one run produced. `path_enu_m` is None when no node reached the goal."""
 
     path_enu_m: np.ndarray | None
-    tree: Tree
+    trees: tuple[Tree, ...]  # from the start, then (bidirectional) from the goal
     iterations: int
     first_solution_iteration: int | None
     first_solution_time_s: float | None
     planning_time_s: float
     cost_history: tuple[CostSample, ...]
-    closest_approach_m: float  # smallest distance from any node to the goal
+    closest_approach_m: float  # smallest distance from any node to the goal (bidirectional: to the other tree)
     state_checks: int
     motion_checks: int
 
@@ -73,7 +76,7 @@ class RrtStar:
         iteration = 0
         while iteration < self.config.max_iterations and self._clock() < deadline_s:
             iteration += 1
-            if run.extend(sampler.sample(), iteration):
+            if run.grow(sampler, iteration):
                 cost_m = run.best_cost_m()
                 if cost_m < run.best_m:
                     run.best_m = cost_m
@@ -83,7 +86,8 @@ class RrtStar:
 
 
 class _Run:
-    """The state of one solve: the tree, the nodes that reach the goal, the best cost so far."""
+    """The state of one solve: the tree from the start (and, bidirectional, the tree from the goal), the
+    connections that join start to goal, the best cost so far."""
 
     def __init__(
         self,
@@ -97,27 +101,45 @@ class _Run:
         self.checker = checker
         self.motion = motion
         self.goal = goal
-        self.tree = Tree(start, config.max_iterations)
+        roots = (start, goal) if config.bidirectional else (start,)
+        self.trees = tuple(Tree(root, config.max_iterations) for root in roots)
+        # A connection joins start-tree node `start_nodes[i]` to goal-tree node `goal_nodes[i]` (the goal
+        # itself, index -1, with one tree) by a free segment `gaps_m[i]` long.
+        self.start_nodes: list[int] = []
         self.goal_nodes: list[int] = []
-        self.goal_gap_m: list[float] = []
+        self.gaps_m: list[float] = []
         self.best_m = math.inf
         self.history: list[CostSample] = []
         self.closest_m = float(np.linalg.norm(goal - start))
-        if self.closest_m <= config.goal_radius_m and motion.check_motion(start, goal):
-            self.goal_nodes.append(0)
-            self.goal_gap_m.append(self.closest_m)
+        if (config.bidirectional or self.closest_m <= self._goal_reach_m()) and motion.check_motion(start, goal):
+            self._connect(0, 0 if config.bidirectional else -1, self.closest_m)
 
-    def extend(self, target: np.ndarray, iteration: int) -> bool:
-        """One RRT* iteration toward `target`; True when a node was added."""
-        tree = self.tree
+    def _goal_reach_m(self) -> float:
+        return max(self.config.goal_radius_m, self.config.goal_reach_m)
+
+    def grow(self, sampler: GoalBiasedSampler, iteration: int) -> bool:
+        """One iteration: extend a tree toward a sample (the trees take turns); True when a node was added."""
+        side = (iteration - 1) % len(self.trees)
+        other_root = self.trees[1 - side].pos_enu_m[0] if len(self.trees) == 2 else None
+        node = self._extend(self.trees[side], sampler.sample(other_root), iteration)
+        if node is None:
+            return False
+        if len(self.trees) == 2:
+            self._join_trees(side, node)
+        else:
+            self._note_goal(node)
+        return True
+
+    def _extend(self, tree: Tree, target: np.ndarray, iteration: int) -> int | None:
+        """The RRT* step toward `target`: steer, choose the cheapest free parent, rewire; the new node or None."""
         squared_m2 = tree.squared_distances(target)
         nearest = int(np.argmin(squared_m2))
         distance_m = math.sqrt(float(squared_m2[nearest]))
         if distance_m == 0.0:
-            return False
+            return None
         new = tree.pos_enu_m[nearest] + (target - tree.pos_enu_m[nearest]) * min(1.0, self.config.step_m / distance_m)
         if not self.checker.is_valid(new):
-            return False
+            return None
         radius_m = self.config.radius_m(tree.size)
         to_new_m2 = tree.squared_distances(new)
         near = np.flatnonzero(to_new_m2 <= radius_m * radius_m)
@@ -125,45 +147,77 @@ class _Run:
             near = np.append(near, nearest)
         free = self.motion.check_motions(new, tree.pos_enu_m[near])
         if not free[near == nearest][0]:
-            return False  # the paper rejects a new node whose edge from its nearest node collides
+            return None  # the paper rejects a new node whose edge from its nearest node collides
         near, edge_m = near[free], np.sqrt(to_new_m2[near[free]])
         through_m = tree.cost_m[near] + edge_m
         best = int(np.argmin(through_m))
         node = tree.add(new, int(near[best]), float(through_m[best]), iteration)
-        self._rewire(node, near, edge_m, iteration)
-        self._note_goal(node)
-        return True
-
-    def _rewire(self, node: int, near: np.ndarray, edge_m: np.ndarray, iteration: int) -> None:
-        tree = self.tree
         via_new_m = tree.cost_m[node] + edge_m
         for index in np.flatnonzero(via_new_m < tree.cost_m[near] - 1e-12):
             tree.rewire(int(near[index]), node, float(via_new_m[index]), iteration)
+        return node
 
     def _note_goal(self, node: int) -> None:
-        gap_m = float(np.linalg.norm(self.goal - self.tree.pos_enu_m[node]))
+        point = self.trees[0].pos_enu_m[node]
+        gap_m = float(np.linalg.norm(self.goal - point))
         self.closest_m = min(self.closest_m, gap_m)
-        if gap_m <= self.config.goal_radius_m and self.motion.check_motion(self.tree.pos_enu_m[node], self.goal):
-            self.goal_nodes.append(node)
-            self.goal_gap_m.append(gap_m)
+        if gap_m <= self._goal_reach_m() and self.motion.check_motion(point, self.goal):
+            self._connect(node, -1, gap_m)
+
+    def _join_trees(self, side: int, node: int) -> None:
+        """Join the new node to the other tree's nodes within the rewiring radius and its nearest one, when free.
+
+        Only the cheapest free join is kept: the others share this node's cost-to-come and can only be worse.
+        """
+        tree, other = self.trees[side], self.trees[1 - side]
+        point = tree.pos_enu_m[node]
+        squared_m2 = other.squared_distances(point)
+        nearest = int(np.argmin(squared_m2))
+        self.closest_m = min(self.closest_m, math.sqrt(float(squared_m2[nearest])))
+        radius_m = self.config.radius_m(other.size)
+        candidates = np.flatnonzero(squared_m2 <= radius_m * radius_m)
+        if nearest not in candidates and squared_m2[nearest] <= self._goal_reach_m() ** 2:
+            candidates = np.append(candidates, nearest)
+        if len(candidates) == 0:
+            return
+        candidates = candidates[self.motion.check_motions(point, other.pos_enu_m[candidates])]
+        if len(candidates) == 0:
+            return
+        gap_m = np.sqrt(squared_m2[candidates])
+        best = int(np.argmin(other.cost_m[candidates] + gap_m))
+        start_node, goal_node = (node, int(candidates[best])) if side == 0 else (int(candidates[best]), node)
+        self._connect(start_node, goal_node, float(gap_m[best]))
+
+    def _connect(self, start_node: int, goal_node: int, gap_m: float) -> None:
+        self.start_nodes.append(start_node)
+        self.goal_nodes.append(goal_node)
+        self.gaps_m.append(gap_m)
+
+    def _totals_m(self) -> np.ndarray:
+        """The length of every connection's path, with the costs-to-come as rewiring has left them."""
+        totals = self.trees[0].cost_m[self.start_nodes] + np.asarray(self.gaps_m)
+        if len(self.trees) == 2:
+            totals += self.trees[1].cost_m[self.goal_nodes]
+        return totals
 
     def best_cost_m(self) -> float:
-        if not self.goal_nodes:
-            return math.inf
-        return float(np.min(self.tree.cost_m[self.goal_nodes] + np.asarray(self.goal_gap_m)))
+        return float(np.min(self._totals_m())) if self.start_nodes else math.inf
 
     def best_path(self) -> np.ndarray | None:
-        if not self.goal_nodes:
+        if not self.start_nodes:
             return None
-        totals = self.tree.cost_m[self.goal_nodes] + np.asarray(self.goal_gap_m)
-        path = self.tree.path_to(self.goal_nodes[int(np.argmin(totals))])
-        return path if np.array_equal(path[-1], self.goal) else np.vstack([path, self.goal])
+        best = int(np.argmin(self._totals_m()))
+        to_start = self.trees[0].path_to(self.start_nodes[best])
+        to_goal = self.trees[1].path_to(self.goal_nodes[best])[::-1] if len(self.trees) == 2 else self.goal[None, :]
+        path = np.vstack([to_start, to_goal])
+        keep = np.concatenate([[True], np.any(path[1:] != path[:-1], axis=1)])  # the goal node may be the goal
+        return path[keep]
 
     def result(self, iterations: int, elapsed_s: float, state_checks: int, motion_checks: int) -> RrtStarResult:
         first = self.history[0] if self.history else None
         return RrtStarResult(
             path_enu_m=self.best_path(),
-            tree=self.tree,
+            trees=self.trees,
             iterations=iterations,
             first_solution_iteration=None if first is None else first.iteration,
             first_solution_time_s=None if first is None else first.time_s,

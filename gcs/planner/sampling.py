@@ -48,12 +48,16 @@ class GoalBiasedSampler:
         """The length of the best solution so far: informed sampling draws only where a shorter one can pass."""
         self._best_cost_m = cost_m
 
-    def sample(self) -> np.ndarray:
+    def sample(self, biased_toward_enu_m: np.ndarray | None = None) -> np.ndarray:
+        """The next state; a goal-biased draw is `biased_toward_enu_m` when given (a tree grown from the
+        goal is biased toward the start), else the goal."""
         if self._next >= len(self._batch):
             self._refill()
         index = self._next
         self._next += 1
-        return self._goal if self._goal_flags[index] else self._batch[index]
+        if self._goal_flags[index]:
+            return self._goal if biased_toward_enu_m is None else biased_toward_enu_m
+        return self._batch[index]
 
     def _refill(self) -> None:
         size = self._config.sample_batch

@@ -17,7 +17,7 @@ class StateValidityChecker:
 
     def is_valid(self, point_enu_m: np.ndarray) -> bool:
         self.checks += 1
-        return bool(self.world.points_free(np.asarray(point_enu_m, dtype=float).reshape(1, 3))[0])
+        return self.world.point_free(point_enu_m)
 
     def are_valid(self, points_enu_m: np.ndarray) -> np.ndarray:
         """bool (N,) for points (N, 3)."""
@@ -39,8 +39,10 @@ class MotionValidator:
     def check_motions(self, a_enu_m: np.ndarray, b_enu_m: np.ndarray) -> np.ndarray:
         """bool (N,) for segments a[i] -> b[i], a and b (N, 3); a may be one point (3,) shared by all."""
         b_enu_m = np.asarray(b_enu_m, dtype=float)
-        a_enu_m = np.broadcast_to(np.asarray(a_enu_m, dtype=float), b_enu_m.shape)
+        a_enu_m = np.asarray(a_enu_m, dtype=float)
         self.checks += len(b_enu_m)
         if len(b_enu_m) == 0:
             return np.zeros(0, dtype=bool)
+        if a_enu_m.ndim == 1:
+            return self.world.segments_free_from(a_enu_m, b_enu_m)
         return self.world.segments_free(a_enu_m, b_enu_m)

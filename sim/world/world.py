@@ -68,6 +68,23 @@ class World:
         free[free] = ~geometry.points_in_any_box(points_m[free], self.inflated_min_m, self.inflated_max_m)
         return free
 
+    def point_free(self, point_m) -> bool:
+        """`points_free` for one (3,) point, without the batch's overhead."""
+        point = np.asarray(point_m, dtype=np.float64).reshape(3)
+        if not self._inside_free_boundary_one(point):
+            return False
+        return not geometry.point_in_any_box(point, self.inflated_min_m, self.inflated_max_m)
+
+    def segments_free_from(self, origin_m, ends_m: np.ndarray) -> np.ndarray:
+        """(N,) bool for segments origin->ends[i] sharing one (3,) origin: `segments_free`, faster for a fan."""
+        origin = np.asarray(origin_m, dtype=np.float64).reshape(3)
+        ends = _as_points(ends_m)
+        if not self._inside_free_boundary_one(origin):
+            return np.zeros(len(ends), dtype=bool)
+        free = self.inside_free_boundary(ends)
+        free[free] = ~geometry.fan_hits_any_box(origin, ends[free], self.inflated_min_m, self.inflated_max_m)
+        return free
+
     def segment_free(self, a_m, b_m) -> bool:
         """True when the whole closed segment a->b (each (3,)) is in free space."""
         a = np.asarray(a_m, dtype=np.float64).reshape(3)

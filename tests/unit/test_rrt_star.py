@@ -61,8 +61,9 @@ def test_same_seed_same_tree_and_path(window_world: World, name: str) -> None:
     other = solve(window_world, start, goal, small(name, window_world), seed=8)
     assert first.path_enu_m is not None
     np.testing.assert_array_equal(first.path_enu_m, again.path_enu_m)
-    np.testing.assert_array_equal(first.tree.parent[: first.tree.size], again.tree.parent[: again.tree.size])
-    assert first.tree.size != other.tree.size or not np.array_equal(first.path_enu_m, other.path_enu_m)
+    for tree, same in zip(first.trees, again.trees, strict=True):
+        np.testing.assert_array_equal(tree.parent[: tree.size], same.parent[: same.size])
+    assert first.trees[0].size != other.trees[0].size or not np.array_equal(first.path_enu_m, other.path_enu_m)
 
 
 @pytest.mark.parametrize("name", ["paper", "best"])
@@ -79,7 +80,7 @@ def test_path_is_free_and_joins_start_to_goal(window_world: World, name: str) ->
 
 def test_costs_after_rewiring_are_the_lengths_along_the_parents(window_world: World) -> None:
     start, goal = window_world.world_map.start_enu_m, window_world.world_map.goal_enu_m
-    tree = solve(window_world, start, goal, small("paper", window_world, 1500), seed=3).tree
+    (tree,) = solve(window_world, start, goal, small("paper", window_world, 1500), seed=3).trees
     rewires = len(tree.events) - (tree.size - 1)
     assert rewires > 0
     children = np.arange(1, tree.size)
@@ -95,6 +96,21 @@ def test_best_cost_never_increases(window_world: World) -> None:
     assert [s.iteration for s in history] == sorted(s.iteration for s in history)
 
 
+def test_best_grows_a_tree_from_each_end_and_its_path_runs_through_both(window_world: World) -> None:
+    start, goal = window_world.world_map.start_enu_m, window_world.world_map.goal_enu_m
+    result = solve(window_world, start, goal, small("best", window_world), seed=1)
+    from_start, from_goal = result.trees
+    np.testing.assert_array_equal(from_start.pos_enu_m[0], start)
+    np.testing.assert_array_equal(from_goal.pos_enu_m[0], goal)
+    assert from_start.size > 1 and from_goal.size > 1
+    nodes = [tree.pos_enu_m[: tree.size] for tree in result.trees]
+    owners = [[bool(np.all(tree == vertex, axis=1).any()) for tree in nodes] for vertex in result.path_enu_m]
+    assert all(any(owner) for owner in owners)
+    # The path leaves the start's tree once and stays on the goal's from there.
+    on_goal_tree = [owner[1] and not owner[0] for owner in owners]
+    assert on_goal_tree == sorted(on_goal_tree)
+
+
 def test_enclosed_goal_gives_no_path_and_the_closest_approach() -> None:
     walls = [((4, 0, 0), (4.2, 10, 5)), ((4, 0, 0), (10, 0.2, 5)), ((4, 9.8, 0), (10, 10, 5))]
     world_map = WorldMap(
@@ -106,6 +122,9 @@ def test_enclosed_goal_gives_no_path_and_the_closest_approach() -> None:
     result = solve(world, (2.0, 5.0, 2.5), (8.0, 5.0, 2.5), config, seed=0)
     assert result.path_enu_m is None and math.isinf(result.cost_m)
     assert 3.0 < result.closest_approach_m < 6.0  # the wall at x = 4 inflated to 4.7 keeps it 3.3 m or more away
+    both = solve(world, (2.0, 5.0, 2.5), (8.0, 5.0, 2.5), dataclasses.replace(config, bidirectional=True), seed=0)
+    assert both.path_enu_m is None
+    assert 0.9 < both.closest_approach_m < 6.0  # the trees stay either side of the inflated wall, 0.9 m thick
 
 
 def test_informed_samples_lie_where_a_shorter_path_can_pass(window_world: World) -> None:

@@ -70,6 +70,19 @@ def test_segments_free_matches_per_box_reference(corners, segments):
     assert [world.segment_free(sa, sb) for sa, sb in segments] == expected
 
 
+@settings(max_examples=80, deadline=None)
+@given(st.lists(box_corners, max_size=6), point, st.lists(point, min_size=1, max_size=12))
+def test_a_fan_of_segments_from_one_point_matches_per_box_reference(corners, origin, ends):
+    world = World(make_map(corners), margin_m=0.25, vehicle_half_extents_m=(0.1, 0.2, 0.3))
+    expected = [
+        world.inside_free_boundary(np.array([origin, end])).all()
+        and not any(ref_segment_hits_box(origin, end, lo, hi) for lo, hi in inflated(world))
+        for end in ends
+    ]
+    with np.errstate(all="raise"):
+        assert world.segments_free_from(np.array(origin), np.array(ends)).tolist() == expected
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.lists(box_corners, max_size=6), st.lists(point, min_size=1, max_size=20))
 def test_point_queries_match_per_box_reference(corners, points):
@@ -81,6 +94,7 @@ def test_point_queries_match_per_box_reference(corners, points):
         for p in points
     ]
     assert world.points_free(array).tolist() == expected_free
+    assert [world.point_free(p) for p in points] == expected_free
     raw = [(b.box.min_m.tolist(), b.box.max_m.tolist()) for b in world.blocks]
     expected_clearance = [min((ref_box_distance(p, lo, hi) for lo, hi in raw), default=math.inf) for p in points]
     np.testing.assert_allclose(world.clearance_m(array), expected_clearance, rtol=1e-12, atol=1e-12)
