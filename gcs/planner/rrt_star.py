@@ -167,7 +167,7 @@ class _Run:
     def _join_trees(self, side: int, node: int) -> None:
         """Join the new node to the other tree's nodes within the rewiring radius and its nearest one, when free.
 
-        Only the cheapest free join is kept: the others share this node's cost-to-come and can only be worse.
+        Only the join cheapest as the costs stand now is kept: the others share this node's cost-to-come.
         """
         tree, other = self.trees[side], self.trees[1 - side]
         point = tree.pos_enu_m[node]
