@@ -142,7 +142,7 @@ class _Run:
             return None
         radius_m = self.config.radius_m(tree.size)
         to_new_m2 = tree.squared_distances(new)
-        near = np.flatnonzero(to_new_m2 <= radius_m * radius_m)
+        near = self._nearest_within(to_new_m2, radius_m)
         if nearest not in near:
             near = np.append(near, nearest)
         free = self.motion.check_motions(new, tree.pos_enu_m[near])
@@ -156,6 +156,14 @@ class _Run:
         for index in np.flatnonzero(via_new_m < tree.cost_m[near] - 1e-12):
             tree.rewire(int(near[index]), node, float(via_new_m[index]), iteration)
         return node
+
+    def _nearest_within(self, squared_m2: np.ndarray, radius_m: float) -> np.ndarray:
+        """Indices of the nodes within `radius_m`, only the `max_neighbours` nearest of them when capped."""
+        near = np.flatnonzero(squared_m2 <= radius_m * radius_m)
+        cap = self.config.max_neighbours
+        if cap and len(near) > cap:
+            near = near[np.argpartition(squared_m2[near], cap - 1)[:cap]]
+        return near
 
     def _note_goal(self, node: int) -> None:
         point = self.trees[0].pos_enu_m[node]
@@ -174,8 +182,7 @@ class _Run:
         squared_m2 = other.squared_distances(point)
         nearest = int(np.argmin(squared_m2))
         self.closest_m = min(self.closest_m, math.sqrt(float(squared_m2[nearest])))
-        radius_m = self.config.radius_m(other.size)
-        candidates = np.flatnonzero(squared_m2 <= radius_m * radius_m)
+        candidates = self._nearest_within(squared_m2, self.config.radius_m(other.size))
         if nearest not in candidates and squared_m2[nearest] <= self._goal_reach_m() ** 2:
             candidates = np.append(candidates, nearest)
         if len(candidates) == 0:

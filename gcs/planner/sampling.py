@@ -12,7 +12,7 @@ import numpy as np
 from gcs.planner.config import PlannerConfig
 from gcs.planner.validity import StateValidityChecker
 
-_BRIDGE_BOX_TESTS = 1_000_000  # point-box tests a batch's bridge test may spend: its cost is bounded in any map
+_BRIDGE_BOX_TESTS = 250_000  # point-box tests a batch's bridge test may spend: its cost is bounded in any map
 
 
 class GoalBiasedSampler:

@@ -143,12 +143,12 @@ def test_path_length_of_a_polyline() -> None:
     assert path_length_m(np.array([[0, 0, 0], [3, 4, 0], [3, 4, 2.0]])) == pytest.approx(7.0)
 
 
-def test_best_grows_a_bigger_tree_when_the_first_finds_no_path() -> None:
-    """The slot map at 600 iterations: `paper` gives up; `best` regrows with 1200 and solves it, deterministically."""
+def test_best_grows_bigger_trees_when_the_first_find_no_path() -> None:
+    """The slot map at 400 iterations: `paper` gives up; `best` regrows with 800, then 1600, and solves it, deterministically."""
     slot = load_map(SHIPPED_MAPS_DIR / "slot.txt")
-    with pytest.raises(UserError, match="no path from start to goal within 600 iterations"):
-        plan_flight(slot, slot.start_enu_m, slot.goal_enu_m, PlanOptions(planner="paper", seed=0, max_iterations=600))
-    plans = [plan_flight(slot, slot.start_enu_m, slot.goal_enu_m, PlanOptions(planner="best", seed=0, max_iterations=600))
+    with pytest.raises(UserError, match="no path from start to goal within 400 iterations"):
+        plan_flight(slot, slot.start_enu_m, slot.goal_enu_m, PlanOptions(planner="paper", seed=0, max_iterations=400))
+    plans = [plan_flight(slot, slot.start_enu_m, slot.goal_enu_m, PlanOptions(planner="best", seed=0, max_iterations=400))
              for _ in range(2)]
-    assert plans[0].stats.iterations == 1200
+    assert plans[0].stats.iterations == 1600
     np.testing.assert_array_equal(plans[0].raw_path_enu_m, plans[1].raw_path_enu_m)
