@@ -11,7 +11,10 @@ time relates to the wall clock:
   than `max_catch_up_s` of simulated time behind (the machine stalled it), the schedule is
   re-anchored at the present instead of sprinting to catch up, and `late_count` counts it:
   simulated time pauses, as a lockstep simulator's does. A longer sprint would be a burst of
-  simulated time no client can answer in (at 20x, 1 s of it passes in 50 ms of wall time).
+  simulated time no client can answer in (at 20x, 1 s of it passes in 50 ms of wall time); the
+  default 0.5 s stays under the 1 s OFFBOARD stream timeout, yet rides out the few-millisecond
+  stalls of a busy or virtual machine that a shorter one turns into lost time (at 20x, 0.1 s of
+  simulated time is 5 ms of wall time).
 
 The real-time driver is the only thing in treehop that reads the wall clock.
 """
@@ -62,7 +65,7 @@ class FreeRunningDriver:
 class RealTimeDriver:
     """Paces simulated time at `speedup` times the wall clock (see the module docstring)."""
 
-    def __init__(self, speedup: float = 1.0, *, max_catch_up_s: float = 0.1,
+    def __init__(self, speedup: float = 1.0, *, max_catch_up_s: float = 0.5,
                  wall_s: Callable[[], float] = time.monotonic, sleep_s: Callable[[float], None] = time.sleep) -> None:
         if not (isinstance(speedup, (int, float)) and math.isfinite(speedup) and speedup > 0.0):
             raise UserError(f"speed-up {speedup!r}: must be a positive number (1 = real time)")
