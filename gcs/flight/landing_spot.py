@@ -25,7 +25,7 @@ def descent_is_free(world: World, point_enu_m: np.ndarray) -> bool:
         return False
     bottom_m = max(surface_m + world.inflation_m[2], float(world.free_min_m[2])) + _ABOVE_SURFACE_M
     if z <= bottom_m:
-        return bool(world.points_free(np.array([[x, y, z]]))[0])
+        return world.point_free((x, y, z))
     return world.segment_free(np.array([x, y, z]), np.array([x, y, bottom_m]))
 
 

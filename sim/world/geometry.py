@@ -72,17 +72,20 @@ def fan_hits_any_box(origin_m: np.ndarray, ends_m: np.ndarray, lows: np.ndarray,
     if near.size == 0:
         return hit
     lows, highs = lows[near], highs[near]
-    direction = ends_m - origin_m
-    moving = direction != 0.0
-    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-        inverse = 1.0 / direction
-        t_low = (lows - origin_m)[None, :, :] * inverse[:, None, :]  # (S, B, 3)
-        t_high = (highs - origin_m)[None, :, :] * inverse[:, None, :]
     # On an axis a segment does not move along, the origin's side of the slab decides for every t.
     still = np.where((lows <= origin_m) & (origin_m <= highs), -np.inf, np.inf)[None, :, :]
-    t_enter = np.where(moving[:, None, :], np.minimum(t_low, t_high), still).max(axis=2)
-    t_exit = np.where(moving[:, None, :], np.maximum(t_low, t_high), -still).min(axis=2)
-    return (np.maximum(t_enter, 0.0) <= np.minimum(t_exit, 1.0)).any(axis=1)
+    step = _rows_per_chunk(len(lows))
+    for start in range(0, len(ends_m), step):
+        direction = ends_m[start : start + step] - origin_m
+        moving = direction != 0.0
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            inverse = 1.0 / direction
+            t_low = (lows - origin_m)[None, :, :] * inverse[:, None, :]  # (S, B, 3)
+            t_high = (highs - origin_m)[None, :, :] * inverse[:, None, :]
+        t_enter = np.where(moving[:, None, :], np.minimum(t_low, t_high), still).max(axis=2)
+        t_exit = np.where(moving[:, None, :], np.maximum(t_low, t_high), -still).min(axis=2)
+        hit[start : start + step] = (np.maximum(t_enter, 0.0) <= np.minimum(t_exit, 1.0)).any(axis=1)
+    return hit
 
 
 def point_in_any_box(point_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> bool:

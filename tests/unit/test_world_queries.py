@@ -172,6 +172,9 @@ def test_batches_larger_than_a_chunk_match_single_queries(rng):
     assert 0 < batch.sum() < count
     picks = rng.choice(count, 40, replace=False)
     assert [world.segment_free(a[i], b[i]) for i in picks] == batch[picks].tolist()
+    fan = world.segments_free_from(a[0], b)
+    assert 0 < fan.sum() < count
+    assert [world.segment_free(a[0], b[i]) for i in picks] == fan[picks].tolist()
     points = rng.uniform(-9, 9, (count, 3))
     picked_clearance = [world.clearance_m(points[i : i + 1])[0] for i in picks]
     np.testing.assert_array_equal(world.clearance_m(points)[picks], picked_clearance)
