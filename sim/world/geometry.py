@@ -62,30 +62,13 @@ def fan_hits_any_box(origin_m: np.ndarray, ends_m: np.ndarray, lows: np.ndarray,
     """(S,) bool: segment origin -> ends[i] meets at least one closed box, for segments sharing one origin (3,).
 
     A planner's new node and its neighbours form such a fan within a small ball, so the boxes are culled
-    once by the fan's bounding box and every remaining segment-box pair takes the slab test directly.
+    once by the fan's bounding box before the batch test runs against the few that remain.
     """
-    hit = np.zeros(len(ends_m), dtype=bool)
     if len(ends_m) == 0 or len(lows) == 0:
-        return hit
+        return np.zeros(len(ends_m), dtype=bool)
     lo, hi = np.minimum(ends_m.min(axis=0), origin_m), np.maximum(ends_m.max(axis=0), origin_m)
     near = np.flatnonzero(np.all((lo <= highs) & (hi >= lows), axis=1))
-    if near.size == 0:
-        return hit
-    lows, highs = lows[near], highs[near]
-    # On an axis a segment does not move along, the origin's side of the slab decides for every t.
-    still = np.where((lows <= origin_m) & (origin_m <= highs), -np.inf, np.inf)[None, :, :]
-    step = _rows_per_chunk(len(lows))
-    for start in range(0, len(ends_m), step):
-        direction = ends_m[start : start + step] - origin_m
-        moving = direction != 0.0
-        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-            inverse = 1.0 / direction
-            t_low = (lows - origin_m)[None, :, :] * inverse[:, None, :]  # (S, B, 3)
-            t_high = (highs - origin_m)[None, :, :] * inverse[:, None, :]
-        t_enter = np.where(moving[:, None, :], np.minimum(t_low, t_high), still).max(axis=2)
-        t_exit = np.where(moving[:, None, :], np.maximum(t_low, t_high), -still).min(axis=2)
-        hit[start : start + step] = (np.maximum(t_enter, 0.0) <= np.minimum(t_exit, 1.0)).any(axis=1)
-    return hit
+    return segments_hit_any_box(np.broadcast_to(origin_m, ends_m.shape), ends_m, lows[near], highs[near])
 
 
 def point_in_any_box(point_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> bool:
