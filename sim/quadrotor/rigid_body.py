@@ -2,9 +2,11 @@
 
 State (13 floats): position NED (m), velocity NED (m/s), attitude quaternion (w, x, y, z)
 rotating body FRD into NED, body rates FRD (rad/s). Inputs held over a step: collective
-thrust (N, along body -z) and body torque FRD (N m). Forces: gravity, thrust, linear drag
--c * v. Inertia is diagonal. Plain floats and the math module, because numpy costs about a
-microsecond per call on vectors this small and this runs 500 times per simulated second.
+thrust (N, along body -z), body torque FRD (N m) and the wind (the air mass's velocity, NED
+m/s). Forces: gravity, thrust, linear drag -c * (v - wind) on the air-relative velocity.
+Inertia is diagonal. In still air v - 0.0 is v exactly, so no wind changes no bit. Plain
+floats and the math module, because numpy costs about a microsecond per call on vectors this
+small and this runs 500 times per simulated second.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import math
 from dataclasses import dataclass
 
 State = tuple[float, float, float, float, float, float, float, float, float, float, float, float, float]
+Wind = tuple[float, float, float]
 
 
 @dataclass(frozen=True, slots=True)
@@ -27,14 +30,19 @@ class BodyConstants:
     gravity_mps2: float
 
 
-def derivative(s: State, thrust_n: float, tx: float, ty: float, tz: float, c: BodyConstants) -> State:
-    """d(state)/dt under thrust (N) and body torque (tx, ty, tz) in N m."""
-    return _derivative(s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], thrust_n, tx, ty, tz, c)
+STILL_AIR: Wind = (0.0, 0.0, 0.0)
+
+
+def derivative(s: State, thrust_n: float, tx: float, ty: float, tz: float, c: BodyConstants,
+               wind_ned_mps: Wind = STILL_AIR) -> State:
+    """d(state)/dt under thrust (N), body torque (tx, ty, tz) in N m and the wind (NED m/s)."""
+    return _derivative(s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], thrust_n, tx, ty, tz, c,
+                       wind_ned_mps)
 
 
 def _derivative(vn: float, ve: float, vd: float, qw: float, qx: float, qy: float, qz: float,
                 p: float, q: float, r: float, thrust_n: float, tx: float, ty: float, tz: float,
-                c: BodyConstants) -> State:
+                c: BodyConstants, wind: Wind) -> State:
     # Position does not enter the derivative, so the RK4 stages pass only velocity, attitude and rates.
     inv_m = 1.0 / c.mass_kg
     # Body -z axis in NED (third column of R(q), negated) times the thrust.
@@ -46,7 +54,7 @@ def _derivative(vn: float, ve: float, vd: float, qw: float, qx: float, qy: float
     ixx, iyy, izz = c.inertia_xx_kgm2, c.inertia_yy_kgm2, c.inertia_zz_kgm2
     return (
         vn, ve, vd,
-        fx - drag * vn, fy - drag * ve, fz - drag * vd + c.gravity_mps2,
+        fx - drag * (vn - wind[0]), fy - drag * (ve - wind[1]), fz - drag * (vd - wind[2]) + c.gravity_mps2,
         0.5 * (-qx * p - qy * q - qz * r),
         0.5 * (qw * p + qy * r - qz * q),
         0.5 * (qw * q + qz * p - qx * r),
@@ -57,22 +65,24 @@ def _derivative(vn: float, ve: float, vd: float, qw: float, qx: float, qy: float
     )
 
 
-def _stage(s: State, h: float, k: State, thrust_n: float, tx: float, ty: float, tz: float, c: BodyConstants) -> State:
+def _stage(s: State, h: float, k: State, thrust_n: float, tx: float, ty: float, tz: float, c: BodyConstants,
+           wind: Wind) -> State:
     """The derivative at s + h * k."""
     return _derivative(s[3] + h * k[3], s[4] + h * k[4], s[5] + h * k[5], s[6] + h * k[6], s[7] + h * k[7],
                        s[8] + h * k[8], s[9] + h * k[9], s[10] + h * k[10], s[11] + h * k[11], s[12] + h * k[12],
-                       thrust_n, tx, ty, tz, c)
+                       thrust_n, tx, ty, tz, c, wind)
 
 
 def rk4_step(s: State, thrust_n: float, torque_frd_nm: tuple[float, float, float], dt_s: float,
-             c: BodyConstants) -> State:
-    """One classical RK4 step of length dt_s with the inputs held; the quaternion is renormalised."""
+             c: BodyConstants, wind_ned_mps: Wind = STILL_AIR) -> State:
+    """One classical RK4 step of length dt_s with the inputs (and the wind) held; the quaternion is renormalised."""
     tx, ty, tz = torque_frd_nm
     h2 = 0.5 * dt_s
-    k1 = derivative(s, thrust_n, tx, ty, tz, c)
-    k2 = _stage(s, h2, k1, thrust_n, tx, ty, tz, c)
-    k3 = _stage(s, h2, k2, thrust_n, tx, ty, tz, c)
-    k4 = _stage(s, dt_s, k3, thrust_n, tx, ty, tz, c)
+    w = wind_ned_mps
+    k1 = derivative(s, thrust_n, tx, ty, tz, c, w)
+    k2 = _stage(s, h2, k1, thrust_n, tx, ty, tz, c, w)
+    k3 = _stage(s, h2, k2, thrust_n, tx, ty, tz, c, w)
+    k4 = _stage(s, dt_s, k3, thrust_n, tx, ty, tz, c, w)
     h6 = dt_s / 6.0
     out = [x + h6 * (a + 2.0 * (b + e) + f) for x, a, b, e, f in zip(s, k1, k2, k3, k4)]
     qw, qx, qy, qz = out[6:10]

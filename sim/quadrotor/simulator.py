@@ -10,6 +10,10 @@ its thrust exceeds its weight; a touchdown from above lands it again. A crash (a
 contact, or a touchdown faster than MAX_TOUCHDOWN_SPEED_MPS) records a CrashEvent and
 freezes the vehicle where it hit: from then on only `time_us` advances and the rotors read
 zero.
+
+Wind: `set_wind(wind_ned_mps)` sets the air mass's velocity (NED m/s, e.g. from
+sim.environment.Wind) that the drag acts on from the next step until it is set again; still
+air (the default) leaves every step bit-identical to a simulator without wind.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from sim.frames import quat_to_euler
 from sim.quadrotor.contact import Contact, ContactModel
 from sim.quadrotor.motors import MotorLag
 from sim.quadrotor.params import VehicleParams
-from sim.quadrotor.rigid_body import BodyConstants, State, rk4_step
+from sim.quadrotor.rigid_body import STILL_AIR, BodyConstants, State, rk4_step
 from sim.world import World, WorldMap
 
 PHYSICS_RATE_HZ = 500
@@ -82,6 +86,7 @@ class QuadrotorSim:
         self._cmd: Rotors = (0.0, 0.0, 0.0, 0.0)
         self._acc: Vec3 = (0.0, 0.0, 0.0)
         self._state_cache: QuadState | None = None
+        self._wind: Vec3 = STILL_AIR
         self._s = _spawn_state(spawn_ned_m, yaw_rad)
         self._place_at_spawn(spawn_ned_m)
 
@@ -92,6 +97,17 @@ class QuadrotorSim:
             self._state_cache = QuadState(self.time_us, s[0:3], s[3:6], self._acc, s[6:10], s[10:13],
                                           self._cmd)  # type: ignore[arg-type]
         return self._state_cache
+
+    @property
+    def wind_ned_mps(self) -> Vec3:
+        return self._wind
+
+    def set_wind(self, wind_ned_mps: Vec3) -> None:
+        """The air mass's velocity (NED m/s) the drag acts on from the next step; ValueError unless finite."""
+        n, e, d = (float(v) for v in wind_ned_mps)
+        if not (math.isfinite(n) and math.isfinite(e) and math.isfinite(d)):
+            raise ValueError(f"wind must be three finite NED components in m/s, got {wind_ned_mps!r}")
+        self._wind = (n, e, d)
 
     def step(self, rotor_cmd: Rotors, dt_s: float) -> None:
         """Advance dt_s seconds under rotor_cmd (each clamped to [0, 1]; NaN counts as 0)."""
@@ -115,7 +131,7 @@ class QuadrotorSim:
         torque = (kx[0] * u[0] + kx[1] * u[1] + kx[2] * u[2] + kx[3] * u[3],
                   ky[0] * u[0] + ky[1] * u[1] + ky[2] * u[2] + ky[3] * u[3],
                   kz[0] * u[0] + kz[1] * u[1] + kz[2] * u[2] + kz[3] * u[3])
-        new = rk4_step(old, thrust_n, torque, dt_s, self._body)
+        new = rk4_step(old, thrust_n, torque, dt_s, self._body, self._wind)
         inv_dt = 1.0 / dt_s
         self._acc = ((new[3] - old[3]) * inv_dt, (new[4] - old[4]) * inv_dt, (new[5] - old[5]) * inv_dt)
         self._s = new
