@@ -6,7 +6,9 @@ Presets live in `sim/quadrotor/presets/<name>.toml`; every key carries its unit
 `UserError` naming the file and the key. An optional `[param_defaults]` table gives the
 airframe's own autopilot parameter defaults, as a PX4 airframe file does: the controller's
 gains are in normalised units, so a vehicle with another torque-to-inertia ratio needs its
-own rate gains (`ParamStore.default(vehicle)` applies them).
+own rate gains (`ParamStore.default(vehicle)` applies them). An optional `[sensors]` table gives
+the noise figures of its IMU, barometer, heading source and GPS, with their sources
+(sim/sensors/spec.py); without one the sensors are ideal.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import tomllib
 from dataclasses import dataclass
 
 from sim.errors import UserError
+from sim.sensors.spec import IDEAL_SENSORS, SensorSpecs, sensor_specs_from_table
 
 PRESETS_DIR = pathlib.Path(__file__).resolve().parent / "presets"
 DEFAULT_PRESET = "tello"
@@ -50,6 +53,8 @@ class VehicleParams:
     box_half_extents_m: Vec3
     param_defaults: tuple[tuple[str, float], ...] = ()
     """Autopilot parameter defaults for this airframe (PX4 airframe-file style), e.g. its rate gains."""
+    sensors: SensorSpecs = IDEAL_SENSORS
+    """Noise figures of the vehicle's sensors (the preset's [sensors] table)."""
 
     @property
     def weight_n(self) -> float:
@@ -93,7 +98,7 @@ def _preset_path(name_or_path: str | pathlib.Path) -> pathlib.Path:
 def _from_table(table: dict, path: pathlib.Path) -> VehicleParams:
     fields = set(VehicleParams.__dataclass_fields__)
     unknown = sorted(set(table) - fields)
-    missing = sorted(fields - set(table) - {"param_defaults"})
+    missing = sorted(fields - set(table) - {"param_defaults", "sensors"})
     if unknown or missing:
         raise UserError(f"{path}: unknown keys {unknown}, missing keys {missing}: see the shipped presets")
     for key in _POSITIVE + _NON_NEGATIVE:
@@ -118,6 +123,7 @@ def _from_table(table: dict, path: pathlib.Path) -> VehicleParams:
     if not isinstance(param_defaults, dict) or not all(
             isinstance(v, (int, float)) and not isinstance(v, bool) for v in param_defaults.values()):
         raise UserError(f"{path}: [param_defaults] must map parameter names to numbers")
+    sensors = sensor_specs_from_table(table["sensors"], path) if "sensors" in table else IDEAL_SENSORS
     return VehicleParams(
         **{key: float(table[key]) for key in _POSITIVE + _NON_NEGATIVE},
         name=str(table["name"]),
@@ -125,4 +131,5 @@ def _from_table(table: dict, path: pathlib.Path) -> VehicleParams:
         rotor_yaw_sign=signs,  # type: ignore[arg-type]
         box_half_extents_m=box,  # type: ignore[arg-type]
         param_defaults=tuple(sorted(param_defaults.items())),
+        sensors=sensors,
     )

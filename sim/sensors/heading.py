@@ -1,0 +1,44 @@
+"""Heading source (a calibrated magnetometer's or a vision system's yaw): true yaw plus white noise."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from sim.frames import quat_to_euler
+from sim.sensors.noise import NormalStream
+from sim.sensors.spec import HeadingSpec
+
+if TYPE_CHECKING:
+    from sim.quadrotor.simulator import QuadState
+
+
+@dataclass(frozen=True, slots=True)
+class HeadingSample:
+    time_us: int
+    yaw_rad: float
+    """In (-pi, pi]."""
+
+
+class Heading:
+    def __init__(self, spec: HeadingSpec, rng: np.random.Generator, noise_scale: float = 1.0) -> None:
+        self._spec = spec
+        self._noise = NormalStream(rng, 1)
+        self._scale = noise_scale
+
+    @property
+    def period_us(self) -> int:
+        return round(1e6 / self._spec.rate_hz)
+
+    def reset(self) -> None:
+        """Stateless: nothing to forget."""
+
+    def sample(self, truth: QuadState) -> HeadingSample:
+        yaw = quat_to_euler(truth.q_wxyz)[2]
+        if self._scale == 0.0:
+            return HeadingSample(truth.time_us, yaw)
+        noisy = yaw + self._scale * self._spec.noise_rad * self._noise.row()[0]
+        return HeadingSample(truth.time_us, math.atan2(math.sin(noisy), math.cos(noisy)))

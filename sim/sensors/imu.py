@@ -1,0 +1,78 @@
+"""IMU: gyroscope and accelerometer with white noise, a turn-on bias and a bias random walk.
+
+The accelerometer measures specific force in the body frame, R^T (a - g) with g = (0, 0, g)
+NED: a vehicle at rest reads (0, 0, -g). noise_scale multiplies every noise and bias term; 0
+gives the truth exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from sim.frames import quat_conjugate, quat_rotate
+from sim.sensors.noise import NormalStream
+from sim.sensors.spec import ImuSpec
+
+if TYPE_CHECKING:
+    from sim.quadrotor.simulator import QuadState
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class ImuSample:
+    """One IMU sample at time_us: body rates (FRD rad/s) and specific force (FRD m/s^2)."""
+
+    time_us: int
+    gyro_frd_radps: Vec3
+    accel_frd_mps2: Vec3
+
+
+class Imu:
+    def __init__(self, spec: ImuSpec, gravity_mps2: float, rng: np.random.Generator, noise_scale: float = 1.0) -> None:
+        self._spec = spec
+        self._g = gravity_mps2
+        self._rng = rng
+        self._noise = NormalStream(rng, 12)
+        self._scale = noise_scale
+        self.reset()
+
+    @property
+    def gyro_bias_frd_radps(self) -> Vec3:
+        return self._gyro_bias
+
+    @property
+    def accel_bias_frd_mps2(self) -> Vec3:
+        return self._accel_bias
+
+    def reset(self) -> None:
+        """Draw new turn-on biases."""
+        s, k = self._spec, self._scale
+        g, a = self._rng.standard_normal(3), self._rng.standard_normal(3)
+        self._gyro_bias: Vec3 = tuple(k * s.gyro_bias_turn_on_radps * float(x) for x in g)  # type: ignore[assignment]
+        self._accel_bias: Vec3 = tuple(k * s.accel_bias_turn_on_mps2 * float(x) for x in a)  # type: ignore[assignment]
+
+    def sample(self, truth: QuadState, dt_s: float) -> ImuSample:
+        """The sample at truth.time_us, dt_s after the previous one."""
+        specific = quat_rotate(quat_conjugate(truth.q_wxyz), (truth.acc_ned_mps2[0], truth.acc_ned_mps2[1],
+                                                              truth.acc_ned_mps2[2] - self._g))
+        if self._scale == 0.0:
+            return ImuSample(truth.time_us, truth.rate_frd_radps, specific)
+        s, k = self._spec, self._scale
+        n = self._noise.row()
+        root_rate = 1.0 / math.sqrt(dt_s)
+        walk = math.sqrt(dt_s)
+        gw, aw = k * s.gyro_bias_walk_radps_rts * walk, k * s.accel_bias_walk_mps2_rts * walk
+        gb, ab = self._gyro_bias, self._accel_bias
+        self._gyro_bias = (gb[0] + gw * n[6], gb[1] + gw * n[7], gb[2] + gw * n[8])
+        self._accel_bias = (ab[0] + aw * n[9], ab[1] + aw * n[10], ab[2] + aw * n[11])
+        gs, as_ = k * s.gyro_noise_density_radps_rthz * root_rate, k * s.accel_noise_density_mps2_rthz * root_rate
+        gb, ab, r = self._gyro_bias, self._accel_bias, truth.rate_frd_radps
+        return ImuSample(truth.time_us,
+                         (r[0] + gb[0] + gs * n[0], r[1] + gb[1] + gs * n[1], r[2] + gb[2] + gs * n[2]),
+                         (specific[0] + ab[0] + as_ * n[3], specific[1] + ab[1] + as_ * n[4],
+                          specific[2] + ab[2] + as_ * n[5]))
