@@ -64,8 +64,10 @@ class Wind:
         self._steady: Vec3 = (0.0, 0.0, 0.0)
         self._sigma_mps = 0.0
         self._length_m = DEFAULT_TURB_LENGTH_M
-        self._noise = np.empty((0, 3))
+        self._noise: list[list[float]] = []
         self._next = 0
+        self._coefficients_key: tuple[float, ...] = ()
+        self._coefficients = (0.0, 0.0, 0.0, 0.0)
         self.reset()
 
     @property
@@ -119,17 +121,24 @@ class Wind:
             self._gust = (0.0, 0.0, 0.0)
             return
         if self._next == len(self._noise):
-            self._noise = self._rng.standard_normal((_BLOCK, 3))
+            self._noise = self._rng.standard_normal((_BLOCK, 3)).tolist()
             self._next = 0
         n = self._noise[self._next]
         self._next += 1
+        key = (dt_s, self._sigma_mps, self._length_m, self._speed_mps)
+        if key != self._coefficients_key:
+            self._coefficients_key, self._coefficients = key, self._filter_coefficients(dt_s)
+        a_h, s_h, a_v, s_v = self._coefficients
+        g = self._gust
+        self._gust = (a_h * g[0] + s_h * n[0], a_h * g[1] + s_h * n[1], a_v * g[2] + s_v * n[2])
+
+    def _filter_coefficients(self, dt_s: float) -> tuple[float, float, float, float]:
+        """a and the noise gain sigma sqrt(1 - a^2), horizontal then vertical."""
         tau = self.time_constant_s
         a_h = math.exp(-dt_s / tau)
         a_v = math.exp(-dt_s / (tau * VERTICAL_LENGTH_RATIO))
-        s_h = self._sigma_mps * math.sqrt(1.0 - a_h * a_h)
-        s_v = self._sigma_mps * VERTICAL_SIGMA_RATIO * math.sqrt(1.0 - a_v * a_v)
-        g = self._gust
-        self._gust = (a_h * g[0] + s_h * float(n[0]), a_h * g[1] + s_h * float(n[1]), a_v * g[2] + s_v * float(n[2]))
+        return (a_h, self._sigma_mps * math.sqrt(1.0 - a_h * a_h), a_v,
+                self._sigma_mps * VERTICAL_SIGMA_RATIO * math.sqrt(1.0 - a_v * a_v))
 
 
 def _check_speed(speed_mps: float) -> None:

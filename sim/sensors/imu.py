@@ -39,6 +39,7 @@ class Imu:
         self._rng = rng
         self._noise = NormalStream(rng, 12)
         self._scale = noise_scale
+        self._sigmas_dt_s, self._sigmas = 0.0, (0.0, 0.0, 0.0, 0.0)
         self.reset()
 
     @property
@@ -62,17 +63,22 @@ class Imu:
                                                               truth.acc_ned_mps2[2] - self._g))
         if self._scale == 0.0:
             return ImuSample(truth.time_us, truth.rate_frd_radps, specific)
-        s, k = self._spec, self._scale
+        if dt_s != self._sigmas_dt_s:
+            self._sigmas_dt_s, self._sigmas = dt_s, self._per_sample_sigmas(dt_s)
+        gs, as_, gw, aw = self._sigmas
         n = self._noise.row()
-        root_rate = 1.0 / math.sqrt(dt_s)
-        walk = math.sqrt(dt_s)
-        gw, aw = k * s.gyro_bias_walk_radps_rts * walk, k * s.accel_bias_walk_mps2_rts * walk
         gb, ab = self._gyro_bias, self._accel_bias
-        self._gyro_bias = (gb[0] + gw * n[6], gb[1] + gw * n[7], gb[2] + gw * n[8])
-        self._accel_bias = (ab[0] + aw * n[9], ab[1] + aw * n[10], ab[2] + aw * n[11])
-        gs, as_ = k * s.gyro_noise_density_radps_rthz * root_rate, k * s.accel_noise_density_mps2_rthz * root_rate
-        gb, ab, r = self._gyro_bias, self._accel_bias, truth.rate_frd_radps
+        gb = self._gyro_bias = (gb[0] + gw * n[6], gb[1] + gw * n[7], gb[2] + gw * n[8])
+        ab = self._accel_bias = (ab[0] + aw * n[9], ab[1] + aw * n[10], ab[2] + aw * n[11])
+        r = truth.rate_frd_radps
         return ImuSample(truth.time_us,
                          (r[0] + gb[0] + gs * n[0], r[1] + gb[1] + gs * n[1], r[2] + gb[2] + gs * n[2]),
                          (specific[0] + ab[0] + as_ * n[3], specific[1] + ab[1] + as_ * n[4],
                           specific[2] + ab[2] + as_ * n[5]))
+
+    def _per_sample_sigmas(self, dt_s: float) -> tuple[float, float, float, float]:
+        """White noise (density / sqrt(dt)) and bias-walk steps (density * sqrt(dt)), gyro and accelerometer."""
+        s, k = self._spec, self._scale
+        root_rate, walk = 1.0 / math.sqrt(dt_s), math.sqrt(dt_s)
+        return (k * s.gyro_noise_density_radps_rthz * root_rate, k * s.accel_noise_density_mps2_rthz * root_rate,
+                k * s.gyro_bias_walk_radps_rts * walk, k * s.accel_bias_walk_mps2_rts * walk)

@@ -1,7 +1,10 @@
 """SensorSuite: a vehicle's IMU, barometer, heading source and GPS, sampled on the truth's simulated time.
 
-Call `update(truth, dt_s)` once per physics step: it returns the IMU sample and sets `baro`,
-`heading` and `gps` to the samples that became available at this step (None otherwise). Each
+Call `update(truth)` once per physics step: it returns the IMU sample when one is due (every
+1 / imu_rate_hz, None otherwise) and sets `baro`, `heading` and `gps` to the samples that
+became available at this step (None otherwise). The IMU rate defaults to IMU_RATE_HZ, as
+PX4 integrates its gyro and accelerometer into samples at IMU_INTEG_RATE (200 Hz) rather than
+passing on each raw reading: the estimator costs tens of microseconds per sample here. Each
 sensor draws from its own child of the injected Generator, so one sensor's schedule never
 shifts another's noise. noise_scale (TH_SENS_NOISE) multiplies every noise and bias figure; 0
 gives outputs equal to the truth, bit for bit.
@@ -24,11 +27,19 @@ if TYPE_CHECKING:
     from sim.quadrotor.simulator import QuadState
 
 
+IMU_RATE_HZ = 250
+"""An even divisor of the 500 Hz physics, near PX4's IMU_INTEG_RATE."""
+
+
 class SensorSuite:
     def __init__(self, specs: SensorSpecs, gravity_mps2: float, rng: np.random.Generator,
-                 noise_scale: float = 1.0) -> None:
+                 noise_scale: float = 1.0, imu_rate_hz: float = IMU_RATE_HZ) -> None:
         if not (math.isfinite(noise_scale) and noise_scale >= 0.0):
             raise ValueError(f"noise scale must be a finite number >= 0, got {noise_scale}")
+        if not (math.isfinite(imu_rate_hz) and imu_rate_hz > 0.0):
+            raise ValueError(f"IMU rate must be a positive number of Hz, got {imu_rate_hz}")
+        self.imu_period_us = round(1e6 / imu_rate_hz)
+        self.imu_dt_s = self.imu_period_us * 1e-6
         imu_rng, baro_rng, heading_rng, gps_rng = rng.spawn(4)
         self.imu = Imu(specs.imu, gravity_mps2, imu_rng, noise_scale)
         self.barometer = Baro(specs.baro, baro_rng, noise_scale)
@@ -39,12 +50,12 @@ class SensorSuite:
     def reset(self) -> None:
         for sensor in (self.imu, self.barometer, self.heading_source, self.receiver):
             sensor.reset()
-        self._next_baro_us = self._next_heading_us = self._next_gps_us = -1
+        self._next_imu_us = self._next_baro_us = self._next_heading_us = self._next_gps_us = -1
         self.baro: BaroSample | None = None
         self.heading: HeadingSample | None = None
         self.gps: GpsSample | None = None
 
-    def update(self, truth: QuadState, dt_s: float) -> ImuSample:
+    def update(self, truth: QuadState) -> ImuSample | None:
         now = truth.time_us
         self.baro = self.heading = None
         if now >= self._next_baro_us:
@@ -57,7 +68,10 @@ class SensorSuite:
             self.receiver.measure(truth)
             self._next_gps_us = _next_due(self._next_gps_us, now, self.receiver.period_us)
         self.gps = self.receiver.arrived(now)
-        return self.imu.sample(truth, dt_s)
+        if now < self._next_imu_us:
+            return None
+        self._next_imu_us = _next_due(self._next_imu_us, now, self.imu_period_us)
+        return self.imu.sample(truth, self.imu_dt_s)
 
 
 def _next_due(due_us: int, now_us: int, period_us: int) -> int:

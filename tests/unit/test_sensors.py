@@ -10,7 +10,7 @@ from sim.errors import UserError
 from sim.frames import quat_from_euler, quat_rotate, quat_to_euler
 from sim.quadrotor import PHYSICS_RATE_HZ, QuadrotorSim, load_vehicle
 from sim.quadrotor.simulator import QuadState
-from sim.sensors import FIX_TYPE_3D, SensorSuite
+from sim.sensors import FIX_TYPE_3D, IMU_RATE_HZ, SensorSuite
 
 pytestmark = pytest.mark.unit
 
@@ -37,7 +37,7 @@ def record(preset: str, seed: int, noise_scale: float, steps: int = 1500):
     suite = SensorSuite(vehicle.sensors, vehicle.gravity_mps2, np.random.default_rng(seed), noise_scale)
     rows = []
     for truth in truths:
-        imu = suite.update(truth, DT_S)
+        imu = suite.update(truth)
         rows.append((truth, imu, suite.baro, suite.heading, suite.gps))
     return vehicle, rows
 
@@ -47,11 +47,14 @@ def test_noise_off_gives_the_truth_bit_for_bit(preset):
     vehicle, rows = record(preset, 1, 0.0)
     g = vehicle.gravity_mps2
     gps_seen = 0
+    imu_seen = 0
     for truth, imu, baro, heading, gps in rows:
-        assert imu.gyro_frd_radps == truth.rate_frd_radps
-        # The specific force rotated back to NED plus gravity is the true acceleration.
-        f_ned = quat_rotate(truth.q_wxyz, imu.accel_frd_mps2)
-        assert (f_ned[0], f_ned[1], f_ned[2] + g) == pytest.approx(truth.acc_ned_mps2, abs=1e-9)
+        if imu is not None:
+            imu_seen += 1
+            assert imu.time_us == truth.time_us and imu.gyro_frd_radps == truth.rate_frd_radps
+            # The specific force rotated back to NED plus gravity is the true acceleration.
+            f_ned = quat_rotate(truth.q_wxyz, imu.accel_frd_mps2)
+            assert (f_ned[0], f_ned[1], f_ned[2] + g) == pytest.approx(truth.acc_ned_mps2, abs=1e-9)
         if baro is not None:
             assert baro.height_m == -truth.pos_ned_m[2] and baro.time_us == truth.time_us
         if heading is not None:
@@ -61,7 +64,7 @@ def test_noise_off_gives_the_truth_bit_for_bit(preset):
             measured = next(r[0] for r in rows if r[0].time_us == gps.time_us)
             assert gps.pos_ned_m == measured.pos_ned_m and gps.vel_ned_mps == measured.vel_ned_mps
             assert gps.eph_m == gps.epv_m == 0.0 and gps.fix_type == FIX_TYPE_3D
-    assert gps_seen >= 25
+    assert gps_seen >= 25 and imu_seen == pytest.approx(len(rows) * IMU_RATE_HZ / PHYSICS_RATE_HZ, abs=1)
 
 
 def test_noise_off_is_the_same_for_every_seed():
@@ -79,7 +82,7 @@ def test_a_vehicle_at_rest_reads_minus_g_on_its_z_axis():
     vehicle = load_vehicle("tello")
     suite = SensorSuite(vehicle.sensors, vehicle.gravity_mps2, np.random.default_rng(0), 0.0)
     q = quat_from_euler(0.0, 0.0, 1.0)
-    imu = suite.update(QuadState(0, (0.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 3, q, (0.0,) * 3, (0.0,) * 4), DT_S)
+    imu = suite.update(QuadState(0, (0.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 3, q, (0.0,) * 3, (0.0,) * 4))
     assert imu.accel_frd_mps2 == pytest.approx((0.0, 0.0, -9.81), abs=1e-12)
 
 
@@ -93,14 +96,16 @@ def test_noise_has_the_preset_figures(preset):
     for i in range(20_000):
         state = QuadState(i * DT_US, *[getattr(hover, f) for f in ("pos_ned_m", "vel_ned_mps", "acc_ned_mps2",
                                                                      "q_wxyz", "rate_frd_radps", "rotor_cmd")])
-        gyro.append(suite.update(state, DT_S).gyro_frd_radps)
+        imu = suite.update(state)
+        if imu is not None:
+            gyro.append(imu.gyro_frd_radps)
         if suite.gps is not None:
             gps.append(suite.gps.pos_ned_m + suite.gps.vel_ned_mps)
         if suite.baro is not None:
             baro.append(suite.baro.height_m)
     gyro_a, gps_a = np.array(gyro), np.array(gps)
     # White noise about a slowly walking bias: the step-to-step differences have variance 2 sigma^2.
-    expected = spec.imu.gyro_noise_density_radps_rthz / math.sqrt(DT_S)
+    expected = spec.imu.gyro_noise_density_radps_rthz / math.sqrt(suite.imu_dt_s)
     assert np.diff(gyro_a, axis=0).std(axis=0) / math.sqrt(2.0) == pytest.approx([expected] * 3, rel=0.05)
     g = spec.gps
     assert len(gps) == pytest.approx(40.0 * g.rate_hz, abs=2)
@@ -123,7 +128,7 @@ def test_gps_arrives_after_its_delay_and_stops_in_an_outage():
     got = []
     for i, truth in enumerate(truths):
         suite.receiver.enabled = i < 500
-        suite.update(truth, DT_S)
+        suite.update(truth)
         if suite.gps is not None:
             got.append(truth.time_us)
     assert got and max(got) <= truths[500].time_us + delay_us
