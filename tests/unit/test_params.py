@@ -99,3 +99,19 @@ def test_a_bad_preset_default_is_a_user_error():
     unknown = dataclasses.replace(bad, param_defaults=(("NOPE", 1.0),))
     with pytest.raises(UserError, match="NOPE"):
         ParamStore.default(unknown)
+
+
+def test_the_simulation_table_has_ardupilots_wind_defaults_and_refuses_bad_values():
+    store = ParamStore.default()
+    assert [store.get(n) for n in ("SIM_WIND_SPD", "SIM_WIND_DIR", "SIM_WIND_DIR_Z", "SIM_WIND_TURB")] == [
+        0.0, 180.0, 0.0, 0.0]
+    assert store.get("TH_SENS_NOISE") == 1.0 and store.spec("SIM_WIND_SPD").unit == "m/s"
+    for name, bad, reason in [("SIM_WIND_SPD", -1.0, "outside"), ("SIM_WIND_SPD", float("nan"), "finite"),
+                              ("SIM_WIND_TURB", 10.5, "outside"), ("SIM_WIND_DIR_Z", 91.0, "outside"),
+                              ("TH_SENS_NOISE", -0.1, "outside")]:
+        version = store.version
+        with pytest.raises(ParamError, match=reason):
+            store.set(name, bad)
+        assert store.version == version
+    store.set("SIM_WIND_SPD", 5.0)
+    assert store.get("SIM_WIND_SPD") == 5.0
