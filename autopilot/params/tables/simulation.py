@@ -17,7 +17,7 @@ SENSOR_NOISE_SCALE_MAX = 10.0
 PARAMS = (
     float_param("SIM_WIND_SPD", 0.0, 0.0, WIND_MAX_MPS, "m/s", "Simulated mean wind speed"),
     float_param("SIM_WIND_DIR", 180.0, 0.0, 360.0, "deg", "Simulated wind direction: where it comes from, true"),
-    float_param("SIM_WIND_DIR_Z", 0.0, -90.0, 90.0, "deg", "Simulated wind vertical direction: 0 horizontal, 90 updraft"),
+    float_param("SIM_WIND_DIR_Z", 0.0, -90.0, 90.0, "deg", "Simulated wind vertical angle: 0 horizontal, 90 updraft"),
     float_param("SIM_WIND_TURB", 0.0, 0.0, TURB_MAX_MPS, "m/s", "Simulated turbulence: the gusts' standard deviation"),
     float_param("TH_WIND_TURB_L", DEFAULT_TURB_LENGTH_M, 1.0, 1000.0, "m", "Simulated turbulence correlation length"),
     float_param("TH_SENS_NOISE", 1.0, 0.0, SENSOR_NOISE_SCALE_MAX, "",
