@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from autopilot.estimator.attitude import AttitudeFilter, AttitudeGains
-from autopilot.estimator.kalman import BB, STATE_SIZE, Fusion, KalmanNoise, P, PositionKalman, V
+from autopilot.estimator.kalman import Fusion, KalmanNoise, PositionKalman
 from autopilot.estimator.status import Estimate, EstimatorFlags, EstimatorStatus
 from sim.frames import QUAT_IDENTITY
 from sim.sensors import FIX_TYPE_3D, BaroSample, GpsSample, HeadingSample, ImuSample
@@ -48,12 +48,7 @@ TILT_WINDOW_S = 1.0
 """The window over which the IMU's and the GPS's velocity changes are compared to correct the tilt:
 long enough that the GPS velocity noise is small against g times it."""
 
-_H_POS = np.zeros((3, STATE_SIZE))
-_H_POS[:, P] = np.eye(3)
-_H_VEL = np.zeros((3, STATE_SIZE))
-_H_VEL[:, V] = np.eye(3)
-_H_BARO = np.zeros((1, STATE_SIZE))
-_H_BARO[0, 2], _H_BARO[0, BB] = -1.0, 1.0
+_POS_STATES, _VEL_STATES = (0, 1, 2), (3, 4, 5)
 
 
 @dataclass(frozen=True, slots=True)
@@ -112,7 +107,9 @@ class Estimator:
     def update(self, imu: ImuSample, dt_s: float) -> None:
         """One IMU sample, dt_s after the previous one."""
         self._time_us = imu.time_us
-        self._attitude.update(imu.gyro_frd_radps, imu.accel_frd_mps2, dt_s, self._gps_timed_out())
+        last_gps = self._last_gps_fused_us
+        gps_lost = last_gps is None or imu.time_us - last_gps > GPS_TIMEOUT_S * 1e6
+        self._attitude.update(imu.gyro_frd_radps, imu.accel_frd_mps2, dt_s, gps_lost)
         k = self._kalman
         k.predict(self._attitude.q_wxyz, imu.accel_frd_mps2, dt_s, imu.time_us)
         a, s, g = k.acc_ned_mps2, self._dv_sum, self._g
@@ -127,10 +124,11 @@ class Estimator:
         p_past, v_past = self._kalman.past_state(sample.time_us)
         h_var = max(sample.eph_m, c.gps_pos_noise_min_m) ** 2
         v_var = max(sample.epv_m, c.gps_pos_noise_min_m) ** 2
-        pos = self._kalman.fuse(_H_POS, np.array(sample.pos_ned_m) - p_past, np.array([h_var, h_var, v_var]),
-                                CHI2_GATE_3DOF)
+        pos = self._kalman.fuse_states(_POS_STATES, np.array(sample.pos_ned_m) - p_past,
+                                       np.array([h_var, h_var, v_var]), CHI2_GATE_3DOF)
         s_var = max(sample.speed_accuracy_mps, c.gps_vel_noise_min_mps) ** 2
-        vel = self._kalman.fuse(_H_VEL, np.array(sample.vel_ned_mps) - v_past, np.full(3, s_var), CHI2_GATE_3DOF)
+        vel = self._kalman.fuse_states(_VEL_STATES, np.array(sample.vel_ned_mps) - v_past, np.full(3, s_var),
+                                       CHI2_GATE_3DOF)
         self._ratios["pos"], self._ratios["vel"] = pos.test_ratio, vel.test_ratio
         self._count("pos", pos)
         self._count("vel", vel)
@@ -147,9 +145,7 @@ class Estimator:
             self._pos_failing_since_us = None
 
     def fuse_baro(self, sample: BaroSample) -> None:
-        k = self._kalman
-        innovation = np.array([sample.height_m - (-k.pos_ned_m[2] + k.baro_bias_m)])
-        fusion = k.fuse(_H_BARO, innovation, np.array([self._config.baro_noise_m ** 2]), CHI2_GATE_1DOF)
+        fusion = self._kalman.fuse_baro(sample.height_m, self._config.baro_noise_m ** 2, CHI2_GATE_1DOF)
         self._ratios["baro"] = fusion.test_ratio
         self._count("baro", fusion)
         if fusion.accepted:

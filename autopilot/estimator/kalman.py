@@ -6,7 +6,9 @@ bias, plus gravity: v' = R (f - b_a) + g. The mean moves at every IMU sample (pl
 the covariance moves every `predict_period_s` with numpy (a 10 x 10 product costs tens of
 microseconds), since it changes slowly. Measurements are fused with an innovation check: the
 normalised innovation squared y^T S^-1 y against a chi-square gate; a rejected measurement
-changes nothing and is counted by the caller.
+changes nothing and is counted by the caller. Every measurement here observes states directly
+(GPS) or as a difference of two (baro), so the fusions use slices of the covariance, not
+products with a measurement matrix.
 
 GPS samples arrive late (their time_us is when they were measured), so they are compared with
 the state of that time, kept in a short history, and the correction is applied to the present
@@ -166,12 +168,13 @@ class PositionKalman:
         _, p, v, off_p, off_v = entry
         return np.array(p) + (self._offset_p - off_p), np.array(v) + (self._offset_v - off_v)
 
-    def fuse(self, h: np.ndarray, innovation: np.ndarray, variance: np.ndarray, gate: float) -> Fusion:
-        """Fuse z with measurement matrix h (m x 10, m = 1 or 3), innovation z - h x and noise variances (m,)
-        when y^T S^-1 y <= gate."""
-        pht = self._cov @ h.T
-        s = h @ pht + np.diag(variance)
-        s_inv = _small_inverse(s)
+    def fuse_states(self, index: tuple[int, int, int], innovation: np.ndarray, variance: np.ndarray,
+                    gate: float) -> Fusion:
+        """Fuse a direct measurement of three states (z = x[index] + noise of these variances), innovation
+        z - x[index], when y^T S^-1 y <= gate. Slices instead of products with a selection matrix."""
+        pht = self._cov[:, index]
+        s = pht[index, :] + np.diag(variance)
+        s_inv = _inverse_3x3(s)
         s_inv_y = s_inv @ innovation
         ratio = float(innovation @ s_inv_y) / gate
         if not ratio <= 1.0:
@@ -180,6 +183,19 @@ class PositionKalman:
         self._cov = 0.5 * (cov + cov.T)
         self._apply(pht @ s_inv_y)
         return Fusion(tuple(innovation.tolist()), ratio, True)
+
+    def fuse_baro(self, height_m: float, variance_m2: float, gate: float) -> Fusion:
+        """Fuse a barometric height (-down + baro bias)."""
+        innovation = height_m - (-self._p[2] + self._bb)
+        cov = self._cov
+        pht = cov[:, BB] - cov[:, 2]
+        s = pht[BB] - pht[2] + variance_m2
+        ratio = innovation * innovation / s / gate
+        if not ratio <= 1.0:
+            return Fusion((innovation,), ratio, False)
+        self._cov = cov - np.outer(pht, pht) / s
+        self._apply(pht * (innovation / s))
+        return Fusion((innovation,), ratio, True)
 
     def _apply(self, dx: np.ndarray) -> None:
         d = dx.tolist()
@@ -204,11 +220,9 @@ def rotation_matrix(q: Quat) -> np.ndarray:
                      (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))))
 
 
-def _small_inverse(s: np.ndarray) -> np.ndarray:
-    """The inverse of a 1 x 1 or a symmetric positive 3 x 3 matrix, in closed form (numpy's inv costs more
-    than the arithmetic on matrices this small)."""
-    if s.shape == (1, 1):
-        return 1.0 / s
+def _inverse_3x3(s: np.ndarray) -> np.ndarray:
+    """The inverse of a symmetric positive 3 x 3 matrix in closed form (numpy's inv costs more than the
+    arithmetic on a matrix this small)."""
     (a, b, c), (_, d, e), (_, _, f) = s.tolist()
     co_a, co_b, co_c = d * f - e * e, c * e - b * f, b * e - c * d
     inv_det = 1.0 / (a * co_a + b * co_b + c * co_c)

@@ -104,7 +104,7 @@ class QuadrotorSim:
 
     def set_wind(self, wind_ned_mps: Vec3) -> None:
         """The air mass's velocity (NED m/s) the drag acts on from the next step; ValueError unless finite."""
-        n, e, d = (float(v) for v in wind_ned_mps)
+        n, e, d = wind_ned_mps
         if not (math.isfinite(n) and math.isfinite(e) and math.isfinite(d)):
             raise ValueError(f"wind must be three finite NED components in m/s, got {wind_ned_mps!r}")
         self._wind = (n, e, d)
