@@ -7,7 +7,8 @@ carry position, velocity and acceleration feed-forward, NED metres, yaw 0.
 
 `track` flies any reference (these, or a planner's trajectory) with the real dynamics, contact
 and the full cascade, free-running on simulated time, and measures the position error at
-every physics step.
+every physics step. An optional observer stands between the simulator and the controller
+(wind, sensors and an estimator): the controller then flies on what it returns.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.flight_control import FlightControl
 from autopilot.params import ParamStore
 from sim.frames import enu_to_ned, ned_to_enu
-from sim.quadrotor import PHYSICS_DT_US, CrashEvent, QuadrotorSim, VehicleParams
+from sim.quadrotor import PHYSICS_DT_US, CrashEvent, QuadrotorSim, QuadState, VehicleParams
 from sim.world import World
 
 Vec3 = tuple[float, float, float]
@@ -112,6 +113,12 @@ class SampledReference:
         return TrajectorySetpoint(pos, vel, acc, 0.0, 0.0)  # type: ignore[arg-type]
 
 
+class Observer(Protocol):
+    """Called before each control update: may act on the simulator (wind) and returns the state to fly on."""
+
+    def observe(self, sim: QuadrotorSim) -> QuadState: ...
+
+
 class Reference(Protocol):
     """Anything that gives a setpoint for each time since its start (s) and has a duration (s)."""
 
@@ -138,24 +145,29 @@ class TrackingResult:
 
 
 def track(reference: Reference, vehicle: VehicleParams, params: ParamStore, world: World | None = None,
-          settle_s: float = 1.0) -> TrackingResult:
-    """Fly the reference from a hover at its first point and measure the error at every physics step.
+          settle_s: float = 1.0, observer: Observer | None = None) -> TrackingResult:
+    """Fly the reference from a hover at its first point and measure the (true) error at every physics step.
 
-    Without a world the vehicle flies over an open floor at down = 0.
+    Without a world the vehicle flies over an open floor at down = 0; without an observer the
+    controller flies on the true state.
     """
     start = reference.setpoint(0.0)
     sim = QuadrotorSim(vehicle, world, start.pos_ned_m)
     control = FlightControl(params, vehicle)
     dt_s = PHYSICS_DT_US * 1e-6
+
+    def flown_on() -> QuadState:
+        return sim.state if observer is None else observer.observe(sim)
+
     for _ in range(round(settle_s / dt_s)):
-        sim.step(control.update(sim.state, start, sim.time_us), dt_s)
+        sim.step(control.update(flown_on(), start, sim.time_us), dt_s)
     steps = round(reference.duration_s / dt_s)
     t0_us = sim.time_us
     squared, worst = 0.0, 0.0
     flown: list[Vec3] = []
     for _ in range(steps):
         sp = reference.setpoint((sim.time_us - t0_us) * 1e-6)
-        sim.step(control.update(sim.state, sp, sim.time_us), dt_s)
+        sim.step(control.update(flown_on(), sp, sim.time_us), dt_s)
         pos = sim.state.pos_ned_m
         error = math.dist(pos, reference.setpoint((sim.time_us - t0_us) * 1e-6).pos_ned_m)
         squared += error * error
