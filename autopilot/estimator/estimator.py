@@ -107,9 +107,7 @@ class Estimator:
     def update(self, imu: ImuSample, dt_s: float) -> None:
         """One IMU sample, dt_s after the previous one."""
         self._time_us = imu.time_us
-        last_gps = self._last_gps_fused_us
-        gps_lost = last_gps is None or imu.time_us - last_gps > GPS_TIMEOUT_S * 1e6
-        self._attitude.update(imu.gyro_frd_radps, imu.accel_frd_mps2, dt_s, gps_lost)
+        self._attitude.update(imu.gyro_frd_radps, imu.accel_frd_mps2, dt_s, self._gps_timed_out())
         k = self._kalman
         k.predict(self._attitude.q_wxyz, imu.accel_frd_mps2, dt_s, imu.time_us)
         a, s, g = k.acc_ned_mps2, self._dv_sum, self._g
@@ -119,7 +117,6 @@ class Estimator:
     def fuse_gps(self, sample: GpsSample) -> None:
         if sample.fix_type < FIX_TYPE_3D:
             return
-        self._correct_tilt(sample)
         c = self._config
         p_past, v_past = self._kalman.past_state(sample.time_us)
         h_var = max(sample.eph_m, c.gps_pos_noise_min_m) ** 2
@@ -129,6 +126,8 @@ class Estimator:
         s_var = max(sample.speed_accuracy_mps, c.gps_vel_noise_min_mps) ** 2
         vel = self._kalman.fuse_states(_VEL_STATES, np.array(sample.vel_ned_mps) - v_past, np.full(3, s_var),
                                        CHI2_GATE_3DOF)
+        if vel.accepted:
+            self._correct_tilt(sample)
         self._ratios["pos"], self._ratios["vel"] = pos.test_ratio, vel.test_ratio
         self._count("pos", pos)
         self._count("vel", vel)

@@ -4,7 +4,7 @@ State (13 floats): position NED (m), velocity NED (m/s), attitude quaternion (w,
 rotating body FRD into NED, body rates FRD (rad/s). Inputs held over a step: collective
 thrust (N, along body -z), body torque FRD (N m) and the wind (the air mass's velocity, NED
 m/s). Forces: gravity, thrust, linear drag -c * (v - wind) on the air-relative velocity.
-Inertia is diagonal. In still air v - 0.0 is v exactly, so no wind changes no bit. Plain
+Inertia is diagonal. In still air v - 0.0 is v exactly: every bit as without wind. Plain
 floats and the math module, because numpy costs about a microsecond per call on vectors this
 small and this runs 500 times per simulated second.
 """
