@@ -3,8 +3,8 @@
 State (10): position NED (m), velocity NED (m/s), accelerometer bias FRD (m/s^2), baro bias (m).
 Prediction uses the accelerometer rotated to NED by the attitude filter's estimate, less its
 bias, plus gravity: v' = R (f - b_a) + g. The mean moves at every IMU sample (plain floats);
-the covariance moves every `predict_period_s` with numpy (a 10 x 10 product costs tens of
-microseconds), since it changes slowly. Measurements are fused with an innovation check: the
+the covariance moves every `predict_period_s` (10 ms, EKF2's filter rate) with numpy, whose
+calls cost microseconds each, since it changes slowly. Measurements are fused with an innovation check: the
 normalised innovation squared y^T S^-1 y against a chi-square gate; a rejected measurement
 changes nothing and is counted by the caller. Every measurement here observes states directly
 (GPS) or as a difference of two (baro), so the fusions use slices of the covariance, not
@@ -39,7 +39,8 @@ class KalmanNoise:
     """Process noise densities and initial standard deviations."""
 
     accel_mps2_rthz: float = 0.5
-    """The prediction's acceleration error: accelerometer noise, vibration and attitude error (PX4 EKF2_ACC_NOISE)."""
+    """The prediction's acceleration error (PX4 EKF2_ACC_NOISE's part, default 0.35): above PX4's, since it also
+    covers the attitude filter's tilt error, which this filter does not estimate."""
     accel_bias_walk_mps2_rts: float = 3e-3
     """PX4 EKF2_ACC_B_NOISE."""
     baro_bias_walk_m_rts: float = 0.05
