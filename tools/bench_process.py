@@ -39,6 +39,7 @@ from pymavlink.dialects.v20 import common as mavlink
 ROOT = Path(__file__).resolve().parent.parent
 GCS_REMOTE_PORT, API_REMOTE_BASE = 14550, 14540
 GCS_BIND_BASE, API_BIND_BASE = 18570, 14580
+LOCALHOST = "127.0.0.1"
 CLIENT_SYSID, CLIENT_COMPID = 255, 190
 HEARTBEAT_PERIOD_S = 1.0
 TARGET_SPEEDUP = 100.0
@@ -141,8 +142,9 @@ def measure(args: argparse.Namespace, preset: str, logging: bool, profile: bool)
     """One run of one case; returns the client's counts (and the profile split when profiled)."""
     with tempfile.TemporaryDirectory(prefix="treehop-bench-process-") as tmp:
         tmp_path = Path(tmp)
-        links = [LinkCounter("gcs", _bind(GCS_REMOTE_PORT), ("127.0.0.1", GCS_BIND_BASE + args.instance)),
-                 LinkCounter("api", _bind(API_REMOTE_BASE + args.instance), ("127.0.0.1", API_BIND_BASE + args.instance))]
+        i = args.instance
+        links = [LinkCounter("gcs", _bind(GCS_REMOTE_PORT), (LOCALHOST, GCS_BIND_BASE + i)),
+                 LinkCounter("api", _bind(API_REMOTE_BASE + i), (LOCALHOST, API_BIND_BASE + i))]
         profile_path = tmp_path / "autopilot.prof" if profile else None
         proc = start_autopilot(args, preset, tmp_path / "run" if logging else None, profile_path, tmp_path / "ap.log")
         try:
@@ -176,7 +178,7 @@ def measure(args: argparse.Namespace, preset: str, logging: bool, profile: bool)
 def _bind(port: int) -> socket.socket:
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
-    sock.bind(("127.0.0.1", port))
+    sock.bind((LOCALHOST, port))
     sock.setblocking(False)
     return sock
 
