@@ -8,6 +8,13 @@ import pathlib
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# CI replays the same examples on every run and keeps no example database: a failure there is
+# reproducible from the log alone, and no earlier run's failure is replayed in a later one.
+settings.register_profile("ci", derandomize=True, database=None, max_examples=100, deadline=None, print_blob=True)
+if os.environ.get("CI") == "true":
+    settings.load_profile("ci")
 
 PROJECT_ROOT = pathlib.Path(__file__).resolve().parent.parent
 SHIPPED_MAPS_DIR = PROJECT_ROOT / "maps"

@@ -5,7 +5,7 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from sim.errors import UserError
@@ -109,13 +109,16 @@ def test_point_queries_match_per_box_reference(corners, points):
 
 
 def sampled_hit(a, b, lo, hi, samples):
+    # (1 - t) a + t b lands exactly on both ends; a + t (b - a) can round the end b onto a face it stops short of.
     t = np.linspace(0.0, 1.0, samples)[:, None]
-    points = a + t * (b - a)
+    points = (1.0 - t) * a + t * b
     return bool(np.all((points >= lo) & (points <= hi), axis=1).any())
 
 
 @settings(max_examples=80, deadline=None)
 @given(box_corners, point, point)
+# Ends 3e-162 m short of the x = 0 face: outside the closed box, although a + (b - a) rounds to 0.
+@example(((0.0, 0.0, 0.0), (0.5, 0.5, 0.5)), (-0.5, 0.0, 0.0), (-2.99e-162, 0.0, 0.0))
 def test_exact_segment_test_agrees_with_dense_sampling(corners, a, b):
     """Sampling can only miss a hit shorter than its spacing, so compare outside that band.
 
