@@ -7,10 +7,12 @@ rows of both processes line up (float seconds truncate in columns but round in s
 
 Entities (3D in the map's ENU frame, z up; series in the autopilot's NED/FRD frames):
   world/vehicle               Transform3D (translation ENU m, rotation body FLU -> ENU)
-  world/vehicle/body          Boxes3D, static: the collision box
+  world/vehicle/body          Boxes3D, static: the collision box (true size)
+  world/vehicle/marker        Points3D, static: a marker much bigger than the box, so the vehicle is easy to find
+  world/vehicle/axes          TransformAxes3D, static: the body axes (x forward, y left, z up)
   world/vehicle_trail         LineStrips3D: the flown path so far (10 Hz points)
-  world/setpoint              Points3D: the position setpoint (ENU m) when one is controlled
-  autopilot/position/{north,east,down}     Scalars [desired, actual], m (NED)
+  world/setpoint              Points3D: the position setpoint (ENU m) when one is controlled (grey, as desired)
+  autopilot/position/{north,east,down}     Scalars [desired, actual], m (NED); desired grey, actual orange
   autopilot/velocity/{north,east,down}     Scalars [desired, actual], m/s (NED)
   autopilot/attitude          Scalars [roll, pitch, yaw], deg
   autopilot/rates/{roll,pitch,yaw}         Scalars [desired, actual], deg/s (FRD)
@@ -37,6 +39,13 @@ _AXES_NED = ("north", "east", "down")
 _AXES_FRD = ("roll", "pitch", "yaw")
 _LEVELS = {2: rr.TextLogLevel.CRITICAL, 4: rr.TextLogLevel.WARN, 5: rr.TextLogLevel.INFO, 6: rr.TextLogLevel.INFO}
 _VEHICLE_RGBA = (230, 120, 30, 255)
+_MARKER_RGB = (255, 60, 160)  # apart from the trail's orange and the goal's red
+_MARKER_RADIUS_M = 0.35
+_TRAIL_RADIUS_M = 0.06
+_SETPOINT_RADIUS_M = 0.1
+_AXES_LENGTH_M = 0.6
+_DESIRED_RGB = (170, 170, 170)
+_ACTUAL_RGB = (255, 140, 0)
 
 
 class AutopilotRerunLog:
@@ -45,6 +54,7 @@ class AutopilotRerunLog:
     def __init__(self, path: Path, recording_id: str, vehicle_half_extents_m: tuple[float, float, float],
                  flush_interval_us: int = 500_000) -> None:
         self._rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
+        self._rec.set_log_time_enabled(False)  # sim_time is the clock; a wall-clock timeline would be a stray one
         self._rec.save(str(path))
         self._flush_interval_us = flush_interval_us
         self._rows: list[tuple] = []
@@ -53,14 +63,24 @@ class AutopilotRerunLog:
         self._next_trail_us = 0
         self._last_flush_us = 0
         self._last_mode: str | None = None
-        hx, hy, hz = vehicle_half_extents_m
-        self._rec.log("world/vehicle/body", rr.Boxes3D(half_sizes=[[hx, hy, hz]], colors=[_VEHICLE_RGBA]), static=True)
+        self._log_vehicle(vehicle_half_extents_m)
         self._log_series_names()
 
+    def _log_vehicle(self, half_extents_m: tuple[float, float, float]) -> None:
+        """The true-size box, and a marker and axes that stay visible when the whole route is in view."""
+        rec = self._rec
+        rec.log("world/vehicle/body", rr.Boxes3D(half_sizes=[half_extents_m], colors=[_VEHICLE_RGBA]), static=True)
+        rec.log("world/vehicle/marker", rr.Points3D([(0.0, 0.0, 0.0)], radii=_MARKER_RADIUS_M, colors=[_MARKER_RGB]),
+                static=True)
+        rec.log("world/vehicle/axes", rr.TransformAxes3D(_AXES_LENGTH_M), static=True)
+        setpoint_style = rr.Points3D.from_fields(radii=[_SETPOINT_RADIUS_M], colors=[_DESIRED_RGB])
+        rec.log("world/setpoint", setpoint_style, static=True)
+
     def _log_series_names(self) -> None:
+        desired_actual = rr.SeriesLines(names=["desired", "actual"], colors=[_DESIRED_RGB, _ACTUAL_RGB])
         for group, axes in (("position", _AXES_NED), ("velocity", _AXES_NED), ("rates", _AXES_FRD)):
             for axis in axes:
-                self._rec.log(f"autopilot/{group}/{axis}", rr.SeriesLines(names=["desired", "actual"]), static=True)
+                self._rec.log(f"autopilot/{group}/{axis}", desired_actual, static=True)
         self._rec.log("autopilot/attitude", rr.SeriesLines(names=list(_AXES_FRD)), static=True)
         self._rec.log("autopilot/rotors", rr.SeriesLines(names=["u1", "u2", "u3", "u4"]), static=True)
         self._rec.log("autopilot/armed", rr.SeriesLines(names=["armed"]), static=True)
@@ -102,7 +122,8 @@ class AutopilotRerunLog:
         self._send_series(index, data)
         if self._trail_enu:
             self._set_time(self._last_flush_us)
-            self._rec.log("world/vehicle_trail", rr.LineStrips3D([self._trail_enu], colors=[_VEHICLE_RGBA]))
+            self._rec.log("world/vehicle_trail", rr.LineStrips3D([self._trail_enu], radii=_TRAIL_RADIUS_M,
+                                                                 colors=[_VEHICLE_RGBA]))
 
     def _send_pose(self, index: list, data: np.ndarray) -> None:
         pos_enu = ned_to_enu(data[:, 1:4])

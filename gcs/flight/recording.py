@@ -21,7 +21,7 @@ VIEWER_PORT = 9876
 def open_recording(rrd_path: pathlib.Path, recording_id: str, viewer: bool = False) -> rr.RecordingStream:
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
     rec.set_log_time_enabled(False)  # sim_time is the clock that means something; the wall clock differs per process
-    sinks: list[object] = [rr.FileSink(str(rrd_path))]
+    sinks: list[rr.FileSink | rr.GrpcServerSink] = [rr.FileSink(str(rrd_path))]
     if viewer:
         server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=VIEWER_PORT, server_memory_limit="512MiB")
         sinks.append(server)
