@@ -44,3 +44,39 @@ def read_component(rrd_path: pathlib.Path, entity: str, component: str,
         order = np.argsort(times, kind="stable")
         return np.asarray(times, dtype=np.int64)[order], [rows[i] for i in order]
     return np.asarray(times, dtype=np.int64), rows
+
+
+def timelines(rrd_path: pathlib.Path) -> set[str]:
+    """Every timeline the recording's chunks carry (log_time too, when the SDK added it)."""
+    return {name for chunk in RrdReader(str(rrd_path)).stream() for name in chunk.timeline_names}
+
+
+def active_blueprint(rrd_path: pathlib.Path) -> dict[tuple[str, str], list]:
+    """{(entity, component): rows} of the blueprint sent last, the one a viewer opening the file shows."""
+    reader = RrdReader(str(rrd_path))
+    stores = []
+    for store in reader.blueprints():
+        chunks = list(reader.stream(store=store))
+        sent_ns = max(max(chunk.to_record_batch().column("log_time").cast(pa.int64()).to_pylist()) for chunk in chunks)
+        stores.append((sent_ns, chunks))
+    _, chunks = max(stores, key=lambda entry: entry[0])
+    components: dict[tuple[str, str], list] = {}
+    for chunk in chunks:
+        batch = chunk.to_record_batch()
+        for name in batch.schema.names:
+            if ":" in name:
+                components.setdefault((chunk.entity_path, name), []).extend(batch.column(name).to_pylist())
+    return components
+
+
+def rows_on_timeline(rrd_path: pathlib.Path, entity: str, component: str, timeline: str) -> tuple[np.ndarray, list]:
+    """(times in ns sorted, rows) of the rows logged on `timeline` only: no static rows, no other timeline's."""
+    times: list[int] = []
+    rows: list = []
+    for chunk in RrdReader(str(rrd_path)).stream().filter(content=entity, components=component):
+        batch = chunk.to_record_batch()
+        if component in batch.schema.names and timeline in chunk.timeline_names:
+            rows += batch.column(component).to_pylist()
+            times += batch.column(timeline).cast(pa.int64()).to_pylist()
+    order = np.argsort(times, kind="stable")
+    return np.asarray(times, dtype=np.int64)[order], [rows[i] for i in order]
