@@ -24,7 +24,7 @@ from gcs.flight.summary import distance_to_polyline_m
 FLUSH_PERIOD_S = 0.1  # short, so one flush never stalls the offboard stream (1 s of loss is 50 ms at 20x)
 TIMELINE = "sim_time"
 _AXES_NED = ("north", "east", "down")
-_EYE_DIRECTION = np.array([-0.15, -0.75, 1.0])  # from the route's centre: south-west of it and above, z up
+_EYE_DIRECTION = np.array([-0.15, -0.75, 1.0])  # from the route's centre: south of it, a little west, and above (ENU)
 _MIN_SPAN_M = 4.0
 _EYE_DISTANCE_SPANS = 1.25  # the route's longest extent fits the view's width from this far
 
