@@ -1,12 +1,14 @@
 """treehop-autopilot: a simulated PX4-style quadrotor served over MAVLink 2 / UDP, like PX4 SITL.
 
-    treehop-autopilot --map MAP --start X,Y,Z [--yaw DEG] [--instance I] [--speedup N]
-                      [--vehicle NAME] [--params FILE] [--home LAT,LON,ALT] [--out udp:HOST:PORT ...]
-                      [--run-dir DIR] [--rerun-recording-id ID]
+    treehop-autopilot [--map MAP] [--start X,Y,Z] [--yaw DEG] [--instance I] [--speedup N]
+                      [--vehicle NAME] [--params FILE] [--home LAT,LON,ALT | --origin LAT,LON,ALT]
+                      [--out udp:HOST:PORT ...] [--run-dir DIR] [--rerun-recording-id ID]
 
 Instance I is system id I+1, component 1; the GCS link binds UDP 18570+I and sends to 14550, the
-API link binds 14580+I and sends to 14540+I; every link also answers whoever talks to it. The
-vehicle spawns landed on the surface below --start (ENU metres, map frame). With --run-dir, the
+API link binds 14580+I and sends to 14540+I; every link also answers whoever talks to it. Without
+--map the world is PX4 SITL's open field around its home (sim.world.px4_field). The vehicle spawns
+landed on the surface below --start (ENU metres, map frame), and that spot is the home: --home
+(default PX4 SITL's) unless --origin puts the map's ENU origin at a geodetic point instead. With --run-dir, the
 flight is logged to DIR/flight.tlog (every MAVLink packet) and DIR/autopilot.rrd (Rerun);
 without it nothing is written. SIGINT or SIGTERM stops it cleanly; a user error prints one
 line and exits with status 2.
@@ -40,9 +42,9 @@ from autopilot.vehicle import Vehicle
 from sim.clock import RealTimeDriver, SimClock
 from sim.errors import UserError
 from sim.frames import enu_to_ned
-from sim.geodesy import DEFAULT_HOME, LocalProjection
+from sim.geodesy import DEFAULT_HOME, LocalProjection, projection_placing
 from sim.quadrotor import DEFAULT_PRESET, PHYSICS_DT_US, QuadrotorSim, load_vehicle
-from sim.world import World, check_endpoint, load_map, resolve_endpoint
+from sim.world import World, check_endpoint, load_map, px4_field, resolve_endpoint
 
 if TYPE_CHECKING:
     from autopilot.rerun_log import AutopilotRerunLog
@@ -77,7 +79,7 @@ def _udp_target(text: str) -> tuple[str, int]:
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="treehop-autopilot", description=__doc__.split("\n\n")[0])
-    p.add_argument("--map", required=True, type=Path, help="map file (course format, ENU metres)")
+    p.add_argument("--map", type=Path, help="map file (course format, ENU metres); default: PX4 SITL's open field")
     p.add_argument("--start", type=lambda t: _numbers(t, 3, "--start"),
                    help="X,Y,Z ENU metres: the vehicle spawns landed below it (default: the map's '# start')")
     p.add_argument("--yaw", type=float, default=0.0, help="initial heading, degrees (0 = north, 90 = east)")
@@ -85,8 +87,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per wall second (1 = real time)")
     p.add_argument("--vehicle", default=DEFAULT_PRESET, help="vehicle preset name or preset file")
     p.add_argument("--params", type=Path, help="QGC .params file applied at start")
-    p.add_argument("--home", type=lambda t: _numbers(t, 3, "--home"), default=DEFAULT_HOME,
-                   help="LAT,LON,ALT of the map origin (deg, deg, m AMSL); default PX4 SITL's home")
+    place = p.add_mutually_exclusive_group()
+    place.add_argument("--home", type=lambda t: _numbers(t, 3, "--home"), default=DEFAULT_HOME,
+                       help="LAT,LON,ALT of the spot below the start (deg, deg, m AMSL); default PX4 SITL's home")
+    place.add_argument("--origin", type=lambda t: _numbers(t, 3, "--origin"),
+                       help="LAT,LON,ALT of the map's ENU origin instead (deg, deg, m AMSL)")
     p.add_argument("--out", type=_udp_target, action="append", default=[], help="extra udp:HOST:PORT to stream to")
     p.add_argument("--run-dir", type=Path, help="folder for flight.tlog and autopilot.rrd")
     p.add_argument("--rerun-recording-id", help="Rerun recording id to join (default: a fresh uuid)")
@@ -121,13 +126,14 @@ class Autopilot:
 def build(args: argparse.Namespace) -> Autopilot:
     """Everything the loop needs; UserError for a bad map, start, vehicle, parameter file or port."""
     vehicle_params = load_vehicle(args.vehicle)
-    world_map = load_map(args.map)
+    world_map = px4_field() if args.map is None else load_map(args.map)
     world = World(world_map, margin_m=0.0, vehicle_half_extents_m=vehicle_params.box_half_extents_m)
     start = resolve_endpoint(world_map, args.start, "start")
     check_endpoint(world, start, "start")
     hx, hy, hz = vehicle_params.box_half_extents_m
     x, y, z = (float(v) for v in start)
-    spawn_ned = enu_to_ned((x, y, world_map.support_height_m(x, y, z, hx, hy) + hz))
+    ground_m = world_map.support_height_m(x, y, z, hx, hy)
+    spawn_ned = enu_to_ned((x, y, ground_m + hz))
     store = ParamStore.default(vehicle_params)
     if args.params is not None:
         load_params_file(store, args.params)
@@ -137,10 +143,7 @@ def build(args: argparse.Namespace) -> Autopilot:
     driver = RealTimeDriver(args.speedup)
     rates = [GCS_RATES_HZ, ONBOARD_RATES_HZ] + [GCS_RATES_HZ] * len(args.out)
     ceiling_down = -(float(world_map.boundary.max_m[2]) - hz - _CEILING_CLEARANCE_M)
-    try:
-        origin = LocalProjection(*args.home)
-    except ValueError as exc:
-        raise UserError(f"--home {','.join(f'{v:g}' for v in args.home)}: {exc}: give LAT,LON,ALT in degrees and metres") from None
+    origin = _placed(args, enu_to_ned((x, y, ground_m)))
     vehicle = Vehicle(sim, store, origin, system_id, rates, ceiling_down,
                       retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * args.speedup * 1e6))
     frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2],
@@ -161,6 +164,18 @@ def build(args: argparse.Namespace) -> Autopilot:
         recording_id = args.rerun_recording_id or str(uuid.uuid4())
         rerun = AutopilotRerunLog(args.run_dir / RRD_NAME, recording_id, vehicle_params.box_half_extents_m)
     return Autopilot(vehicle, links, SimClock(), driver, tlog, rerun)
+
+
+def _placed(args: argparse.Namespace, ground_ned_m: tuple[float, float, float]) -> LocalProjection:
+    """The map's projection: its ground below the start at --home, or its ENU origin at --origin."""
+    flag, point = ("--origin", args.origin) if args.origin is not None else ("--home", args.home)
+    try:
+        if args.origin is not None:
+            return LocalProjection(*args.origin)
+        return projection_placing(ground_ned_m, args.home)
+    except ValueError as exc:
+        given = ",".join(f"{v:g}" for v in point)
+        raise UserError(f"{flag} {given}: {exc}: give LAT,LON,ALT in degrees and metres") from None
 
 
 def open_links(args: argparse.Namespace, system_id: int, tlog: TlogWriter | None) -> list[UdpLink]:

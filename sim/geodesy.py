@@ -72,3 +72,25 @@ class LocalProjection:
         )
         lon_deg = (math.degrees(lon_rad) + 180.0) % 360.0 - 180.0
         return (math.degrees(lat_rad), lon_deg, alt_m)
+
+
+_PLACEMENT_ITERATIONS = 3
+"""Each pass shrinks the error by about the offset over the Earth's radius: three reach micrometres at 1 km."""
+
+
+def projection_placing(local_ned_m: tuple[float, float, float], at: tuple[float, float, float]) -> LocalProjection:
+    """The projection whose local point `local_ned_m` (north, east, down m) is the global point `at` (lat, lon, alt).
+
+    This places a map: put its start at a chosen home. The reference point is found by moving it
+    until the local point projects onto `at` (a reversed offset alone misses by millimetres per
+    hundred metres, because meridians converge). ValueError for a bad `at`, as LocalProjection.
+    """
+    north_m, east_m, down_m = local_ned_m
+    lat_deg, lon_deg, alt_m = at
+    ref_alt_m = alt_m + down_m
+    target = LocalProjection(lat_deg, lon_deg, ref_alt_m)
+    origin = LocalProjection(*target.to_global(-north_m, -east_m, 0.0)[:2], ref_alt_m)
+    for _ in range(_PLACEMENT_ITERATIONS):
+        got_n, got_e, _ = origin.to_local(lat_deg, lon_deg, ref_alt_m)
+        origin = LocalProjection(*origin.to_global(got_n - north_m, got_e - east_m, 0.0)[:2], ref_alt_m)
+    return origin

@@ -3,7 +3,7 @@
     from tests.autopilot_process import running_autopilot, mavlink_client
 
     with running_autopilot(instance=3, map_path=MAP, start_enu_m=(2.0, 2.0, 1.0), speedup=20,
-                           run_dir=tmp_path) as ap:
+                           run_dir=tmp_path) as ap:   # map_path=None, start_enu_m=None: the default world
         mav = mavlink_client(ap)                  # pymavlink on the API link (udpin 14540+I, ids 245/190)
         ...
     # leaving the block sends SIGTERM and asserts a clean exit (status 0) within the timeout
@@ -29,6 +29,9 @@ from pathlib import Path
 from pymavlink.dialects.v20 import common as mavlink
 
 API_REMOTE_BASE = 14540
+ORIGIN_AT_DEFAULT_HOME = ("--origin", "47.397742,8.545594,488")
+"""Extra autopilot arguments for a test that encodes positions with the map's ENU origin at PX4's default home
+(the autopilot's own default puts the map's start there instead)."""
 API_BIND_BASE = 14580
 GCS_BIND_BASE = 18570
 
@@ -81,16 +84,20 @@ class AutopilotProcess:
         return self.stderr()
 
 
-def autopilot_command(instance: int, map_path: Path, start_enu_m: Sequence[float], speedup: float,
+def autopilot_command(instance: int, map_path: Path | None, start_enu_m: Sequence[float] | None, speedup: float,
                       run_dir: Path | None = None, extra_args: Sequence[str] = ()) -> list[str]:
-    cmd = [sys.executable, "-m", "autopilot", "--map", str(map_path), "--start", ",".join(f"{v:g}" for v in start_enu_m),
-           "--instance", str(instance), "--speedup", f"{speedup:g}"]
+    """The command line; map_path None flies the default world (no --map), start_enu_m None the map's start."""
+    cmd = [sys.executable, "-m", "autopilot", "--instance", str(instance), "--speedup", f"{speedup:g}"]
+    if map_path is not None:
+        cmd += ["--map", str(map_path)]
+    if start_enu_m is not None:
+        cmd += ["--start", ",".join(f"{v:g}" for v in start_enu_m)]
     if run_dir is not None:
         cmd += ["--run-dir", str(run_dir)]
     return cmd + list(extra_args)
 
 
-def start_autopilot(instance: int, map_path: Path, start_enu_m: Sequence[float], speedup: float = 20.0,
+def start_autopilot(instance: int, map_path: Path | None, start_enu_m: Sequence[float] | None, speedup: float = 20.0,
                     run_dir: Path | None = None, extra_args: Sequence[str] = (), timeout_s: float = 20.0) -> AutopilotProcess:
     """Start the autopilot and wait (bounded) for its first heartbeat on the API port."""
     listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -132,7 +139,7 @@ def _wait_for_heartbeat(sock: socket.socket, ap: AutopilotProcess, timeout_s: fl
 
 
 @contextmanager
-def running_autopilot(instance: int, map_path: Path, start_enu_m: Sequence[float], speedup: float = 20.0,
+def running_autopilot(instance: int, map_path: Path | None, start_enu_m: Sequence[float] | None, speedup: float = 20.0,
                       run_dir: Path | None = None, extra_args: Sequence[str] = ()) -> Iterator[AutopilotProcess]:
     """start_autopilot, then stop() (clean exit asserted) when the block ends, even on failure."""
     ap = start_autopilot(instance, map_path, start_enu_m, speedup, run_dir, extra_args)

@@ -7,6 +7,7 @@
 
 from sim.world.endpoint import check_endpoint, format_point, parse_point, resolve_endpoint
 from sim.world.parser import MapError, load_map, parse_map
+from sim.world.px4_field import px4_field
 from sim.world.types import Block, Box, WorldMap
 from sim.world.world import DEFAULT_MARGIN_M, DEFAULT_VEHICLE_HALF_EXTENTS_M, World
 
@@ -23,5 +24,6 @@ __all__ = [
     "load_map",
     "parse_map",
     "parse_point",
+    "px4_field",
     "resolve_endpoint",
 ]

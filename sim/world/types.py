@@ -66,6 +66,8 @@ class WorldMap:
     start_enu_m: np.ndarray | None = None
     goal_enu_m: np.ndarray | None = None
     path: pathlib.Path | None = None
+    label: str | None = None
+    """What messages call a map built in memory (default '<map>'); a file's map is called by its path."""
     blocks_min_m: np.ndarray = field(init=False, repr=False)
     """(N, 3) raw block minima, read-only; row i belongs to blocks[i]."""
     blocks_max_m: np.ndarray = field(init=False, repr=False)
@@ -84,8 +86,10 @@ class WorldMap:
 
     @property
     def name(self) -> str:
-        """The file name for messages, or '<map>' for a map built in memory."""
-        return str(self.path) if self.path is not None else "<map>"
+        """The file name for messages, else the label, else '<map>'."""
+        if self.path is not None:
+            return str(self.path)
+        return self.label if self.label is not None else "<map>"
 
     def endpoint_enu_m(self, role: str) -> np.ndarray | None:
         """The map's `# start` (role "start") or `# goal` (role "goal") point, or None."""

@@ -56,7 +56,10 @@ def test_mavsdk_uploads_and_flies_the_plan_to_the_goal(tmp_path) -> None:
     assert planned.returncode == 0, planned.stderr
     plan_json = json.loads((tmp_path / "plan.json").read_text())
     world_map = load_map(MAP)
-    with running_autopilot(INSTANCE, MAP, tuple(world_map.start_enu_m), speedup=20, run_dir=tmp_path / "ap") as ap:
+    # `treehop-gcs plan` writes the mission with the map's origin at its --home: the vehicle's map goes there too
+    origin = ("--origin", ",".join(repr(v) for v in plan_json["origin"]))
+    with running_autopilot(INSTANCE, MAP, tuple(world_map.start_enu_m), speedup=20, run_dir=tmp_path / "ap",
+                           extra_args=origin) as ap:
         lat_deg, lon_deg = asyncio.run(fly_plan(tmp_path / "mission.plan", ap.api_client_port))
 
     north_m, east_m, _ = LocalProjection(*plan_json["origin"]).to_local(lat_deg, lon_deg, 0.0)

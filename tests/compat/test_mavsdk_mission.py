@@ -16,7 +16,7 @@ from mavsdk.asyncio.plugins.mission.mission import MissionAsync, MissionItem, Mi
 from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
 from sim.geodesy import DEFAULT_HOME, LocalProjection
-from tests.autopilot_process import running_autopilot
+from tests.autopilot_process import ORIGIN_AT_DEFAULT_HOME, running_autopilot
 from tests.conftest import SHIPPED_MAPS_DIR
 
 pytestmark = pytest.mark.compat
@@ -90,7 +90,7 @@ async def fly(port: int) -> dict:
 
 
 def test_mavsdk_mission_upload_download_fly_and_return_to_launch():
-    with running_autopilot(INSTANCE, OPEN_MAP, START, speedup=5) as ap:
+    with running_autopilot(INSTANCE, OPEN_MAP, START, speedup=5, extra_args=ORIGIN_AT_DEFAULT_HOME) as ap:
         run = asyncio.run(fly(ap.api_client_port))
     plan, downloaded = run["plan"].mission_items, run["downloaded"].mission_items
     assert len(downloaded) == len(plan) and all(same_item(a, b) for a, b in zip(plan, downloaded))

@@ -68,9 +68,17 @@ def test_a_port_in_use_is_one_line_and_exit_status_2():
     (["--start", "9,9,2"], "inside the obstacle"),
     (["--start", "5,5,1.5", "--vehicle", "no_such_vehicle"], "no_such_vehicle"),
     (["--home", "100,8,400"], "--home 100,8,400"),
+    (["--origin", "100,8,400"], "--origin 100,8,400"),
 ])
 def test_user_mistakes_are_one_line_and_exit_status_2(args, expected):
     done = run_to_exit(["--map", str(OPEN_MAP), "--instance", "15", *args])
     assert done.returncode == 2
     (line,) = done.stderr.strip().splitlines()
     assert expected in line and "Traceback" not in done.stderr
+
+
+def test_without_a_map_a_start_outside_the_default_world_is_one_line_and_exit_status_2():
+    done = run_to_exit(["--instance", "15", "--start", "700,0,1"])
+    assert done.returncode == 2
+    (line,) = done.stderr.strip().splitlines()
+    assert "outside the map boundary [-600, -600, 0]-[600, 600, 120]" in line and "Traceback" not in done.stderr

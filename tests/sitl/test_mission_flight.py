@@ -16,7 +16,7 @@ from gcs.link.mission_transfer import MissionUploader, Target
 from gcs.planning import PlanOptions, plan_flight
 from sim.geodesy import DEFAULT_HOME, LocalProjection
 from sim.world import load_map
-from tests.autopilot_process import mavlink_client, running_autopilot
+from tests.autopilot_process import ORIGIN_AT_DEFAULT_HOME, mavlink_client, running_autopilot
 from tests.conftest import SHIPPED_MAPS_DIR
 
 pytestmark = pytest.mark.sitl
@@ -70,7 +70,9 @@ def test_a_planned_mission_is_flown_through_every_waypoint_and_lands():
     world_map = load_map(FOREST)
     plan = plan_flight(world_map, world_map.start_enu_m, world_map.goal_enu_m, PlanOptions(seed=1, max_iterations=1500))
     items = plan.mission_items
-    with running_autopilot(INSTANCE, FOREST, world_map.start_enu_m, speedup=SPEEDUP) as ap:
+    # the plan's mission has the map's origin at PX4's default home (PlanOptions.home): the vehicle's map goes there
+    with running_autopilot(INSTANCE, FOREST, world_map.start_enu_m, speedup=SPEEDUP,
+                           extra_args=ORIGIN_AT_DEFAULT_HOME) as ap:
         mav = mavlink_client(ap)
         assert mav.wait_heartbeat(timeout=5) is not None
         upload(mav, ap, items)
