@@ -9,61 +9,20 @@ AUTO.MISSION and OFFBOARD take their setpoints from a SetpointSource (the missio
 the offboard input). Without one, entering those modes is refused with a reason.
 """
 
-import enum
 import math
-from dataclasses import dataclass
 from typing import Protocol
 
 from autopilot.control.braking import Braking
 from autopilot.control.setpoint import TrajectorySetpoint
-from autopilot.rtl import BreadcrumbTrail, PathFollower, Vec3
+from autopilot.rtl import BreadcrumbTrail, PathFollower
+from autopilot.types import ACCEPT, Decision, Event, Home, ParamReader, Vec3
 from sim.frames import quat_to_euler
+from sim.mavlink import FlightMode, MavResult, MavSeverity
 from sim.quadrotor import QuadState
 
 NAN = math.nan
-# PX4's MAV_RESULT values (pymavlink's enum names them too; kept literal so this core needs no dialect).
-ACCEPTED, TEMPORARILY_REJECTED, DENIED, UNSUPPORTED, FAILED = 0, 1, 2, 3, 4
-
 _HORIZONTAL_ACCEL_MPS2 = 2.0
 _RTL_HOME_TOLERANCE_M = 2.0
-
-
-class FlightMode(enum.Enum):
-    """PX4 flight modes as (main mode, sub mode) of px4_custom_mode."""
-
-    MANUAL = (1, 0)
-    ALTCTL = (2, 0)
-    POSCTL = (3, 0)
-    READY = (4, 1)
-    TAKEOFF = (4, 2)
-    LOITER = (4, 3)
-    MISSION = (4, 4)
-    RTL = (4, 5)
-    LAND = (4, 6)
-    ACRO = (5, 0)
-    OFFBOARD = (6, 0)
-    STABILIZED = (7, 0)
-
-    @property
-    def custom_mode(self) -> int:
-        """HEARTBEAT.custom_mode: main mode in bits 16-23, sub mode in bits 24-31."""
-        main, sub = self.value
-        return (main << 16) | (sub << 24)
-
-    @property
-    def is_auto(self) -> bool:
-        return self.value[0] in (4, 6)
-
-    @classmethod
-    def from_px4(cls, main: int, sub: int) -> "FlightMode | None":
-        """The mode for a DO_SET_MODE main/sub pair; POSCTL's sub modes count as POSCTL, AUTO needs a sub."""
-        if main == 3:
-            return cls.POSCTL
-        for mode in cls:
-            if mode.value == (main, sub if main == 4 else 0):
-                return mode
-        return None
-
 
 _MANUAL_INPUT_MODES = (FlightMode.MANUAL, FlightMode.ALTCTL, FlightMode.ACRO, FlightMode.STABILIZED)
 _ARMABLE_MODES = (FlightMode.LOITER, FlightMode.POSCTL, FlightMode.TAKEOFF, FlightMode.MISSION, FlightMode.OFFBOARD)
@@ -77,51 +36,6 @@ class SetpointSource(Protocol):
 
     def setpoint(self, state: QuadState, now_us: int) -> TrajectorySetpoint | None:
         """The setpoint to follow now; None means the source is lost and the failsafe runs."""
-
-
-class ParamReader(Protocol):
-    def get(self, name: str) -> float: ...
-
-
-class Severity(enum.IntEnum):
-    """MAV_SEVERITY values used for events."""
-
-    CRITICAL = 2
-    WARNING = 4
-    NOTICE = 5
-    INFO = 6
-
-
-@dataclass(frozen=True, slots=True)
-class Event:
-    """Something the operator should read: becomes a STATUSTEXT and a Rerun TextLog."""
-
-    time_us: int
-    severity: Severity
-    text: str
-
-
-@dataclass(frozen=True, slots=True)
-class Decision:
-    """The outcome of a request: a MAV_RESULT and, when refused, the reason."""
-
-    result: int
-    reason: str | None = None
-
-    @property
-    def accepted(self) -> bool:
-        return self.result == ACCEPTED
-
-
-ACCEPT = Decision(ACCEPTED)
-
-
-@dataclass(frozen=True, slots=True)
-class Home:
-    """The home position: NED metres relative to the map origin, and the heading at spawn."""
-
-    pos_ned_m: Vec3
-    yaw_rad: float
 
 
 def yaw_of(state: QuadState) -> float:
@@ -173,25 +87,25 @@ class Commander:
             return ACCEPT
         reason = None if force else self.prearm_failure(landed, now_us)
         if reason is not None:
-            return self._refuse(TEMPORARILY_REJECTED, f"Arming denied: {reason}", now_us)
+            return self._refuse(MavResult.TEMPORARILY_REJECTED, f"Arming denied: {reason}", now_us)
         self.armed = True
         self.trail.clear()
         self._flew_since_arming = False
         self._landed_since_us = now_us if landed else None
-        self._event(now_us, Severity.INFO, "Armed" + (" (forced)" if force else ""))
+        self._event(now_us, MavSeverity.INFO, "Armed" + (" (forced)" if force else ""))
         return ACCEPT
 
     def disarm(self, landed: bool, now_us: int, force: bool = False, why: str = "by command") -> Decision:
         if not self.armed:
             return ACCEPT
         if not landed and not force:
-            return self._refuse(TEMPORARILY_REJECTED, "Disarming denied: not landed (force to kill)", now_us)
+            return self._refuse(MavResult.TEMPORARILY_REJECTED, "Disarming denied: not landed (force to kill)", now_us)
         self.armed = False
         self._follower = None
         self._braking = None
         if self.mode in (FlightMode.TAKEOFF, FlightMode.LAND, FlightMode.RTL):
             self.mode = FlightMode.LOITER
-        self._event(now_us, Severity.INFO, f"Disarmed {why}")
+        self._event(now_us, MavSeverity.INFO, f"Disarmed {why}")
         return ACCEPT
 
     def set_mode(self, mode: FlightMode, state: QuadState, landed: bool, now_us: int) -> Decision:
@@ -199,12 +113,12 @@ class Commander:
         if mode is self.mode:
             return ACCEPT
         if mode in _MANUAL_INPUT_MODES or mode is FlightMode.READY:
-            return self._refuse(TEMPORARILY_REJECTED, f"{mode.name} needs manual control input, which treehop has none of", now_us)
+            return self._refuse(MavResult.TEMPORARILY_REJECTED, f"{mode.name} needs manual control input, which treehop has none of", now_us)
         if mode in (FlightMode.MISSION, FlightMode.OFFBOARD):
             source = self._source_for(mode)
             reason = "not available in this autopilot yet" if source is None else source.engage_refusal(now_us)
             if reason is not None:
-                return self._refuse(TEMPORARILY_REJECTED, f"{mode.name} denied: {reason}", now_us)
+                return self._refuse(MavResult.TEMPORARILY_REJECTED, f"{mode.name} denied: {reason}", now_us)
         if mode is FlightMode.TAKEOFF:
             return self.takeoff(None, state, landed, now_us)
         if mode is FlightMode.RTL:
@@ -215,17 +129,17 @@ class Commander:
     def takeoff(self, height_m: float | None, state: QuadState, landed: bool, now_us: int) -> Decision:
         """Climb vertically to `height_m` above home (MIS_TAKEOFF_ALT when None), then LOITER."""
         if not self.armed:
-            return self._refuse(TEMPORARILY_REJECTED, "Takeoff denied: arm first", now_us)
+            return self._refuse(MavResult.TEMPORARILY_REJECTED, "Takeoff denied: arm first", now_us)
         height = self._params.get("MIS_TAKEOFF_ALT") if height_m is None else height_m
         if not math.isfinite(height) or height <= 0.0:
-            return self._refuse(DENIED, f"Takeoff denied: height {height} m must be positive", now_us)
+            return self._refuse(MavResult.DENIED, f"Takeoff denied: height {height} m must be positive", now_us)
         n, e, d = state.pos_ned_m
         target_d = min(d, self.home.pos_ned_m[2] - height)
         self._yaw_target_rad = yaw_of(state)
         self._braking = None
         self._fly([(n, e, d), (n, e, target_d)], self._params.get("MPC_TKO_SPEED"), FlightMode.LOITER)
         self.mode = FlightMode.TAKEOFF
-        self._event(now_us, Severity.INFO, f"Takeoff to {height:.1f} m above home")
+        self._event(now_us, MavSeverity.INFO, f"Takeoff to {height:.1f} m above home")
         return ACCEPT
 
     def land(self, state: QuadState, now_us: int) -> Decision:
@@ -242,9 +156,9 @@ class Commander:
         path = self._up_to_home(self.trail.return_path(start))
         if len(self.trail) == 0 or self.trail.overflowed or path is None:
             path = self._climb_and_return_path(start)
-            self._event(now_us, Severity.WARNING, "RTL: no usable breadcrumb trail, climbing to RTL_RETURN_ALT and returning direct")
+            self._event(now_us, MavSeverity.WARNING, "RTL: no usable breadcrumb trail, climbing to RTL_RETURN_ALT and returning direct")
         else:
-            self._event(now_us, Severity.INFO, f"RTL: returning along the flown path ({len(path)} breadcrumbs)")
+            self._event(now_us, MavSeverity.INFO, f"RTL: returning along the flown path ({len(path)} breadcrumbs)")
         self._yaw_target_rad = yaw_of(state)
         self._fly(path, self._cruise_mps(), FlightMode.LAND)
         self.mode = FlightMode.RTL
@@ -253,7 +167,7 @@ class Commander:
     def reposition(self, target_ned_m: Vec3, yaw_rad: float, state: QuadState, landed: bool, now_us: int) -> Decision:
         """DO_REPOSITION: fly straight to the target and hold there (in LOITER, as PX4)."""
         if not self.armed or landed:
-            return self._refuse(TEMPORARILY_REJECTED, "Reposition denied: take off first", now_us)
+            return self._refuse(MavResult.TEMPORARILY_REJECTED, "Reposition denied: take off first", now_us)
         self._yaw_target_rad = yaw_rad if math.isfinite(yaw_rad) else yaw_of(state)
         self._fly([self._brake(state, now_us), target_ned_m], self._cruise_mps(), FlightMode.LOITER)
         self.mode = FlightMode.LOITER
@@ -313,7 +227,7 @@ class Commander:
         source = self._source_for(self.mode)
         setpoint = None if source is None else source.setpoint(state, now_us)
         if setpoint is None:
-            self._event(now_us, Severity.CRITICAL, f"Failsafe: {self.mode.name} setpoints lost, holding position")
+            self._event(now_us, MavSeverity.CRITICAL, f"Failsafe: {self.mode.name} setpoints lost, holding position")
             self._enter(FlightMode.LOITER, state, now_us)
             return self._hold_setpoint()
         return setpoint
@@ -326,7 +240,7 @@ class Commander:
             self._follower = None
             then = self._follower_then
             if self.mode is FlightMode.TAKEOFF:
-                self._event(now_us, Severity.INFO, "Takeoff complete, holding")
+                self._event(now_us, MavSeverity.INFO, "Takeoff complete, holding")
             self.mode = then
             if then is FlightMode.LAND:
                 return self._land_setpoint()
@@ -353,7 +267,7 @@ class Commander:
         stop = state.pos_ned_m if mode in (FlightMode.MISSION, FlightMode.OFFBOARD) else self._brake(state, now_us)
         self._hold_point = (stop, yaw_of(state))
         if mode is not self.mode:
-            self._event(now_us, Severity.INFO, f"Mode {mode.name}")
+            self._event(now_us, MavSeverity.INFO, f"Mode {mode.name}")
         self.mode = mode
 
     def _brake(self, state: QuadState, now_us: int) -> Vec3:
@@ -394,11 +308,11 @@ class Commander:
     def _source_for(self, mode: FlightMode) -> SetpointSource | None:
         return {FlightMode.MISSION: self.mission, FlightMode.OFFBOARD: self.offboard}.get(mode)
 
-    def _refuse(self, result: int, reason: str, now_us: int) -> Decision:
-        self._event(now_us, Severity.CRITICAL, reason)
+    def _refuse(self, result: MavResult, reason: str, now_us: int) -> Decision:
+        self._event(now_us, MavSeverity.CRITICAL, reason)
         return Decision(result, reason)
 
-    def _event(self, now_us: int, severity: Severity, text: str) -> None:
+    def _event(self, now_us: int, severity: MavSeverity, text: str) -> None:
         self.events.append(Event(now_us, severity, text))
 
     def drain_events(self) -> list[Event]:

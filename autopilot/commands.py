@@ -12,17 +12,25 @@ from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 from typing import Protocol
 
-from pymavlink.dialects.v20 import common as mavlink
-
-from autopilot.commander import Commander, Decision, FlightMode, Home, yaw_of
+from autopilot.commander import Commander, yaw_of
 from autopilot.params import ParamStore
+from autopilot.types import Decision, Home
 from sim.geodesy import LocalProjection
+from sim.mavlink import (
+    AMSL_FRAMES,
+    RELATIVE_ALT_FRAMES,
+    TERRAIN_ALT_FRAMES,
+    FlightMode,
+    MavCmd,
+    MavFrame,
+    MavModeFlag,
+    MavResult,
+    mavlink,
+)
 from sim.quadrotor import QuadState
 
-# Not in pymavlink 2.4.50's MAV_RESULT enum.
-MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME = 9
 # Commands PX4 also accepts with target_system 0 (evaluate_target_ok).
-_BROADCAST_OK = (mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, mavlink.MAV_CMD_REQUEST_PROTOCOL_VERSION)
+_BROADCAST_OK = (MavCmd.REQUEST_AUTOPILOT_CAPABILITIES, MavCmd.REQUEST_PROTOCOL_VERSION)
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,9 +154,9 @@ class CommandDispatcher:
     def _run(self, command: Command, now_us: int) -> Decision:
         handler = self._handlers.get(command.command)
         if handler is None:
-            return Decision(mavlink.MAV_RESULT_UNSUPPORTED, f"command {command.command} is not supported")
+            return Decision(MavResult.UNSUPPORTED, f"command {command.command} is not supported")
         if any(math.isinf(p) for p in command.params):
-            return Decision(mavlink.MAV_RESULT_DENIED, "infinite command parameter")
+            return Decision(MavResult.DENIED, "infinite command parameter")
         return handler(command, now_us)
 
     def _ack(self, command: Command, decision: Decision) -> mavlink.MAVLink_command_ack_message:
@@ -171,11 +179,8 @@ def _nan_safe(params: tuple[float, ...]) -> tuple:
 
 _FORCE_MAGIC = (21196.0, 2989.0)  # PX4 / MAVSDK force value, QGC's force-arm value
 _ALTITUDE_RANGE_M = (-500.0, 10_000.0)  # AMSL; anything outside is a mistake, not a place
-_GLOBAL_AMSL_FRAMES = (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT)
-_GLOBAL_RELATIVE_FRAMES = (
-    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-    mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT,
-)
+_GLOBAL_AMSL_FRAMES = AMSL_FRAMES
+_GLOBAL_RELATIVE_FRAMES = RELATIVE_ALT_FRAMES | TERRAIN_ALT_FRAMES
 
 
 class FlightCommands:
@@ -189,17 +194,16 @@ class FlightCommands:
         self._v = vehicle
 
     def handlers(self) -> dict[int, Handler]:
-        C = mavlink
         return {
-            C.MAV_CMD_COMPONENT_ARM_DISARM: self.arm_disarm,
-            C.MAV_CMD_NAV_TAKEOFF: self.takeoff,
-            C.MAV_CMD_NAV_LAND: self.land,
-            C.MAV_CMD_NAV_RETURN_TO_LAUNCH: self.return_to_launch,
-            C.MAV_CMD_DO_SET_MODE: self.set_mode,
-            C.MAV_CMD_DO_REPOSITION: self.reposition,
-            C.MAV_CMD_DO_CHANGE_SPEED: self.change_speed,
-            C.MAV_CMD_DO_SET_HOME: self.set_home,
-            C.MAV_CMD_DO_FLIGHTTERMINATION: self.terminate,
+            MavCmd.COMPONENT_ARM_DISARM: self.arm_disarm,
+            MavCmd.NAV_TAKEOFF: self.takeoff,
+            MavCmd.NAV_LAND: self.land,
+            MavCmd.NAV_RETURN_TO_LAUNCH: self.return_to_launch,
+            MavCmd.DO_SET_MODE: self.set_mode,
+            MavCmd.DO_REPOSITION: self.reposition,
+            MavCmd.DO_CHANGE_SPEED: self.change_speed,
+            MavCmd.DO_SET_HOME: self.set_home,
+            MavCmd.DO_FLIGHTTERMINATION: self.terminate,
         }
 
     def arm_disarm(self, cmd: Command, now_us: int) -> Decision:
@@ -209,7 +213,7 @@ class FlightCommands:
             return v.commander.arm(v.landed, now_us, force=force)
         if cmd.param(1) == 0.0:
             return v.commander.disarm(v.landed, now_us, force=force)
-        return Decision(mavlink.MAV_RESULT_DENIED, "COMPONENT_ARM_DISARM: p1 must be 1 (arm) or 0 (disarm)")
+        return Decision(MavResult.DENIED, "COMPONENT_ARM_DISARM: p1 must be 1 (arm) or 0 (disarm)")
 
     def takeoff(self, cmd: Command, now_us: int) -> Decision:
         """p7 is the altitude AMSL, as in PX4; a value at or below home is read as a height above home
@@ -234,14 +238,14 @@ class FlightCommands:
     def set_mode_bits(self, base_mode: int, main: int, sub: int, now_us: int) -> Decision:
         """DO_SET_MODE and the SET_MODE message: PX4 main/sub when the custom-mode bit is set,
         else the base-mode AUTO bit means MISSION."""
-        if base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        if base_mode & MavModeFlag.CUSTOM_MODE_ENABLED:
             mode = FlightMode.from_px4(main, sub)
-        elif base_mode & mavlink.MAV_MODE_FLAG_AUTO_ENABLED:
+        elif base_mode & MavModeFlag.AUTO_ENABLED:
             mode = FlightMode.MISSION
         else:
             mode = None
         if mode is None:
-            return Decision(mavlink.MAV_RESULT_DENIED, f"no PX4 mode for base {base_mode}, main {main}, sub {sub}")
+            return Decision(MavResult.DENIED, f"no PX4 mode for base {base_mode}, main {main}, sub {sub}")
         v = self._v
         return v.commander.set_mode(mode, v.state, v.landed, now_us)
 
@@ -250,10 +254,10 @@ class FlightCommands:
         v = self._v
         target = self._global_target(cmd)
         if target is None:
-            return Decision(MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME, f"DO_REPOSITION: frame {cmd.frame} is not a global frame")
+            return Decision(MavResult.COMMAND_UNSUPPORTED_MAV_FRAME, f"DO_REPOSITION: frame {cmd.frame} is not a global frame")
         problem = _global_position_problem(cmd)
         if problem is not None:
-            return Decision(mavlink.MAV_RESULT_DENIED, f"DO_REPOSITION: {problem}")
+            return Decision(MavResult.DENIED, f"DO_REPOSITION: {problem}")
         speed = cmd.param(1, -1.0)
         if speed > 0.0:
             v.commander.set_cruise_speed(speed)
@@ -262,7 +266,7 @@ class FlightCommands:
     def _global_target(self, cmd: Command) -> tuple[float, float, float] | None:
         """The NED target (m from the map origin) of a global-position command; unset fields keep the current value."""
         v = self._v
-        frame = mavlink.MAV_FRAME_GLOBAL if cmd.frame is None else cmd.frame
+        frame = MavFrame.GLOBAL if cmd.frame is None else cmd.frame
         if frame not in _GLOBAL_AMSL_FRAMES and frame not in _GLOBAL_RELATIVE_FRAMES:
             return None
         scale = 1e-7 if cmd.is_int else 1.0
@@ -280,35 +284,35 @@ class FlightCommands:
         v = self._v
         if speed == -1.0:
             v.commander.set_cruise_speed(None)
-            return Decision(mavlink.MAV_RESULT_ACCEPTED)
+            return Decision(MavResult.ACCEPTED)
         limit = v.store.get("MPC_XY_VEL_MAX")
         if not 0.0 < speed <= limit:
-            return Decision(mavlink.MAV_RESULT_DENIED, f"DO_CHANGE_SPEED: {speed} m/s is outside (0, {limit:g}] (MPC_XY_VEL_MAX)")
+            return Decision(MavResult.DENIED, f"DO_CHANGE_SPEED: {speed} m/s is outside (0, {limit:g}] (MPC_XY_VEL_MAX)")
         v.commander.set_cruise_speed(speed)
-        return Decision(mavlink.MAV_RESULT_ACCEPTED)
+        return Decision(MavResult.ACCEPTED)
 
     def set_home(self, cmd: Command, now_us: int) -> Decision:
         """DO_SET_HOME: p1 = 1 uses the current position, else lat/lon/alt AMSL in p5-p7."""
         v = self._v
         if cmd.param(1) == 1.0:
             v.set_home(Home(v.state.pos_ned_m, yaw_of(v.state)))
-            return Decision(mavlink.MAV_RESULT_ACCEPTED)
+            return Decision(MavResult.ACCEPTED)
         scale = 1e-7 if cmd.is_int else 1.0
         lat, lon, alt = cmd.param(5) * scale, cmd.param(6) * scale, cmd.param(7)
         if math.isnan(lat) or math.isnan(lon) or math.isnan(alt):
-            return Decision(mavlink.MAV_RESULT_DENIED, "DO_SET_HOME: p1 = 0 needs latitude, longitude and altitude")
+            return Decision(MavResult.DENIED, "DO_SET_HOME: p1 = 0 needs latitude, longitude and altitude")
         problem = _global_position_problem(cmd)
         if problem is not None:
-            return Decision(mavlink.MAV_RESULT_DENIED, f"DO_SET_HOME: {problem}")
+            return Decision(MavResult.DENIED, f"DO_SET_HOME: {problem}")
         v.set_home(Home(v.origin.to_local(lat, lon, alt), v.commander.home.yaw_rad))
-        return Decision(mavlink.MAV_RESULT_ACCEPTED)
+        return Decision(MavResult.ACCEPTED)
 
     def terminate(self, cmd: Command, now_us: int) -> Decision:
         """DO_FLIGHTTERMINATION p1 >= 0.5: motors off at once, wherever the vehicle is."""
         v = self._v
         if cmd.param(1, 0.0) >= 0.5:
             v.commander.disarm(v.landed, now_us, force=True, why="by flight termination")
-        return Decision(mavlink.MAV_RESULT_ACCEPTED)
+        return Decision(MavResult.ACCEPTED)
 
 
 def _global_position_problem(cmd: Command) -> str | None:

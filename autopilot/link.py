@@ -8,10 +8,9 @@ default remote and to every address that has talked to it, as PX4 SITL's links a
 import socket
 from dataclasses import dataclass
 
-from pymavlink.dialects.v20 import common as mavlink
-
 from autopilot.tlog import TlogWriter
 from sim.errors import UserError
+from sim.mavlink import mavlink
 
 Address = tuple[str, int]
 

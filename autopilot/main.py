@@ -20,8 +20,8 @@ import argparse
 import math
 import select
 import signal
-import sys
 import struct
+import sys
 import time
 import traceback
 import uuid
@@ -41,14 +41,13 @@ from sim.clock import RealTimeDriver, SimClock
 from sim.errors import UserError
 from sim.frames import enu_to_ned
 from sim.geodesy import DEFAULT_HOME, LocalProjection
+from sim.mavlink import px4_ports
 from sim.quadrotor import DEFAULT_PRESET, PHYSICS_DT_US, QuadrotorSim, load_vehicle
 from sim.world import World, check_endpoint, load_map, resolve_endpoint
 
 if TYPE_CHECKING:
     from autopilot.rerun_log import AutopilotRerunLog
 
-GCS_BIND_BASE, GCS_REMOTE_PORT = 18570, 14550
-API_BIND_BASE, API_REMOTE_BASE = 14580, 14540
 LOCALHOST = "127.0.0.1"
 TLOG_NAME, RRD_NAME = "flight.tlog", "autopilot.rrd"
 # MAVSDK resends an unanswered command for about 2 s of wall time; recognised duplicates within
@@ -165,7 +164,9 @@ def build(args: argparse.Namespace) -> Autopilot:
 
 def open_links(args: argparse.Namespace, system_id: int, tlog: TlogWriter | None) -> list[UdpLink]:
     i = args.instance
-    specs = [("GCS", GCS_BIND_BASE + i, (LOCALHOST, GCS_REMOTE_PORT)), ("API", API_BIND_BASE + i, (LOCALHOST, API_REMOTE_BASE + i))]
+    ports = px4_ports(i)
+    specs = [("GCS", ports.gcs_bind, (LOCALHOST, ports.gcs_remote)),
+             ("API", ports.api_bind, (LOCALHOST, ports.api_remote))]
     specs += [(f"out {host}:{port}", 0, (host, port)) for host, port in args.out]
     links: list[UdpLink] = []
     try:

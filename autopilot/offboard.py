@@ -14,29 +14,21 @@ returns None and the commander runs its failsafe.
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
 
 from autopilot.control.setpoint import TrajectorySetpoint
-from autopilot.mission.geometry import GLOBAL_FRAMES, MissionFrames
+from autopilot.mission.geometry import MissionFrames
+from autopilot.types import ParamReader
 from sim.frames import quat_to_euler
+from sim.mavlink import GLOBAL_FRAMES, MavFrame, PositionTargetTypemask
 from sim.quadrotor import QuadState
 
 NAN = math.nan
-FRAME_LOCAL_NED = 1
-FRAME_BODY_NED = 8
 ENGAGE_MAX_AGE_US = 500_000
 """Entering OFFBOARD needs a setpoint younger than this: a stream faster than 2 Hz."""
 
-IGNORE_X, IGNORE_Y, IGNORE_Z = 1, 2, 4
-IGNORE_VX, IGNORE_VY, IGNORE_VZ = 8, 16, 32
-IGNORE_AX, IGNORE_AY, IGNORE_AZ = 64, 128, 256
-FORCE_SETPOINT, IGNORE_YAW, IGNORE_YAW_RATE = 512, 1024, 2048
-IGNORE_ALL_POSITION = IGNORE_X | IGNORE_Y | IGNORE_Z
+_MASK = PositionTargetTypemask
+IGNORE_ALL_POSITION = _MASK.X_IGNORE | _MASK.Y_IGNORE | _MASK.Z_IGNORE
 Vec3 = tuple[float, float, float]
-
-
-class ParamReader(Protocol):
-    def get(self, name: str) -> float: ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,33 +83,33 @@ class OffboardInput:
 
     def _parse(self, msg, now_us: int) -> _Target | None:
         mask = msg.type_mask
-        acc = _masked((msg.afx, msg.afy, msg.afz), mask, IGNORE_AX)
-        if mask & FORCE_SETPOINT and not all(math.isnan(a) for a in acc):
+        acc = _masked((msg.afx, msg.afy, msg.afz), mask, _MASK.AX_IGNORE)
+        if mask & _MASK.FORCE_SET and not all(math.isnan(a) for a in acc):
             return None
         pos = self._position(msg, mask)
         if pos is None:
             return None
-        vel = _masked((msg.vx, msg.vy, msg.vz), mask, IGNORE_VX)
-        yaw = NAN if mask & IGNORE_YAW else msg.yaw
-        yaw_rate = NAN if mask & IGNORE_YAW_RATE else msg.yaw_rate
+        vel = _masked((msg.vx, msg.vy, msg.vz), mask, _MASK.VX_IGNORE)
+        yaw = NAN if mask & _MASK.YAW_IGNORE else msg.yaw
+        yaw_rate = NAN if mask & _MASK.YAW_RATE_IGNORE else msg.yaw_rate
         if any(math.isinf(v) for v in (*pos, *vel, *acc, yaw, yaw_rate)):
             return None
-        return _Target(pos, vel, acc, yaw, yaw_rate, msg.coordinate_frame == FRAME_BODY_NED, now_us)
+        return _Target(pos, vel, acc, yaw, yaw_rate, msg.coordinate_frame == MavFrame.BODY_NED, now_us)
 
     def _position(self, msg, mask: int) -> Vec3 | None:
         """The position setpoint in local NED (NaN where ignored), or None for an unusable frame or value."""
         frame = msg.coordinate_frame
         if msg.get_type() != "SET_POSITION_TARGET_GLOBAL_INT":
-            if frame == FRAME_LOCAL_NED:
-                return _masked((msg.x, msg.y, msg.z), mask, IGNORE_X)
-            return (NAN, NAN, NAN) if frame == FRAME_BODY_NED else None
+            if frame == MavFrame.LOCAL_NED:
+                return _masked((msg.x, msg.y, msg.z), mask, _MASK.X_IGNORE)
+            return (NAN, NAN, NAN) if frame == MavFrame.BODY_NED else None
         if frame not in GLOBAL_FRAMES:
             return None
         if mask & IGNORE_ALL_POSITION == IGNORE_ALL_POSITION:
             return (NAN, NAN, NAN)
         if not (abs(msg.lat_int) <= 90 * 10**7 and abs(msg.lon_int) <= 180 * 10**7 and math.isfinite(msg.alt)):
             return None
-        return _masked(self._frames.position_ned_m(frame, msg.lat_int, msg.lon_int, msg.alt), mask, IGNORE_X)
+        return _masked(self._frames.position_ned_m(frame, msg.lat_int, msg.lon_int, msg.alt), mask, _MASK.X_IGNORE)
 
 
 def _masked(values: Vec3, mask: int, first_bit: int) -> Vec3:

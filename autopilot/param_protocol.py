@@ -12,16 +12,12 @@ import struct
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from pymavlink.dialects.v20 import common as mavlink
-
 from autopilot.params import ParamError, ParamStore, ParamType
+from sim.mavlink import FtpError, FtpOpcode, MavParamError, MavParamType, mavlink
 
-M = mavlink
-_INT_TYPES = (M.MAV_PARAM_TYPE_INT32, M.MAV_PARAM_TYPE_UINT32, M.MAV_PARAM_TYPE_INT16,
-              M.MAV_PARAM_TYPE_UINT16, M.MAV_PARAM_TYPE_INT8, M.MAV_PARAM_TYPE_UINT8)
+_INT_TYPES = (MavParamType.INT32, MavParamType.UINT32, MavParamType.INT16,
+              MavParamType.UINT16, MavParamType.INT8, MavParamType.UINT8)
 _LIST_BATCH = 10
-_PARAM_ERROR_DOES_NOT_EXIST = 1
-_PARAM_ERROR_VALUE_OUT_OF_RANGE = 3
 
 
 def int_to_wire(value: int) -> float:
@@ -63,12 +59,12 @@ class ParamProtocol:
         if msg.target_system != self._own_system or msg.target_component not in (self._own_component, 0):
             return []
         msg_id = msg.get_msgId()
-        if msg_id == M.MAVLINK_MSG_ID_PARAM_REQUEST_LIST:
+        if msg_id == mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST:
             self._list_next = 0
             return []
-        if msg_id == M.MAVLINK_MSG_ID_PARAM_REQUEST_READ:
+        if msg_id == mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_READ:
             return self._read(msg)
-        if msg_id == M.MAVLINK_MSG_ID_PARAM_SET:
+        if msg_id == mavlink.MAVLINK_MSG_ID_PARAM_SET:
             return self._set(msg)
         return []
 
@@ -85,26 +81,26 @@ class ParamProtocol:
         spec = self._store.spec_at(index)
         value = self._store.get(spec.name)
         if spec.type is ParamType.INT32:
-            wire, wire_type = int_to_wire(int(value)), M.MAV_PARAM_TYPE_INT32
+            wire, wire_type = int_to_wire(int(value)), MavParamType.INT32
         else:
-            wire, wire_type = float(value), M.MAV_PARAM_TYPE_REAL32
-        return M.MAVLink_param_value_message(spec.name.encode(), wire, wire_type, self._store.count, index)
+            wire, wire_type = float(value), MavParamType.REAL32
+        return mavlink.MAVLink_param_value_message(spec.name.encode(), wire, wire_type, self._store.count, index)
 
     def _read(self, msg: mavlink.MAVLink_message) -> list[mavlink.MAVLink_message]:
         if msg.param_index >= 0:
             if msg.param_index >= self._store.count:
-                return [self._error(msg, msg.param_id, msg.param_index, _PARAM_ERROR_DOES_NOT_EXIST)]
+                return [self._error(msg, msg.param_id, msg.param_index, MavParamError.DOES_NOT_EXIST)]
             return [self.value_message(msg.param_index)]
         name = _name(msg.param_id)
         if name not in self._store:
-            return [self._error(msg, name, -1, _PARAM_ERROR_DOES_NOT_EXIST)]
+            return [self._error(msg, name, -1, MavParamError.DOES_NOT_EXIST)]
         return [self.value_message(self._store.index_of(name))]
 
     def _set(self, msg: mavlink.MAVLink_message) -> list[mavlink.MAVLink_message]:
         name = _name(msg.param_id)
         if name not in self._store:
             self._refuse(Refusal(name, f"unknown parameter {name}"))
-            return [self._error(msg, name, -1, _PARAM_ERROR_DOES_NOT_EXIST)]
+            return [self._error(msg, name, -1, MavParamError.DOES_NOT_EXIST)]
         value = wire_to_int(msg.param_value) if msg.param_type in _INT_TYPES else msg.param_value
         try:
             if isinstance(value, float) and not math.isfinite(value):
@@ -120,7 +116,7 @@ class ParamProtocol:
             self._on_refusal(refusal)
 
     def _error(self, msg: mavlink.MAVLink_message, name: str, index: int, error: int) -> mavlink.MAVLink_message:
-        return M.MAVLink_param_error_message(msg.get_srcSystem(), msg.get_srcComponent(), _name(name).encode(), index, error)
+        return mavlink.MAVLink_param_error_message(msg.get_srcSystem(), msg.get_srcComponent(), _name(name).encode(), index, error)
 
 
 def _name(param_id: str | bytes) -> str:
@@ -133,12 +129,8 @@ def _name(param_id: str | bytes) -> str:
 # MAVLink FTP: treehop has no file server. MAVProxy (and QGC) first try to fetch the parameters as
 # @PARAM/param.pck over FTP and fall back to PARAM_REQUEST_LIST after ~11 s of silence; a NAK
 # makes them fall back at once.
-_FTP_OP_OPEN_FILE_RO = 4
-_FTP_OP_NAK = 129
-_FTP_ERR_UNKNOWN_COMMAND = 7
-_FTP_ERR_FILE_NOT_FOUND = 10
 _FTP_HEADER = struct.Struct("<HBBBBBBI")
-_FTP_PAYLOAD_BYTES = 251
+_NAK_PAYLOAD_SIZE = 251
 
 
 def ftp_nak(msg: mavlink.MAVLink_message, own_system: int) -> mavlink.MAVLink_message | None:
@@ -146,7 +138,7 @@ def ftp_nak(msg: mavlink.MAVLink_message, own_system: int) -> mavlink.MAVLink_me
     if msg.target_system not in (own_system, 0) or len(msg.payload) < _FTP_HEADER.size:
         return None
     seq, session, opcode, *_ = _FTP_HEADER.unpack_from(bytes(msg.payload))
-    error = _FTP_ERR_FILE_NOT_FOUND if opcode == _FTP_OP_OPEN_FILE_RO else _FTP_ERR_UNKNOWN_COMMAND
-    header = _FTP_HEADER.pack((seq + 1) & 0xFFFF, session, _FTP_OP_NAK, 1, opcode, 0, 0, 0)
-    payload = (header + bytes([error])).ljust(_FTP_PAYLOAD_BYTES, b"\x00")
-    return M.MAVLink_file_transfer_protocol_message(0, msg.get_srcSystem(), msg.get_srcComponent(), list(payload))
+    error = FtpError.FILE_NOT_FOUND if opcode == FtpOpcode.OPEN_FILE_RO else FtpError.UNKNOWN_COMMAND
+    header = _FTP_HEADER.pack((seq + 1) & 0xFFFF, session, FtpOpcode.NAK, 1, opcode, 0, 0, 0)
+    payload = (header + bytes([error])).ljust(_NAK_PAYLOAD_SIZE, b"\x00")
+    return mavlink.MAVLink_file_transfer_protocol_message(0, msg.get_srcSystem(), msg.get_srcComponent(), list(payload))

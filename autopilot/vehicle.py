@@ -16,9 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
-from pymavlink.dialects.v20 import common as mavlink
-
-from autopilot.commander import Commander, Decision, Event, FlightMode, Home, SetpointSource, Severity, yaw_of
+from autopilot.commander import Commander, SetpointSource, yaw_of
 from autopilot.commands import Command, CommandDispatcher, FlightCommands
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.flight_control import FlightControl
@@ -29,11 +27,21 @@ from autopilot.params.tables.commander import DLL_ACTION_HOLD, DLL_ACTION_LAND, 
 from autopilot.telemetry.battery import BatteryModel
 from autopilot.telemetry.messages import VehicleSnapshot, statustext
 from autopilot.telemetry.service import TelemetryService
+from autopilot.types import Decision, Event, Home
 from sim.frames import quat_to_euler
 from sim.geodesy import LocalProjection
+from sim.mavlink import (
+    FlightMode,
+    MavCmd,
+    MavMissionResult,
+    MavResult,
+    MavSeverity,
+    MavType,
+    decode_custom_mode,
+    mavlink,
+)
 from sim.quadrotor import PHYSICS_DT_US, QuadrotorSim, QuadState
 
-M = mavlink
 COMMANDER_RATE_HZ = 50
 _COMMANDER_PERIOD_US = 1_000_000 // COMMANDER_RATE_HZ
 _PHYSICS_DT_S = PHYSICS_DT_US * 1e-6
@@ -42,20 +50,20 @@ _MOTORS_OFF = (0.0, 0.0, 0.0, 0.0)
 _ROTORS_IDLE = (0.05, 0.05, 0.05, 0.05)
 _NAN3 = (math.nan, math.nan, math.nan)
 _MISSION_MESSAGES = frozenset((
-    M.MAVLINK_MSG_ID_MISSION_COUNT, M.MAVLINK_MSG_ID_MISSION_ITEM_INT, M.MAVLINK_MSG_ID_MISSION_ITEM,
-    M.MAVLINK_MSG_ID_MISSION_REQUEST_INT, M.MAVLINK_MSG_ID_MISSION_REQUEST, M.MAVLINK_MSG_ID_MISSION_REQUEST_LIST,
-    M.MAVLINK_MSG_ID_MISSION_ACK, M.MAVLINK_MSG_ID_MISSION_CLEAR_ALL, M.MAVLINK_MSG_ID_MISSION_SET_CURRENT,
+    mavlink.MAVLINK_MSG_ID_MISSION_COUNT, mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT, mavlink.MAVLINK_MSG_ID_MISSION_ITEM,
+    mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST,
+    mavlink.MAVLINK_MSG_ID_MISSION_ACK, mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL, mavlink.MAVLINK_MSG_ID_MISSION_SET_CURRENT,
 ))
 _OFFBOARD_MESSAGES = frozenset((
-    M.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED, M.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT,
+    mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED, mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT,
 ))
 _PARAM_MESSAGES = frozenset((
-    M.MAVLINK_MSG_ID_PARAM_REQUEST_LIST, M.MAVLINK_MSG_ID_PARAM_REQUEST_READ, M.MAVLINK_MSG_ID_PARAM_SET,
+    mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST, mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_READ, mavlink.MAVLINK_MSG_ID_PARAM_SET,
 ))
-_MISSION_COMMANDS = (M.MAV_CMD_MISSION_START, M.MAV_CMD_DO_SET_MISSION_CURRENT)
+_MISSION_COMMANDS = (MavCmd.MISSION_START, MavCmd.DO_SET_MISSION_CURRENT)
 _REQUEST_COMMANDS = frozenset((
-    M.MAV_CMD_REQUEST_MESSAGE, M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, M.MAV_CMD_GET_HOME_POSITION,
-    M.MAV_CMD_GET_MESSAGE_INTERVAL, M.MAV_CMD_SET_MESSAGE_INTERVAL,
+    MavCmd.REQUEST_MESSAGE, MavCmd.REQUEST_AUTOPILOT_CAPABILITIES, MavCmd.GET_HOME_POSITION,
+    MavCmd.GET_MESSAGE_INTERVAL, MavCmd.SET_MESSAGE_INTERVAL,
 ))
 
 Outbound = tuple[int | None, mavlink.MAVLink_message]
@@ -134,9 +142,9 @@ class Vehicle:
         self._link_lost = False
         self._crash_reported = False
         self._handlers = {
-            M.MAVLINK_MSG_ID_COMMAND_LONG: self._on_command, M.MAVLINK_MSG_ID_COMMAND_INT: self._on_command,
-            M.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode, M.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
-            M.MAVLINK_MSG_ID_PING: self._on_ping, M.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self._on_ftp,
+            mavlink.MAVLINK_MSG_ID_COMMAND_LONG: self._on_command, mavlink.MAVLINK_MSG_ID_COMMAND_INT: self._on_command,
+            mavlink.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode, mavlink.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
+            mavlink.MAVLINK_MSG_ID_PING: self._on_ping, mavlink.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self._on_ftp,
         }
 
     # ----- wiring seams ---------------------------------------------------------------------
@@ -144,7 +152,7 @@ class Vehicle:
     def attach_mission(self, mission: MissionComponent) -> None:
         self.mission = mission
         self.commander.mission = mission
-        self.telemetry.builders[M.MAVLINK_MSG_ID_MISSION_CURRENT] = lambda snap: mission.mission_current(snap.time_us)
+        self.telemetry.builders[mavlink.MAVLINK_MSG_ID_MISSION_CURRENT] = lambda snap: mission.mission_current(snap.time_us)
 
     def attach_offboard(self, offboard: OffboardComponent) -> None:
         self.offboard = offboard
@@ -162,7 +170,7 @@ class Vehicle:
 
     def set_home(self, home: Home) -> None:
         self.commander.home = home
-        self.telemetry.send_now(M.MAVLINK_MSG_ID_HOME_POSITION)
+        self.telemetry.send_now(mavlink.MAVLINK_MSG_ID_HOME_POSITION)
 
     # ----- input ----------------------------------------------------------------------------
 
@@ -173,7 +181,7 @@ class Vehicle:
         if handler is not None:
             handler(link, msg, now_us)
         elif msg_id in _PARAM_MESSAGES:
-            broadcast = msg_id == M.MAVLINK_MSG_ID_PARAM_SET  # PX4 announces every change on all links
+            broadcast = msg_id == mavlink.MAVLINK_MSG_ID_PARAM_SET  # PX4 announces every change on all links
             self.outbox.extend((None if broadcast else link, reply) for reply in self.param_protocol.on_message(msg))
         elif msg_id in _MISSION_MESSAGES:
             self._on_mission_message(link, msg, now_us)
@@ -192,20 +200,20 @@ class Vehicle:
     def _on_set_mode(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
         """SET_MODE (#11) has no ACK: the next HEARTBEAT shows the outcome."""
         if msg.target_system == self.system_id:
-            main, sub = (msg.custom_mode >> 16) & 0xFF, (msg.custom_mode >> 24) & 0xFF
+            main, sub = decode_custom_mode(msg.custom_mode)
             self._flight_commands.set_mode_bits(msg.base_mode, main, sub, now_us)
             self._flush_events()
 
     def _on_heartbeat(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
-        if msg.type == M.MAV_TYPE_GCS:
+        if msg.type == MavType.GCS:
             self._last_gcs_heartbeat_us = now_us
             if self._link_lost:
                 self._link_lost = False
-                self._announce(Event(now_us, Severity.NOTICE, "Data link regained"))
+                self._announce(Event(now_us, MavSeverity.NOTICE, "Data link regained"))
 
     def _on_ping(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
         if msg.target_system == 0:
-            self.outbox.append((link, M.MAVLink_ping_message(msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent())))
+            self.outbox.append((link, mavlink.MAVLink_ping_message(msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent())))
 
     def _on_ftp(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
         reply = ftp_nak(msg, self.system_id)
@@ -215,10 +223,10 @@ class Vehicle:
     def _on_mission_message(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
         if self.mission is not None:
             self.outbox.extend((link, reply) for reply in self.mission.on_message(msg, now_us))
-        elif msg.get_msgId() != M.MAVLINK_MSG_ID_MISSION_ACK and msg.target_system == self.system_id:
+        elif msg.get_msgId() != mavlink.MAVLINK_MSG_ID_MISSION_ACK and msg.target_system == self.system_id:
             mission_type = getattr(msg, "mission_type", 0)
-            self.outbox.append((link, M.MAVLink_mission_ack_message(
-                msg.get_srcSystem(), msg.get_srcComponent(), M.MAV_MISSION_UNSUPPORTED, mission_type)))
+            self.outbox.append((link, mavlink.MAVLink_mission_ack_message(
+                msg.get_srcSystem(), msg.get_srcComponent(), MavMissionResult.UNSUPPORTED, mission_type)))
 
     # ----- commands -------------------------------------------------------------------------
 
@@ -226,16 +234,16 @@ class Vehicle:
         t = self.telemetry
         handlers = self._flight_commands.handlers()
         handlers.update({command: t.request_message for command in _REQUEST_COMMANDS})
-        handlers[M.MAV_CMD_SET_MESSAGE_INTERVAL] = t.set_message_interval
-        handlers[M.MAV_CMD_GET_MESSAGE_INTERVAL] = t.get_message_interval
+        handlers[MavCmd.SET_MESSAGE_INTERVAL] = t.set_message_interval
+        handlers[MavCmd.GET_MESSAGE_INTERVAL] = t.get_message_interval
         handlers.update({command: self._mission_command for command in _MISSION_COMMANDS})
         return handlers
 
     def _mission_command(self, cmd: Command, now_us: int) -> Decision:
         if self.mission is None:
-            return Decision(M.MAV_RESULT_UNSUPPORTED, "no mission support in this autopilot")
+            return Decision(MavResult.UNSUPPORTED, "no mission support in this autopilot")
         decision = self.mission.on_command(cmd, now_us)
-        if decision.accepted and cmd.command == M.MAV_CMD_MISSION_START:
+        if decision.accepted and cmd.command == MavCmd.MISSION_START:
             return self.commander.set_mode(FlightMode.MISSION, self.state, self.landed, now_us)
         return decision
 
@@ -243,7 +251,7 @@ class Vehicle:
         return (self.commander.armed, self.commander.mode)
 
     def _param_refused(self, refusal: Refusal) -> None:
-        self._announce(Event(self.sim.time_us, Severity.WARNING, f"[pm] {refusal.reason}"))
+        self._announce(Event(self.sim.time_us, MavSeverity.WARNING, f"[pm] {refusal.reason}"))
 
     # ----- the step -------------------------------------------------------------------------
 
@@ -282,7 +290,7 @@ class Vehicle:
         crash = self.sim.crash
         if crash is not None and not self._crash_reported:
             self._crash_reported = True
-            self._announce(Event(now_us, Severity.CRITICAL, f"Crash: the vehicle hit {crash.what}"))
+            self._announce(Event(now_us, MavSeverity.CRITICAL, f"Crash: the vehicle hit {crash.what}"))
         self._check_link_loss(now_us)
         previous = self.setpoint
         self.setpoint = self.commander.update(state, self.landed, crash is not None, now_us)
@@ -301,7 +309,7 @@ class Vehicle:
         if now_us - last < self.store.get("COM_DL_LOSS_T") * 1e6:
             return
         self._link_lost = True
-        self._announce(Event(now_us, Severity.CRITICAL, "Failsafe: data link lost"))
+        self._announce(Event(now_us, MavSeverity.CRITICAL, "Failsafe: data link lost"))
         c, state = self.commander, self.state
         if action == DLL_ACTION_HOLD:
             c.set_mode(FlightMode.LOITER, state, False, now_us)

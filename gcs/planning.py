@@ -17,7 +17,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcs.mission.encode import DEFAULT_WAYPOINT_SPACING_S, MissionGeometry, encode_mission
-from gcs.mission.items import MissionItem
 from gcs.planner.config import PlannerConfig, PlannerName
 from gcs.planner.rrt_star import CostSample, RrtStar, RrtStarResult, path_length_m
 from gcs.planner.simplify import reduce_vertices, shortcut, tighten
@@ -28,8 +27,8 @@ from gcs.trajectory.sampling import time_trajectory
 from gcs.trajectory.types import Trajectory
 from sim.errors import UserError
 from sim.geodesy import DEFAULT_HOME, LocalProjection
+from sim.mavlink import MissionItem
 from sim.world import DEFAULT_VEHICLE_HALF_EXTENTS_M, World, WorldMap, check_endpoint
-
 
 PLANNING_BUFFER_M = 0.02  # extra clearance the planner keeps beyond the margin (see _nested_worlds)
 

@@ -28,9 +28,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
-API_REMOTE_BASE = 14540
-API_BIND_BASE = 14580
-GCS_BIND_BASE = 18570
+from sim.mavlink import px4_ports
 
 
 @dataclass
@@ -51,16 +49,16 @@ class AutopilotProcess:
     @property
     def api_client_port(self) -> int:
         """Where the autopilot sends API-link telemetry (a client binds it: udpin)."""
-        return API_REMOTE_BASE + self.instance
+        return px4_ports(self.instance).api_remote
 
     @property
     def api_port(self) -> int:
         """The autopilot's own API-link port (a client may also send to it: udpout)."""
-        return API_BIND_BASE + self.instance
+        return px4_ports(self.instance).api_bind
 
     @property
     def gcs_port(self) -> int:
-        return GCS_BIND_BASE + self.instance
+        return px4_ports(self.instance).gcs_bind
 
     def stderr(self) -> str:
         return self.stderr_path.read_text(errors="replace")
@@ -95,7 +93,7 @@ def start_autopilot(instance: int, map_path: Path, start_enu_m: Sequence[float],
     """Start the autopilot and wait (bounded) for its first heartbeat on the API port."""
     listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    listener.bind(("127.0.0.1", API_REMOTE_BASE + instance))
+    listener.bind(("127.0.0.1", px4_ports(instance).api_remote))
     stderr_file = tempfile.NamedTemporaryFile(prefix=f"autopilot{instance}-", suffix=".stderr", delete=False)
     proc = subprocess.Popen(autopilot_command(instance, map_path, start_enu_m, speedup, run_dir, extra_args),
                             stdout=subprocess.DEVNULL, stderr=stderr_file, env={**os.environ, "CI": "true"})

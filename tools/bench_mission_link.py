@@ -35,14 +35,14 @@ sys.path.insert(0, str(ROOT))
 from autopilot.flight_control import FlightControl  # noqa: E402
 from autopilot.mission.executive import MissionExecutive  # noqa: E402
 from autopilot.mission.geometry import MissionFrames  # noqa: E402
-from autopilot.mission.store import MissionStore, StoredItem  # noqa: E402
+from autopilot.mission.store import MissionStore  # noqa: E402
 from autopilot.offboard import OffboardInput  # noqa: E402
 from autopilot.params import ParamStore  # noqa: E402
 from gcs.link.mission_transfer import MissionDownloader, MissionUploader, Target  # noqa: E402
-from gcs.mission.items import MissionItem  # noqa: E402
 from gcs.planning import PlanOptions, plan_flight  # noqa: E402
 from sim.frames import enu_to_ned  # noqa: E402
 from sim.geodesy import DEFAULT_HOME, LocalProjection  # noqa: E402
+from sim.mavlink import MissionItem  # noqa: E402  # noqa: E402
 from sim.quadrotor import PHYSICS_DT_US, QuadrotorSim, load_vehicle  # noqa: E402
 from sim.world import load_map  # noqa: E402
 from tests.autopilot_process import mavlink_client, running_autopilot  # noqa: E402
@@ -135,7 +135,7 @@ def tracking_errors(track, t0_us: int, t_s: np.ndarray, pos_ned_m: np.ndarray) -
 def fly_mission(plan, world_map, frames, home_ned_m, traj_ned) -> tuple[float, float]:
     loop = ClosedLoop(world_map, home_ned_m)
     store = MissionStore()
-    store.replace(tuple(StoredItem(i.seq, i.frame, i.command, i.current, i.autocontinue, i.param1, i.param2,
+    store.replace(tuple(MissionItem(i.seq, i.frame, i.command, i.current, i.autocontinue, i.param1, i.param2,
                                    i.param3, i.param4, i.x, i.y, i.z) for i in plan.mission_items))
     executive = MissionExecutive(store, frames, loop.params)
     reached = []

@@ -7,14 +7,13 @@ the telemetry stream (`mission_current`), and the AUTO.MISSION setpoint source
 for setpoints, which is how the reports tell an active mission from a paused one.
 """
 
-from pymavlink.dialects.v20 import common as mavlink
-
-from autopilot.commander import ACCEPTED, DENIED, Decision
 from autopilot.commands import Command
 from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.types import Decision, ParamReader
+from sim.mavlink import MavCmd, MavResult, mavlink
 from sim.quadrotor import QuadState
 
-from .executive import MissionExecutive, ParamReader
+from .executive import MissionExecutive
 from .geometry import MissionFrames
 from .protocol import MissionServer
 from .reports import MissionReporter
@@ -34,15 +33,15 @@ class MissionService:
 
     def on_command(self, cmd: Command, now_us: int) -> Decision:
         """MAV_CMD_MISSION_START (p1 >= 0 starts at that item) and MAV_CMD_DO_SET_MISSION_CURRENT."""
-        if cmd.command == mavlink.MAV_CMD_MISSION_START:
+        if cmd.command == MavCmd.MISSION_START:
             if self.store.count == 0:
-                return Decision(DENIED, "Mission start denied: no mission uploaded")
+                return Decision(MavResult.DENIED, "Mission start denied: no mission uploaded")
             first = cmd.param(1, -1.0)
             if first >= 0 and not self.store.set_current(int(first)):
-                return Decision(DENIED, f"Mission start denied: item {first:g} does not exist ({self.store.count} items)")
-            return Decision(ACCEPTED)
+                return Decision(MavResult.DENIED, f"Mission start denied: item {first:g} does not exist ({self.store.count} items)")
+            return Decision(MavResult.ACCEPTED)
         result = self.server.set_current_command(cmd.param(1, -1.0))
-        reason = None if result == ACCEPTED else f"Set mission current denied: item {cmd.param(1, -1.0):g} does not exist"
+        reason = None if result == MavResult.ACCEPTED else f"Set mission current denied: item {cmd.param(1, -1.0):g} does not exist"
         return Decision(result, reason)
 
     def tick(self, now_us: int) -> list[mavlink.MAVLink_message]:

@@ -22,10 +22,11 @@ a GCS, takes effect at once in the same way.
 import enum
 import math
 from dataclasses import dataclass
-from typing import Protocol
 
 from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.types import ParamReader
 from sim.frames import quat_to_euler
+from sim.mavlink import MissionState
 from sim.quadrotor import QuadState
 
 from .geometry import MissionFrames
@@ -40,12 +41,6 @@ _LAND_STILL_US = 1_000_000
 ACC_FF_SMOOTHING_S = 0.1
 """Time constant of the acceleration feed-forward: cruise-and-brake legs step their acceleration,
 and a stepped feed-forward kicks the velocity loop's derivative term into oscillation."""
-MISSION_STATE_NO_MISSION, MISSION_STATE_NOT_STARTED, MISSION_STATE_ACTIVE = 1, 2, 3
-MISSION_STATE_PAUSED, MISSION_STATE_COMPLETE = 4, 5
-
-
-class ParamReader(Protocol):
-    def get(self, name: str) -> float: ...
 
 
 class Phase(enum.Enum):
@@ -119,17 +114,17 @@ class MissionExecutive:
             return self._descend(state, now_us)
         return TrajectorySetpoint(self._hold_ned_m, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), self._yaw_rad)
 
-    def mission_state(self, in_mission_mode: bool) -> int:
-        """MISSION_CURRENT.mission_state as PX4 reports it: 1 none, 2 not started, 3 active, 4 paused, 5 complete."""
+    def mission_state(self, in_mission_mode: bool) -> MissionState:
+        """MISSION_CURRENT.mission_state as PX4 reports it."""
         if self._store.count == 0:
-            return MISSION_STATE_NO_MISSION
+            return MissionState.NO_MISSION
         if self._revision != self._store.revision:
-            return MISSION_STATE_ACTIVE if in_mission_mode else MISSION_STATE_NOT_STARTED
+            return MissionState.ACTIVE if in_mission_mode else MissionState.NOT_STARTED
         if self.complete:
-            return MISSION_STATE_COMPLETE
+            return MissionState.COMPLETE
         if in_mission_mode:
-            return MISSION_STATE_ACTIVE
-        return MISSION_STATE_PAUSED if self.started else MISSION_STATE_NOT_STARTED
+            return MissionState.ACTIVE
+        return MissionState.PAUSED if self.started else MissionState.NOT_STARTED
 
     def engaged(self, now_us: int) -> bool:
         """True while the commander is flying this source (it asked for a setpoint lately)."""
@@ -196,11 +191,12 @@ class MissionExecutive:
         if step.kind is Kind.TAKEOFF:
             return Leg(here, (here[0], here[1], target[2]), self._params.get("MPC_TKO_SPEED"), 0.0, accel)
         previous = self._leg
-        curvature_start = previous.curvature_end_pm if previous is not None and not previous.stop else (0.0, 0.0, 0.0)
+        flown_through = previous is not None and not previous.stop
+        curvature_start = previous.curvature_end_per_m if flown_through else (0.0, 0.0, 0.0)
         pass_mps = step.pass_mps
         if step.next_ned_m is not None:
             pass_mps = min(pass_mps, corner_speed_limit(here, target, step.next_ned_m, accel))
-        leg = Leg(here, target, step.speed_mps, pass_mps, accel, curvature_start, step.curvature_ned_pm)
+        leg = Leg(here, target, step.speed_mps, pass_mps, accel, curvature_start, step.curvature_ned_per_m)
         leg.speed_mps = speed_mps
         own_mps2 = leg.nominal_accel_mps2()
         leg.ff_start_mps2 = previous.ff_end_mps2 if previous is not None and not previous.stop else own_mps2

@@ -4,24 +4,9 @@ from dataclasses import dataclass
 
 from sim.frames import enu_to_ned
 from sim.geodesy import LocalProjection
+from sim.mavlink import DEG_E7, GLOBAL_FRAMES, LOCAL_E4, RELATIVE_ALT_FRAMES, MavFrame
 
-# MAV_FRAME values
-FRAME_GLOBAL = 0
-FRAME_LOCAL_NED = 1
-FRAME_MISSION = 2
-FRAME_GLOBAL_RELATIVE_ALT = 3
-FRAME_GLOBAL_INT = 5
-FRAME_GLOBAL_RELATIVE_ALT_INT = 6
-
-AMSL_FRAMES = frozenset({FRAME_GLOBAL, FRAME_GLOBAL_INT})
-RELATIVE_ALT_FRAMES = frozenset({FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT})
-GLOBAL_FRAMES = AMSL_FRAMES | RELATIVE_ALT_FRAMES
-POSITION_FRAMES = GLOBAL_FRAMES | {FRAME_LOCAL_NED}
-
-DEG_E7 = 1e7
-"""MISSION_ITEM_INT scale of latitude and longitude (degrees * 1e7)."""
-LOCAL_E4 = 1e4
-"""MISSION_ITEM_INT scale of local x/y (metres * 1e4)."""
+POSITION_FRAMES = GLOBAL_FRAMES | {MavFrame.LOCAL_NED}
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,14 +44,14 @@ class MissionFrames:
 
     def position_ned_m(self, frame: int, x: int, y: int, z: float) -> tuple[float, float, float]:
         """The NED position in metres of an item's (x, y, z) in `frame` (one of POSITION_FRAMES)."""
-        if frame == FRAME_LOCAL_NED:
+        if frame == MavFrame.LOCAL_NED:
             return (x / LOCAL_E4, y / LOCAL_E4, float(z))
         north_m, east_m, _ = self.projection.to_local(x / DEG_E7, y / DEG_E7, self.projection.ref_alt_m)
         return (north_m, east_m, self.down_m(frame, z))
 
     def down_m(self, frame: int, z: float) -> float:
         """The NED down coordinate in metres of an item altitude `z` in `frame`."""
-        if frame == FRAME_LOCAL_NED:
+        if frame == MavFrame.LOCAL_NED:
             return float(z)
         alt_amsl_m = z + self.home_alt_amsl_m if frame in RELATIVE_ALT_FRAMES else z
         return self.projection.ref_alt_m - alt_amsl_m

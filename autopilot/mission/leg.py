@@ -31,8 +31,8 @@ class Leg:
     cruise_mps: float
     end_mps: float
     accel_mps2: float
-    curvature_start_pm: Vec3 = (0.0, 0.0, 0.0)
-    curvature_end_pm: Vec3 = (0.0, 0.0, 0.0)
+    curvature_start_per_m: Vec3 = (0.0, 0.0, 0.0)
+    curvature_end_per_m: Vec3 = (0.0, 0.0, 0.0)
     speed_mps: float = 0.0
     s_m: float = 0.0
     accel_now_mps2: float = 0.0
@@ -96,7 +96,7 @@ class Leg:
         if self._spread and self.tangent_start is not None:
             heading = _unit(tuple(a + (b - a) * frac for a, b in zip(self.tangent_start, self.tangent_end)), heading)
         vel = tuple(d * v for d in heading)
-        curv = tuple(a + (b - a) * frac for a, b in zip(self.curvature_start_pm, self.curvature_end_pm))
+        curv = tuple(a + (b - a) * frac for a, b in zip(self.curvature_start_per_m, self.curvature_end_per_m))
         tangential = self.accel_now_mps2
         if self._spread and self.ff_start_mps2 is not None:
             tangential = self.ff_start_mps2 + (self.ff_end_mps2 - self.ff_start_mps2) * frac

@@ -7,12 +7,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.linalg import solve_banded
 
-from .geometry import GLOBAL_FRAMES, MissionFrames
-from .store import StoredItem
-from .validation import (
-    DO_CHANGE_SPEED, NAV_DELAY, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT,
-    SPEED_DEFAULT, SPEED_UNCHANGED,
-)
+from sim.mavlink import GLOBAL_FRAMES, MavCmd, MissionItem
+
+from .geometry import MissionFrames
+from .validation import SPEED_DEFAULT, SPEED_UNCHANGED
 
 NAN = math.nan
 Vec3 = tuple[float, float, float]
@@ -30,8 +28,8 @@ class Kind(enum.Enum):
 
 
 _KINDS = {
-    NAV_TAKEOFF: Kind.TAKEOFF, NAV_WAYPOINT: Kind.WAYPOINT, NAV_LOITER_TIME: Kind.LOITER,
-    NAV_DELAY: Kind.DELAY, NAV_LAND: Kind.LAND, NAV_RETURN_TO_LAUNCH: Kind.RTL, DO_CHANGE_SPEED: Kind.SPEED,
+    MavCmd.NAV_TAKEOFF: Kind.TAKEOFF, MavCmd.NAV_WAYPOINT: Kind.WAYPOINT, MavCmd.NAV_LOITER_TIME: Kind.LOITER,
+    MavCmd.NAV_DELAY: Kind.DELAY, MavCmd.NAV_LAND: Kind.LAND, MavCmd.NAV_RETURN_TO_LAUNCH: Kind.RTL, MavCmd.DO_CHANGE_SPEED: Kind.SPEED,
 }
 _FLOWN = (Kind.WAYPOINT, Kind.LOITER)
 
@@ -50,12 +48,12 @@ class Step:
 
     `pos_ned_m` components are NaN where the item leaves them to the vehicle (a takeoff's
     north/east, a land's altitude, or all of them for 'here'). `speed_mps` is the speed of the
-    leg that ends here (the DO_CHANGE_SPEED in force); `pass_mps` the speed to pass the point
+    leg that ends here (the MavCmd.DO_CHANGE_SPEED in force); `pass_mps` the speed to pass the point
     with: 0 where `stop` says the vehicle comes to rest, else the mean of the speeds of the legs
     either side chosen so that every leg, flown at a constant path acceleration, takes the time
     its length and speed give (see `_pass_speeds`), so the plan's timing is kept; the
     executive caps it at the corner's speed limit (`corner_speed_limit`);
-    `curvature_ned_pm` is the path's curvature vector (1/m, towards the turn centre) at a
+    `curvature_ned_per_m` is the path's curvature vector (1/m, towards the turn centre) at a
     flown-through waypoint, for the centripetal feed-forward, and `next_ned_m` the point the
     path turns towards there.
     """
@@ -69,11 +67,11 @@ class Step:
     yaw_rad: float
     stop: bool
     pass_mps: float = 0.0
-    curvature_ned_pm: Vec3 = ZERO3
+    curvature_ned_per_m: Vec3 = ZERO3
     next_ned_m: Vec3 | None = None
 
 
-def compile_plan(items: tuple[StoredItem, ...], frames: MissionFrames, settings: PlanSettings) -> tuple[Step, ...]:
+def compile_plan(items: tuple[MissionItem, ...], frames: MissionFrames, settings: PlanSettings) -> tuple[Step, ...]:
     """One Step per item, in seq order; the items must have passed ItemValidator."""
     speed = settings.cruise_mps
     steps = []
@@ -88,13 +86,13 @@ def compile_plan(items: tuple[StoredItem, ...], frames: MissionFrames, settings:
     return _with_stops_and_curvature(steps)
 
 
-def _changed_speed(item: StoredItem, speed_mps: float, default_mps: float) -> float:
+def _changed_speed(item: MissionItem, speed_mps: float, default_mps: float) -> float:
     if item.param1 not in (0.0, 1.0) or item.param2 == SPEED_UNCHANGED or math.isnan(item.param1):
         return speed_mps  # climb/descent speeds are not the path speed
     return default_mps if item.param2 == SPEED_DEFAULT else item.param2
 
 
-def _position(item: StoredItem, kind: Kind, frames: MissionFrames) -> Vec3:
+def _position(item: MissionItem, kind: Kind, frames: MissionFrames) -> Vec3:
     if kind not in (Kind.TAKEOFF, Kind.WAYPOINT, Kind.LOITER, Kind.LAND):
         return (NAN, NAN, NAN)
     here = item.frame in GLOBAL_FRAMES and item.x == 0 and item.y == 0
@@ -120,7 +118,7 @@ def _with_stops_and_curvature(steps: list[Step]) -> tuple[Step, ...]:
         curvature = ZERO3
         if through and before is not None and before.kind in _FLOWN:
             curvature = _curvature(before.pos_ned_m, step.pos_ned_m, after.pos_ned_m)
-        out[i] = replace(step, stop=not through, curvature_ned_pm=curvature, next_ned_m=after.pos_ned_m if through else None)
+        out[i] = replace(step, stop=not through, curvature_ned_per_m=curvature, next_ned_m=after.pos_ned_m if through else None)
     return _with_pass_speeds(out, nav)
 
 

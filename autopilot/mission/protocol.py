@@ -22,21 +22,12 @@ mission service:
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from pymavlink.dialects.v20 import common as mavlink
+from sim.mavlink import MavComponent, MavMissionResult, MavMissionType, MavResult, MavSeverity, MissionItem, mavlink
 
-from .geometry import DEG_E7, FRAME_LOCAL_NED, GLOBAL_FRAMES, LOCAL_E4
-from .store import MISSION_CAPACITY, Mission, MissionStore, StoredItem
-from .validation import ACCEPTED, DENIED, ERROR, INVALID_PARAM5_X, INVALID_PARAM6_Y, INVALID_SEQUENCE, NO_SPACE, UNSUPPORTED
-from .validation import OPERATION_CANCELLED
+from .store import MISSION_CAPACITY, Mission, MissionStore
 
-MISSION_TYPE_MISSION = 0
-MISSION_TYPE_ALL = 255
-MISSION_PLANNER_COMPID = 190
 RETRY_US = 250_000
 TIMEOUT_US = 5_000_000
-MAV_SEVERITY_WARNING = 4
-MAV_RESULT_ACCEPTED = 0
-MAV_RESULT_DENIED = 2
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,7 +45,7 @@ class _Upload:
     requested_us: int
     heard_us: int
     legacy: bool = False
-    items: list[StoredItem] = field(default_factory=list)
+    items: list[MissionItem] = field(default_factory=list)
 
 
 @dataclass(slots=True)
@@ -73,7 +64,7 @@ class MissionServer:
     """
 
     def __init__(
-        self, store: MissionStore, validator: Callable[[StoredItem], int], sysid: int, compid: int,
+        self, store: MissionStore, validator: Callable[[MissionItem], int], sysid: int, compid: int,
         capacity: int = MISSION_CAPACITY, retry_us: int = RETRY_US, timeout_us: int = TIMEOUT_US,
     ) -> None:
         self._store, self._validate = store, validator
@@ -105,7 +96,7 @@ class MissionServer:
         handler = self._handlers.get(msg.get_type())
         if handler is None:
             return []
-        if msg.target_system != self._sysid or msg.target_component not in (self._compid, MISSION_PLANNER_COMPID, 0):
+        if msg.target_system != self._sysid or msg.target_component not in (self._compid, MavComponent.MISSIONPLANNER, 0):
             self.ignored += 1
             return []
         return handler(msg, Peer(msg.get_srcSystem(), msg.get_srcComponent()), now_us)
@@ -116,7 +107,7 @@ class MissionServer:
         if up is not None:
             if now_us - up.heard_us >= self._timeout_us:
                 self._upload = None
-                return [self._ack(up.peer, OPERATION_CANCELLED), _status("Mission upload timed out")]
+                return [self._ack(up.peer, MavMissionResult.OPERATION_CANCELLED), _status("Mission upload timed out")]
             if now_us - up.requested_us >= self._retry_us:
                 return [self._request(up, now_us)]
         if down is not None and now_us - down.heard_us >= self._timeout_us:
@@ -124,47 +115,51 @@ class MissionServer:
             return [_status("Mission download timed out")]
         return []
 
-    def set_current_command(self, param1: float) -> int:
+    def set_current_command(self, param1: float) -> MavResult:
         """MAV_CMD_DO_SET_MISSION_CURRENT p1 (the seq; -1 or NaN keeps the current one); returns MAV_RESULT.
 
         Any set-current restarts the mission at that item, so p2 (reset) needs nothing more.
         """
         seq = self._store.current_seq if not param1 >= 0 else int(param1)
-        return MAV_RESULT_ACCEPTED if self._store.set_current(seq) else MAV_RESULT_DENIED
+        return MavResult.ACCEPTED if self._store.set_current(seq) else MavResult.DENIED
 
     # -- upload -------------------------------------------------------------------------------
 
     def _on_count(self, msg, peer: Peer, now_us: int) -> list:
-        if msg.mission_type != MISSION_TYPE_MISSION:
-            return [self._ack(peer, ACCEPTED if msg.count == 0 else UNSUPPORTED, msg.mission_type)]
+        if msg.mission_type != MavMissionType.MISSION:
+            result = MavMissionResult.ACCEPTED if msg.count == 0 else MavMissionResult.UNSUPPORTED
+            return [self._ack(peer, result, msg.mission_type)]
         if self._other_peer_busy(peer):
-            return [self._ack(peer, DENIED)]
+            return [self._ack(peer, MavMissionResult.DENIED)]
         self._upload = self._download = None
         self._accepted_last = None
         if msg.count > self._capacity:
-            return [self._ack(peer, NO_SPACE)]
+            return [self._ack(peer, MavMissionResult.NO_SPACE)]
         if msg.count == 0:
             self._store.clear()
-            return [self._ack(peer, ACCEPTED)]
+            return [self._ack(peer, MavMissionResult.ACCEPTED)]
         self._upload = _Upload(peer, msg.count, now_us, now_us)
         return [self._request(self._upload, now_us)]
 
     def _on_item(self, msg, peer: Peer, now_us: int) -> list:
         up = self._upload
         if up is None:
-            if self._accepted_last == (peer, msg.seq) and msg.mission_type == MISSION_TYPE_MISSION:
-                return [self._ack(peer, ACCEPTED)]
-            return [self._ack(peer, ERROR, msg.mission_type)]
+            if self._accepted_last == (peer, msg.seq) and msg.mission_type == MavMissionType.MISSION:
+                return [self._ack(peer, MavMissionResult.ACCEPTED)]
+            return [self._ack(peer, MavMissionResult.ERROR, msg.mission_type)]
         if up.peer != peer:
-            return [self._ack(peer, DENIED, msg.mission_type)]
-        if msg.seq != len(up.items) or msg.mission_type != MISSION_TYPE_MISSION:
+            return [self._ack(peer, MavMissionResult.DENIED, msg.mission_type)]
+        if msg.seq != len(up.items) or msg.mission_type != MavMissionType.MISSION:
             self.ignored += 1
             return []
         legacy = msg.get_type() == "MISSION_ITEM"
-        item, result = _item_from_legacy(msg) if legacy else (_item_from_int(msg), ACCEPTED)
-        if result == ACCEPTED:
+        if legacy:
+            item, result = MissionItem.from_legacy_message(msg)
+        else:
+            item, result = MissionItem.from_message(msg), MavMissionResult.ACCEPTED
+        if result == MavMissionResult.ACCEPTED:
             result = self._validate(item)
-        if result != ACCEPTED:
+        if result != MavMissionResult.ACCEPTED:
             self._upload = None
             return [self._ack(peer, result)]
         up.items.append(item)
@@ -173,40 +168,41 @@ class MissionServer:
             return [self._request(up, now_us)]
         self._store.replace(tuple(up.items))
         self._upload, self._accepted_last = None, (peer, up.count - 1)
-        return [self._ack(peer, ACCEPTED)]
+        return [self._ack(peer, MavMissionResult.ACCEPTED)]
 
     def _request(self, up: _Upload, now_us: int):
         up.requested_us = now_us
         kind = mavlink.MAVLink_mission_request_message if up.legacy else mavlink.MAVLink_mission_request_int_message
-        return kind(up.peer.sysid, up.peer.compid, len(up.items), MISSION_TYPE_MISSION)
+        return kind(up.peer.sysid, up.peer.compid, len(up.items), MavMissionType.MISSION)
 
     # -- download -----------------------------------------------------------------------------
 
     def _on_request_list(self, msg, peer: Peer, now_us: int) -> list:
-        if msg.mission_type != MISSION_TYPE_MISSION:
+        if msg.mission_type != MavMissionType.MISSION:
             return [mavlink.MAVLink_mission_count_message(peer.sysid, peer.compid, 0, msg.mission_type)]
         if self._upload is not None or self._other_peer_busy(peer):
-            return [self._ack(peer, DENIED)]
+            return [self._ack(peer, MavMissionResult.DENIED)]
         mission = self._store.mission
         self._download = _Download(peer, mission, now_us) if mission.items else None
-        return [mavlink.MAVLink_mission_count_message(peer.sysid, peer.compid, len(mission.items), MISSION_TYPE_MISSION)]
+        return [mavlink.MAVLink_mission_count_message(peer.sysid, peer.compid, len(mission.items), MavMissionType.MISSION)]
 
     def _on_request(self, msg, peer: Peer, now_us: int) -> list:
-        if msg.mission_type != MISSION_TYPE_MISSION:
-            return [self._ack(peer, INVALID_SEQUENCE, msg.mission_type)]
+        if msg.mission_type != MavMissionType.MISSION:
+            return [self._ack(peer, MavMissionResult.INVALID_SEQUENCE, msg.mission_type)]
         if self._upload is not None or self._other_peer_busy(peer):
-            return [self._ack(peer, DENIED)]
+            return [self._ack(peer, MavMissionResult.DENIED)]
         down = self._download
         items = down.mission.items if down is not None else self._store.mission.items
         if not 0 <= msg.seq < len(items):
             self._download = None
-            return [self._ack(peer, INVALID_SEQUENCE)]
+            return [self._ack(peer, MavMissionResult.INVALID_SEQUENCE)]
         if down is not None:
             down.heard_us = now_us
             if msg.seq == len(items) - 1:
                 self._download = None  # done; a repeated request for the last item is still served from the store
         legacy = msg.get_type() == "MISSION_REQUEST"
-        return [(_legacy_message if legacy else _int_message)(items[msg.seq], peer)]
+        item = items[msg.seq]
+        return [(item.to_legacy_message if legacy else item.to_message)(peer.sysid, peer.compid)]
 
     # -- both ---------------------------------------------------------------------------------
 
@@ -221,14 +217,14 @@ class MissionServer:
         return []
 
     def _on_clear_all(self, msg, peer: Peer, now_us: int) -> list:
-        if msg.mission_type not in (MISSION_TYPE_MISSION, MISSION_TYPE_ALL):
-            return [self._ack(peer, ACCEPTED, msg.mission_type)]
+        if msg.mission_type not in (MavMissionType.MISSION, MavMissionType.ALL):
+            return [self._ack(peer, MavMissionResult.ACCEPTED, msg.mission_type)]
         if self._other_peer_busy(peer):
-            return [self._ack(peer, DENIED, msg.mission_type)]
+            return [self._ack(peer, MavMissionResult.DENIED, msg.mission_type)]
         self._upload = self._download = None
         self._accepted_last = None
         self._store.clear()
-        return [self._ack(peer, ACCEPTED, msg.mission_type)]
+        return [self._ack(peer, MavMissionResult.ACCEPTED, msg.mission_type)]
 
     def _on_set_current(self, msg, peer: Peer, now_us: int) -> list:
         """Success shows as MISSION_CURRENT with the new seq (the reporter sends it); failure as STATUSTEXT."""
@@ -240,50 +236,9 @@ class MissionServer:
         active = self._upload or self._download
         return active is not None and active.peer != peer
 
-    def _ack(self, peer: Peer, result: int, mission_type: int = MISSION_TYPE_MISSION):
+    def _ack(self, peer: Peer, result: int, mission_type: int = MavMissionType.MISSION):
         return mavlink.MAVLink_mission_ack_message(peer.sysid, peer.compid, result, mission_type)
 
 
-def _item_from_int(msg) -> StoredItem:
-    return StoredItem(
-        msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
-        msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z,
-    )
-
-
-def _item_from_legacy(msg) -> tuple[StoredItem | None, int]:
-    """A float MISSION_ITEM in MISSION_ITEM_INT form; a coordinate that cannot be scaled is INVALID_PARAM5/6."""
-    scale = DEG_E7 if msg.frame in GLOBAL_FRAMES else LOCAL_E4 if msg.frame == FRAME_LOCAL_NED else None
-    scaled = []
-    for offset, value in enumerate((msg.x, msg.y)):
-        if scale is None:
-            scaled.append(0)
-            continue
-        if not abs(value * scale) < 2**31:  # also catches NaN
-            return None, (INVALID_PARAM5_X, INVALID_PARAM6_Y)[offset]
-        scaled.append(round(value * scale))
-    item = StoredItem(
-        msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
-        msg.param1, msg.param2, msg.param3, msg.param4, scaled[0], scaled[1], msg.z,
-    )
-    return item, ACCEPTED
-
-
-def _int_message(item: StoredItem, peer: Peer):
-    return mavlink.MAVLink_mission_item_int_message(
-        peer.sysid, peer.compid, item.seq, item.frame, item.command, item.current, item.autocontinue,
-        item.param1, item.param2, item.param3, item.param4, item.x, item.y, item.z, MISSION_TYPE_MISSION,
-    )
-
-
-def _legacy_message(item: StoredItem, peer: Peer):
-    scale = DEG_E7 if item.frame in GLOBAL_FRAMES else LOCAL_E4 if item.frame == FRAME_LOCAL_NED else 1.0
-    return mavlink.MAVLink_mission_item_message(
-        peer.sysid, peer.compid, item.seq, item.frame, item.command, item.current, item.autocontinue,
-        item.param1, item.param2, item.param3, item.param4, item.x / scale, item.y / scale, item.z,
-        MISSION_TYPE_MISSION,
-    )
-
-
 def _status(text: str):
-    return mavlink.MAVLink_statustext_message(MAV_SEVERITY_WARNING, text.encode()[:50])
+    return mavlink.MAVLink_statustext_message(MavSeverity.WARNING, text.encode()[:50])

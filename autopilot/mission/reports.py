@@ -7,7 +7,7 @@ the latest one is repeated at 1 Hz up to REACHED_REPEATS times, as PX4 does, so 
 still learns the mission's progress.
 """
 
-from pymavlink.dialects.v20 import common as mavlink
+from sim.mavlink import MissionMode, mavlink
 
 from .executive import MissionExecutive
 from .store import MissionStore
@@ -15,7 +15,6 @@ from .store import MissionStore
 REPEAT_PERIOD_US = 1_000_000
 REACHED_REPEATS = 10
 NO_MISSION_TOTAL = 65535
-MISSION_MODE_IN_MISSION, MISSION_MODE_SUSPENDED = 1, 2
 
 
 class MissionReporter:
@@ -45,7 +44,7 @@ class MissionReporter:
         store = self._store
         self._current_key = key = self._key(in_mission_mode)
         total = store.count if store.count else NO_MISSION_TOTAL
-        mode = MISSION_MODE_IN_MISSION if in_mission_mode else MISSION_MODE_SUSPENDED
+        mode = MissionMode.IN_MISSION if in_mission_mode else MissionMode.SUSPENDED
         return mavlink.MAVLink_mission_current_message(store.current_seq, total, key[2], mode)
 
     def _key(self, in_mission_mode: bool) -> tuple[int, int, int, bool]:

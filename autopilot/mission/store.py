@@ -1,52 +1,23 @@
 """The stored mission: items exactly as MISSION_ITEM_INT carried them, replaced only as a whole."""
 
-import struct
 import zlib
 from dataclasses import dataclass
+
+from sim.mavlink import MissionItem
 
 MISSION_CAPACITY = 2000
 """The most items one mission may hold; a MISSION_COUNT above it gets MAV_MISSION_NO_SPACE."""
 
 
 @dataclass(frozen=True, slots=True)
-class StoredItem:
-    """One mission item in MISSION_ITEM_INT form.
-
-    Global frames: `x`/`y` are latitude/longitude in degrees * 1e7, `z` the altitude in metres
-    (above home for the relative-altitude frames, AMSL otherwise). MAV_FRAME_LOCAL_NED: `x`/`y`
-    are north/east in metres * 1e4 and `z` is down in metres, all from the map origin.
-    """
-
-    seq: int
-    frame: int
-    command: int
-    current: int
-    autocontinue: int
-    param1: float
-    param2: float
-    param3: float
-    param4: float
-    x: int
-    y: int
-    z: float
-
-    def packed(self) -> bytes:
-        """The item's fields in MISSION_ITEM_INT wire encoding (float32 bit patterns), for the CRC."""
-        return struct.pack(
-            "<HBHBBffffiif", self.seq, self.frame, self.command, self.current, self.autocontinue,
-            self.param1, self.param2, self.param3, self.param4, self.x, self.y, self.z,
-        )
-
-
-@dataclass(frozen=True, slots=True)
 class Mission:
     """An accepted mission. `opaque_id` is the CRC32 of its items (0 for the empty mission), as PX4 sends it."""
 
-    items: tuple[StoredItem, ...] = ()
+    items: tuple[MissionItem, ...] = ()
     opaque_id: int = 0
 
     @classmethod
-    def of(cls, items: tuple[StoredItem, ...]) -> "Mission":
+    def of(cls, items: tuple[MissionItem, ...]) -> "Mission":
         if not items:
             return cls()
         return cls(items, zlib.crc32(b"".join(item.packed() for item in items)) or 1)
@@ -69,7 +40,7 @@ class MissionStore:
     def count(self) -> int:
         return len(self.mission.items)
 
-    def replace(self, items: tuple[StoredItem, ...]) -> None:
+    def replace(self, items: tuple[MissionItem, ...]) -> None:
         """Swap in a whole accepted mission; its current item is the one flagged current (else 0)."""
         self.mission = Mission.of(items)
         self.current_seq = next((item.seq for item in items if item.current), 0)

@@ -11,6 +11,8 @@ import re
 from dataclasses import dataclass
 from enum import IntEnum
 
+from sim.mavlink import MavParamType
+
 MAX_NAME_LENGTH = 16
 _NAME_PATTERN = re.compile(r"^[A-Z][A-Z0-9_]*$")
 
@@ -18,8 +20,8 @@ _NAME_PATTERN = re.compile(r"^[A-Z][A-Z0-9_]*$")
 class ParamType(IntEnum):
     """The value type, numbered as MAVLink's MAV_PARAM_TYPE."""
 
-    INT32 = 6
-    FLOAT = 9
+    INT32 = MavParamType.INT32
+    FLOAT = MavParamType.REAL32
 
 
 class ParamError(ValueError):

@@ -6,25 +6,24 @@ would be accepted (mavlink-interface section 2). GEOFENCE is kept healthy so MAV
 announce a fence breach; RC_RECEIVER stays clear because there is no RC.
 """
 
-from pymavlink.dialects.v20 import common as mavlink
+from sim.mavlink import MavSysStatusSensor
 
-M = mavlink
 _SENSORS = (
-    M.MAV_SYS_STATUS_SENSOR_3D_GYRO
-    | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
-    | M.MAV_SYS_STATUS_SENSOR_3D_MAG
-    | M.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
-    | M.MAV_SYS_STATUS_SENSOR_GPS
-    | M.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
-    | M.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
-    | M.MAV_SYS_STATUS_SENSOR_YAW_POSITION
-    | M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
-    | M.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
-    | M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
-    | M.MAV_SYS_STATUS_GEOFENCE
-    | M.MAV_SYS_STATUS_AHRS
-    | M.MAV_SYS_STATUS_SENSOR_BATTERY
-    | M.MAV_SYS_STATUS_PREARM_CHECK
+    MavSysStatusSensor.SENSOR_3D_GYRO
+    | MavSysStatusSensor.SENSOR_3D_ACCEL
+    | MavSysStatusSensor.SENSOR_3D_MAG
+    | MavSysStatusSensor.SENSOR_ABSOLUTE_PRESSURE
+    | MavSysStatusSensor.SENSOR_GPS
+    | MavSysStatusSensor.SENSOR_ANGULAR_RATE_CONTROL
+    | MavSysStatusSensor.SENSOR_ATTITUDE_STABILIZATION
+    | MavSysStatusSensor.SENSOR_YAW_POSITION
+    | MavSysStatusSensor.SENSOR_Z_ALTITUDE_CONTROL
+    | MavSysStatusSensor.SENSOR_XY_POSITION_CONTROL
+    | MavSysStatusSensor.SENSOR_MOTOR_OUTPUTS
+    | MavSysStatusSensor.GEOFENCE
+    | MavSysStatusSensor.AHRS
+    | MavSysStatusSensor.SENSOR_BATTERY
+    | MavSysStatusSensor.PREARM_CHECK
 )
 
 
@@ -32,7 +31,7 @@ def sensor_bits(prearm_ok: bool, battery_ok: bool) -> tuple[int, int, int]:
     """(present, enabled, health) for SYS_STATUS's onboard_control_sensors_* fields."""
     health = _SENSORS
     if not prearm_ok:
-        health &= ~M.MAV_SYS_STATUS_PREARM_CHECK
+        health &= ~MavSysStatusSensor.PREARM_CHECK
     if not battery_ok:
-        health &= ~M.MAV_SYS_STATUS_SENSOR_BATTERY
+        health &= ~MavSysStatusSensor.SENSOR_BATTERY
     return _SENSORS, _SENSORS, health

@@ -10,16 +10,28 @@ import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from pymavlink.dialects.v20 import common as mavlink
-
-from autopilot.commander import FlightMode, Home
 from autopilot.telemetry.battery import BatteryState
 from autopilot.telemetry.health import sensor_bits
-from sim.frames import quat_rotate, quat_conjugate, quat_to_euler
+from autopilot.types import Home
+from sim.frames import quat_conjugate, quat_rotate, quat_to_euler
 from sim.geodesy import LocalProjection
+from sim.mavlink import (
+    FlightMode,
+    GpsFixType,
+    MavAutopilot,
+    MavBatteryFunction,
+    MavBatteryType,
+    MavLandedState,
+    MavModeFlag,
+    MavProtocolCapability,
+    MavState,
+    MavType,
+    MavVtolState,
+    MissionState,
+    mavlink,
+)
 from sim.quadrotor import QuadState
 
-M = mavlink
 GRAVITY_MPS2 = 9.80665
 UINT16_MAX = 65535
 INT16_MAX = 32767
@@ -27,18 +39,18 @@ INT16_MAX = 32767
 _MAG_NED_GAUSS = (0.21, 0.01, 0.43)
 _SEA_LEVEL_HPA = 1013.25
 _STATUSTEXT_CHUNK = 50
-_AUTO_FLAGS = M.MAV_MODE_FLAG_AUTO_ENABLED | M.MAV_MODE_FLAG_GUIDED_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED
+_AUTO_FLAGS = MavModeFlag.AUTO_ENABLED | MavModeFlag.GUIDED_ENABLED | MavModeFlag.STABILIZE_ENABLED
 _BATTERY_LOW_FRAC = 0.15
 
 CAPABILITIES = (
-    M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
-    | M.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-    | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
-    | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-    | M.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
-    | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
-    | M.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
-    | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    MavProtocolCapability.MISSION_FLOAT
+    | MavProtocolCapability.MISSION_INT
+    | MavProtocolCapability.PARAM_FLOAT
+    | MavProtocolCapability.COMMAND_INT
+    | MavProtocolCapability.PARAM_ENCODE_BYTEWISE
+    | MavProtocolCapability.SET_POSITION_TARGET_LOCAL_NED
+    | MavProtocolCapability.FLIGHT_TERMINATION
+    | MavProtocolCapability.MAVLINK2
 )
 # Reported as PX4 v1.15.0 release ((major << 24) | (minor << 16) | (patch << 8) | 255 = official).
 FLIGHT_SW_VERSION = (1 << 24) | (15 << 16) | (0 << 8) | 255
@@ -74,26 +86,26 @@ def _deg_e7(deg: float) -> int:
 
 
 def heartbeat(s: VehicleSnapshot) -> mavlink.MAVLink_message:
-    base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    base = MavModeFlag.CUSTOM_MODE_ENABLED
     if s.armed:
-        base |= M.MAV_MODE_FLAG_SAFETY_ARMED
+        base |= MavModeFlag.SAFETY_ARMED
     if s.mode.is_auto:
         base |= _AUTO_FLAGS
     elif s.mode is FlightMode.POSCTL:
-        base |= M.MAV_MODE_FLAG_STABILIZE_ENABLED | M.MAV_MODE_FLAG_GUIDED_ENABLED
+        base |= MavModeFlag.STABILIZE_ENABLED | MavModeFlag.GUIDED_ENABLED
     if s.crashed:
-        status = M.MAV_STATE_EMERGENCY
+        status = MavState.EMERGENCY
     elif s.armed:
-        status = M.MAV_STATE_CRITICAL if s.failsafe else M.MAV_STATE_ACTIVE
+        status = MavState.CRITICAL if s.failsafe else MavState.ACTIVE
     else:
-        status = M.MAV_STATE_STANDBY
-    return M.MAVLink_heartbeat_message(M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4, base, s.mode.custom_mode, status, 3)
+        status = MavState.STANDBY
+    return mavlink.MAVLink_heartbeat_message(MavType.QUADROTOR, MavAutopilot.PX4, base, s.mode.custom_mode, status, 3)
 
 
 def sys_status(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     b = s.battery
     present, enabled, health = sensor_bits(s.prearm_ok, b.remaining_frac > _BATTERY_LOW_FRAC)
-    return M.MAVLink_sys_status_message(
+    return mavlink.MAVLink_sys_status_message(
         present, enabled, health, 0, int(b.voltage_v * 1000), int(b.current_a * 100),
         int(b.remaining_frac * 100), 0, min(s.comm_errors, UINT16_MAX), 0, 0, 0, 0,
     )
@@ -102,18 +114,18 @@ def sys_status(s: VehicleSnapshot) -> mavlink.MAVLink_message:
 def attitude(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     roll, pitch, yaw = quat_to_euler(s.state.q_wxyz)
     p, q, r = s.state.rate_frd_radps
-    return M.MAVLink_attitude_message(_time_ms(s), roll, pitch, yaw, p, q, r)
+    return mavlink.MAVLink_attitude_message(_time_ms(s), roll, pitch, yaw, p, q, r)
 
 
 def attitude_quaternion(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     w, x, y, z = s.state.q_wxyz
     p, q, r = s.state.rate_frd_radps
-    return M.MAVLink_attitude_quaternion_message(_time_ms(s), w, x, y, z, p, q, r)
+    return mavlink.MAVLink_attitude_quaternion_message(_time_ms(s), w, x, y, z, p, q, r)
 
 
 def local_position_ned(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     (n, e, d), (vn, ve, vd) = s.state.pos_ned_m, s.state.vel_ned_mps
-    return M.MAVLink_local_position_ned_message(_time_ms(s), n, e, d, vn, ve, vd)
+    return mavlink.MAVLink_local_position_ned_message(_time_ms(s), n, e, d, vn, ve, vd)
 
 
 def _heading_cdeg(s: VehicleSnapshot) -> int:
@@ -124,7 +136,7 @@ def global_position_int(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     lat, lon, alt = s.origin.to_global(*s.state.pos_ned_m)
     rel_alt_m = s.home.pos_ned_m[2] - s.state.pos_ned_m[2]
     vn, ve, vd = s.state.vel_ned_mps
-    return M.MAVLink_global_position_int_message(
+    return mavlink.MAVLink_global_position_int_message(
         _time_ms(s), _deg_e7(lat), _deg_e7(lon), int(alt * 1000), int(rel_alt_m * 1000),
         int(vn * 100), int(ve * 100), int(vd * 100), _heading_cdeg(s),
     )
@@ -135,8 +147,8 @@ def gps_raw_int(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     vn, ve, _ = s.state.vel_ned_mps
     ground_mps = math.hypot(vn, ve)
     cog_cdeg = int(round(math.degrees(math.atan2(ve, vn)) % 360.0 * 100)) % 36000 if ground_mps > 0.1 else UINT16_MAX
-    return M.MAVLink_gps_raw_int_message(
-        s.time_us, M.GPS_FIX_TYPE_3D_FIX, _deg_e7(lat), _deg_e7(lon), int(alt * 1000),
+    return mavlink.MAVLink_gps_raw_int_message(
+        s.time_us, GpsFixType.FIX_3D, _deg_e7(lat), _deg_e7(lon), int(alt * 1000),
         80, 100, int(ground_mps * 100), cog_cdeg, 12,
     )
 
@@ -146,7 +158,7 @@ def home_position(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     lat, lon, alt = s.origin.to_global(n, e, d)
     half_yaw = s.home.yaw_rad / 2.0
     q = (math.cos(half_yaw), 0.0, 0.0, math.sin(half_yaw))
-    return M.MAVLink_home_position_message(
+    return mavlink.MAVLink_home_position_message(
         _deg_e7(lat), _deg_e7(lon), int(alt * 1000), n, e, d, q, 0.0, 0.0, 0.0, s.time_us
     )
 
@@ -154,16 +166,16 @@ def home_position(s: VehicleSnapshot) -> mavlink.MAVLink_message:
 def landed_state(s: VehicleSnapshot) -> int:
     """MAV_LANDED_STATE the way PX4's land detector and navigator report it."""
     if s.landed:
-        return M.MAV_LANDED_STATE_ON_GROUND
+        return MavLandedState.ON_GROUND
     if s.mode is FlightMode.TAKEOFF:
-        return M.MAV_LANDED_STATE_TAKEOFF
+        return MavLandedState.TAKEOFF
     if s.mode is FlightMode.LAND:
-        return M.MAV_LANDED_STATE_LANDING
-    return M.MAV_LANDED_STATE_IN_AIR
+        return MavLandedState.LANDING
+    return MavLandedState.IN_AIR
 
 
 def extended_sys_state(s: VehicleSnapshot) -> mavlink.MAVLink_message:
-    return M.MAVLink_extended_sys_state_message(M.MAV_VTOL_STATE_UNDEFINED, landed_state(s))
+    return mavlink.MAVLink_extended_sys_state_message(MavVtolState.UNDEFINED, landed_state(s))
 
 
 def vfr_hud(s: VehicleSnapshot) -> mavlink.MAVLink_message:
@@ -171,21 +183,21 @@ def vfr_hud(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     _, _, alt = s.origin.to_global(*s.state.pos_ned_m)
     throttle = int(round(100.0 * sum(s.state.rotor_cmd) / len(s.state.rotor_cmd)))
     ground = math.hypot(vn, ve)
-    return M.MAVLink_vfr_hud_message(ground, ground, _heading_cdeg(s) // 100, throttle, alt, -vd)
+    return mavlink.MAVLink_vfr_hud_message(ground, ground, _heading_cdeg(s) // 100, throttle, alt, -vd)
 
 
 def altitude(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     d = s.state.pos_ned_m[2]
     amsl = s.origin.ref_alt_m - d
     relative = s.home.pos_ned_m[2] - d
-    return M.MAVLink_altitude_message(s.time_us, amsl, amsl, -d, relative, math.nan, math.nan)
+    return mavlink.MAVLink_altitude_message(s.time_us, amsl, amsl, -d, relative, math.nan, math.nan)
 
 
 def battery_status(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     b = s.battery
     voltages = [int(b.voltage_v * 1000)] + [UINT16_MAX] * 9
-    return M.MAVLink_battery_status_message(
-        0, M.MAV_BATTERY_FUNCTION_ALL, M.MAV_BATTERY_TYPE_LIPO, INT16_MAX, voltages,
+    return mavlink.MAVLink_battery_status_message(
+        0, MavBatteryFunction.ALL, MavBatteryType.LIPO, INT16_MAX, voltages,
         int(b.current_a * 100), int(b.consumed_mah), -1, int(b.remaining_frac * 100),
     )
 
@@ -199,23 +211,23 @@ def highres_imu(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     p, q, r = st.rate_frd_radps
     amsl = s.origin.ref_alt_m - st.pos_ned_m[2]
     pressure_hpa = _SEA_LEVEL_HPA * (1.0 - 2.25577e-5 * amsl) ** 5.25588
-    return M.MAVLink_highres_imu_message(
+    return mavlink.MAVLink_highres_imu_message(
         s.time_us, ax, ay, az, p, q, r, mx, my, mz, pressure_hpa, 0.0, amsl, 25.0, 0x1FFF
     )
 
 
 def servo_output_raw(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     pwm = [int(1000 + 1000 * u) if s.armed else 900 for u in s.state.rotor_cmd]
-    return M.MAVLink_servo_output_raw_message(s.time_us & 0xFFFFFFFF, 0, *pwm, 0, 0, 0, 0)
+    return mavlink.MAVLink_servo_output_raw_message(s.time_us & 0xFFFFFFFF, 0, *pwm, 0, 0, 0, 0)
 
 
 def mission_current_none(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     """MISSION_CURRENT while no mission component is wired: no mission (total = UINT16_MAX)."""
-    return M.MAVLink_mission_current_message(0, UINT16_MAX, M.MISSION_STATE_NO_MISSION, 0)
+    return mavlink.MAVLink_mission_current_message(0, UINT16_MAX, MissionState.NO_MISSION, 0)
 
 
 def autopilot_version(s: VehicleSnapshot) -> mavlink.MAVLink_message:
-    return M.MAVLink_autopilot_version_message(
+    return mavlink.MAVLink_autopilot_version_message(
         CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, _UID_BASE + s.system_id
     )
 
@@ -224,28 +236,28 @@ def statustext(severity: int, text: str) -> list[mavlink.MAVLink_message]:
     """STATUSTEXT, split into 50-byte chunks (sharing a non-zero id) when longer."""
     data = text.encode("utf-8", errors="replace")
     if len(data) <= _STATUSTEXT_CHUNK:
-        return [M.MAVLink_statustext_message(severity, data)]
+        return [mavlink.MAVLink_statustext_message(severity, data)]
     chunks = [data[i : i + _STATUSTEXT_CHUNK] for i in range(0, len(data), _STATUSTEXT_CHUNK)]
     text_id = (zlib.crc32(data) & 0xFFFF) or 1
-    return [M.MAVLink_statustext_message(severity, chunk, text_id, seq) for seq, chunk in enumerate(chunks)]
+    return [mavlink.MAVLink_statustext_message(severity, chunk, text_id, seq) for seq, chunk in enumerate(chunks)]
 
 
 Builder = Callable[[VehicleSnapshot], mavlink.MAVLink_message]
 BUILDERS: dict[int, Builder] = {
-    M.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
-    M.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
-    M.MAVLINK_MSG_ID_ATTITUDE: attitude,
-    M.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: attitude_quaternion,
-    M.MAVLINK_MSG_ID_LOCAL_POSITION_NED: local_position_ned,
-    M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: global_position_int,
-    M.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw_int,
-    M.MAVLINK_MSG_ID_HOME_POSITION: home_position,
-    M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: extended_sys_state,
-    M.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
-    M.MAVLINK_MSG_ID_ALTITUDE: altitude,
-    M.MAVLINK_MSG_ID_BATTERY_STATUS: battery_status,
-    M.MAVLINK_MSG_ID_HIGHRES_IMU: highres_imu,
-    M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: servo_output_raw,
-    M.MAVLINK_MSG_ID_MISSION_CURRENT: mission_current_none,
-    M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
+    mavlink.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: attitude,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: attitude_quaternion,
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: local_position_ned,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: global_position_int,
+    mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw_int,
+    mavlink.MAVLINK_MSG_ID_HOME_POSITION: home_position,
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: extended_sys_state,
+    mavlink.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
+    mavlink.MAVLINK_MSG_ID_ALTITUDE: altitude,
+    mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: battery_status,
+    mavlink.MAVLINK_MSG_ID_HIGHRES_IMU: highres_imu,
+    mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: servo_output_raw,
+    mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: mission_current_none,
+    mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
 }

@@ -7,20 +7,18 @@ stream is due or a message was requested. Replies are queued per link in `outbox
 import math
 from collections.abc import Callable, Mapping
 
-from pymavlink.dialects.v20 import common as mavlink
-
-from autopilot.commander import ACCEPT, DENIED, FAILED, Decision
 from autopilot.commands import Command
 from autopilot.telemetry.messages import BUILDERS, Builder, VehicleSnapshot
 from autopilot.telemetry.streams import StreamSchedule
+from autopilot.types import ACCEPT, Decision
+from sim.mavlink import MavCmd, MavResult, mavlink
 
-M = mavlink
 # Legacy request commands PX4 maps onto REQUEST_MESSAGE.
 _LEGACY_REQUESTS = {
-    M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: M.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
-    M.MAV_CMD_GET_HOME_POSITION: M.MAVLINK_MSG_ID_HOME_POSITION,
+    MavCmd.REQUEST_AUTOPILOT_CAPABILITIES: mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+    MavCmd.GET_HOME_POSITION: mavlink.MAVLINK_MSG_ID_HOME_POSITION,
 }
-_REQUEST_ONLY = (M.MAVLINK_MSG_ID_AUTOPILOT_VERSION,)
+_REQUEST_ONLY = (mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION,)
 STREAMABLE_IDS = frozenset(BUILDERS) - frozenset(_REQUEST_ONLY)
 """Messages SET_MESSAGE_INTERVAL may stream; AUTOPILOT_VERSION is sent on request only."""
 
@@ -58,13 +56,13 @@ class TelemetryService:
         """MAV_CMD_SET_MESSAGE_INTERVAL: p1 message id, p2 interval us (-1 stop, 0 default)."""
         msg_id, interval = cmd.param(1), cmd.param(2)
         if not (math.isfinite(msg_id) and math.isfinite(interval)):
-            return Decision(FAILED, "SET_MESSAGE_INTERVAL: p1 (message id) and p2 (interval) must be set")
+            return Decision(MavResult.FAILED, "SET_MESSAGE_INTERVAL: p1 (message id) and p2 (interval) must be set")
         if any(cmd.param(i, 0.0) != 0.0 for i in (3, 4, 7)):
-            return Decision(FAILED, "SET_MESSAGE_INTERVAL: p3, p4 and the response target p7 must be unset or 0")
-        if int(msg_id) == M.MAVLINK_MSG_ID_HEARTBEAT:
-            return Decision(FAILED, "the HEARTBEAT rate is fixed at 1 Hz")
+            return Decision(MavResult.FAILED, "SET_MESSAGE_INTERVAL: p3, p4 and the response target p7 must be unset or 0")
+        if int(msg_id) == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
+            return Decision(MavResult.FAILED, "the HEARTBEAT rate is fixed at 1 Hz")
         if not self._schedules[cmd.link].set_interval(int(msg_id), int(interval), now_us):
-            return Decision(FAILED, f"no stream for message id {int(msg_id)}")
+            return Decision(MavResult.FAILED, f"no stream for message id {int(msg_id)}")
         return ACCEPT
 
     def get_message_interval(self, cmd: Command, now_us: int) -> Decision:
@@ -74,22 +72,22 @@ class TelemetryService:
     def _answer_interval(self, link: int, msg_id: float) -> Decision:
         # MESSAGE_INTERVAL's message_id is a uint16, so larger ids (MAVLink 2 allows 2^24) cannot be answered.
         if not math.isfinite(msg_id) or not 0 <= msg_id < 2**16:
-            return Decision(DENIED, "the message id must be a number in [0, 65535]: MESSAGE_INTERVAL carries no larger one")
+            return Decision(MavResult.DENIED, "the message id must be a number in [0, 65535]: MESSAGE_INTERVAL carries no larger one")
         interval = self._schedules[link].interval_us(int(msg_id))
-        self.outbox.append((link, M.MAVLink_message_interval_message(int(msg_id), interval)))
+        self.outbox.append((link, mavlink.MAVLink_message_interval_message(int(msg_id), interval)))
         return ACCEPT
 
     def request_message(self, cmd: Command, now_us: int) -> Decision:
-        """MAV_CMD_REQUEST_MESSAGE and its legacy forms: send once; DENIED when we cannot build it."""
+        """MAV_CMD_REQUEST_MESSAGE and its legacy forms: send once; MavResult.DENIED when we cannot build it."""
         msg_id = _LEGACY_REQUESTS.get(cmd.command)
         if msg_id is None:
             requested = cmd.param(1)
             msg_id = int(requested) if math.isfinite(requested) and requested >= 0 else -1
-        if msg_id == M.MAVLINK_MSG_ID_MESSAGE_INTERVAL:
+        if msg_id == mavlink.MAVLINK_MSG_ID_MESSAGE_INTERVAL:
             return self._answer_interval(cmd.link, cmd.param(2))
         builder = self.builders.get(msg_id)
         if builder is None:
-            return Decision(DENIED, f"message {msg_id} cannot be requested")
+            return Decision(MavResult.DENIED, f"message {msg_id} cannot be requested")
         self.outbox.append((cmd.link, builder(self._snapshot())))
         return ACCEPT
 

@@ -26,10 +26,10 @@ from gcs.rerun_flight import FlightLog
 from gcs.rerun_plan import log_plan
 from sim.errors import UserError
 from sim.geodesy import LocalProjection
+from sim.mavlink import px4_ports
 from sim.world import World, load_map
 
 QGC_LISTEN_URL = "udpin:0.0.0.0:14550"
-API_PORT_BASE = 14540
 HEARTBEAT_TIMEOUT_S = 15.0
 EXIT_INTERRUPTED = 130
 
@@ -67,7 +67,8 @@ def run(args: argparse.Namespace) -> int:
             autopilot = SpawnedAutopilot(AutopilotLaunch(args.map, tuple(float(v) for v in start_enu_m), args.instance,
                                                          args.speedup, run_dir, recording_id))
             cleanup.callback(autopilot.stop)
-        url = args.connect or (f"udpin:127.0.0.1:{API_PORT_BASE + args.instance}" if autopilot else QGC_LISTEN_URL)
+        api_url = f"udpin:127.0.0.1:{px4_ports(args.instance).api_remote}"
+        url = args.connect or (api_url if autopilot else QGC_LISTEN_URL)
         # A spawned autopilot writes flight.tlog itself; for any other vehicle the ground station does.
         tlog = None if autopilot else cleanup.enter_context((run_dir / "flight.tlog").open("wb"))
         connection = GcsConnection(url, tlog)

@@ -8,7 +8,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from gcs.flight.flight_link import FlightError, FlightLink
 from gcs.link.connection import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from gcs.link.mission_transfer import MissionDownloader, MissionUploader, Target
-from gcs.mission.items import MissionItem
+from sim.mavlink import MissionItem
 
 Transfer = MissionUploader | MissionDownloader
 # A timeout on either side, not a refusal of the mission: None (ours), OPERATION_CANCELLED (the vehicle's),

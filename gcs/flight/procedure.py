@@ -20,7 +20,7 @@ from gcs.flight.recorder import FlightRecord
 from gcs.flight.status_line import StatusLine
 from gcs.flight.vehicle_view import (PX4_MAIN_MODE_AUTO, PX4_MAIN_MODE_OFFBOARD, PX4_SUB_MODE_LOITER,
                                      PX4_SUB_MODE_MISSION)
-from gcs.mission.items import MissionItem
+from sim.mavlink import MissionItem
 from gcs.trajectory.types import Trajectory
 
 READY_TIMEOUT_S = 20.0

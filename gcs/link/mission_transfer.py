@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from gcs.mission.items import MissionItem
+from sim.mavlink import MissionItem
 
 TIMEOUT_US = 500_000
 RETRIES = 5

@@ -13,11 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
-from gcs.mission.items import MissionItem
 from gcs.trajectory.types import Trajectory
 from sim.errors import UserError
 from sim.frames import enu_to_ned
 from sim.geodesy import LocalProjection
+from sim.mavlink import MissionItem
 from sim.world import World
 
 DEFAULT_WAYPOINT_SPACING_S = 0.75

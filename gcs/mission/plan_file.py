@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from gcs.mission.items import MissionItem
 from sim.errors import UserError
+from sim.mavlink import MissionItem
 
 _INT_TO_FILE = {
     mavlink.MAV_FRAME_GLOBAL_INT: mavlink.MAV_FRAME_GLOBAL,

@@ -10,9 +10,9 @@ frames and degrees * 1e7, and lat/lon are written with 7 decimals so they read b
 import math
 import pathlib
 
-from gcs.mission.items import MissionItem
 from gcs.mission.plan_file import file_frame, position_scale, wire_frame
 from sim.errors import UserError
+from sim.mavlink import MissionItem
 
 HEADER = "QGC WPL 110"
 _FIELDS = 12

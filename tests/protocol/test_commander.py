@@ -5,8 +5,9 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.commander import Decision, FlightMode, Home
 from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.types import Decision, Home
+from sim.mavlink import FlightMode
 from tests.autopilot_process import in_process_vehicle
 from tests.protocol.test_commands import command_long, send, the_ack
 

@@ -5,9 +5,9 @@ import math
 
 import pytest
 
-from autopilot.commander import FlightMode
 from autopilot.control.braking import Braking
 from autopilot.control.setpoint import TrajectorySetpoint
+from sim.mavlink import FlightMode
 from tests.autopilot_process import in_process_vehicle
 from tests.protocol.test_commander import Clock, fly, settled
 

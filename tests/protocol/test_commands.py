@@ -5,8 +5,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.commander import FlightMode
-from autopilot.commands import MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME
+from sim.mavlink import FlightMode, MavResult
 from tests.autopilot_process import in_process_vehicle, over_the_wire
 
 pytestmark = pytest.mark.protocol
@@ -84,7 +83,7 @@ def test_a_heartbeat_rate_change_fails(vehicle):
 
 def test_a_reposition_in_a_local_frame_is_an_unsupported_frame(vehicle):
     ack = the_ack(send(vehicle, command_int(M.MAV_CMD_DO_REPOSITION, M.MAV_FRAME_LOCAL_NED, x=10, y=10, z=-2)))
-    assert ack.result == MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME
+    assert ack.result == MavResult.COMMAND_UNSUPPORTED_MAV_FRAME
 
 
 def test_mission_commands_are_unsupported_until_a_mission_component_is_attached(vehicle):

@@ -6,11 +6,12 @@ import struct
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.mission.geometry import FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_LOCAL_NED, MissionFrames, NedBox
+from autopilot.mission.geometry import MissionFrames, NedBox
 from autopilot.mission.protocol import MissionServer
 from autopilot.mission.store import MissionStore
 from autopilot.mission.validation import ItemValidator
 from sim.geodesy import DEFAULT_HOME, LocalProjection
+from sim.mavlink import MavFrame
 
 pytestmark = pytest.mark.protocol
 
@@ -59,7 +60,7 @@ def count(n, mission_type=0, dst=VEHICLE):
     return mavlink.MAVLink_mission_count_message(*dst, n, mission_type)
 
 
-def waypoint(seq, north_m=0.0, east_m=0.0, up_m=5.0, command=16, frame=FRAME_GLOBAL_RELATIVE_ALT_INT,
+def waypoint(seq, north_m=0.0, east_m=0.0, up_m=5.0, command=16, frame=MavFrame.GLOBAL_RELATIVE_ALT_INT,
              params=(0.0, 1.0, 0.0, NAN), x=None, y=None, z=None, dst=VEHICLE):
     """A MISSION_ITEM_INT north_m/east_m from the map origin (about 1.1e-5 deg of latitude per metre)."""
     x = LAT0 + round(north_m / 111195.0 * 1e7) if x is None else x
@@ -114,7 +115,7 @@ def test_legacy_mission_item_upload_is_served_in_kind_and_stored_scaled():
     legacy = mavlink.MAVLink_mission_item_message(*VEHICLE, 0, 1, 16, 1, 1, 0.0, 0.0, 0.0, NAN, 3.25, -1.5, -2.0, 0)
     assert acks(v.send(legacy)) == [mavlink.MAV_MISSION_ACCEPTED]
     (stored,) = v.store.mission.items
-    assert (stored.frame, stored.x, stored.y, stored.z) == (FRAME_LOCAL_NED, 32500, -15000, -2.0)
+    assert (stored.frame, stored.x, stored.y, stored.z) == (MavFrame.LOCAL_NED, 32500, -15000, -2.0)
 
 
 def test_legacy_mission_request_is_answered_with_mission_item():
@@ -295,13 +296,13 @@ OUTSIDE = 61.0
     (waypoint(0, east_m=-OUTSIDE), mavlink.MAV_MISSION_INVALID_PARAM6_Y),
     (waypoint(0, up_m=41.0), mavlink.MAV_MISSION_INVALID_PARAM7),
     (waypoint(0, up_m=-1.0), mavlink.MAV_MISSION_INVALID_PARAM7),
-    (waypoint(0, frame=FRAME_LOCAL_NED, x=int(OUTSIDE * 1e4), y=0, z=-2.0), mavlink.MAV_MISSION_INVALID_PARAM5_X),
+    (waypoint(0, frame=MavFrame.LOCAL_NED, x=int(OUTSIDE * 1e4), y=0, z=-2.0), mavlink.MAV_MISSION_INVALID_PARAM5_X),
     (waypoint(0, params=(-1.0, 1.0, 0.0, NAN)), mavlink.MAV_MISSION_INVALID_PARAM1),
     (waypoint(0, params=(0.0, -2.0, 0.0, NAN)), mavlink.MAV_MISSION_INVALID_PARAM2),
     (waypoint(0, command=178, frame=2, params=(1.0, 0.0, -1.0, 0.0), x=0, y=0), mavlink.MAV_MISSION_INVALID_PARAM2),
     (waypoint(0, command=93, frame=2, params=(-1.0, 10.0, 0.0, 0.0), x=0, y=0), mavlink.MAV_MISSION_INVALID_PARAM1),
     (waypoint(0, params=(NAN, NAN, NAN, NAN)), mavlink.MAV_MISSION_ACCEPTED),
-    (waypoint(0, frame=FRAME_LOCAL_NED, x=123456, y=-50000, z=-3.0), mavlink.MAV_MISSION_ACCEPTED),
+    (waypoint(0, frame=MavFrame.LOCAL_NED, x=123456, y=-50000, z=-3.0), mavlink.MAV_MISSION_ACCEPTED),
     (waypoint(0, frame=mavlink.MAV_FRAME_GLOBAL_INT, up_m=DEFAULT_HOME[2] + 3.0), mavlink.MAV_MISSION_ACCEPTED),
     (waypoint(0, command=22, params=(NAN,) * 4, x=0, y=0, up_m=2.5), mavlink.MAV_MISSION_ACCEPTED),
     (waypoint(0, command=21, params=(NAN,) * 4, x=0, y=0, z=NAN), mavlink.MAV_MISSION_ACCEPTED),

@@ -16,7 +16,7 @@ from autopilot.mission.protocol import MissionServer
 from autopilot.mission.store import MissionStore
 from autopilot.mission.validation import ItemValidator
 from gcs.link.mission_transfer import MissionDownloader, MissionUploader, Target
-from gcs.mission.items import MissionItem
+from sim.mavlink import MissionItem
 from tests.protocol.test_mission_server import GCS, LAT0, LON0, VEHICLE, map_frames, wire
 
 pytestmark = pytest.mark.protocol

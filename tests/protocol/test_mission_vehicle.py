@@ -5,10 +5,10 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.commander import FlightMode
 from autopilot.mission.component import MissionService
-from autopilot.mission.geometry import FRAME_LOCAL_NED, FRAME_MISSION, MissionFrames
+from autopilot.mission.geometry import MissionFrames
 from autopilot.offboard import OffboardInput
+from sim.mavlink import FlightMode, MavFrame
 from sim.quadrotor import PHYSICS_DT_US
 from tests.autopilot_process import in_process_vehicle, over_the_wire
 
@@ -58,14 +58,14 @@ class Wired:
 
 
 def local(seq, command, n=0.0, e=0.0, d=-2.0):
-    return mavlink.MAVLink_mission_item_int_message(SYSID, 1, seq, FRAME_LOCAL_NED, command, int(seq == 0), 1,
+    return mavlink.MAVLink_mission_item_int_message(SYSID, 1, seq, MavFrame.LOCAL_NED, command, int(seq == 0), 1,
                                                     NAN, 0.5, 0.0, NAN, round(n * 1e4), round(e * 1e4), d, 0)
 
 
 def test_mission_commands_broadcasts_and_the_rtl_hand_over():
     w = Wired()
     assert w.command(mavlink.MAV_CMD_MISSION_START, 0.0, 0.0) == mavlink.MAV_RESULT_DENIED  # no mission yet
-    rtl = mavlink.MAVLink_mission_item_int_message(SYSID, 1, 3, FRAME_MISSION, 20, 0, 1, NAN, NAN, NAN, NAN, 0, 0, NAN, 0)
+    rtl = mavlink.MAVLink_mission_item_int_message(SYSID, 1, 3, MavFrame.MISSION, 20, 0, 1, NAN, NAN, NAN, NAN, 0, 0, NAN, 0)
     w.upload([local(0, 22), local(1, 16, n=3.0), local(2, 16, n=3.0, e=3.0), rtl])
     assert w.command(mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, 9.0) == mavlink.MAV_RESULT_DENIED
     assert w.command(mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, 1.0) == mavlink.MAV_RESULT_ACCEPTED

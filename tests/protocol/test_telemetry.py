@@ -5,11 +5,11 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.commander import FlightMode
 from autopilot.telemetry.health import sensor_bits
 from autopilot.telemetry.messages import BUILDERS, statustext
 from autopilot.telemetry.service import STREAMABLE_IDS
 from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ, StreamSchedule
+from sim.mavlink import FlightMode
 from tests.autopilot_process import in_process_vehicle
 
 pytestmark = pytest.mark.protocol

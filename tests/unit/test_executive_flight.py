@@ -11,10 +11,11 @@ import pytest
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.flight_control import FlightControl
 from autopilot.mission.executive import MissionExecutive
-from autopilot.mission.geometry import FRAME_LOCAL_NED, FRAME_MISSION, MissionFrames
-from autopilot.mission.store import MissionStore, StoredItem
+from autopilot.mission.geometry import MissionFrames
+from autopilot.mission.store import MissionStore
 from autopilot.params import ParamStore
 from sim.geodesy import DEFAULT_HOME, LocalProjection
+from sim.mavlink import MavFrame, MissionItem
 from sim.quadrotor import PHYSICS_DT_US, QuadrotorSim, load_vehicle
 
 pytestmark = pytest.mark.unit
@@ -26,13 +27,13 @@ SPEED_MPS = 1.5
 SPACING_S = 0.75
 
 
-def local(seq, command, north_m=0.0, east_m=0.0, down_m=0.0, p1=0.0, p2=0.0, p4=NAN, current=0) -> StoredItem:
-    return StoredItem(seq, FRAME_LOCAL_NED, command, current, 1, p1, p2, 0.0, p4,
+def local(seq, command, north_m=0.0, east_m=0.0, down_m=0.0, p1=0.0, p2=0.0, p4=NAN, current=0) -> MissionItem:
+    return MissionItem(seq, MavFrame.LOCAL_NED, command, current, 1, p1, p2, 0.0, p4,
                       round(north_m * 1e4), round(east_m * 1e4), down_m)
 
 
-def speed(seq, mps) -> StoredItem:
-    return StoredItem(seq, FRAME_MISSION, 178, 0, 1, 1.0, mps, -1.0, 0.0, 0, 0, NAN)
+def speed(seq, mps) -> MissionItem:
+    return MissionItem(seq, MavFrame.MISSION, 178, 0, 1, 1.0, mps, -1.0, 0.0, 0, 0, NAN)
 
 
 def planned(t_s: float) -> tuple[float, float, float]:
@@ -45,7 +46,7 @@ def planned(t_s: float) -> tuple[float, float, float]:
 PLAN_S = 12.0
 
 
-def dense_mission(end_command: int) -> list[StoredItem]:
+def dense_mission(end_command: int) -> list[MissionItem]:
     items = [local(0, 22, down_m=CRUISE_Z_M, current=1)]
     times = [SPACING_S * i for i in range(int(PLAN_S / SPACING_S) + 1)]
     for t0, t1 in zip(times, times[1:]):
@@ -60,7 +61,7 @@ def dense_mission(end_command: int) -> list[StoredItem]:
 class Flight:
     """The closed loop: executive at the commander's 50 Hz, flight control and physics at 500 Hz."""
 
-    def __init__(self, items: list[StoredItem]) -> None:
+    def __init__(self, items: list[MissionItem]) -> None:
         vehicle = load_vehicle("tello")
         self.params = ParamStore.default(vehicle)
         self.sim = QuadrotorSim(vehicle, None, (0.0, 0.0, -vehicle.box_half_extents_m[2]))

@@ -5,11 +5,12 @@ import math
 import pytest
 
 from autopilot.mission.executive import MissionExecutive
-from autopilot.mission.geometry import FRAME_LOCAL_NED, FRAME_MISSION, MissionFrames
+from autopilot.mission.geometry import MissionFrames
 from autopilot.mission.reports import REACHED_REPEATS, MissionReporter
-from autopilot.mission.store import MissionStore, StoredItem
+from autopilot.mission.store import MissionStore
 from autopilot.params import ParamStore
 from sim.geodesy import DEFAULT_HOME, LocalProjection
+from sim.mavlink import MavFrame, MissionItem
 from sim.quadrotor import QuadState
 
 pytestmark = pytest.mark.unit
@@ -19,12 +20,12 @@ TICK_US = 20_000
 AIRBORNE = (0.0, 0.0, -2.0)
 
 
-def local(seq, command, n=0.0, e=0.0, d=-2.0, p1=0.0, p2=0.0, p4=NAN) -> StoredItem:
-    return StoredItem(seq, FRAME_LOCAL_NED, command, int(seq == 0), 1, p1, p2, 0.0, p4, round(n * 1e4), round(e * 1e4), d)
+def local(seq, command, n=0.0, e=0.0, d=-2.0, p1=0.0, p2=0.0, p4=NAN) -> MissionItem:
+    return MissionItem(seq, MavFrame.LOCAL_NED, command, int(seq == 0), 1, p1, p2, 0.0, p4, round(n * 1e4), round(e * 1e4), d)
 
 
-def other(seq, command, p1=NAN, p2=NAN) -> StoredItem:
-    return StoredItem(seq, FRAME_MISSION, command, int(seq == 0), 1, p1, p2, -1.0, 0.0, 0, 0, NAN)
+def other(seq, command, p1=NAN, p2=NAN) -> MissionItem:
+    return MissionItem(seq, MavFrame.MISSION, command, int(seq == 0), 1, p1, p2, -1.0, 0.0, 0, 0, NAN)
 
 
 def state_at(pos, vel=(0.0, 0.0, 0.0), time_us=0) -> QuadState:
@@ -97,7 +98,7 @@ def test_return_to_launch_item_asks_the_vehicle_for_rtl():
 
 
 def test_takeoff_climbs_straight_up_from_where_the_vehicle_stands():
-    takeoff = StoredItem(0, 6, 22, 1, 1, NAN, NAN, NAN, NAN, 0, 0, 3.0)
+    takeoff = MissionItem(0, 6, 22, 1, 1, NAN, NAN, NAN, NAN, 0, 0, 3.0)
     f = Follower([takeoff], start=(4.0, -1.0, -0.25))
     f.run(5.0)
     assert f.reached == [0]

@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from gcs.mission.items import MissionItem
 from gcs.mission.plan_file import plan_document, read_plan, write_plan
 from gcs.mission.wpl_file import read_wpl, write_wpl
 from gcs.plan_files import write_plan_files
 from gcs.planning import PlanOptions, plan_flight
 from sim.errors import UserError
+from sim.mavlink import MissionItem
 from sim.world import load_map
 from tests.conftest import SHIPPED_MAPS_DIR
 

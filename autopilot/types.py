@@ -1,0 +1,44 @@
+"""Types the autopilot's parts exchange: a request's Decision, an operator Event, the Home position."""
+
+from dataclasses import dataclass
+from typing import Protocol
+
+from sim.mavlink import MavResult, MavSeverity
+
+Vec3 = tuple[float, float, float]
+
+
+class ParamReader(Protocol):
+    def get(self, name: str) -> float: ...
+
+
+@dataclass(frozen=True, slots=True)
+class Decision:
+    """The outcome of a request: a MAV_RESULT and, when refused, the reason."""
+
+    result: MavResult
+    reason: str | None = None
+
+    @property
+    def accepted(self) -> bool:
+        return self.result == MavResult.ACCEPTED
+
+
+ACCEPT = Decision(MavResult.ACCEPTED)
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    """Something the operator should read: becomes a STATUSTEXT and a Rerun TextLog."""
+
+    time_us: int
+    severity: MavSeverity
+    text: str
+
+
+@dataclass(frozen=True, slots=True)
+class Home:
+    """The home position: NED metres relative to the map origin, and the heading at spawn."""
+
+    pos_ned_m: Vec3
+    yaw_rad: float
