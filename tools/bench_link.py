@@ -39,6 +39,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from autopilot.telemetry.streams import ONBOARD_RATES_HZ  # noqa: E402
+from sim.mavlink import px4_ports  # noqa: E402
 from tools import bench_mission_link  # noqa: E402
 
 M = mavlink
@@ -58,7 +59,7 @@ def stop(proc: subprocess.Popen) -> str:
 
 
 def api_client(instance: int):
-    mav = mavutil.mavlink_connection(f"udpin:127.0.0.1:{14540 + instance}", source_system=245, source_component=190)
+    mav = mavutil.mavlink_connection(f"udpin:127.0.0.1:{px4_ports(instance).api_remote}", source_system=245, source_component=190)
     mav.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 * 1024 * 1024)  # a slow reader must not lose messages
     if mav.wait_heartbeat(timeout=20) is None:
         raise SystemExit("no heartbeat from the autopilot")
@@ -120,7 +121,7 @@ class Drain(threading.Thread):
 
     def __init__(self, instance: int) -> None:
         super().__init__(daemon=True)
-        self._mav = mavutil.mavlink_connection(f"udpout:127.0.0.1:{18570 + instance}", source_system=255, source_component=190)
+        self._mav = mavutil.mavlink_connection(f"udpout:127.0.0.1:{px4_ports(instance).gcs_bind}", source_system=255, source_component=190)
         self.count = 0
         self.running = True
 

@@ -8,7 +8,8 @@ import sys
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from tests.autopilot_process import API_BIND_BASE, autopilot_command, mavlink_client, running_autopilot, send_command
+from sim.mavlink import px4_ports
+from tests.autopilot_process import autopilot_command, mavlink_client, running_autopilot, send_command
 from tests.conftest import SHIPPED_MAPS_DIR
 
 pytestmark = pytest.mark.sitl
@@ -54,14 +55,14 @@ def run_to_exit(args, timeout_s=20):
 
 def test_a_port_in_use_is_one_line_and_exit_status_2():
     blocker = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    blocker.bind(("0.0.0.0", API_BIND_BASE + 14))
+    blocker.bind(("0.0.0.0", px4_ports(14).api_bind))
     try:
         done = subprocess.run(autopilot_command(14, OPEN_MAP, START, 20), capture_output=True, text=True, timeout=20)
     finally:
         blocker.close()
     assert done.returncode == 2
     (line,) = done.stderr.strip().splitlines()
-    assert f"UDP port {API_BIND_BASE + 14}" in line and "--instance" in line
+    assert f"UDP port {px4_ports(14).api_bind}" in line and "--instance" in line
 
 
 @pytest.mark.parametrize("args, expected", [

@@ -6,13 +6,14 @@ import time
 import pytest
 from pymavlink import mavutil
 
+from sim.mavlink import px4_ports
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
 from tests.flight_process import FLIGHT_ENV, fly_argv
 
 pytestmark = pytest.mark.sitl
 
 INSTANCE = 55
-GCS_LINK_PORT = 18570 + INSTANCE
+GCS_LINK_PORT = px4_ports(INSTANCE).gcs_bind
 WATCH_TIMEOUT_S = 180
 
 
