@@ -12,7 +12,8 @@ from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 from typing import Protocol
 
-from autopilot.commander import Commander, yaw_of
+from autopilot.commander import Commander
+from autopilot.navigator.mode import yaw_of
 from autopilot.params import ParamStore
 from autopilot.types import Decision, Home
 from sim.geodesy import LocalProjection

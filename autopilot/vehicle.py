@@ -16,14 +16,15 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
-from autopilot.commander import Commander, SetpointSource, yaw_of
+from autopilot.commander import Commander
 from autopilot.commands import Command, CommandDispatcher, FlightCommands
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.flight_control import FlightControl
 from autopilot.land_detector import LandDetector
+from autopilot.navigator.mode import yaw_of
+from autopilot.navigator.sources import MissionSource, OffboardSource
 from autopilot.param_protocol import ParamProtocol, Refusal, ftp_nak
 from autopilot.params import ParamStore
-from autopilot.params.tables.commander import DLL_ACTION_HOLD, DLL_ACTION_LAND, DLL_ACTION_RETURN
 from autopilot.telemetry.battery import BatteryModel
 from autopilot.telemetry.messages import VehicleSnapshot, statustext
 from autopilot.telemetry.service import TelemetryService
@@ -86,7 +87,7 @@ class LogSample:
     armed: bool
 
 
-class MissionComponent(SetpointSource, Protocol):
+class MissionComponent(MissionSource, Protocol):
     """The mission store, protocol server and executive, as the vehicle talks to them."""
 
     def on_message(self, msg: mavlink.MAVLink_message, now_us: int) -> list[mavlink.MAVLink_message]:
@@ -101,11 +102,8 @@ class MissionComponent(SetpointSource, Protocol):
     def mission_current(self, now_us: int) -> mavlink.MAVLink_message:
         """MISSION_CURRENT as it is now (the telemetry stream sends it at its interval)."""
 
-    def take_rtl_request(self) -> bool:
-        """True once when the mission reached NAV_RETURN_TO_LAUNCH: the vehicle then enters AUTO.RTL."""
 
-
-class OffboardComponent(SetpointSource, Protocol):
+class OffboardComponent(OffboardSource, Protocol):
     def on_message(self, msg: mavlink.MAVLink_message, now_us: int) -> None:
         """A SET_POSITION_TARGET_* message."""
 
@@ -138,9 +136,6 @@ class Vehicle:
         self.comm_errors = 0
         """Bad datagrams on all links (set by the process shell); SYS_STATUS.errors_comm reports it."""
         self._next_commander_us = state.time_us
-        self._last_gcs_heartbeat_us: int | None = None
-        self._link_lost = False
-        self._crash_reported = False
         self._handlers = {
             mavlink.MAVLINK_MSG_ID_COMMAND_LONG: self._on_command, mavlink.MAVLINK_MSG_ID_COMMAND_INT: self._on_command,
             mavlink.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode, mavlink.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
@@ -151,12 +146,12 @@ class Vehicle:
 
     def attach_mission(self, mission: MissionComponent) -> None:
         self.mission = mission
-        self.commander.mission = mission
+        self.commander.attach_sources(mission, self.offboard)
         self.telemetry.builders[mavlink.MAVLINK_MSG_ID_MISSION_CURRENT] = lambda snap: mission.mission_current(snap.time_us)
 
     def attach_offboard(self, offboard: OffboardComponent) -> None:
         self.offboard = offboard
-        self.commander.offboard = offboard
+        self.commander.attach_sources(self.mission, offboard)
 
     # ----- FlightContext for the command handlers -----------------------------------------
 
@@ -206,10 +201,8 @@ class Vehicle:
 
     def _on_heartbeat(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
         if msg.type == MavType.GCS:
-            self._last_gcs_heartbeat_us = now_us
-            if self._link_lost:
-                self._link_lost = False
-                self._announce(Event(now_us, MavSeverity.NOTICE, "Data link regained"))
+            self.commander.on_gcs_heartbeat(now_us)
+            self._flush_events()
 
     def _on_ping(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
         if msg.target_system == 0:
@@ -287,36 +280,11 @@ class Vehicle:
         self.battery.update(state.rotor_cmd, self.commander.armed, _COMMANDER_PERIOD_US * 1e-6)
 
     def _run_commander(self, state: QuadState, now_us: int) -> None:
-        crash = self.sim.crash
-        if crash is not None and not self._crash_reported:
-            self._crash_reported = True
-            self._announce(Event(now_us, MavSeverity.CRITICAL, f"Crash: the vehicle hit {crash.what}"))
-        self._check_link_loss(now_us)
         previous = self.setpoint
-        self.setpoint = self.commander.update(state, self.landed, crash is not None, now_us)
-        if self.mission is not None and self.commander.mode is FlightMode.MISSION and self.mission.take_rtl_request():
-            self.commander.return_home(state, self.landed, now_us)
+        self.setpoint = self.commander.update(state, self.landed, self.sim.crash, now_us)
         if previous is None and self.setpoint is not None:
             self.flight_control.reset()
         self._flush_events()
-
-    def _check_link_loss(self, now_us: int) -> None:
-        """NAV_DLL_ACT after COM_DL_LOSS_T without a GCS heartbeat, once per loss, only in flight."""
-        action = self.store.get("NAV_DLL_ACT")
-        last = self._last_gcs_heartbeat_us
-        if action == 0 or last is None or self._link_lost or not self.commander.armed or self.landed:
-            return
-        if now_us - last < self.store.get("COM_DL_LOSS_T") * 1e6:
-            return
-        self._link_lost = True
-        self._announce(Event(now_us, MavSeverity.CRITICAL, "Failsafe: data link lost"))
-        c, state = self.commander, self.state
-        if action == DLL_ACTION_HOLD:
-            c.set_mode(FlightMode.LOITER, state, False, now_us)
-        elif action == DLL_ACTION_RETURN:
-            c.return_home(state, False, now_us)
-        elif action == DLL_ACTION_LAND:
-            c.land(state, now_us)
 
     def _flush_events(self) -> None:
         for event in self.commander.drain_events():
@@ -341,7 +309,7 @@ class Vehicle:
         landed = self.landed
         return VehicleSnapshot(
             time_us=self.sim.time_us, system_id=self.system_id, state=self.sim.state, armed=c.armed, mode=c.mode,
-            landed=landed, failsafe=self._link_lost, crashed=self.sim.crash is not None,
+            landed=landed, failsafe=c.link_lost, crashed=self.sim.crash is not None,
             prearm_ok=c.prearm_failure(landed, self.sim.time_us) is None, home=c.home, origin=self.origin,
             battery=self.battery.state, comm_errors=self.comm_errors,
         )

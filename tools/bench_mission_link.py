@@ -33,9 +33,10 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from autopilot.flight_control import FlightControl  # noqa: E402
-from autopilot.mission.executive import MissionExecutive  # noqa: E402
+from autopilot.land_detector import LandDetector  # noqa: E402
 from autopilot.mission.geometry import MissionFrames  # noqa: E402
 from autopilot.mission.store import MissionStore  # noqa: E402
+from autopilot.navigator.mission import MissionExecutive  # noqa: E402
 from autopilot.offboard import OffboardInput  # noqa: E402
 from autopilot.params import ParamStore  # noqa: E402
 from gcs.link.mission_transfer import MissionDownloader, MissionUploader, Target  # noqa: E402
@@ -105,6 +106,7 @@ class ClosedLoop:
         self.params = ParamStore.default(vehicle)
         self.sim = QuadrotorSim(vehicle, world_map, home_ned_m)
         self.fc = FlightControl(self.params, vehicle)
+        self.land_detector = LandDetector(self.params, vehicle)
         self.setpoint = None
 
     def fly(self, setpoint_at, until_s: float, done=lambda: False) -> list[tuple[int, tuple]]:
@@ -113,12 +115,17 @@ class ClosedLoop:
         while self.sim.time_us < end_us and self.sim.crash is None and not done():
             now_us, state = self.sim.time_us, self.sim.state
             if now_us % COMMANDER_PERIOD_US == 0:
-                self.setpoint = setpoint_at(state, now_us)
+                self.setpoint = setpoint_at(state, now_us, self._landed(state, now_us))
                 track.append((now_us, state.pos_ned_m))
             self.sim.step(self.fc.update(state, self.setpoint, now_us), PHYSICS_DT_US * 1e-6)
         if self.sim.crash is not None:
             raise SystemExit(f"crash: {self.sim.crash.what}")
         return track
+
+    def _landed(self, state, now_us: int) -> bool:
+        flying = self.setpoint is not None
+        thrust = self.fc.snapshot.thrust_norm if flying else 0.0
+        return self.land_detector.update(state, thrust, self.setpoint.vel_ned_mps[2] if flying else 0.0, now_us).landed
 
 
 def tracking_errors(track, t0_us: int, t_s: np.ndarray, pos_ned_m: np.ndarray) -> tuple[float, float]:
@@ -140,8 +147,8 @@ def fly_mission(plan, world_map, frames, home_ned_m, traj_ned) -> tuple[float, f
     executive = MissionExecutive(store, frames, loop.params)
     reached = []
 
-    def setpoint_at(state, now_us):
-        setpoint = executive.setpoint(state, now_us)
+    def setpoint_at(state, now_us, landed):
+        setpoint = executive.setpoint(state, now_us, landed)
         reached.extend(executive.pop_reached())
         return setpoint
 
@@ -158,7 +165,7 @@ def fly_offboard(plan, world_map, frames, home_ned_m, traj_ned) -> tuple[float, 
     t_s, (pos, vel, acc) = plan.trajectory.t_s, traj_ned
     start_us = int(8e6)  # climb to the start and settle first
 
-    def setpoint_at(state, now_us):
+    def setpoint_at(state, now_us, landed):
         if now_us % STREAM_PERIOD_US == 0:
             t = max((now_us - start_us) * 1e-6, 0.0)
             sample = [[float(np.interp(t, t_s, series[:, k])) for k in range(3)] for series in (pos, vel, acc)]

@@ -9,11 +9,11 @@ for setpoints, which is how the reports tell an active mission from a paused one
 
 from autopilot.commands import Command
 from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.navigator.mission import MissionExecutive
 from autopilot.types import Decision, ParamReader
 from sim.mavlink import MavCmd, MavResult, mavlink
 from sim.quadrotor import QuadState
 
-from .executive import MissionExecutive
 from .geometry import MissionFrames
 from .protocol import MissionServer
 from .reports import MissionReporter
@@ -53,8 +53,8 @@ class MissionService:
     def engage_refusal(self, now_us: int) -> str | None:
         return self.executive.engage_refusal(now_us)
 
-    def setpoint(self, state: QuadState, now_us: int) -> TrajectorySetpoint | None:
-        return self.executive.setpoint(state, now_us)
+    def setpoint(self, state: QuadState, now_us: int, landed: bool) -> TrajectorySetpoint | None:
+        return self.executive.setpoint(state, now_us, landed)
 
     def take_rtl_request(self) -> bool:
         """True once when the mission reached a NAV_RETURN_TO_LAUNCH: the vehicle switches to AUTO.RTL."""

@@ -7,9 +7,9 @@ the latest one is repeated at 1 Hz up to REACHED_REPEATS times, as PX4 does, so 
 still learns the mission's progress.
 """
 
+from autopilot.navigator.mission import MissionExecutive
 from sim.mavlink import MissionMode, mavlink
 
-from .executive import MissionExecutive
 from .store import MissionStore
 
 REPEAT_PERIOD_US = 1_000_000

@@ -165,7 +165,7 @@ def test_mission_and_offboard_need_a_willing_source(vehicle, clock):
     c = vehicle.commander
     denied = c.set_mode(FlightMode.OFFBOARD, vehicle.state, True, 0)
     assert denied == Decision(M.MAV_RESULT_TEMPORARILY_REJECTED, "OFFBOARD denied: not available in this autopilot yet")
-    c.offboard = Source(refusal="no setpoint stream")
+    vehicle.attach_offboard(Source(refusal="no setpoint stream"))
     assert c.set_mode(FlightMode.OFFBOARD, vehicle.state, True, 0).reason == "OFFBOARD denied: no setpoint stream"
     assert c.mode is FlightMode.LOITER
 
@@ -175,7 +175,7 @@ def test_a_lost_source_fails_safe_to_loiter(vehicle, clock):
     assert fly(vehicle, clock, 5.0, until=settled)
     pos = vehicle.state.pos_ned_m
     source = Source(setpoint=TrajectorySetpoint.hold((pos[0] + 1.0, pos[1], pos[2])))
-    vehicle.commander.offboard = source
+    vehicle.attach_offboard(source)
     assert vehicle.commander.set_mode(FlightMode.OFFBOARD, vehicle.state, False, clock.now_us).accepted
     fly(vehicle, clock, 3.0)
     assert vehicle.state.pos_ned_m[0] == pytest.approx(pos[0] + 1.0, abs=0.15)

@@ -42,7 +42,8 @@ def cruising_north(speed_mps):
     assert commander.arm(vehicle.landed, clock.now_us).accepted
     assert commander.takeoff(None, vehicle.state, vehicle.landed, clock.now_us).accepted
     assert fly(vehicle, clock, 15.0, until=lambda v: v.commander.mode is FlightMode.LOITER and settled(v))
-    commander.offboard = Cruise(vehicle.state.pos_ned_m, speed_mps, clock.now_us)
+    vehicle.cruise = Cruise(vehicle.state.pos_ned_m, speed_mps, clock.now_us)
+    vehicle.attach_offboard(vehicle.cruise)
     assert commander.set_mode(FlightMode.OFFBOARD, vehicle.state, vehicle.landed, clock.now_us).accepted
     fly(vehicle, clock, 6.0)
     assert vehicle.state.vel_ned_mps[0] == pytest.approx(speed_mps, abs=0.05)
@@ -82,7 +83,7 @@ def test_hold_at_speed_brakes_to_the_stopping_point_without_losing_height(speed_
     if how == "mode":
         assert vehicle.commander.set_mode(FlightMode.LOITER, vehicle.state, vehicle.landed, clock.now_us).accepted
     else:
-        vehicle.commander.offboard.lost = True
+        vehicle.cruise.lost = True
     trace = Trace()
     fly(vehicle, clock, 6.0, until=trace)
     assert vehicle.commander.mode is FlightMode.LOITER

@@ -10,9 +10,10 @@ import pytest
 
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.flight_control import FlightControl
-from autopilot.mission.executive import MissionExecutive
+from autopilot.land_detector import LandDetector
 from autopilot.mission.geometry import MissionFrames
 from autopilot.mission.store import MissionStore
+from autopilot.navigator.mission import MissionExecutive
 from autopilot.params import ParamStore
 from sim.geodesy import DEFAULT_HOME, LocalProjection
 from sim.mavlink import MavFrame, MissionItem
@@ -66,6 +67,7 @@ class Flight:
         self.params = ParamStore.default(vehicle)
         self.sim = QuadrotorSim(vehicle, None, (0.0, 0.0, -vehicle.box_half_extents_m[2]))
         self.fc = FlightControl(self.params, vehicle)
+        self.land_detector = LandDetector(self.params, vehicle)
         self.store = MissionStore()
         self.store.replace(tuple(items))
         frames = MissionFrames(LocalProjection(*DEFAULT_HOME), DEFAULT_HOME[2])
@@ -80,12 +82,18 @@ class Flight:
         while now_us < end_us and not stop(self):
             state = self.sim.state
             if now_us % COMMANDER_PERIOD_US == 0:
-                self.setpoint = self.executive.setpoint(state, now_us)
+                self.setpoint = self.executive.setpoint(state, now_us, self._landed(state, now_us))
                 self.reached += self.executive.pop_reached()
                 self.track.append((now_us, state.pos_ned_m))
             self.sim.step(self.fc.update(state, self.setpoint, now_us), PHYSICS_DT_US * 1e-6)
             now_us = self.sim.time_us
         assert self.sim.crash is None
+
+    def _landed(self, state, now_us: int) -> bool:
+        """The land detector's decision, fed as the vehicle feeds it."""
+        flying = self.setpoint is not None
+        thrust = self.fc.snapshot.thrust_norm if flying else 0.0
+        return self.land_detector.update(state, thrust, self.setpoint.vel_ned_mps[2] if flying else 0.0, now_us).landed
 
 
 def test_a_dense_waypoint_list_is_flown_as_timed_and_held_at_the_end():

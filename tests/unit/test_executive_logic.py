@@ -4,10 +4,10 @@ import math
 
 import pytest
 
-from autopilot.mission.executive import MissionExecutive
 from autopilot.mission.geometry import MissionFrames
 from autopilot.mission.reports import REACHED_REPEATS, MissionReporter
 from autopilot.mission.store import MissionStore
+from autopilot.navigator.mission import MissionExecutive
 from autopilot.params import ParamStore
 from sim.geodesy import DEFAULT_HOME, LocalProjection
 from sim.mavlink import MavFrame, MissionItem
@@ -49,7 +49,7 @@ class Follower:
         """Fly for `seconds`; with `report`, the reporter's messages are returned instead of collecting reached items."""
         messages = []
         for _ in range(int(seconds * 1e6 / TICK_US)):
-            sp = self.executive.setpoint(state_at(self.pos, self.vel, self.now_us), self.now_us)
+            sp = self.executive.setpoint(state_at(self.pos, self.vel, self.now_us), self.now_us, landed=False)
             if not frozen:
                 self.pos = tuple(p if not math.isnan(p) else q + v * TICK_US * 1e-6
                                  for p, q, v in zip(sp.pos_ned_m, self.pos, sp.vel_ned_mps))
@@ -132,7 +132,7 @@ def test_the_reference_waits_for_a_vehicle_that_falls_behind():
     f = Follower([local(0, 16), local(1, 16, n=50.0)])
     f.run(0.1)
     f.run(10.0, frozen=True)
-    sp = f.executive.setpoint(state_at(f.pos, time_us=f.now_us), f.now_us)
+    sp = f.executive.setpoint(state_at(f.pos, time_us=f.now_us), f.now_us, landed=False)
     assert math.dist(sp.pos_ned_m, f.pos) == pytest.approx(2 * f.params.get("MPC_XY_ERR_MAX"), abs=0.1)
 
 

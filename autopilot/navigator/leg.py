@@ -45,7 +45,7 @@ class Leg:
     _spread: bool | None = None
 
     def __post_init__(self) -> None:
-        delta = tuple(b - a for a, b in zip(self.start_ned_m, self.end_ned_m))
+        delta = tuple(b - a for a, b in zip(self.start_ned_m, self.end_ned_m, strict=True))
         self.length_m = math.sqrt(sum(d * d for d in delta))
         if self.length_m > _EPS_M:
             self.dir_ned = tuple(d / self.length_m for d in delta)
@@ -90,17 +90,19 @@ class Leg:
     def sample(self) -> tuple[Vec3, Vec3, Vec3]:
         """Reference (position, velocity, acceleration) in NED, including the centripetal feed-forward."""
         s, v = self.s_m, self.speed_mps
-        pos = tuple(p + d * s for p, d in zip(self.start_ned_m, self.dir_ned))
+        pos = tuple(p + d * s for p, d in zip(self.start_ned_m, self.dir_ned, strict=True))
         frac = s / self.length_m if self.length_m > _EPS_M else 1.0
         heading = self.dir_ned
         if self._spread and self.tangent_start is not None:
-            heading = _unit(tuple(a + (b - a) * frac for a, b in zip(self.tangent_start, self.tangent_end)), heading)
+            blended = tuple(a + (b - a) * frac for a, b in zip(self.tangent_start, self.tangent_end, strict=True))
+            heading = _unit(blended, heading)
         vel = tuple(d * v for d in heading)
-        curv = tuple(a + (b - a) * frac for a, b in zip(self.curvature_start_per_m, self.curvature_end_per_m))
+        curv = tuple(a + (b - a) * frac
+                     for a, b in zip(self.curvature_start_per_m, self.curvature_end_per_m, strict=True))
         tangential = self.accel_now_mps2
         if self._spread and self.ff_start_mps2 is not None:
             tangential = self.ff_start_mps2 + (self.ff_end_mps2 - self.ff_start_mps2) * frac
-        acc = tuple(d * tangential + c * v * v for d, c in zip(heading, curv))
+        acc = tuple(d * tangential + c * v * v for d, c in zip(heading, curv, strict=True))
         return pos, vel, acc
 
     def _finish(self) -> None:
