@@ -10,25 +10,9 @@ stored result and not run again. A command for another system or component gets 
 import math
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
-from typing import Protocol
 
-from autopilot.commander import Commander
-from autopilot.navigator.mode import yaw_of
-from autopilot.params import ParamStore
-from autopilot.types import Decision, Home
-from sim.geodesy import LocalProjection
-from sim.mavlink import (
-    AMSL_FRAMES,
-    RELATIVE_ALT_FRAMES,
-    TERRAIN_ALT_FRAMES,
-    FlightMode,
-    MavCmd,
-    MavFrame,
-    MavModeFlag,
-    MavResult,
-    mavlink,
-)
-from sim.quadrotor import QuadState
+from autopilot.types import Decision
+from sim.mavlink import MavCmd, MavResult, mavlink
 
 # Commands PX4 also accepts with target_system 0 (evaluate_target_ok).
 _BROADCAST_OK = (MavCmd.REQUEST_AUTOPILOT_CAPABILITIES, MavCmd.REQUEST_PROTOCOL_VERSION)
@@ -69,22 +53,6 @@ def command_from_message(msg: mavlink.MAVLink_message, link: int) -> Command:
 
 
 Handler = Callable[[Command, int], Decision]
-
-
-class FlightContext(Protocol):
-    """What the flight-command handlers need from the vehicle."""
-
-    commander: Commander
-    store: ParamStore
-    origin: LocalProjection
-
-    @property
-    def state(self) -> QuadState: ...
-
-    @property
-    def landed(self) -> bool: ...
-
-    def set_home(self, home: Home) -> None: ...
 
 
 @dataclass(slots=True)
@@ -174,157 +142,3 @@ class CommandDispatcher:
 def _nan_safe(params: tuple[float, ...]) -> tuple:
     """Parameters as a comparable key: NaN != NaN, so it is replaced by a marker."""
     return tuple("nan" if math.isnan(p) else p for p in params)
-
-
-# ----- the flight commands PX4's Commander handles ----------------------------------------
-
-_FORCE_MAGIC = (21196.0, 2989.0)  # PX4 / MAVSDK force value, QGC's force-arm value
-_ALTITUDE_RANGE_M = (-500.0, 10_000.0)  # AMSL; anything outside is a mistake, not a place
-_GLOBAL_AMSL_FRAMES = AMSL_FRAMES
-_GLOBAL_RELATIVE_FRAMES = RELATIVE_ALT_FRAMES | TERRAIN_ALT_FRAMES
-
-
-class FlightCommands:
-    """Handlers for arming, takeoff, land, return, modes, reposition, speed, home and termination.
-
-    `vehicle` gives the commander, the current state, the landed flag, the geodetic projection
-    of the map origin and a way to announce a new home (see autopilot.vehicle.Vehicle).
-    """
-
-    def __init__(self, vehicle: FlightContext) -> None:
-        self._v = vehicle
-
-    def handlers(self) -> dict[int, Handler]:
-        return {
-            MavCmd.COMPONENT_ARM_DISARM: self.arm_disarm,
-            MavCmd.NAV_TAKEOFF: self.takeoff,
-            MavCmd.NAV_LAND: self.land,
-            MavCmd.NAV_RETURN_TO_LAUNCH: self.return_to_launch,
-            MavCmd.DO_SET_MODE: self.set_mode,
-            MavCmd.DO_REPOSITION: self.reposition,
-            MavCmd.DO_CHANGE_SPEED: self.change_speed,
-            MavCmd.DO_SET_HOME: self.set_home,
-            MavCmd.DO_FLIGHTTERMINATION: self.terminate,
-        }
-
-    def arm_disarm(self, cmd: Command, now_us: int) -> Decision:
-        v = self._v
-        force = cmd.param(2, 0.0) in _FORCE_MAGIC
-        if cmd.param(1) == 1.0:
-            return v.commander.arm(v.landed, now_us, force=force)
-        if cmd.param(1) == 0.0:
-            return v.commander.disarm(v.landed, now_us, force=force)
-        return Decision(MavResult.DENIED, "COMPONENT_ARM_DISARM: p1 must be 1 (arm) or 0 (disarm)")
-
-    def takeoff(self, cmd: Command, now_us: int) -> Decision:
-        """p7 is the altitude AMSL, as in PX4; a value at or below home is read as a height above home
-        (what MAVProxy's `takeoff H` sends). NaN: MIS_TAKEOFF_ALT."""
-        v = self._v
-        altitude = cmd.param(7)
-        height = None
-        if not math.isnan(altitude):
-            home_amsl_m = v.origin.ref_alt_m - v.commander.home.pos_ned_m[2]
-            height = altitude - home_amsl_m if altitude > home_amsl_m else altitude
-        return v.commander.takeoff(height, v.state, v.landed, now_us)
-
-    def land(self, cmd: Command, now_us: int) -> Decision:
-        return self._v.commander.land(self._v.state, now_us)
-
-    def return_to_launch(self, cmd: Command, now_us: int) -> Decision:
-        return self._v.commander.return_home(self._v.state, self._v.landed, now_us)
-
-    def set_mode(self, cmd: Command, now_us: int) -> Decision:
-        return self.set_mode_bits(int(cmd.param(1, 0.0)), int(cmd.param(2, 0.0)), int(cmd.param(3, 0.0)), now_us)
-
-    def set_mode_bits(self, base_mode: int, main: int, sub: int, now_us: int) -> Decision:
-        """DO_SET_MODE and the SET_MODE message: PX4 main/sub when the custom-mode bit is set,
-        else the base-mode AUTO bit means MISSION."""
-        if base_mode & MavModeFlag.CUSTOM_MODE_ENABLED:
-            mode = FlightMode.from_px4(main, sub)
-        elif base_mode & MavModeFlag.AUTO_ENABLED:
-            mode = FlightMode.MISSION
-        else:
-            mode = None
-        if mode is None:
-            return Decision(MavResult.DENIED, f"no PX4 mode for base {base_mode}, main {main}, sub {sub}")
-        v = self._v
-        return v.commander.set_mode(mode, v.state, v.landed, now_us)
-
-    def reposition(self, cmd: Command, now_us: int) -> Decision:
-        """DO_REPOSITION: p4 yaw (rad, NaN = keep), lat/lon/alt in p5-p7 (or x/y/z of COMMAND_INT)."""
-        v = self._v
-        target = self._global_target(cmd)
-        if target is None:
-            return Decision(MavResult.COMMAND_UNSUPPORTED_MAV_FRAME, f"DO_REPOSITION: frame {cmd.frame} is not a global frame")
-        problem = _global_position_problem(cmd)
-        if problem is not None:
-            return Decision(MavResult.DENIED, f"DO_REPOSITION: {problem}")
-        speed = cmd.param(1, -1.0)
-        if speed > 0.0:
-            v.commander.set_cruise_speed(speed)
-        return v.commander.reposition(target, cmd.param(4), v.state, v.landed, now_us)
-
-    def _global_target(self, cmd: Command) -> tuple[float, float, float] | None:
-        """The NED target (m from the map origin) of a global-position command; unset fields keep the current value."""
-        v = self._v
-        frame = MavFrame.GLOBAL if cmd.frame is None else cmd.frame
-        if frame not in _GLOBAL_AMSL_FRAMES and frame not in _GLOBAL_RELATIVE_FRAMES:
-            return None
-        scale = 1e-7 if cmd.is_int else 1.0
-        lat, lon, alt = cmd.param(5) * scale, cmd.param(6) * scale, cmd.param(7)
-        n, e, d = v.state.pos_ned_m
-        if not (math.isnan(lat) or math.isnan(lon)) and (lat, lon) != (0.0, 0.0):
-            n, e, _ = v.origin.to_local(lat, lon, 0.0)
-        if not math.isnan(alt):
-            d = v.commander.home.pos_ned_m[2] - alt if frame in _GLOBAL_RELATIVE_FRAMES else v.origin.ref_alt_m - alt
-        return (n, e, d)
-
-    def change_speed(self, cmd: Command, now_us: int) -> Decision:
-        """DO_CHANGE_SPEED: p2 m/s (-1 = back to MPC_XY_CRUISE) for returns and repositions."""
-        speed = cmd.param(2)
-        v = self._v
-        if speed == -1.0:
-            v.commander.set_cruise_speed(None)
-            return Decision(MavResult.ACCEPTED)
-        limit = v.store.get("MPC_XY_VEL_MAX")
-        if not 0.0 < speed <= limit:
-            return Decision(MavResult.DENIED, f"DO_CHANGE_SPEED: {speed} m/s is outside (0, {limit:g}] (MPC_XY_VEL_MAX)")
-        v.commander.set_cruise_speed(speed)
-        return Decision(MavResult.ACCEPTED)
-
-    def set_home(self, cmd: Command, now_us: int) -> Decision:
-        """DO_SET_HOME: p1 = 1 uses the current position, else lat/lon/alt AMSL in p5-p7."""
-        v = self._v
-        if cmd.param(1) == 1.0:
-            v.set_home(Home(v.state.pos_ned_m, yaw_of(v.state)))
-            return Decision(MavResult.ACCEPTED)
-        scale = 1e-7 if cmd.is_int else 1.0
-        lat, lon, alt = cmd.param(5) * scale, cmd.param(6) * scale, cmd.param(7)
-        if math.isnan(lat) or math.isnan(lon) or math.isnan(alt):
-            return Decision(MavResult.DENIED, "DO_SET_HOME: p1 = 0 needs latitude, longitude and altitude")
-        problem = _global_position_problem(cmd)
-        if problem is not None:
-            return Decision(MavResult.DENIED, f"DO_SET_HOME: {problem}")
-        v.set_home(Home(v.origin.to_local(lat, lon, alt), v.commander.home.yaw_rad))
-        return Decision(MavResult.ACCEPTED)
-
-    def terminate(self, cmd: Command, now_us: int) -> Decision:
-        """DO_FLIGHTTERMINATION p1 >= 0.5: motors off at once, wherever the vehicle is."""
-        v = self._v
-        if cmd.param(1, 0.0) >= 0.5:
-            v.commander.disarm(v.landed, now_us, force=True, why="by flight termination")
-        return Decision(MavResult.ACCEPTED)
-
-
-def _global_position_problem(cmd: Command) -> str | None:
-    """Why p5-p7 (x, y, z of COMMAND_INT) are not a position on Earth, or None."""
-    scale = 1e-7 if cmd.is_int else 1.0
-    lat, lon, alt = cmd.param(5) * scale, cmd.param(6) * scale, cmd.param(7)
-    if not math.isnan(lat) and not -90.0 <= lat <= 90.0:
-        return f"latitude {lat} is outside [-90, 90]"
-    if not math.isnan(lon) and not -180.0 <= lon <= 180.0:
-        return f"longitude {lon} is outside [-180, 180]"
-    low, high = _ALTITUDE_RANGE_M
-    if not math.isnan(alt) and not low <= alt <= high:
-        return f"altitude {alt} m is outside [{low:g}, {high:g}]"
-    return None

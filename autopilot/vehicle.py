@@ -1,9 +1,11 @@
-"""The vehicle: simulation, flight control, commander and the MAVLink protocol handlers composed (pure).
+"""The vehicle: the composition root of one simulated PX4-style vehicle behind MAVLink (pure).
 
-`handle(link, msg, now_us)` takes one received message; `step(now_us)` runs one physics step
-(commander at COMMANDER_RATE_HZ, flight control and physics every step, telemetry when due).
-Everything to send collects in `outbox` as (link index, message) pairs; link None means every
-link. Links are numbered as main opens them: 0 the GCS link, 1 the API link, then --out links.
+It builds the parts and steps them: `handle(link, msg, now_us)` passes one received message to
+the MavlinkReceiver; `step(now_us)` runs one physics step (land detector, battery and commander
+at COMMANDER_RATE_HZ, flight control and physics every step, telemetry when due). What the parts
+return to send collects in `outbox` as (link index, message) pairs; link None means every link.
+Links are numbered as main opens them: 0 the GCS link, 1 the API link, then --out links. The
+commander's and the parameter protocol's events become STATUSTEXT and `events` (for Rerun).
 
 The mission and offboard components plug in with `attach_mission` / `attach_offboard`; until
 they are attached, MISSION_* messages get MISSION_ACK UNSUPPORTED, mission commands get
@@ -17,13 +19,16 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from autopilot.commander import Commander
-from autopilot.commands import Command, CommandDispatcher, FlightCommands
+from autopilot.commands import Command, CommandDispatcher, Handler
 from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.flight_commands import FlightCommands
 from autopilot.flight_control import FlightControl
 from autopilot.land_detector import LandDetector
+from autopilot.mavlink_receiver import MavlinkReceiver, Outbound
 from autopilot.navigator.mode import yaw_of
+from autopilot.navigator.navigator import Navigator
 from autopilot.navigator.sources import MissionSource, OffboardSource
-from autopilot.param_protocol import ParamProtocol, Refusal, ftp_nak
+from autopilot.param_protocol import ParamProtocol, Refusal
 from autopilot.params import ParamStore
 from autopilot.telemetry.battery import BatteryModel
 from autopilot.telemetry.messages import VehicleSnapshot, statustext
@@ -31,16 +36,7 @@ from autopilot.telemetry.service import TelemetryService
 from autopilot.types import Decision, Event, Home
 from sim.frames import quat_to_euler
 from sim.geodesy import LocalProjection
-from sim.mavlink import (
-    FlightMode,
-    MavCmd,
-    MavMissionResult,
-    MavResult,
-    MavSeverity,
-    MavType,
-    decode_custom_mode,
-    mavlink,
-)
+from sim.mavlink import FlightMode, MavCmd, MAVLinkMessage, MavSeverity, mavlink
 from sim.quadrotor import PHYSICS_DT_US, QuadrotorSim, QuadState
 
 COMMANDER_RATE_HZ = 50
@@ -50,24 +46,10 @@ _MOTORS_OFF = (0.0, 0.0, 0.0, 0.0)
 # Armed on the ground the rotors spin at idle, far below hover, as PX4's spool-up idle.
 _ROTORS_IDLE = (0.05, 0.05, 0.05, 0.05)
 _NAN3 = (math.nan, math.nan, math.nan)
-_MISSION_MESSAGES = frozenset((
-    mavlink.MAVLINK_MSG_ID_MISSION_COUNT, mavlink.MAVLINK_MSG_ID_MISSION_ITEM_INT, mavlink.MAVLINK_MSG_ID_MISSION_ITEM,
-    mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_INT, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST, mavlink.MAVLINK_MSG_ID_MISSION_REQUEST_LIST,
-    mavlink.MAVLINK_MSG_ID_MISSION_ACK, mavlink.MAVLINK_MSG_ID_MISSION_CLEAR_ALL, mavlink.MAVLINK_MSG_ID_MISSION_SET_CURRENT,
-))
-_OFFBOARD_MESSAGES = frozenset((
-    mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED, mavlink.MAVLINK_MSG_ID_SET_POSITION_TARGET_GLOBAL_INT,
-))
-_PARAM_MESSAGES = frozenset((
-    mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST, mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_READ, mavlink.MAVLINK_MSG_ID_PARAM_SET,
-))
-_MISSION_COMMANDS = (MavCmd.MISSION_START, MavCmd.DO_SET_MISSION_CURRENT)
 _REQUEST_COMMANDS = frozenset((
     MavCmd.REQUEST_MESSAGE, MavCmd.REQUEST_AUTOPILOT_CAPABILITIES, MavCmd.GET_HOME_POSITION,
     MavCmd.GET_MESSAGE_INTERVAL, MavCmd.SET_MESSAGE_INTERVAL,
 ))
-
-Outbound = tuple[int | None, mavlink.MAVLink_message]
 
 
 @dataclass(frozen=True, slots=True)
@@ -90,21 +72,21 @@ class LogSample:
 class MissionComponent(MissionSource, Protocol):
     """The mission store, protocol server and executive, as the vehicle talks to them."""
 
-    def on_message(self, msg: mavlink.MAVLink_message, now_us: int) -> list[mavlink.MAVLink_message]:
+    def on_message(self, msg: MAVLinkMessage, now_us: int) -> list[MAVLinkMessage]:
         """A MISSION_* message; the replies go back on the link it came from."""
 
     def on_command(self, cmd: Command, now_us: int) -> Decision:
         """MAV_CMD_MISSION_START (accepted: the vehicle then enters AUTO.MISSION) or DO_SET_MISSION_CURRENT."""
 
-    def tick(self, now_us: int) -> list[mavlink.MAVLink_message]:
+    def tick(self, now_us: int) -> list[MAVLinkMessage]:
         """Retransmissions and MISSION_ITEM_REACHED, sent on every link."""
 
-    def mission_current(self, now_us: int) -> mavlink.MAVLink_message:
+    def mission_current(self, now_us: int) -> MAVLinkMessage:
         """MISSION_CURRENT as it is now (the telemetry stream sends it at its interval)."""
 
 
 class OffboardComponent(OffboardSource, Protocol):
-    def on_message(self, msg: mavlink.MAVLink_message, now_us: int) -> None:
+    def on_message(self, msg: MAVLinkMessage, now_us: int) -> None:
         """A SET_POSITION_TARGET_* message."""
 
 
@@ -120,40 +102,44 @@ class Vehicle:
         self.flight_control = FlightControl(store, sim.params)
         self.land_detector = LandDetector(store, sim.params)
         state = sim.state
-        self.commander = Commander(store, Home(state.pos_ned_m, yaw_of(state)), ceiling_down_m, state.time_us)
+        self.navigator = Navigator(store, ceiling_down_m)
+        self.commander = Commander(store, Home(state.pos_ned_m, yaw_of(state)), self.navigator, state.time_us)
         self.battery = BatteryModel(hover_cmd=sim.params.hover_cmd)
         self.telemetry = TelemetryService(link_rates_hz, self._snapshot, state.time_us)
         self.param_protocol = ParamProtocol(store, system_id, on_refusal=self._param_refused)
-        self._flight_commands = FlightCommands(self)
+        self._flight_commands = FlightCommands(self.commander, self.navigator, store, origin, self._sensed,
+                                               self.set_home)
         self.commands = CommandDispatcher(system_id, 1, self._command_handlers(), self._state_token,
                                           retransmit_window_us, _REQUEST_COMMANDS)
-        self.mission: MissionComponent | None = None
-        self.offboard: OffboardComponent | None = None
+        self.receiver = MavlinkReceiver(system_id, self.commander, self.commands, self._flight_commands,
+                                        self.param_protocol, self.telemetry)
+        self._mission: MissionComponent | None = None
+        self._offboard: OffboardComponent | None = None
         self.setpoint: TrajectorySetpoint | None = None
         self.outbox: list[Outbound] = []
         self.events: list[Event] = []
-        self.unhandled_messages = 0
         self.comm_errors = 0
         """Bad datagrams on all links (set by the process shell); SYS_STATUS.errors_comm reports it."""
         self._next_commander_us = state.time_us
-        self._handlers = {
-            mavlink.MAVLINK_MSG_ID_COMMAND_LONG: self._on_command, mavlink.MAVLINK_MSG_ID_COMMAND_INT: self._on_command,
-            mavlink.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode, mavlink.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
-            mavlink.MAVLINK_MSG_ID_PING: self._on_ping, mavlink.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self._on_ftp,
-        }
 
-    # ----- wiring seams ---------------------------------------------------------------------
+    # ----- wiring seams -----------------------------------------------------------------------
 
     def attach_mission(self, mission: MissionComponent) -> None:
-        self.mission = mission
-        self.commander.attach_sources(mission, self.offboard)
-        self.telemetry.builders[mavlink.MAVLINK_MSG_ID_MISSION_CURRENT] = lambda snap: mission.mission_current(snap.time_us)
+        self._mission = mission
+        self._attach()
+        self._flight_commands.attach_mission(mission)
+        self.telemetry.use_builder(mavlink.MAVLINK_MSG_ID_MISSION_CURRENT,
+                                   lambda snap: mission.mission_current(snap.time_us))
 
     def attach_offboard(self, offboard: OffboardComponent) -> None:
-        self.offboard = offboard
-        self.commander.attach_sources(self.mission, offboard)
+        self._offboard = offboard
+        self._attach()
 
-    # ----- FlightContext for the command handlers -----------------------------------------
+    def _attach(self) -> None:
+        self.navigator.attach_sources(self._mission, self._offboard)
+        self.receiver.attach(self._mission, self._offboard)
+
+    # ----- what the parts ask of the vehicle --------------------------------------------------
 
     @property
     def state(self) -> QuadState:
@@ -164,81 +150,19 @@ class Vehicle:
         return self.land_detector.state.landed
 
     def set_home(self, home: Home) -> None:
-        self.commander.home = home
+        self.commander.set_home(home)
         self.telemetry.send_now(mavlink.MAVLINK_MSG_ID_HOME_POSITION)
 
-    # ----- input ----------------------------------------------------------------------------
+    def _sensed(self) -> tuple[QuadState, bool]:
+        return self.sim.state, self.land_detector.state.landed
 
-    def handle(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
-        """Act on one received message; replies go to the outbox."""
-        msg_id = msg.get_msgId()
-        handler = self._handlers.get(msg_id)
-        if handler is not None:
-            handler(link, msg, now_us)
-        elif msg_id in _PARAM_MESSAGES:
-            broadcast = msg_id == mavlink.MAVLINK_MSG_ID_PARAM_SET  # PX4 announces every change on all links
-            self.outbox.extend((None if broadcast else link, reply) for reply in self.param_protocol.on_message(msg))
-        elif msg_id in _MISSION_MESSAGES:
-            self._on_mission_message(link, msg, now_us)
-        elif msg_id in _OFFBOARD_MESSAGES and self.offboard is not None:
-            self.offboard.on_message(msg, now_us)
-        else:
-            self.unhandled_messages += 1
-
-    def _on_command(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
-        ack = self.commands.on_message(msg, link, now_us)
-        self.outbox.extend(self.telemetry.drain())  # a requested message goes out before its ACK
-        if ack is not None:
-            self.outbox.append((link, ack))
-        self._flush_events()
-
-    def _on_set_mode(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
-        """SET_MODE (#11) has no ACK: the next HEARTBEAT shows the outcome."""
-        if msg.target_system == self.system_id:
-            main, sub = decode_custom_mode(msg.custom_mode)
-            self._flight_commands.set_mode_bits(msg.base_mode, main, sub, now_us)
-            self._flush_events()
-
-    def _on_heartbeat(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
-        if msg.type == MavType.GCS:
-            self.commander.on_gcs_heartbeat(now_us)
-            self._flush_events()
-
-    def _on_ping(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
-        if msg.target_system == 0:
-            self.outbox.append((link, mavlink.MAVLink_ping_message(msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent())))
-
-    def _on_ftp(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
-        reply = ftp_nak(msg, self.system_id)
-        if reply is not None:
-            self.outbox.append((link, reply))
-
-    def _on_mission_message(self, link: int, msg: mavlink.MAVLink_message, now_us: int) -> None:
-        if self.mission is not None:
-            self.outbox.extend((link, reply) for reply in self.mission.on_message(msg, now_us))
-        elif msg.get_msgId() != mavlink.MAVLINK_MSG_ID_MISSION_ACK and msg.target_system == self.system_id:
-            mission_type = getattr(msg, "mission_type", 0)
-            self.outbox.append((link, mavlink.MAVLink_mission_ack_message(
-                msg.get_srcSystem(), msg.get_srcComponent(), MavMissionResult.UNSUPPORTED, mission_type)))
-
-    # ----- commands -------------------------------------------------------------------------
-
-    def _command_handlers(self) -> dict:
+    def _command_handlers(self) -> dict[int, Handler]:
         t = self.telemetry
         handlers = self._flight_commands.handlers()
         handlers.update({command: t.request_message for command in _REQUEST_COMMANDS})
         handlers[MavCmd.SET_MESSAGE_INTERVAL] = t.set_message_interval
         handlers[MavCmd.GET_MESSAGE_INTERVAL] = t.get_message_interval
-        handlers.update({command: self._mission_command for command in _MISSION_COMMANDS})
         return handlers
-
-    def _mission_command(self, cmd: Command, now_us: int) -> Decision:
-        if self.mission is None:
-            return Decision(MavResult.UNSUPPORTED, "no mission support in this autopilot")
-        decision = self.mission.on_command(cmd, now_us)
-        if decision.accepted and cmd.command == MavCmd.MISSION_START:
-            return self.commander.set_mode(FlightMode.MISSION, self.state, self.landed, now_us)
-        return decision
 
     def _state_token(self) -> tuple[bool, FlightMode]:
         return (self.commander.armed, self.commander.mode)
@@ -246,7 +170,14 @@ class Vehicle:
     def _param_refused(self, refusal: Refusal) -> None:
         self._announce(Event(self.sim.time_us, MavSeverity.WARNING, f"[pm] {refusal.reason}"))
 
-    # ----- the step -------------------------------------------------------------------------
+    # ----- input ------------------------------------------------------------------------------
+
+    def handle(self, link: int, msg: MAVLinkMessage, now_us: int) -> None:
+        """Act on one received message; replies go to the outbox, then the events it raised."""
+        self.outbox.extend(self.receiver.handle(link, msg, now_us))
+        self._flush_events()
+
+    # ----- the step ---------------------------------------------------------------------------
 
     def step(self, now_us: int) -> None:
         """One physics step ending at now_us + PHYSICS_DT_US.
@@ -265,12 +196,11 @@ class Vehicle:
             rotors = _ROTORS_IDLE if self.commander.armed else _MOTORS_OFF
         self.sim.step(rotors, _PHYSICS_DT_S)
         self.telemetry.update(now_us)
-        if self.telemetry.outbox:
-            self.outbox.extend(self.telemetry.drain())
+        self.outbox.extend(self.telemetry.drain())
         if self.param_protocol.streaming:
             self.outbox.extend((None, msg) for msg in self.param_protocol.tick())
-        if self.mission is not None:
-            self.outbox.extend((None, msg) for msg in self.mission.tick(now_us))
+        if self._mission is not None:
+            self.outbox.extend((None, msg) for msg in self._mission.tick(now_us))
 
     def _sense(self, state: QuadState, now_us: int) -> None:
         flying = self.commander.armed and self.setpoint is not None
@@ -302,7 +232,7 @@ class Vehicle:
         events, self.events = self.events, []
         return events
 
-    # ----- reporting ------------------------------------------------------------------------
+    # ----- reporting --------------------------------------------------------------------------
 
     def _snapshot(self) -> VehicleSnapshot:
         c = self.commander

@@ -28,7 +28,7 @@ import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 
-from autopilot.control.reference import SampledReference, climbing_helix, figure_eight, track  # noqa: E402
+from tools.closed_loop import SampledReference, climbing_helix, figure_eight, track  # noqa: E402
 from autopilot.flight_control import FlightControl  # noqa: E402
 from autopilot.params import ParamStore  # noqa: E402
 from autopilot.params.tables.control import GAIN_PRESET_PAPER, GAIN_PRESET_PARAMS  # noqa: E402

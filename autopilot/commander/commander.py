@@ -12,7 +12,6 @@ import math
 
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.navigator.navigator import Navigator, NavigatorOutput
-from autopilot.navigator.sources import MissionSource, OffboardSource
 from autopilot.types import ACCEPT, Decision, Event, Home, ParamReader, Vec3
 from sim.mavlink import FlightMode, MavResult, MavSeverity
 from sim.quadrotor import CrashEvent, QuadState
@@ -29,15 +28,23 @@ _RETURNING_MODES = (FlightMode.TAKEOFF, FlightMode.LAND, FlightMode.RTL)
 class Commander:
     """Boots disarmed in AUTO.LOITER; `mode` is the PX4 mode the vehicle is in."""
 
-    def __init__(self, params: ParamReader, home: Home, ceiling_down_m: float = -math.inf, boot_us: int = 0) -> None:
-        """`ceiling_down_m`: the highest point (smallest NED down, m) a climb-and-return may reach."""
+    def __init__(self, params: ParamReader, home: Home, navigator: Navigator, boot_us: int = 0) -> None:
+        """`navigator` flies the modes this commander chooses."""
         self._params = params
-        self.home = home
+        self._home = home
         self.mode = FlightMode.LOITER
         self._arming = Arming(params, boot_us)
         self._link = DataLinkMonitor(params)
-        self._navigator = Navigator(params, ceiling_down_m)
+        self._navigator = navigator
         self._events: list[Event] = []
+
+    @property
+    def home(self) -> Home:
+        return self._home
+
+    def set_home(self, home: Home) -> None:
+        """DO_SET_HOME: where returns go and take-off heights count from."""
+        self._home = home
 
     @property
     def armed(self) -> bool:
@@ -46,10 +53,6 @@ class Commander:
     @property
     def link_lost(self) -> bool:
         return self._link.lost
-
-    def attach_sources(self, mission: MissionSource | None, offboard: OffboardSource | None) -> None:
-        """Where AUTO.MISSION and OFFBOARD take their setpoints; without one, the mode is refused."""
-        self._navigator.attach_sources(mission, offboard)
 
     # ----- requests (one Decision each) -------------------------------------------------------
 
@@ -102,7 +105,7 @@ class Commander:
         height = self._params.get("MIS_TAKEOFF_ALT") if height_m is None else height_m
         if not math.isfinite(height) or height <= 0.0:
             return self._refuse(f"Takeoff denied: height {height} m must be positive", now_us, MavResult.DENIED)
-        self._navigator.takeoff(self.home.pos_ned_m[2] - height, state, now_us)
+        self._navigator.takeoff(self._home.pos_ned_m[2] - height, state, now_us)
         self.mode = FlightMode.TAKEOFF
         self._event(now_us, MavSeverity.INFO, f"Takeoff to {height:.1f} m above home")
         return ACCEPT
@@ -115,7 +118,7 @@ class Commander:
     def return_home(self, state: QuadState, landed: bool, now_us: int) -> Decision:
         """AUTO.RTL: back along the breadcrumb trail, or climb-and-return without one, then land."""
         if self.armed and not landed:
-            self._add(self._navigator.start(FlightMode.RTL, state, now_us, self.home))
+            self._add(self._navigator.start(FlightMode.RTL, state, now_us, self._home))
         self.mode = FlightMode.RTL
         return ACCEPT
 
@@ -126,15 +129,6 @@ class Commander:
         self._navigator.reposition(target_ned_m, yaw_rad, state, now_us)
         self.mode = FlightMode.LOITER
         return ACCEPT
-
-    @property
-    def cruise_mps(self) -> float:
-        """The speed of returns and repositions now."""
-        return self._navigator.cruise_mps
-
-    def set_cruise_speed(self, speed_mps: float | None) -> None:
-        """DO_CHANGE_SPEED: the speed of returns and repositions from now on (None = MPC_XY_CRUISE)."""
-        self._navigator.set_cruise_speed(speed_mps)
 
     def on_gcs_heartbeat(self, now_us: int) -> None:
         if self._link.on_heartbeat(now_us):
@@ -194,7 +188,7 @@ class Commander:
             self.set_mode(failsafe_mode, state, False, now_us)
 
     def _enter(self, mode: FlightMode, state: QuadState, now_us: int) -> None:
-        self._add(self._navigator.start(mode, state, now_us, self.home))
+        self._add(self._navigator.start(mode, state, now_us, self._home))
         if mode is not self.mode:
             self._event(now_us, MavSeverity.INFO, f"Mode {mode.name}")
         self.mode = mode

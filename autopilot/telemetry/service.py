@@ -28,10 +28,14 @@ class TelemetryService:
 
     def __init__(self, link_rates_hz: list[Mapping[int, float]], snapshot: Callable[[], VehicleSnapshot],
                  start_us: int = 0) -> None:
-        self.builders: dict[int, Builder] = dict(BUILDERS)
+        self._builders: dict[int, Builder] = dict(BUILDERS)
         self._schedules = [StreamSchedule(rates, STREAMABLE_IDS, start_us) for rates in link_rates_hz]
         self._snapshot = snapshot
         self.outbox: list[tuple[int, mavlink.MAVLink_message]] = []
+
+    def use_builder(self, msg_id: int, builder: Builder) -> None:
+        """A component that owns a message builds it from now on (the mission component's MISSION_CURRENT)."""
+        self._builders[msg_id] = builder
 
     def schedule(self, link: int) -> StreamSchedule:
         return self._schedules[link]
@@ -42,11 +46,11 @@ class TelemetryService:
         for link, schedule in enumerate(self._schedules):
             for msg_id in schedule.due(now_us):
                 snap = snap or self._snapshot()
-                self.outbox.append((link, self.builders[msg_id](snap)))
+                self.outbox.append((link, self._builders[msg_id](snap)))
 
     def send_now(self, msg_id: int, link: int | None = None) -> None:
         """Queue one message at once (e.g. HOME_POSITION after the home moved), on one or all links."""
-        msg = self.builders[msg_id](self._snapshot())
+        msg = self._builders[msg_id](self._snapshot())
         for target in range(len(self._schedules)) if link is None else (link,):
             self.outbox.append((target, msg))
 
@@ -85,7 +89,7 @@ class TelemetryService:
             msg_id = int(requested) if math.isfinite(requested) and requested >= 0 else -1
         if msg_id == mavlink.MAVLINK_MSG_ID_MESSAGE_INTERVAL:
             return self._answer_interval(cmd.link, cmd.param(2))
-        builder = self.builders.get(msg_id)
+        builder = self._builders.get(msg_id)
         if builder is None:
             return Decision(MavResult.DENIED, f"message {msg_id} cannot be requested")
         self.outbox.append((cmd.link, builder(self._snapshot())))

@@ -6,6 +6,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.telemetry.messages import BUILDERS
 from autopilot.types import Decision, Home
 from sim.mavlink import FlightMode
 from tests.autopilot_process import in_process_vehicle
@@ -222,7 +223,7 @@ def test_a_crash_is_announced_and_disarms(vehicle, clock):
     fly(vehicle, clock, 0.1)
     events = texts(vehicle)
     assert any(t.startswith("Crash: the vehicle hit") for t in events)
-    heartbeat = vehicle.telemetry.builders[M.MAVLINK_MSG_ID_HEARTBEAT](vehicle._snapshot())
+    heartbeat = BUILDERS[M.MAVLINK_MSG_ID_HEARTBEAT](vehicle._snapshot())
     assert heartbeat.system_status == M.MAV_STATE_EMERGENCY
     assert vehicle.commander.arm(vehicle.landed, clock.now_us).reason == "Arming denied: vehicle crashed: restart the autopilot"
 

@@ -178,7 +178,7 @@ def test_do_set_mode_maps_px4_main_and_sub_modes(vehicle):
 def test_change_speed_outside_the_limit_is_denied(vehicle):
     assert the_ack(send(vehicle, command_long(M.MAV_CMD_DO_CHANGE_SPEED, 1, 50.0, -1, 0))).result == M.MAV_RESULT_DENIED
     assert the_ack(send(vehicle, command_long(M.MAV_CMD_DO_CHANGE_SPEED, 1, 2.0, -1, 0))).result == 0
-    assert vehicle.commander.cruise_mps == 2.0
+    assert vehicle.navigator.cruise_mps == 2.0
 
 
 def test_mission_messages_get_mission_ack_unsupported_without_a_mission_component(vehicle):

@@ -4,13 +4,13 @@ import math
 
 import pytest
 
-from autopilot.control.reference import climbing_helix, figure_eight, track
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.flight_control import POSITION_LOOP_HZ, FlightControl
 from autopilot.land_detector import LandDetector
 from autopilot.params import ParamStore
 from autopilot.params.tables.control import GAIN_PRESET_PAPER
 from sim.quadrotor import PHYSICS_DT_US, QuadrotorSim, load_vehicle
+from tools.closed_loop import climbing_helix, figure_eight, track
 
 pytestmark = pytest.mark.unit
 

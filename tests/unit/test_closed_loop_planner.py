@@ -2,12 +2,12 @@
 
 import pytest
 
-from autopilot.control.reference import SampledReference, track
 from autopilot.params import ParamStore
 from gcs.planning import plan_flight
 from sim.quadrotor import load_vehicle
 from sim.world import World, load_map
 from tests.conftest import SHIPPED_MAPS_DIR
+from tools.closed_loop import SampledReference, track
 
 pytestmark = pytest.mark.unit
 

@@ -1,0 +1,207 @@
+"""The flight commands PX4's Commander handles: arm, takeoff, land, return, modes, reposition, speed, home,
+termination, and the mission commands (pure). Each takes a Command and returns a Decision."""
+
+import math
+from collections.abc import Callable
+
+from autopilot.commander import Commander
+from autopilot.commands import Command, Handler
+from autopilot.navigator.mode import yaw_of
+from autopilot.navigator.navigator import Navigator
+from autopilot.params import ParamStore
+from autopilot.types import Decision, Home
+from sim.geodesy import LocalProjection
+from sim.mavlink import (
+    AMSL_FRAMES,
+    RELATIVE_ALT_FRAMES,
+    TERRAIN_ALT_FRAMES,
+    FlightMode,
+    MavCmd,
+    MavFrame,
+    MavModeFlag,
+    MavResult,
+)
+from sim.quadrotor import QuadState
+
+_FORCE_MAGIC = (21196.0, 2989.0)  # PX4 / MAVSDK force value, QGC's force-arm value
+_ALTITUDE_RANGE_M = (-500.0, 10_000.0)  # AMSL; anything outside is a mistake, not a place
+_GLOBAL_AMSL_FRAMES = AMSL_FRAMES
+_GLOBAL_RELATIVE_FRAMES = RELATIVE_ALT_FRAMES | TERRAIN_ALT_FRAMES
+
+
+class MissionCommands:
+    """MISSION_START and DO_SET_MISSION_CURRENT, as the mission component answers them."""
+
+    def on_command(self, cmd: Command, now_us: int) -> Decision: ...
+
+
+class FlightCommands:
+    """Handlers for arming, takeoff, land, return, modes, reposition, speed, home and termination.
+
+    `sensed()` gives the vehicle's state and landed flag now; `home_changed(home)` is told when
+    DO_SET_HOME moves the home (the commander keeps it, telemetry announces it).
+    """
+
+    def __init__(self, commander: Commander, navigator: Navigator, params: ParamStore, origin: LocalProjection,
+                 sensed: Callable[[], tuple[QuadState, bool]], home_changed: Callable[[Home], None]) -> None:
+        self._commander = commander
+        self._navigator = navigator
+        self._params = params
+        self._origin = origin
+        self._sensed = sensed
+        self._home_changed = home_changed
+        self._mission: MissionCommands | None = None
+
+    def attach_mission(self, mission: MissionCommands) -> None:
+        self._mission = mission
+
+    def handlers(self) -> dict[int, Handler]:
+        return {
+            MavCmd.COMPONENT_ARM_DISARM: self.arm_disarm,
+            MavCmd.NAV_TAKEOFF: self.takeoff,
+            MavCmd.NAV_LAND: self.land,
+            MavCmd.NAV_RETURN_TO_LAUNCH: self.return_to_launch,
+            MavCmd.DO_SET_MODE: self.set_mode,
+            MavCmd.DO_REPOSITION: self.reposition,
+            MavCmd.DO_CHANGE_SPEED: self.change_speed,
+            MavCmd.DO_SET_HOME: self.set_home,
+            MavCmd.DO_FLIGHTTERMINATION: self.terminate,
+            MavCmd.MISSION_START: self.mission_command,
+            MavCmd.DO_SET_MISSION_CURRENT: self.mission_command,
+        }
+
+    def arm_disarm(self, cmd: Command, now_us: int) -> Decision:
+        state, landed = self._sensed()
+        force = cmd.param(2, 0.0) in _FORCE_MAGIC
+        if cmd.param(1) == 1.0:
+            return self._commander.arm(landed, now_us, force=force)
+        if cmd.param(1) == 0.0:
+            return self._commander.disarm(landed, now_us, force=force)
+        return Decision(MavResult.DENIED, "COMPONENT_ARM_DISARM: p1 must be 1 (arm) or 0 (disarm)")
+
+    def takeoff(self, cmd: Command, now_us: int) -> Decision:
+        """p7 is the altitude AMSL, as in PX4; a value at or below home is read as a height above home
+        (what MAVProxy's `takeoff H` sends). NaN: MIS_TAKEOFF_ALT."""
+        state, landed = self._sensed()
+        altitude = cmd.param(7)
+        height = None
+        if not math.isnan(altitude):
+            home_amsl_m = self._origin.ref_alt_m - self._commander.home.pos_ned_m[2]
+            height = altitude - home_amsl_m if altitude > home_amsl_m else altitude
+        return self._commander.takeoff(height, state, landed, now_us)
+
+    def land(self, cmd: Command, now_us: int) -> Decision:
+        state, _ = self._sensed()
+        return self._commander.land(state, now_us)
+
+    def return_to_launch(self, cmd: Command, now_us: int) -> Decision:
+        state, landed = self._sensed()
+        return self._commander.return_home(state, landed, now_us)
+
+    def set_mode(self, cmd: Command, now_us: int) -> Decision:
+        return self.set_mode_bits(int(cmd.param(1, 0.0)), int(cmd.param(2, 0.0)), int(cmd.param(3, 0.0)), now_us)
+
+    def set_mode_bits(self, base_mode: int, main: int, sub: int, now_us: int) -> Decision:
+        """DO_SET_MODE and the SET_MODE message: PX4 main/sub when the custom-mode bit is set,
+        else the base-mode AUTO bit means MISSION."""
+        if base_mode & MavModeFlag.CUSTOM_MODE_ENABLED:
+            mode = FlightMode.from_px4(main, sub)
+        elif base_mode & MavModeFlag.AUTO_ENABLED:
+            mode = FlightMode.MISSION
+        else:
+            mode = None
+        if mode is None:
+            return Decision(MavResult.DENIED, f"no PX4 mode for base {base_mode}, main {main}, sub {sub}")
+        state, landed = self._sensed()
+        return self._commander.set_mode(mode, state, landed, now_us)
+
+    def reposition(self, cmd: Command, now_us: int) -> Decision:
+        """DO_REPOSITION: p4 yaw (rad, NaN = keep), lat/lon/alt in p5-p7 (or x/y/z of COMMAND_INT)."""
+        state, landed = self._sensed()
+        target = self._global_target(cmd)
+        if target is None:
+            return Decision(MavResult.COMMAND_UNSUPPORTED_MAV_FRAME,
+                            f"DO_REPOSITION: frame {cmd.frame} is not a global frame")
+        problem = _global_position_problem(cmd)
+        if problem is not None:
+            return Decision(MavResult.DENIED, f"DO_REPOSITION: {problem}")
+        speed = cmd.param(1, -1.0)
+        if speed > 0.0:
+            self._navigator.set_cruise_speed(speed)
+        return self._commander.reposition(target, cmd.param(4), state, landed, now_us)
+
+    def _global_target(self, cmd: Command) -> tuple[float, float, float] | None:
+        """The NED target (m from the map origin) of a global-position command; unset fields keep the current value."""
+        state, _ = self._sensed()
+        frame = MavFrame.GLOBAL if cmd.frame is None else cmd.frame
+        if frame not in _GLOBAL_AMSL_FRAMES and frame not in _GLOBAL_RELATIVE_FRAMES:
+            return None
+        scale = 1e-7 if cmd.is_int else 1.0
+        lat, lon, alt = cmd.param(5) * scale, cmd.param(6) * scale, cmd.param(7)
+        n, e, d = state.pos_ned_m
+        if not (math.isnan(lat) or math.isnan(lon)) and (lat, lon) != (0.0, 0.0):
+            n, e, _ = self._origin.to_local(lat, lon, 0.0)
+        if not math.isnan(alt):
+            relative = frame in _GLOBAL_RELATIVE_FRAMES
+            d = self._commander.home.pos_ned_m[2] - alt if relative else self._origin.ref_alt_m - alt
+        return (n, e, d)
+
+    def change_speed(self, cmd: Command, now_us: int) -> Decision:
+        """DO_CHANGE_SPEED: p2 m/s (-1 = back to MPC_XY_CRUISE) for returns and repositions."""
+        speed = cmd.param(2)
+        if speed == -1.0:
+            self._navigator.set_cruise_speed(None)
+            return Decision(MavResult.ACCEPTED)
+        limit = self._params.get("MPC_XY_VEL_MAX")
+        if not 0.0 < speed <= limit:
+            return Decision(MavResult.DENIED,
+                            f"DO_CHANGE_SPEED: {speed} m/s is outside (0, {limit:g}] (MPC_XY_VEL_MAX)")
+        self._navigator.set_cruise_speed(speed)
+        return Decision(MavResult.ACCEPTED)
+
+    def set_home(self, cmd: Command, now_us: int) -> Decision:
+        """DO_SET_HOME: p1 = 1 uses the current position, else lat/lon/alt AMSL in p5-p7."""
+        state, _ = self._sensed()
+        if cmd.param(1) == 1.0:
+            self._home_changed(Home(state.pos_ned_m, yaw_of(state)))
+            return Decision(MavResult.ACCEPTED)
+        scale = 1e-7 if cmd.is_int else 1.0
+        lat, lon, alt = cmd.param(5) * scale, cmd.param(6) * scale, cmd.param(7)
+        if math.isnan(lat) or math.isnan(lon) or math.isnan(alt):
+            return Decision(MavResult.DENIED, "DO_SET_HOME: p1 = 0 needs latitude, longitude and altitude")
+        problem = _global_position_problem(cmd)
+        if problem is not None:
+            return Decision(MavResult.DENIED, f"DO_SET_HOME: {problem}")
+        self._home_changed(Home(self._origin.to_local(lat, lon, alt), self._commander.home.yaw_rad))
+        return Decision(MavResult.ACCEPTED)
+
+    def mission_command(self, cmd: Command, now_us: int) -> Decision:
+        """MISSION_START (accepted: AUTO.MISSION) and DO_SET_MISSION_CURRENT, when there is a mission component."""
+        if self._mission is None:
+            return Decision(MavResult.UNSUPPORTED, "no mission support in this autopilot")
+        decision = self._mission.on_command(cmd, now_us)
+        if decision.accepted and cmd.command == MavCmd.MISSION_START:
+            state, landed = self._sensed()
+            return self._commander.set_mode(FlightMode.MISSION, state, landed, now_us)
+        return decision
+
+    def terminate(self, cmd: Command, now_us: int) -> Decision:
+        """DO_FLIGHTTERMINATION p1 >= 0.5: motors off at once, wherever the vehicle is."""
+        state, landed = self._sensed()
+        if cmd.param(1, 0.0) >= 0.5:
+            self._commander.disarm(landed, now_us, force=True, why="by flight termination")
+        return Decision(MavResult.ACCEPTED)
+
+
+def _global_position_problem(cmd: Command) -> str | None:
+    """Why p5-p7 (x, y, z of COMMAND_INT) are not a position on Earth, or None."""
+    scale = 1e-7 if cmd.is_int else 1.0
+    lat, lon, alt = cmd.param(5) * scale, cmd.param(6) * scale, cmd.param(7)
+    if not math.isnan(lat) and not -90.0 <= lat <= 90.0:
+        return f"latitude {lat} is outside [-90, 90]"
+    if not math.isnan(lon) and not -180.0 <= lon <= 180.0:
+        return f"longitude {lon} is outside [-180, 180]"
+    low, high = _ALTITUDE_RANGE_M
+    if not math.isnan(alt) and not low <= alt <= high:
+        return f"altitude {alt} m is outside [{low:g}, {high:g}]"
+    return None
