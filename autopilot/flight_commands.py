@@ -3,6 +3,7 @@ termination, and the mission commands (pure). Each takes a Command and returns a
 
 import math
 from collections.abc import Callable
+from typing import Protocol
 
 from autopilot.commander import Commander
 from autopilot.commands import Command, Handler
@@ -29,7 +30,7 @@ _GLOBAL_AMSL_FRAMES = AMSL_FRAMES
 _GLOBAL_RELATIVE_FRAMES = RELATIVE_ALT_FRAMES | TERRAIN_ALT_FRAMES
 
 
-class MissionCommands:
+class MissionCommands(Protocol):
     """MISSION_START and DO_SET_MISSION_CURRENT, as the mission component answers them."""
 
     def on_command(self, cmd: Command, now_us: int) -> Decision: ...

@@ -165,7 +165,7 @@ class Commander:
     def _react(self, output: NavigatorOutput, state: QuadState, landed: bool, now_us: int) -> NavigatorOutput:
         """The navigator's request: the failsafe for a lost source, or the finished mode's follow-up."""
         follow_up = output.follow_up
-        if output.source_lost:
+        if output.source_lost or follow_up is None:
             self._event(now_us, MavSeverity.CRITICAL, f"Failsafe: {self.mode.name} setpoints lost, holding position")
             self._enter(FlightMode.LOITER, state, now_us)
         elif follow_up.mode is FlightMode.RTL:
@@ -199,7 +199,7 @@ class Commander:
     def _announced(self, decision: Decision, now_us: int) -> Decision:
         """A refusal is also an event (its STATUSTEXT), as PX4 explains a refused command."""
         if not decision.accepted:
-            self._event(now_us, MavSeverity.CRITICAL, decision.reason)
+            self._event(now_us, MavSeverity.CRITICAL, decision.reason or "refused")
         return decision
 
     def _event(self, now_us: int, severity: MavSeverity, text: str) -> None:

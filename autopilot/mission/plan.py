@@ -27,7 +27,7 @@ class Kind(enum.Enum):
     SPEED = enum.auto()
 
 
-_KINDS = {
+_KINDS: dict[int, Kind] = {
     MavCmd.NAV_TAKEOFF: Kind.TAKEOFF, MavCmd.NAV_WAYPOINT: Kind.WAYPOINT, MavCmd.NAV_LOITER_TIME: Kind.LOITER,
     MavCmd.NAV_DELAY: Kind.DELAY, MavCmd.NAV_LAND: Kind.LAND, MavCmd.NAV_RETURN_TO_LAUNCH: Kind.RTL, MavCmd.DO_CHANGE_SPEED: Kind.SPEED,
 }

@@ -153,13 +153,15 @@ class MissionServer:
             self.ignored += 1
             return []
         legacy = msg.get_type() == "MISSION_ITEM"
+        item: MissionItem | None
+        result: int
         if legacy:
             item, result = MissionItem.from_legacy_message(msg)
         else:
             item, result = MissionItem.from_message(msg), MavMissionResult.ACCEPTED
-        if result == MavMissionResult.ACCEPTED:
+        if item is not None and result == MavMissionResult.ACCEPTED:
             result = self._validate(item)
-        if result != MavMissionResult.ACCEPTED:
+        if item is None or result != MavMissionResult.ACCEPTED:
             self._upload = None
             return [self._ack(peer, result)]
         up.items.append(item)

@@ -28,6 +28,8 @@ class Loiter:
         return None
 
     def setpoint(self, state: QuadState, landed: bool, now_us: int) -> TrajectorySetpoint | None:
+        if self._at is None:
+            raise RuntimeError("activate() first")
         pos, yaw = self._at
         braking = self._stop.setpoint(yaw, now_us) if self._stop else None
         if braking is not None:

@@ -63,15 +63,15 @@ class Navigator:
                              state, now_us)
         if mode is FlightMode.LAND:
             return self._run(Land(self._params), state, now_us)
-        if mode is FlightMode.MISSION:
+        if mode is FlightMode.MISSION and self._mission is not None:
             return self._run(Mission(self._mission), state, now_us)
-        if mode is FlightMode.OFFBOARD:
+        if mode is FlightMode.OFFBOARD and self._offboard is not None:
             return self._run(Offboard(self._offboard), state, now_us)
         return self._run(Loiter(self._params), state, now_us)
 
     def continue_with(self, follow_up: FollowUp, state: QuadState, now_us: int) -> None:
         """A finished mode's follow-up: hold or land where it ended."""
-        at = (follow_up.hold_ned_m, follow_up.yaw_rad)
+        at = None if follow_up.hold_ned_m is None else (follow_up.hold_ned_m, follow_up.yaw_rad)
         mode = Land(self._params, at) if follow_up.mode is FlightMode.LAND else Loiter(self._params, at)
         self._run(mode, state, now_us)
 
@@ -102,11 +102,13 @@ class Navigator:
     # ----- the tick --------------------------------------------------------------------------
 
     def update(self, state: QuadState, landed: bool, now_us: int) -> NavigatorOutput:
-        if self._mode is None:
-            self._run(Loiter(self._params, brake=False), state, now_us)
-        setpoint = self._mode.setpoint(state, landed, now_us)
-        lost = setpoint is None and isinstance(self._mode, (Mission, Offboard))
-        return NavigatorOutput(setpoint, self._mode.finished, lost)
+        mode = self._mode
+        if mode is None:
+            mode = Loiter(self._params, brake=False)
+            self._run(mode, state, now_us)
+        setpoint = mode.setpoint(state, landed, now_us)
+        lost = setpoint is None and isinstance(mode, (Mission, Offboard))
+        return NavigatorOutput(setpoint, mode.finished, lost)
 
     def _run(self, mode: NavigatorMode, state: QuadState, now_us: int) -> Event | None:
         self._mode = mode

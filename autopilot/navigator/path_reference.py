@@ -71,6 +71,13 @@ class PathReference:
         self._acc_ff: Vec3 = ZERO3
 
     @property
+    def current(self) -> Leg:
+        """The leg being flown (a leg must have been started)."""
+        if self.leg is None:
+            raise RuntimeError("no leg started")
+        return self.leg
+
+    @property
     def accel_mps2(self) -> float:
         return self._params.get("MPC_ACC_HOR")
 
@@ -93,7 +100,8 @@ class PathReference:
         leg.tangent_start = previous.tangent_end if previous else leg.dir_ned
         if not leg.stop and next_ned_m is not None:
             after = unit_to(end_ned_m, next_ned_m, leg.dir_ned)
-            mean = tuple(a + b for a, b in zip(leg.dir_ned, after, strict=True))
+            d = leg.dir_ned
+            mean = (d[0] + after[0], d[1] + after[1], d[2] + after[2])
             leg.tangent_end = unit_to(ZERO3, mean, leg.dir_ned)
         else:
             leg.tangent_end = leg.dir_ned
@@ -102,27 +110,31 @@ class PathReference:
 
     def keep_speed(self, vel_ned_mps: Vec3) -> None:
         """Start the current leg at the speed the vehicle already has along it (a resumed path)."""
-        leg = self.leg
+        leg = self.current
         along = sum(v * d for v, d in zip(vel_ned_mps, leg.dir_ned, strict=True))
         leg.speed_mps = min(max(along, 0.0), leg.cruise_mps)
 
     def lag_time_s(self, pos_ned_m: Vec3, dt_s: float) -> float:
         """How much of dt_s the reference may move on, given how far the vehicle lags behind it."""
-        error_m = math.dist(self.leg.sample()[0], pos_ned_m)
+        error_m = math.dist(self.current.sample()[0], pos_ned_m)
         self._scale = min(max(2.0 - error_m / self._params.get("MPC_XY_ERR_MAX"), 0.0), 1.0)
         return dt_s * self._scale
 
     def setpoint(self, dt_s: float, yaw_rad: float) -> TrajectorySetpoint:
         """The reference on the current leg, velocity scaled by the lag, acceleration feed-forward smoothed."""
-        pos, vel, acc = self.leg.sample()
+        pos, vel, acc = self.current.sample()
         scale, blend = self._scale, min(dt_s / ACC_FF_SMOOTHING_S, 1.0)
+        vel_sp = (vel[0] * scale, vel[1] * scale, vel[2] * scale)
         if not self._feed_forward:
-            return TrajectorySetpoint(pos, tuple(v * scale for v in vel), yaw_rad=yaw_rad)
-        self._acc_ff = tuple(f + (a * scale * scale - f) * blend for f, a in zip(self._acc_ff, acc, strict=True))
-        return TrajectorySetpoint(pos, tuple(v * scale for v in vel), self._acc_ff, yaw_rad)
+            return TrajectorySetpoint(pos, vel_sp, yaw_rad=yaw_rad)
+        f, target = self._acc_ff, (acc[0] * scale * scale, acc[1] * scale * scale, acc[2] * scale * scale)
+        self._acc_ff = (f[0] + (target[0] - f[0]) * blend, f[1] + (target[1] - f[1]) * blend,
+                        f[2] + (target[2] - f[2]) * blend)
+        return TrajectorySetpoint(pos, vel_sp, self._acc_ff, yaw_rad)
 
     def set_cruise_speed(self, cruise_mps: float) -> None:
-        self.leg.cruise_mps = self._vertical_cap_mps(cruise_mps, self.leg.dir_ned[2])
+        leg = self.current
+        leg.cruise_mps = self._vertical_cap_mps(cruise_mps, leg.dir_ned[2])
 
     def clear(self) -> None:
         """No path (a hold, a wait, a descent): the next leg starts from rest, without feed-forward."""
@@ -153,7 +165,7 @@ class PolylinePath:
     def __init__(self, params: ParamReader, points_ned_m: Sequence[Vec3], cruise_mps: float) -> None:
         if not points_ned_m:
             raise ValueError("a path needs at least one point")
-        self._points = [tuple(map(float, p)) for p in points_ned_m]
+        self._points: list[Vec3] = [(float(p[0]), float(p[1]), float(p[2])) for p in points_ned_m]
         self._reference = PathReference(params, acceleration_feed_forward=False)
         self._cruise_mps = cruise_mps
         self._index = 0
@@ -176,7 +188,7 @@ class PolylinePath:
         self._last_us = now_us
         time_left_s = self._reference.lag_time_s(pos_ned_m, dt_s)
         while True:
-            leg = self._reference.leg
+            leg = self._reference.current
             time_left_s = leg.advance(time_left_s)
             if not leg.done or self._on_last_leg:
                 break
@@ -188,7 +200,7 @@ class PolylinePath:
 
     def finished(self, pos_ned_m: Vec3) -> bool:
         """The reference is at the end and the vehicle within ARRIVAL_RADIUS_M of it."""
-        at_end = self._on_last_leg and self._reference.leg.done
+        at_end = self._on_last_leg and self._reference.current.done
         return at_end and math.dist(pos_ned_m, self._points[-1]) < ARRIVAL_RADIUS_M
 
     @property
@@ -216,6 +228,6 @@ class PolylinePath:
 
 def unit_to(start: Vec3, end: Vec3, fallback: Vec3) -> Vec3:
     """The unit vector from start towards end (fallback when they coincide)."""
-    delta = [b - a for a, b in zip(start, end, strict=True)]
+    delta = (end[0] - start[0], end[1] - start[1], end[2] - start[2])
     norm = math.sqrt(sum(d * d for d in delta))
-    return tuple(d / norm for d in delta) if norm > 1e-9 else fallback
+    return (delta[0] / norm, delta[1] / norm, delta[2] / norm) if norm > 1e-9 else fallback

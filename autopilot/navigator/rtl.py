@@ -50,7 +50,9 @@ class ReturnToLaunch:
         """Along the trail when it leads home, else climb and return direct (`_direct` says which)."""
         path = self._up_to_home(self._trail.return_path(start_ned_m))
         self._direct = len(self._trail) == 0 or self._trail.overflowed or path is None
-        return self._climb_and_return_path(start_ned_m) if self._direct else path
+        if self._direct or path is None:
+            return self._climb_and_return_path(start_ned_m)
+        return path
 
     def _up_to_home(self, path: list[Vec3]) -> list[Vec3] | None:
         """The return path as far as it first comes above home, ending straight above home (None: never).

@@ -27,15 +27,23 @@ class StopThenPath:
 
     @property
     def end_ned_m(self) -> Vec3:
-        return self._path.end_ned_m
+        return self._begun()[1].end_ned_m
 
     def set_cruise_speed(self, cruise_mps: float) -> None:
-        self._path.set_cruise_speed(cruise_mps)
+        self._cruise_mps = cruise_mps
+        if self._path is not None:
+            self._path.set_cruise_speed(cruise_mps)
 
     def setpoint(self, state: QuadState, yaw_rad: float, now_us: int) -> TrajectorySetpoint:
-        braking = self._stop.setpoint(yaw_rad, now_us)
+        stop, path = self._begun()
+        braking = stop.setpoint(yaw_rad, now_us)
         if braking is not None:
             return braking
-        setpoint = self._path.setpoint(state.pos_ned_m, yaw_rad, now_us)
-        self.arrived = self.arrived or self._path.finished(state.pos_ned_m)
+        setpoint = path.setpoint(state.pos_ned_m, yaw_rad, now_us)
+        self.arrived = self.arrived or path.finished(state.pos_ned_m)
         return setpoint
+
+    def _begun(self) -> tuple[Stop, PolylinePath]:
+        if self._stop is None or self._path is None:
+            raise RuntimeError("begin() first")
+        return self._stop, self._path

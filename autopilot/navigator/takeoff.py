@@ -39,7 +39,7 @@ class Takeoff:
     def setpoint(self, state: QuadState, landed: bool, now_us: int) -> TrajectorySetpoint:
         dt_s = max(now_us - self._last_us, 0) * 1e-6
         self._last_us = now_us
-        leg = self._path.leg
+        leg = self._path.current
         leg.advance(self._path.lag_time_s(state.pos_ned_m, dt_s))
         if leg.done and climb_reached(state, leg.end_ned_m[2], self._params):
             self._finished = FollowUp(FlightMode.LOITER, leg.end_ned_m, self._yaw_rad)

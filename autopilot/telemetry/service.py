@@ -14,7 +14,7 @@ from autopilot.types import ACCEPT, Decision
 from sim.mavlink import MavCmd, MavResult, mavlink
 
 # Legacy request commands PX4 maps onto REQUEST_MESSAGE.
-_LEGACY_REQUESTS = {
+_LEGACY_REQUESTS: dict[int, int] = {
     MavCmd.REQUEST_AUTOPILOT_CAPABILITIES: mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
     MavCmd.GET_HOME_POSITION: mavlink.MAVLINK_MSG_ID_HOME_POSITION,
 }
