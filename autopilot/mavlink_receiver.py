@@ -16,7 +16,7 @@ from autopilot.commands import CommandDispatcher
 from autopilot.flight_commands import FlightCommands
 from autopilot.param_protocol import ParamProtocol, ftp_nak
 from autopilot.telemetry.service import TelemetryService
-from sim.mavlink import MAVLinkMessage, MavMissionResult, MavType, decode_custom_mode, mavlink
+from sim.mavlink import MAVLinkMessage, MavMissionResult, MavMissionType, MavType, decode_custom_mode, mavlink
 
 Outbound = tuple[int | None, MAVLinkMessage]
 
@@ -113,6 +113,6 @@ class MavlinkReceiver:
             return [(link, reply) for reply in self._mission.on_message(msg, now_us)]
         if msg.get_msgId() == mavlink.MAVLINK_MSG_ID_MISSION_ACK or msg.target_system != self._system_id:
             return []
-        mission_type = getattr(msg, "mission_type", 0)
+        mission_type = getattr(msg, "mission_type", MavMissionType.MISSION)
         return [(link, mavlink.MAVLink_mission_ack_message(
             msg.get_srcSystem(), msg.get_srcComponent(), MavMissionResult.UNSUPPORTED, mission_type))]
