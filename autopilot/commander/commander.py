@@ -66,7 +66,7 @@ class Commander:
             return ACCEPT
         decision = self._arming.arm(None if force else self.prearm_failure(landed, now_us), landed, now_us)
         if decision.accepted:
-            self._navigator.trail.clear()
+            self._navigator.clear_trail()
             self._event(now_us, MavSeverity.INFO, "Armed" + (" (forced)" if force else ""))
         return self._announced(decision, now_us)
 
@@ -149,8 +149,6 @@ class Commander:
             self.disarm(True, now_us, why=why)
         if not self.armed:
             return None
-        if not landed or self.mode is FlightMode.TAKEOFF:
-            self._navigator.trail.record(state.pos_ned_m)
         output = self._navigator.update(state, landed, now_us)
         if output.source_lost or output.follow_up is not None:
             output = self._react(output, state, landed, now_us)

@@ -37,7 +37,7 @@ class Navigator:
     def __init__(self, params: ParamReader, ceiling_down_m: float) -> None:
         self._params = params
         self._ceiling_down_m = ceiling_down_m
-        self.trail = BreadcrumbTrail()
+        self._trail = BreadcrumbTrail()
         self._cruise_override_mps: float | None = None
         self._mission: MissionSource | None = None
         self._offboard: OffboardSource | None = None
@@ -59,7 +59,7 @@ class Navigator:
     def start(self, mode: FlightMode, state: QuadState, now_us: int, home: Home) -> Event | None:
         """Enter `mode` from the present motion: LOITER/POSCTL, LAND, RTL, MISSION or OFFBOARD."""
         if mode is FlightMode.RTL:
-            return self._run(ReturnToLaunch(self._params, home, self.trail, self.cruise_mps, self._ceiling_down_m),
+            return self._run(ReturnToLaunch(self._params, home, self._trail, self.cruise_mps, self._ceiling_down_m),
                              state, now_us)
         if mode is FlightMode.LAND:
             return self._run(Land(self._params), state, now_us)
@@ -80,6 +80,10 @@ class Navigator:
 
     def reposition(self, target_ned_m: Vec3, yaw_rad: float, state: QuadState, now_us: int) -> None:
         self._run(Reposition(self._params, target_ned_m, yaw_rad, self.cruise_mps), state, now_us)
+
+    def clear_trail(self) -> None:
+        """Armed: the breadcrumb trail starts again."""
+        self._trail.clear()
 
     def stop(self) -> None:
         """Disarmed: nothing runs; the next arming holds where the vehicle then is."""
@@ -106,6 +110,8 @@ class Navigator:
         if mode is None:
             mode = Loiter(self._params, brake=False)
             self._run(mode, state, now_us)
+        if not landed or isinstance(mode, Takeoff):  # breadcrumbs from the first climb on
+            self._trail.record(state.pos_ned_m)
         setpoint = mode.setpoint(state, landed, now_us)
         lost = setpoint is None and isinstance(mode, (Mission, Offboard))
         return NavigatorOutput(setpoint, mode.finished, lost)
