@@ -28,12 +28,11 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
-API_REMOTE_BASE = 14540
+from sim.mavlink import px4_ports
+
 ORIGIN_AT_DEFAULT_HOME = ("--origin", "47.397742,8.545594,488")
 """Extra autopilot arguments for a test that encodes positions with the map's ENU origin at PX4's default home
 (the autopilot's own default puts the map's start there instead)."""
-API_BIND_BASE = 14580
-GCS_BIND_BASE = 18570
 
 
 @dataclass
@@ -54,16 +53,16 @@ class AutopilotProcess:
     @property
     def api_client_port(self) -> int:
         """Where the autopilot sends API-link telemetry (a client binds it: udpin)."""
-        return API_REMOTE_BASE + self.instance
+        return px4_ports(self.instance).api_remote
 
     @property
     def api_port(self) -> int:
         """The autopilot's own API-link port (a client may also send to it: udpout)."""
-        return API_BIND_BASE + self.instance
+        return px4_ports(self.instance).api_bind
 
     @property
     def gcs_port(self) -> int:
-        return GCS_BIND_BASE + self.instance
+        return px4_ports(self.instance).gcs_bind
 
     def stderr(self) -> str:
         return self.stderr_path.read_text(errors="replace")
@@ -97,12 +96,13 @@ def autopilot_command(instance: int, map_path: Path | None, start_enu_m: Sequenc
     return cmd + list(extra_args)
 
 
-def start_autopilot(instance: int, map_path: Path | None, start_enu_m: Sequence[float] | None, speedup: float = 20.0,
-                    run_dir: Path | None = None, extra_args: Sequence[str] = (), timeout_s: float = 20.0) -> AutopilotProcess:
+def start_autopilot(instance: int, map_path: Path | None, start_enu_m: Sequence[float] | None,
+                    speedup: float = 20.0, run_dir: Path | None = None, extra_args: Sequence[str] = (),
+                    timeout_s: float = 20.0) -> AutopilotProcess:
     """Start the autopilot and wait (bounded) for its first heartbeat on the API port."""
     listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    listener.bind(("127.0.0.1", API_REMOTE_BASE + instance))
+    listener.bind(("127.0.0.1", px4_ports(instance).api_remote))
     stderr_file = tempfile.NamedTemporaryFile(prefix=f"autopilot{instance}-", suffix=".stderr", delete=False)
     proc = subprocess.Popen(autopilot_command(instance, map_path, start_enu_m, speedup, run_dir, extra_args),
                             stdout=subprocess.DEVNULL, stderr=stderr_file, env={**os.environ, "CI": "true"})
@@ -124,7 +124,8 @@ def _wait_for_heartbeat(sock: socket.socket, ap: AutopilotProcess, timeout_s: fl
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         if ap.proc.poll() is not None:
-            raise AssertionError(f"autopilot exited with {ap.proc.returncode} before its first heartbeat: {ap.stderr()}")
+            raise AssertionError(f"autopilot exited with {ap.proc.returncode} before its first heartbeat: "
+                                 f"{ap.stderr()}")
         sock.settimeout(0.2)
         try:
             data = sock.recv(65535)

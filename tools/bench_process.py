@@ -37,8 +37,10 @@ from pathlib import Path
 from pymavlink.dialects.v20 import common as mavlink
 
 ROOT = Path(__file__).resolve().parent.parent
-GCS_REMOTE_PORT, API_REMOTE_BASE = 14550, 14540
-GCS_BIND_BASE, API_BIND_BASE = 18570, 14580
+sys.path.insert(0, str(ROOT))
+
+from sim.mavlink import px4_ports  # noqa: E402
+
 LOCALHOST = "127.0.0.1"
 CLIENT_SYSID, CLIENT_COMPID = 255, 190
 HEARTBEAT_PERIOD_S = 1.0
@@ -142,9 +144,9 @@ def measure(args: argparse.Namespace, preset: str, logging: bool, profile: bool)
     """One run of one case; returns the client's counts (and the profile split when profiled)."""
     with tempfile.TemporaryDirectory(prefix="treehop-bench-process-") as tmp:
         tmp_path = Path(tmp)
-        i = args.instance
-        links = [LinkCounter("gcs", _bind(GCS_REMOTE_PORT), (LOCALHOST, GCS_BIND_BASE + i)),
-                 LinkCounter("api", _bind(API_REMOTE_BASE + i), (LOCALHOST, API_BIND_BASE + i))]
+        ports = px4_ports(args.instance)
+        links = [LinkCounter("gcs", _bind(ports.gcs_remote), (LOCALHOST, ports.gcs_bind)),
+                 LinkCounter("api", _bind(ports.api_remote), (LOCALHOST, ports.api_bind))]
         profile_path = tmp_path / "autopilot.prof" if profile else None
         proc = start_autopilot(args, preset, tmp_path / "run" if logging else None, profile_path, tmp_path / "ap.log")
         try:

@@ -1,6 +1,6 @@
 """WorldInTheLoop: wind, sensors and the estimator between the simulator and the controller, for benchmarks.
 
-An Observer for autopilot.control.reference.track: before each control update it advances the
+An Observer for tools.closed_loop.track: before each control update it advances the
 wind and sets it on the simulator, samples the sensors from the true state, runs the
 estimator on them and returns the estimate (as a QuadState) for the controller to fly on. It
 keeps the estimator's position error against the truth (RMS and maximum). Seeded: the wind

@@ -5,8 +5,10 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.commander import Decision, FlightMode, Home
 from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.telemetry.messages import BUILDERS
+from autopilot.types import Decision, Home
+from sim.mavlink import FlightMode
 from tests.autopilot_process import in_process_vehicle
 from tests.protocol.test_commands import command_long, send, the_ack
 
@@ -164,7 +166,7 @@ def test_mission_and_offboard_need_a_willing_source(vehicle, clock):
     c = vehicle.commander
     denied = c.set_mode(FlightMode.OFFBOARD, vehicle.state, True, 0)
     assert denied == Decision(M.MAV_RESULT_TEMPORARILY_REJECTED, "OFFBOARD denied: not available in this autopilot yet")
-    c.offboard = Source(refusal="no setpoint stream")
+    vehicle.attach_offboard(Source(refusal="no setpoint stream"))
     assert c.set_mode(FlightMode.OFFBOARD, vehicle.state, True, 0).reason == "OFFBOARD denied: no setpoint stream"
     assert c.mode is FlightMode.LOITER
 
@@ -174,7 +176,7 @@ def test_a_lost_source_fails_safe_to_loiter(vehicle, clock):
     assert fly(vehicle, clock, 5.0, until=settled)
     pos = vehicle.state.pos_ned_m
     source = Source(setpoint=TrajectorySetpoint.hold((pos[0] + 1.0, pos[1], pos[2])))
-    vehicle.commander.offboard = source
+    vehicle.attach_offboard(source)
     assert vehicle.commander.set_mode(FlightMode.OFFBOARD, vehicle.state, False, clock.now_us).accepted
     fly(vehicle, clock, 3.0)
     assert vehicle.state.pos_ned_m[0] == pytest.approx(pos[0] + 1.0, abs=0.15)
@@ -221,7 +223,7 @@ def test_a_crash_is_announced_and_disarms(vehicle, clock):
     fly(vehicle, clock, 0.1)
     events = texts(vehicle)
     assert any(t.startswith("Crash: the vehicle hit") for t in events)
-    heartbeat = vehicle.telemetry.builders[M.MAVLINK_MSG_ID_HEARTBEAT](vehicle._snapshot())
+    heartbeat = BUILDERS[M.MAVLINK_MSG_ID_HEARTBEAT](vehicle._snapshot())
     assert heartbeat.system_status == M.MAV_STATE_EMERGENCY
     assert vehicle.commander.arm(vehicle.landed, clock.now_us).reason == "Arming denied: vehicle crashed: restart the autopilot"
 

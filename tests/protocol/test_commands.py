@@ -5,8 +5,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.commander import FlightMode
-from autopilot.commands import MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME
+from sim.mavlink import FlightMode, MavResult
 from tests.autopilot_process import in_process_vehicle, over_the_wire
 
 pytestmark = pytest.mark.protocol
@@ -84,7 +83,7 @@ def test_a_heartbeat_rate_change_fails(vehicle):
 
 def test_a_reposition_in_a_local_frame_is_an_unsupported_frame(vehicle):
     ack = the_ack(send(vehicle, command_int(M.MAV_CMD_DO_REPOSITION, M.MAV_FRAME_LOCAL_NED, x=10, y=10, z=-2)))
-    assert ack.result == MAV_RESULT_COMMAND_UNSUPPORTED_MAV_FRAME
+    assert ack.result == MavResult.COMMAND_UNSUPPORTED_MAV_FRAME
 
 
 def test_mission_commands_are_unsupported_until_a_mission_component_is_attached(vehicle):
@@ -179,7 +178,7 @@ def test_do_set_mode_maps_px4_main_and_sub_modes(vehicle):
 def test_change_speed_outside_the_limit_is_denied(vehicle):
     assert the_ack(send(vehicle, command_long(M.MAV_CMD_DO_CHANGE_SPEED, 1, 50.0, -1, 0))).result == M.MAV_RESULT_DENIED
     assert the_ack(send(vehicle, command_long(M.MAV_CMD_DO_CHANGE_SPEED, 1, 2.0, -1, 0))).result == 0
-    assert vehicle.commander.cruise_override_mps == 2.0
+    assert vehicle.navigator.cruise_mps == 2.0
 
 
 def test_mission_messages_get_mission_ack_unsupported_without_a_mission_component(vehicle):
@@ -210,7 +209,7 @@ class Stream:
 
 def test_a_refused_command_sent_again_runs_again(vehicle):
     stream = Stream()
-    vehicle.commander.offboard = stream
+    vehicle.attach_offboard(stream)
     stream.refusal = None
     assert the_ack(send(vehicle, command_long(M.MAV_CMD_DO_SET_MODE, 1, 6, 0))).result == 0
     stream.refusal = "no setpoint stream"

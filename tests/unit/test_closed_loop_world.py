@@ -2,9 +2,9 @@
 
 import pytest
 
-from autopilot.control.reference import figure_eight, track
 from autopilot.params import ParamStore
 from sim.quadrotor import load_vehicle
+from tools.closed_loop import figure_eight, track
 from tools.world_in_the_loop import WorldInTheLoop
 
 pytestmark = pytest.mark.unit

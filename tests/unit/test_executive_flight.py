@@ -10,11 +10,13 @@ import pytest
 
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.flight_control import FlightControl
-from autopilot.mission.executive import MissionExecutive
-from autopilot.mission.geometry import FRAME_LOCAL_NED, FRAME_MISSION, MissionFrames
-from autopilot.mission.store import MissionStore, StoredItem
+from autopilot.land_detector import LandDetector
+from autopilot.mission.geometry import MissionFrames
+from autopilot.mission.store import MissionStore
+from autopilot.navigator.mission import MissionExecutive
 from autopilot.params import ParamStore
 from sim.geodesy import DEFAULT_HOME, LocalProjection
+from sim.mavlink import MavFrame, MissionItem
 from sim.quadrotor import PHYSICS_DT_US, QuadrotorSim, load_vehicle
 
 pytestmark = pytest.mark.unit
@@ -26,13 +28,13 @@ SPEED_MPS = 1.5
 SPACING_S = 0.75
 
 
-def local(seq, command, north_m=0.0, east_m=0.0, down_m=0.0, p1=0.0, p2=0.0, p4=NAN, current=0) -> StoredItem:
-    return StoredItem(seq, FRAME_LOCAL_NED, command, current, 1, p1, p2, 0.0, p4,
+def local(seq, command, north_m=0.0, east_m=0.0, down_m=0.0, p1=0.0, p2=0.0, p4=NAN, current=0) -> MissionItem:
+    return MissionItem(seq, MavFrame.LOCAL_NED, command, current, 1, p1, p2, 0.0, p4,
                       round(north_m * 1e4), round(east_m * 1e4), down_m)
 
 
-def speed(seq, mps) -> StoredItem:
-    return StoredItem(seq, FRAME_MISSION, 178, 0, 1, 1.0, mps, -1.0, 0.0, 0, 0, NAN)
+def speed(seq, mps) -> MissionItem:
+    return MissionItem(seq, MavFrame.MISSION, 178, 0, 1, 1.0, mps, -1.0, 0.0, 0, 0, NAN)
 
 
 def planned(t_s: float) -> tuple[float, float, float]:
@@ -45,7 +47,7 @@ def planned(t_s: float) -> tuple[float, float, float]:
 PLAN_S = 12.0
 
 
-def dense_mission(end_command: int) -> list[StoredItem]:
+def dense_mission(end_command: int) -> list[MissionItem]:
     items = [local(0, 22, down_m=CRUISE_Z_M, current=1)]
     times = [SPACING_S * i for i in range(int(PLAN_S / SPACING_S) + 1)]
     for t0, t1 in zip(times, times[1:]):
@@ -60,11 +62,12 @@ def dense_mission(end_command: int) -> list[StoredItem]:
 class Flight:
     """The closed loop: executive at the commander's 50 Hz, flight control and physics at 500 Hz."""
 
-    def __init__(self, items: list[StoredItem]) -> None:
+    def __init__(self, items: list[MissionItem]) -> None:
         vehicle = load_vehicle("tello")
         self.params = ParamStore.default(vehicle)
         self.sim = QuadrotorSim(vehicle, None, (0.0, 0.0, -vehicle.box_half_extents_m[2]))
         self.fc = FlightControl(self.params, vehicle)
+        self.land_detector = LandDetector(self.params, vehicle)
         self.store = MissionStore()
         self.store.replace(tuple(items))
         frames = MissionFrames(LocalProjection(*DEFAULT_HOME), DEFAULT_HOME[2])
@@ -79,12 +82,18 @@ class Flight:
         while now_us < end_us and not stop(self):
             state = self.sim.state
             if now_us % COMMANDER_PERIOD_US == 0:
-                self.setpoint = self.executive.setpoint(state, now_us)
+                self.setpoint = self.executive.setpoint(state, now_us, self._landed(state, now_us))
                 self.reached += self.executive.pop_reached()
                 self.track.append((now_us, state.pos_ned_m))
             self.sim.step(self.fc.update(state, self.setpoint, now_us), PHYSICS_DT_US * 1e-6)
             now_us = self.sim.time_us
         assert self.sim.crash is None
+
+    def _landed(self, state, now_us: int) -> bool:
+        """The land detector's decision, fed as the vehicle feeds it."""
+        flying = self.setpoint is not None
+        thrust = self.fc.snapshot.thrust_norm if flying else 0.0
+        return self.land_detector.update(state, thrust, self.setpoint.vel_ned_mps[2] if flying else 0.0, now_us).landed
 
 
 def test_a_dense_waypoint_list_is_flown_as_timed_and_held_at_the_end():
