@@ -1,17 +1,20 @@
-"""Benchmark the planner: `paper` and `best` against a reference shortest path and OMPL's RRTstar.
+"""Benchmark the planner: `paper` and `best` against a reference shortest path and OMPL's planners.
 
-Problems: every shipped map, the course maps in ../shared/maps when present (map1 from behind the
-slab to the far side of the window wall, map4 with the course's start and goal), and five seeded
-forests of 60-200 trees. Per problem and seed:
-  paper  the seed paper's RRT* at its adaptive iteration count;
-  best   the best configuration with a 1 s budget (and no iteration cap that binds);
-  ompl   OMPL's RRTstar (PyPI `ompl`, optional) with the same validity rule, margin and 1 s budget,
-         plus a second run that stops at its first solution, for the time to it.
+Problems: every shipped map, the course maps in --course-maps (default ../shared/maps) when present
+(map1 from behind the slab to the far side of the window wall, map4 with the course's start and goal),
+and five seeded forests of 60-200 trees. Per problem and seed:
+  paper   the seed paper's RRT* at its adaptive iteration count;
+  best    the best configuration with a 1 s budget (and no iteration cap that binds);
+  default `best` as `treehop-gcs plan` runs it: until the solution has converged;
+  AORRTC, BITstar, RRTConnect, RRTstar: OMPL's (PyPI `ompl`, optional) with the same validity rule,
+          margin and 1 s budget, plus a second run that stops at the first solution, for the time to it;
+          their `short` is the 1 s path after OMPL's PathSimplifier (tools/bench_ompl.py).
 Lengths are divided by the reference: a visibility graph over points on the inflated boxes' edges,
 Dijkstra, string-pulling and sliding each vertex along its edge (tools/reference_path.py).
 Prints a table, then one JSON line.
 
-    .venv/bin/python tools/bench_planner.py [--seeds 20] [--quick] [--no-ompl] [--problems map4 forest60 ...]
+    .venv/bin/python tools/bench_planner.py [--seeds 20] [--quick] [--no-ompl] [--planners best AORRTC ...]
+                                            [--problems map4 forest60 ...] [--course-maps DIR]
 """
 
 import argparse
@@ -33,12 +36,11 @@ from gcs.planning import PlanOptions, plan_flight  # noqa: E402
 from sim.errors import UserError  # noqa: E402
 from sim.world import World, WorldMap, load_map, parse_map  # noqa: E402
 from sim.world.forest import ForestSpec, forest_map_text  # noqa: E402
+from tools import bench_ompl  # noqa: E402
 from tools.reference_path import shortest_reference  # noqa: E402
 
 MARGIN_M = 0.5
 BUDGET_S = 1.0
-OMPL_SLICE_S = 0.005
-OMPL_FIRST_CAP_S = 5.0
 FOREST_TREES = (60, 95, 130, 165, 200)
 COURSE_ENDPOINTS = {
     "map1": ((5.0, 17.5, 2.0), (5.0, -3.0, 3.5)),
@@ -46,13 +48,16 @@ COURSE_ENDPOINTS = {
 }
 
 
-def problems() -> list[tuple[str, WorldMap, np.ndarray, np.ndarray]]:
-    """(name, map, start, goal) for every benchmark problem."""
+OURS = ("paper", "best", "default")
+PLANNERS = OURS + bench_ompl.PLANNERS
+
+
+def problems(shared: pathlib.Path = PROJECT_ROOT.parent / "shared" / "maps") -> list[tuple[str, WorldMap, np.ndarray, np.ndarray]]:
+    """(name, map, start, goal) for every benchmark problem; the course maps from `shared` when there."""
     found = []
     for path in sorted((PROJECT_ROOT / "maps").glob("*.txt")):
         world_map = load_map(path)
         found.append((path.stem, world_map, world_map.start_enu_m, world_map.goal_enu_m))
-    shared = PROJECT_ROOT.parent / "shared" / "maps"
     for name, (start, goal) in COURSE_ENDPOINTS.items():
         if (shared / f"{name}.txt").is_file():
             found.append((name, load_map(shared / f"{name}.txt"), np.array(start), np.array(goal)))
@@ -72,9 +77,10 @@ def forest_problem(trees: int, seed: int) -> WorldMap:
 
 def run_ours(world_map: WorldMap, start, goal, planner: str, seed: int) -> dict:
     budget = {"time_budget_s": BUDGET_S, "max_iterations": 100_000} if planner == "best" else {}
+    name = "best" if planner == "default" else planner
     began_s = time.perf_counter()
     try:
-        stats = plan_flight(world_map, start, goal, PlanOptions(planner=planner, seed=seed, margin_m=MARGIN_M, **budget)).stats
+        stats = plan_flight(world_map, start, goal, PlanOptions(planner=name, seed=seed, margin_m=MARGIN_M, **budget)).stats
     except UserError as error:
         return {"ok": False, "error": str(error)}
     return {
@@ -82,61 +88,6 @@ def run_ours(world_map: WorldMap, start, goal, planner: str, seed: int) -> dict:
         "total_s": time.perf_counter() - began_s, "raw_m": stats.raw_length_m, "short_m": stats.short_length_m,
         "trajectory_m": stats.trajectory_length_m, "iterations": stats.iterations,
     }
-
-
-def run_ompl(world: World, start, goal, first_only: bool) -> dict:
-    """OMPL RRTstar with our validity rule: points_free for states, the exact segment test for motions."""
-    from ompl import base as ob
-    from ompl import geometric as og
-
-    space = ob.RealVectorStateSpace(3)
-    bounds = ob.RealVectorBounds(3)
-    for axis in range(3):
-        bounds.setLow(axis, float(world.free_min_m[axis]))
-        bounds.setHigh(axis, float(world.free_max_m[axis]))
-    space.setBounds(bounds)
-    info = ob.SpaceInformation(space)
-    info.setStateValidityChecker(lambda state: bool(world.points_free(np.array([[state[0], state[1], state[2]]]))[0]))
-
-    class SegmentValidator(ob.MotionValidator):
-        def checkMotion(self, a, b, *rest):  # noqa: N802 (OMPL's name)
-            return world.segment_free(np.array([a[0], a[1], a[2]]), np.array([b[0], b[1], b[2]]))
-
-    validator = SegmentValidator(info)
-    info.setMotionValidator(validator)
-    info.setup()
-    problem = ob.ProblemDefinition(info)
-    start_state, goal_state = space.allocState(), space.allocState()
-    for axis in range(3):
-        start_state[axis], goal_state[axis] = float(start[axis]), float(goal[axis])
-    problem.setStartAndGoalStates(start_state, goal_state, 1e-9)
-    problem.setOptimizationObjective(ob.PathLengthOptimizationObjective(info))
-    planner = og.RRTstar(info)
-    planner.setProblemDefinition(problem)
-    planner.setup()
-    began_s = time.perf_counter()
-    if first_only:
-        # RRTstar reports a solution only when solve() returns; it keeps its tree between calls, so
-        # solving in short slices finds the first solution to within one slice.
-        while not problem.hasExactSolution() and time.perf_counter() - began_s < OMPL_FIRST_CAP_S:
-            planner.solve(OMPL_SLICE_S)
-    else:
-        planner.solve(BUDGET_S)
-    elapsed_s = time.perf_counter() - began_s
-    if not problem.hasExactSolution():
-        return {"ok": False}
-    return {"ok": True, "first_s": elapsed_s, "raw_m": problem.getSolutionPath().length()}
-
-
-def ompl_available() -> bool:
-    """True when `ompl` imports; then its log is quietened and its generator seeded once, before any use."""
-    try:
-        from ompl import util as ou
-    except ImportError:
-        return False
-    ou.setLogLevel(ou.LOG_ERROR)
-    ou.RNG.setSeed(1)
-    return True
 
 
 def summarise(runs: list[dict], reference_m: float) -> dict:
@@ -153,22 +104,19 @@ def summarise(runs: list[dict], reference_m: float) -> dict:
     return row
 
 
-def bench_problem(name: str, world_map: WorldMap, start, goal, seeds: int, with_ompl: bool) -> dict:
+def bench_problem(name: str, world_map: WorldMap, start, goal, seeds: int, planners: list[str]) -> dict:
     world = World(world_map, MARGIN_M)
     began_s = time.perf_counter()
     reference = shortest_reference(world, start, goal)
     result = {"problem": name, "blocks": len(world_map.blocks), "reference_m": reference.length_m if reference else math.nan,
               "reference_s": time.perf_counter() - began_s}
     reference_m = result["reference_m"]
-    for planner in ("paper", "best"):
-        result[planner] = summarise([run_ours(world_map, start, goal, planner, seed) for seed in range(seeds)], reference_m)
-    if with_ompl:
-        firsts = [run_ompl(world, start, goal, first_only=True) for seed in range(seeds)]
-        costs = [run_ompl(world, start, goal, first_only=False) for seed in range(seeds)]
-        row = summarise(costs, reference_m)
-        first_summary = summarise(firsts, reference_m)
-        row["first_s_median"], row["first_s_p90"] = first_summary["first_s_median"], first_summary["first_s_p90"]
-        result["ompl"] = row
+    for planner in planners:
+        if planner in OURS:
+            runs = [run_ours(world_map, start, goal, planner, seed) for seed in range(seeds)]
+        else:
+            runs = [bench_ompl.run(world, start, goal, planner, BUDGET_S) for _ in range(seeds)]
+        result[planner] = summarise(runs, reference_m)
     return result
 
 
@@ -178,15 +126,15 @@ COLUMNS = [("success", "ok", "{:.0%}"), ("first_s_median", "first", "{:.3f}"), (
 
 
 def table(results: list[dict]) -> str:
-    header = f"{'problem':<11} {'blocks':>6} {'ref m':>7}  {'planner':<6} " + " ".join(f"{label:>7}" for _, label, _ in COLUMNS)
+    header = f"{'problem':<11} {'blocks':>6} {'ref m':>7}  {'planner':<10} " + " ".join(f"{label:>7}" for _, label, _ in COLUMNS)
     lines = [header, "-" * len(header)]
     for result in results:
-        for planner in ("paper", "best", "ompl"):
+        for planner in PLANNERS:
             if planner not in result:
                 continue
             row = result[planner]
             cells = " ".join(f"{(fmt.format(row[key]) if key in row and not _nan(row[key]) else '-'):>7}" for key, _, fmt in COLUMNS)
-            lines.append(f"{result['problem']:<11} {result['blocks']:>6} {result['reference_m']:>7.2f}  {planner:<6} {cells}")
+            lines.append(f"{result['problem']:<11} {result['blocks']:>6} {result['reference_m']:>7.2f}  {planner:<10} {cells}")
     return "\n".join(lines)
 
 
@@ -195,20 +143,29 @@ def _nan(value) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description="Benchmark the RRT* planner against a reference and OMPL RRTstar.")
+    parser = argparse.ArgumentParser(description="Benchmark the RRT* planner against a reference and OMPL's planners.",
+                                     allow_abbrev=False)
     parser.add_argument("--seeds", type=int, default=20, help="seeds per problem and planner (default 20)")
     parser.add_argument("--quick", action="store_true", help="3 seeds: a smoke run of a few minutes")
     parser.add_argument("--no-ompl", action="store_true", help="skip OMPL even when it is installed")
+    parser.add_argument("--planners", nargs="*", choices=PLANNERS, help="only these planners (default: all)")
     parser.add_argument("--problems", nargs="*", help="only these problems (names as in the table)")
+    parser.add_argument("--course-maps", type=pathlib.Path, default=PROJECT_ROOT.parent / "shared" / "maps",
+                        metavar="DIR", help="folder holding the course's map1.txt and map4.txt (default ../shared/maps)")
     args = parser.parse_args(argv)
     seeds = 3 if args.quick else args.seeds
-    with_ompl = not args.no_ompl and ompl_available()
-    chosen = [p for p in problems() if not args.problems or p[0] in args.problems]
+    with_ompl = not args.no_ompl and bench_ompl.available()
+    planners = [p for p in (args.planners or PLANNERS) if p in OURS or with_ompl]
+    if with_ompl and bench_ompl.missing_planners():
+        print(f"the installed OMPL lacks {', '.join(bench_ompl.missing_planners())}", file=sys.stderr)
+        planners = [p for p in planners if p not in bench_ompl.missing_planners()]
+    chosen = [p for p in problems(args.course_maps) if not args.problems or p[0] in args.problems]
     results = []
     for name, world_map, start, goal in chosen:
-        results.append(bench_problem(name, world_map, start, goal, seeds, with_ompl))
+        results.append(bench_problem(name, world_map, start, goal, seeds, planners))
         print(f"{name}: done", file=sys.stderr, flush=True)
-    print(f"seeds {seeds}, margin {MARGIN_M} m, best and OMPL budget {BUDGET_S} s; lengths / reference; times in s")
+    print(f"seeds {seeds}, margin {MARGIN_M} m, best and OMPL budget {BUDGET_S} s; lengths / reference; times in s;"
+          " OMPL's short: PathSimplifier.simplifyMax of its 1 s path")
     print(table(results))
     print(json.dumps({"benchmark": "planner", "seeds": seeds, "ompl": with_ompl, "results": results}, allow_nan=True))
     return 0
