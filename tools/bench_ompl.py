@@ -4,10 +4,15 @@ States are checked with `World.point_free` and motions with the exact segment te
 the same rule and margin treehop's planner uses. Per run: the time to the first exact solution, the
 length of the solution after the budget and of that path after OMPL's PathSimplifier (`simplifyMax`:
 vertex reduction, shortcuts, B-spline smoothing, collapsing close vertices until nothing improves).
+Runs happen in a forked worker: OMPL 2.0.1's AORRTC sometimes crashes the process (a segmentation fault
+after "AOXRRTConnect: Failed to find any neighbours for a state"); such a run counts as a failure.
 """
 
+import multiprocessing
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
@@ -34,6 +39,20 @@ def missing_planners() -> list[str]:
     from ompl import geometric as og
 
     return [name for name in PLANNERS if not hasattr(og, name)]
+
+
+def runs(world: World, start, goal, planner_name: str, budget_s: float, count: int) -> list[dict]:
+    """`count` runs of `run`, each in a forked worker; a worker that dies is a failed run (`crashed`)."""
+    results: list[dict] = []
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
+    for _ in range(count):
+        try:
+            results.append(pool.submit(run, world, start, goal, planner_name, budget_s).result())
+        except BrokenProcessPool:
+            results.append({"ok": False, "crashed": True})
+            pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
+    pool.shutdown()
+    return results
 
 
 def run(world: World, start, goal, planner_name: str, budget_s: float) -> dict:

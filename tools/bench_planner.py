@@ -92,7 +92,7 @@ def run_ours(world_map: WorldMap, start, goal, planner: str, seed: int) -> dict:
 
 def summarise(runs: list[dict], reference_m: float) -> dict:
     good = [r for r in runs if r["ok"]]
-    row = {"success": len(good) / len(runs) if runs else math.nan}
+    row = {"success": len(good) / len(runs) if runs else math.nan, "crashed": sum(1 for r in runs if r.get("crashed"))}
     for key in ("first_s", "planning_s", "total_s"):
         values = [r[key] for r in good if r.get(key) is not None]
         row[f"{key}_median"] = statistics.median(values) if values else math.nan
@@ -115,7 +115,7 @@ def bench_problem(name: str, world_map: WorldMap, start, goal, seeds: int, plann
         if planner in OURS:
             runs = [run_ours(world_map, start, goal, planner, seed) for seed in range(seeds)]
         else:
-            runs = [bench_ompl.run(world, start, goal, planner, BUDGET_S) for _ in range(seeds)]
+            runs = bench_ompl.runs(world, start, goal, planner, BUDGET_S, seeds)
         result[planner] = summarise(runs, reference_m)
     return result
 
