@@ -34,6 +34,7 @@ class PlannerConfig:
     bridge_after_samples: int = 512  # plain sampling first: most maps are solved before the bridge test pays
     informed: bool = False  # after the first solution, sample only where a better path can pass
     bidirectional: bool = False  # grow a second tree from the goal and join the two wherever a segment is free
+    connect: bool = False  # bidirectional, before the first solution: the other tree also extends greedily to each new node
     sample_batch: int = 64  # samples drawn from the generator at a time
     time_budget_s: float | None = None  # stop growing after this long, even before max_iterations
     regrow_unsolved: int = 0  # no solution: grow a fresh tree with twice the iterations, up to this many times
@@ -81,6 +82,7 @@ class PlannerConfig:
             goal_bias_after_solution=False,
             goal_reach_m=distance_m,
             bidirectional=True,
+            connect=True,
             informed=True,
             bridge_fraction=0.15,
             bridge_after_samples=128,

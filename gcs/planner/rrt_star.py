@@ -5,7 +5,9 @@ Grows a tree from the start toward sampled free points, chooses each new node's 
 among its neighbours within r(n), rewires the neighbours through it, and keeps going after the first
 solution until the iteration count or the time budget is used up, recording the best cost over time.
 Bidirectional (as B-RRT* and RRT*-Connect do), a second tree grows from the goal, the two take turns,
-and each new node is joined to the other tree's nodes near it wherever the segment is free.
+and each new node is joined to the other tree's nodes near it wherever the segment is free. With
+`connect`, until the first solution the other tree also extends greedily toward each new node (RRT-Connect's
+CONNECT, as AORRTC starts): a chain of steps from its nearest node up to the first obstacle, checked as one batch.
 """
 
 import math
@@ -103,11 +105,7 @@ class _Run:
         self.goal = goal
         roots = (start, goal) if config.bidirectional else (start,)
         self.trees = tuple(Tree(root, config.max_iterations) for root in roots)
-        # A connection joins start-tree node `start_nodes[i]` to goal-tree node `goal_nodes[i]` (the goal
-        # itself, index -1, with one tree) by a free segment `gaps_m[i]` long.
-        self.start_nodes: list[int] = []
-        self.goal_nodes: list[int] = []
-        self.gaps_m: list[float] = []
+        self.connections = _Connections()
         self.best_m = math.inf
         self.history: list[CostSample] = []
         self.closest_m = float(np.linalg.norm(goal - start))
@@ -121,14 +119,23 @@ class _Run:
         """One iteration: extend a tree toward a sample (the trees take turns); True when a node was added."""
         side = (iteration - 1) % len(self.trees)
         other_root = self.trees[1 - side].pos_enu_m[0] if len(self.trees) == 2 else None
-        node = self._extend(self.trees[side], sampler.sample(other_root), iteration)
+        extend = self._chain if self._connecting() else self._extend
+        node = extend(self.trees[side], sampler.sample(other_root), iteration)
         if node is None:
             return False
         if len(self.trees) == 2:
             self._join_trees(side, node)
+            if self._connecting():
+                self._connect_toward(1 - side, self.trees[side].pos_enu_m[node], iteration)
         else:
             self._note_goal(node)
         return True
+
+    def _connecting(self) -> bool:
+        """RRT-Connect's phase: `connect` and no solution yet. Both trees grow greedily toward their targets
+        (the sample, the other tree's new tip) without rewiring: the first solution comes in fewer checks, and the rewiring that follows repairs the trees' costs
+        where the informed samples land."""
+        return self.config.connect and self.connections.count == 0
 
     def _extend(self, tree: Tree, target: np.ndarray, iteration: int) -> int | None:
         """The RRT* step toward `target`: steer, choose the cheapest free parent, rewire; the new node or None."""
@@ -195,27 +202,54 @@ class _Run:
         start_node, goal_node = (node, int(candidates[best])) if side == 0 else (int(candidates[best]), node)
         self._connect(start_node, goal_node, float(gap_m[best]))
 
+    def _connect_toward(self, side: int, target: np.ndarray, iteration: int) -> None:
+        """Grow tree `side` from its nearest node toward `target` as far as free; its tip then tries to join."""
+        tip = self._chain(self.trees[side], target, iteration)
+        if tip is not None:
+            self._join_trees(side, tip)
+
+    def _chain(self, tree: Tree, target: np.ndarray, iteration: int) -> int | None:
+        """RRT-Connect's CONNECT: nodes a step apart from the nearest node toward `target`, up to the last
+        one before the first obstacle (the steps are checked as one batch); the tip, or None when none is free."""
+        squared_m2 = tree.squared_distances(target)
+        nearest = int(np.argmin(squared_m2))
+        distance_m = math.sqrt(float(squared_m2[nearest]))
+        if distance_m == 0.0:
+            return None
+        steps = max(1, math.ceil(distance_m / self.config.step_m))
+        along = np.arange(steps + 1)[:, None] / steps
+        points = tree.pos_enu_m[nearest] + along * (target - tree.pos_enu_m[nearest])
+        free = self.motion.check_motions(points[:-1], points[1:])
+        reached = int(np.argmin(free)) if not free.all() else len(free)
+        if reached == 0:
+            return None
+        node, cost_m = nearest, float(tree.cost_m[nearest])
+        for point in points[1 : reached + 1]:
+            cost_m += distance_m / steps
+            node = tree.add(point, node, cost_m, iteration)
+        return node
+
     def _connect(self, start_node: int, goal_node: int, gap_m: float) -> None:
-        self.start_nodes.append(start_node)
-        self.goal_nodes.append(goal_node)
-        self.gaps_m.append(gap_m)
+        self.connections.add(start_node, goal_node, gap_m)
 
     def _totals_m(self) -> np.ndarray:
         """The length of every connection's path, with the costs-to-come as rewiring has left them."""
-        totals = self.trees[0].cost_m[self.start_nodes] + np.asarray(self.gaps_m)
+        joins = self.connections
+        totals = self.trees[0].cost_m[joins.start_nodes] + joins.gaps_m
         if len(self.trees) == 2:
-            totals += self.trees[1].cost_m[self.goal_nodes]
+            totals += self.trees[1].cost_m[joins.goal_nodes]
         return totals
 
     def best_cost_m(self) -> float:
-        return float(np.min(self._totals_m())) if self.start_nodes else math.inf
+        return float(np.min(self._totals_m())) if self.connections.count else math.inf
 
     def best_path(self) -> np.ndarray | None:
-        if not self.start_nodes:
+        if not self.connections.count:
             return None
         best = int(np.argmin(self._totals_m()))
-        to_start = self.trees[0].path_to(self.start_nodes[best])
-        to_goal = self.trees[1].path_to(self.goal_nodes[best])[::-1] if len(self.trees) == 2 else self.goal[None, :]
+        to_start = self.trees[0].path_to(int(self.connections.start_nodes[best]))
+        to_goal = (self.trees[1].path_to(int(self.connections.goal_nodes[best]))[::-1] if len(self.trees) == 2
+                   else self.goal[None, :])
         path = np.vstack([to_start, to_goal])
         keep = np.concatenate([[True], np.any(path[1:] != path[:-1], axis=1)])  # the goal node may be the goal
         return path[keep]
@@ -234,6 +268,36 @@ class _Run:
             state_checks=state_checks,
             motion_checks=motion_checks,
         )
+
+
+class _Connections:
+    """Start-tree node `start_nodes[i]` joined to goal-tree node `goal_nodes[i]` (the goal itself, index -1,
+    with one tree) by a free segment `gaps_m[i]` long; arrays that double when full (one join an iteration)."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self._start = np.zeros(64, dtype=np.int64)
+        self._goal = np.zeros(64, dtype=np.int64)
+        self._gap_m = np.zeros(64)
+
+    def add(self, start_node: int, goal_node: int, gap_m: float) -> None:
+        if self.count == len(self._start):
+            self._start, self._goal = (np.concatenate([a, np.zeros_like(a)]) for a in (self._start, self._goal))
+            self._gap_m = np.concatenate([self._gap_m, np.zeros_like(self._gap_m)])
+        self._start[self.count], self._goal[self.count], self._gap_m[self.count] = start_node, goal_node, gap_m
+        self.count += 1
+
+    @property
+    def start_nodes(self) -> np.ndarray:
+        return self._start[: self.count]
+
+    @property
+    def goal_nodes(self) -> np.ndarray:
+        return self._goal[: self.count]
+
+    @property
+    def gaps_m(self) -> np.ndarray:
+        return self._gap_m[: self.count]
 
 
 def path_length_m(path_enu_m: np.ndarray) -> float:

@@ -1,4 +1,4 @@
-"""The RRT* tree over a preallocated node array: vectorised nearest/near queries, rewiring with cost propagation."""
+"""The RRT* tree over a node array that doubles when full: vectorised nearest/near queries, rewiring with cost propagation."""
 
 from dataclasses import dataclass
 
@@ -18,9 +18,9 @@ class Tree:
     """Nodes in ENU metres with parent indices and cost-to-come (path length, metres) from the root."""
 
     def __init__(self, root_enu_m: np.ndarray, capacity: int) -> None:
-        self.pos_enu_m = np.empty((capacity + 1, 3))
-        self.parent = np.full(capacity + 1, -1, dtype=np.int64)
-        self.cost_m = np.zeros(capacity + 1)
+        self.pos_enu_m = np.empty((max(1, capacity) + 1, 3))
+        self.parent = np.full(len(self.pos_enu_m), -1, dtype=np.int64)
+        self.cost_m = np.zeros(len(self.pos_enu_m))
         self.pos_enu_m[0] = root_enu_m
         self.size = 1
         self._children: list[list[int]] = [[]]
@@ -33,6 +33,8 @@ class Tree:
 
     def add(self, point_enu_m: np.ndarray, parent: int, cost_m: float, iteration: int) -> int:
         index = self.size
+        if index == len(self.pos_enu_m):
+            self._grow()
         self.pos_enu_m[index] = point_enu_m
         self.parent[index] = parent
         self.cost_m[index] = cost_m
@@ -41,6 +43,13 @@ class Tree:
         self.size += 1
         self.events.append(TreeEvent(iteration, index, parent))
         return index
+
+    def _grow(self) -> None:
+        # Greedy connection adds several nodes an iteration, so the iteration count does not bound the size.
+        extra = len(self.pos_enu_m)
+        self.pos_enu_m = np.vstack([self.pos_enu_m, np.empty((extra, 3))])
+        self.parent = np.concatenate([self.parent, np.full(extra, -1, dtype=np.int64)])
+        self.cost_m = np.concatenate([self.cost_m, np.zeros(extra)])
 
     def rewire(self, node: int, new_parent: int, new_cost_m: float, iteration: int) -> None:
         """Hang `node` under `new_parent` at `new_cost_m` and lower its whole subtree's costs by the same amount."""
