@@ -151,11 +151,15 @@ def plan_flight(
 
 
 def planner_config(options: PlanOptions, distance_m: float) -> PlannerConfig:
-    """The named planner's adaptive config for this start-goal distance, with the options' overrides."""
+    """The named planner's adaptive config for this start-goal distance, with the options' overrides.
+
+    An iteration count or a time budget the user gives is run out: it replaces the convergence stop."""
     config = PlannerConfig.named(options.planner, distance_m)
     overrides: dict[str, object] = {"time_budget_s": options.time_budget_s}
     if options.max_iterations is not None:
         overrides["max_iterations"] = options.max_iterations
+    if options.max_iterations is not None or options.time_budget_s is not None:
+        overrides["converge_iterations"] = 0
     return dataclasses.replace(config, **overrides)
 
 
@@ -175,7 +179,7 @@ def _check_options(options: PlanOptions) -> None:
     if options.time_budget_s is not None and not (math.isfinite(options.time_budget_s) and options.time_budget_s > 0.0):
         raise UserError(f"--time-budget {options.time_budget_s} must be a positive number of seconds")
     if options.max_iterations is not None and options.max_iterations < 1:
-        raise UserError(f"max iterations {options.max_iterations} must be at least 1")
+        raise UserError(f"--iterations {options.max_iterations} must be at least 1")
 
 
 def _endpoints(world: World, start_enu_m, goal_enu_m) -> tuple[np.ndarray, np.ndarray]:

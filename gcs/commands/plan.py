@@ -42,14 +42,15 @@ def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--amax", type=float, default=1.0, metavar="A", help="maximum acceleration, m/s^2 (default 1.0)")
     parser.add_argument("--margin", type=float, default=0.5, metavar="M", help="safety margin around obstacles, m (default 0.5)")
     parser.add_argument("--planner", choices=("paper", "best"), default="best", help="'paper': the seed paper's RRT*; 'best' (default): plus informed sampling, shortcutting, curvature-aware timing")
-    parser.add_argument("--time-budget", type=float, default=None, metavar="S", help="stop growing the tree after S seconds (default: the iteration count)")
+    parser.add_argument("--time-budget", type=float, default=None, metavar="S", help="grow the trees for S seconds, within the iteration count (default: until the path has converged)")
+    parser.add_argument("--iterations", type=int, default=None, metavar="N", help="grow the trees for N iterations (default: until the path has converged, at most the planner's adaptive count)")
 
 
 def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:
     home = DEFAULT_HOME if getattr(args, "home", None) is None else parse_triple(args.home, "--home", "LAT,LON,ALT")
     return PlanOptions(
         margin_m=args.margin, vmax_mps=args.vmax, amax_mps2=args.amax, planner=args.planner, seed=args.seed,
-        time_budget_s=args.time_budget, home=home,
+        time_budget_s=args.time_budget, max_iterations=args.iterations, home=home,
     )
 
 

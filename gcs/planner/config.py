@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 PlannerName = Literal["paper", "best"]
+BEST_CONVERGE_ITERATIONS = 250
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,6 +38,9 @@ class PlannerConfig:
     connect: bool = False  # bidirectional, before the first solution: the other tree also extends greedily to each new node
     sample_batch: int = 64  # samples drawn from the generator at a time
     time_budget_s: float | None = None  # stop growing after this long, even before max_iterations
+    converge_iterations: int = 0  # after the first solution, stop at the first checkpoint this many iterations
+                                  # apart where the best cost fell by less than converge_fraction (0: never)
+    converge_fraction: float = 0.005
     regrow_unsolved: int = 0  # no solution: grow a fresh tree with twice the iterations, up to this many times
     reduce_vertices: bool = False  # greedy removal of every vertex its neighbours can skip
     shortcut_iterations: int = 0  # random shortcut attempts after the vertex reduction
@@ -93,6 +97,7 @@ class PlannerConfig:
             spline_spacing_m=0.5,
             curvature_speed_limit=True,
             regrow_unsolved=2,
+            converge_iterations=BEST_CONVERGE_ITERATIONS,
         )
 
     @staticmethod

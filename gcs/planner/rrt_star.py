@@ -3,7 +3,8 @@ variant on switches.
 
 Grows a tree from the start toward sampled free points, chooses each new node's cheapest free parent
 among its neighbours within r(n), rewires the neighbours through it, and keeps going after the first
-solution until the iteration count or the time budget is used up, recording the best cost over time.
+solution until the iteration count or the time budget is used up, or (`converge_iterations`) until the best
+cost stops falling, recording the best cost over time.
 Bidirectional (as B-RRT* and RRT*-Connect do), a second tree grows from the goal, the two take turns,
 and each new node is joined to the other tree's nodes near it wherever the segment is free. With
 `connect`, until the first solution the other tree also extends greedily toward each new node (RRT-Connect's
@@ -76,6 +77,7 @@ class RrtStar:
         began_s = self._clock()
         deadline_s = math.inf if self.config.time_budget_s is None else began_s + self.config.time_budget_s
         iteration = 0
+        convergence = _Convergence(self.config.converge_iterations, self.config.converge_fraction)
         while iteration < self.config.max_iterations and self._clock() < deadline_s:
             iteration += 1
             if run.grow(sampler, iteration):
@@ -84,7 +86,33 @@ class RrtStar:
                     run.best_m = cost_m
                     sampler.set_best_cost(cost_m)
                     run.history.append(CostSample(iteration, self._clock() - began_s, cost_m))
+            if convergence.reached(iteration, run.best_m):
+                break
         return run.result(iteration, self._clock() - began_s, self._checker.checks, self._motion.checks)
+
+
+class _Convergence:
+    """Has the best cost stopped falling? Checked every `every` iterations from the first solution: converged
+    when it fell by less than `fraction` of itself since the last checkpoint. Counted in iterations, not
+    seconds, so a seed still fixes the plan on any machine."""
+
+    def __init__(self, every: int, fraction: float) -> None:
+        self._every = every
+        self._fraction = fraction
+        self._next_check = 0
+        self._checkpoint_m = math.inf
+
+    def reached(self, iteration: int, best_m: float) -> bool:
+        if self._every <= 0 or not math.isfinite(best_m):
+            return False
+        if not math.isfinite(self._checkpoint_m):
+            self._checkpoint_m, self._next_check = best_m, iteration + self._every
+            return False
+        if iteration < self._next_check:
+            return False
+        converged = self._checkpoint_m - best_m < self._fraction * best_m
+        self._checkpoint_m, self._next_check = best_m, iteration + self._every
+        return converged
 
 
 class _Run:

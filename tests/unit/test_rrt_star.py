@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gcs.planner.config import PlannerConfig
-from gcs.planner.rrt_star import RrtStar, path_length_m
+from gcs.planner.rrt_star import RrtStar, _Run, path_length_m
 from gcs.planner.sampling import GoalBiasedSampler
 from gcs.planner.validity import MotionValidator, StateValidityChecker
 from gcs.planning import PlanOptions, plan_flight
@@ -152,3 +152,46 @@ def test_best_grows_bigger_trees_when_the_first_find_no_path() -> None:
              for _ in range(2)]
     assert plans[0].stats.iterations == 1600
     np.testing.assert_array_equal(plans[0].raw_path_enu_m, plans[1].raw_path_enu_m)
+
+
+def test_connect_chains_steps_up_to_the_first_obstacle() -> None:
+    """RRT-Connect's greedy step: nodes a step apart along the line, each edge free, stopping before the wall."""
+    wall = WorldMap(
+        boundary=Box(np.zeros(3), np.array([20.0, 10.0, 5.0])),
+        blocks=(Block(Box(np.array([10.0, 0.0, 0.0]), np.array([10.5, 10.0, 5.0])), (255, 0, 0), 1),),
+    )
+    world = World(wall, margin_m=0.2)
+    config = dataclasses.replace(PlannerConfig.best(16.0), max_iterations=4)  # capacity 5 nodes: the chain grows the tree
+    start, goal = np.array([2.0, 5.0, 2.5]), np.array([18.0, 5.0, 2.5])
+    run = _Run(config, StateValidityChecker(world), MotionValidator(world), start, goal)
+    tip = run._chain(run.trees[0], goal, iteration=1)
+    tree = run.trees[0]
+    assert tip == tree.size - 1 and tree.size > 5
+    nodes = tree.pos_enu_m[: tree.size]
+    steps_m = np.linalg.norm(np.diff(nodes, axis=0), axis=1)
+    assert np.all(steps_m <= config.step_m + 1e-9)
+    assert world.segments_free(nodes[:-1], nodes[1:]).all()
+    assert nodes[-1][0] < 10.0 - world.inflation_m[0] and nodes[-1][0] > 10.0 - world.inflation_m[0] - config.step_m
+    np.testing.assert_allclose(tree.cost_m[: tree.size], np.concatenate([[0.0], np.cumsum(steps_m)]))
+
+
+def test_best_trees_costs_are_the_lengths_along_the_parents(window_world: World) -> None:
+    """Chains from the connect phase, then choose-parent and rewiring: every cost-to-come stays exact."""
+    start, goal = window_world.world_map.start_enu_m, window_world.world_map.goal_enu_m
+    result = solve(window_world, start, goal, small("best", window_world, 1500), seed=3)
+    for tree in result.trees:
+        children = np.arange(1, tree.size)
+        edge_m = np.linalg.norm(tree.pos_enu_m[children] - tree.pos_enu_m[tree.parent[children]], axis=1)
+        np.testing.assert_allclose(tree.cost_m[children], tree.cost_m[tree.parent[children]] + edge_m, atol=1e-9)
+
+
+def test_connect_reaches_a_first_solution_in_fewer_iterations_in_the_open() -> None:
+    """The open map: the greedy start solves within a few iterations where RRT* steps need many more."""
+    world_map = load_map(SHIPPED_MAPS_DIR / "open.txt")
+    world = World(world_map, margin_m=0.5)
+    start, goal = world_map.start_enu_m, world_map.goal_enu_m
+    firsts = {}
+    for connect in (True, False):
+        config = dataclasses.replace(small("best", world, 800), connect=connect, converge_iterations=0)
+        firsts[connect] = [solve(world, start, goal, config, seed).first_solution_iteration for seed in range(3)]
+    assert max(firsts[True]) * 4 < min(firsts[False])
