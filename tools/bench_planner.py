@@ -52,7 +52,8 @@ OURS = ("paper", "best", "default")
 PLANNERS = OURS + bench_ompl.PLANNERS
 
 
-def problems(shared: pathlib.Path = PROJECT_ROOT.parent / "shared" / "maps") -> list[tuple[str, WorldMap, np.ndarray, np.ndarray]]:
+def problems(shared: pathlib.Path = PROJECT_ROOT.parent / "shared" / "maps") -> list[tuple[str, WorldMap, np.ndarray,
+                                                                                        np.ndarray]]:
     """(name, map, start, goal) for every benchmark problem; the course maps from `shared` when there."""
     found = []
     for path in sorted((PROJECT_ROOT / "maps").glob("*.txt")):
@@ -126,7 +127,8 @@ COLUMNS = [("success", "ok", "{:.0%}"), ("first_s_median", "first", "{:.3f}"), (
 
 
 def table(results: list[dict]) -> str:
-    header = f"{'problem':<11} {'blocks':>6} {'ref m':>7}  {'planner':<10} " + " ".join(f"{label:>7}" for _, label, _ in COLUMNS)
+    header = f"{'problem':<11} {'blocks':>6} {'ref m':>7}  {'planner':<10} "
+    header += " ".join(f"{label:>7}" for _, label, _ in COLUMNS)
     lines = [header, "-" * len(header)]
     for result in results:
         for planner in PLANNERS:
@@ -134,7 +136,8 @@ def table(results: list[dict]) -> str:
                 continue
             row = result[planner]
             cells = " ".join(f"{(fmt.format(row[key]) if key in row and not _nan(row[key]) else '-'):>7}" for key, _, fmt in COLUMNS)
-            lines.append(f"{result['problem']:<11} {result['blocks']:>6} {result['reference_m']:>7.2f}  {planner:<10} {cells}")
+            name = f"{result['problem']:<11} {result['blocks']:>6} {result['reference_m']:>7.2f}"
+            lines.append(f"{name}  {planner:<10} {cells}")
     return "\n".join(lines)
 
 
@@ -151,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--planners", nargs="*", choices=PLANNERS, help="only these planners (default: all)")
     parser.add_argument("--problems", nargs="*", help="only these problems (names as in the table)")
     parser.add_argument("--course-maps", type=pathlib.Path, default=PROJECT_ROOT.parent / "shared" / "maps",
-                        metavar="DIR", help="folder holding the course's map1.txt and map4.txt (default ../shared/maps)")
+                        metavar="DIR", help="folder with the course's map1.txt and map4.txt (default ../shared/maps)")
     args = parser.parse_args(argv)
     seeds = 3 if args.quick else args.seeds
     with_ompl = not args.no_ompl and bench_ompl.available()

@@ -42,8 +42,11 @@ def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--amax", type=float, default=1.0, metavar="A", help="maximum acceleration, m/s^2 (default 1.0)")
     parser.add_argument("--margin", type=float, default=0.5, metavar="M", help="safety margin around obstacles, m (default 0.5)")
     parser.add_argument("--planner", choices=("paper", "best"), default="best", help="'paper': the seed paper's RRT*; 'best' (default): plus informed sampling, shortcutting, curvature-aware timing")
-    parser.add_argument("--time-budget", type=float, default=None, metavar="S", help="grow the trees for S seconds, within the iteration count (default: until the path has converged)")
-    parser.add_argument("--iterations", type=int, default=None, metavar="N", help="grow the trees for N iterations (default: until the path has converged, at most the planner's adaptive count)")
+    parser.add_argument("--time-budget", type=float, default=None, metavar="S",
+                        help="grow the trees for S seconds, within the iteration count (default: until converged)")
+    parser.add_argument("--iterations", type=int, default=None, metavar="N",
+                        help="grow the trees for N iterations (default: until the path has converged, at most the "
+                             "planner's adaptive count)")
 
 
 def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:

@@ -35,7 +35,7 @@ class PlannerConfig:
     bridge_after_samples: int = 512  # plain sampling first: most maps are solved before the bridge test pays
     informed: bool = False  # after the first solution, sample only where a better path can pass
     bidirectional: bool = False  # grow a second tree from the goal and join the two wherever a segment is free
-    connect: bool = False  # bidirectional, before the first solution: the other tree also extends greedily to each new node
+    connect: bool = False  # bidirectional, before the first solution: RRT-Connect's greedy steps, no rewiring
     sample_batch: int = 64  # samples drawn from the generator at a time
     time_budget_s: float | None = None  # stop growing after this long, even before max_iterations
     converge_iterations: int = 0  # after the first solution, stop at the first checkpoint this many iterations

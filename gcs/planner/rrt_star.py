@@ -161,8 +161,8 @@ class _Run:
 
     def _connecting(self) -> bool:
         """RRT-Connect's phase: `connect` and no solution yet. Both trees grow greedily toward their targets
-        (the sample, the other tree's new tip) without rewiring: the first solution comes in fewer checks, and the rewiring that follows repairs the trees' costs
-        where the informed samples land."""
+        (the sample, the other tree's new tip) without rewiring: the first solution comes in fewer checks,
+        and the rewiring that follows repairs the trees' costs where the informed samples land."""
         return self.config.connect and self.connections.count == 0
 
     def _extend(self, tree: Tree, target: np.ndarray, iteration: int) -> int | None:

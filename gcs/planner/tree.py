@@ -1,4 +1,5 @@
-"""The RRT* tree over a node array that doubles when full: vectorised nearest/near queries, rewiring with cost propagation."""
+"""The RRT* tree over node arrays that double when full: vectorised nearest/near queries, rewiring with cost
+propagation."""
 
 from dataclasses import dataclass
 

@@ -71,7 +71,8 @@ def test_zero_iterations_is_a_user_error(window) -> None:
 def test_convergence_off_runs_the_whole_count(window) -> None:
     world = World(window, margin_m=0.5)
     start, goal = window.start_enu_m, window.goal_enu_m
-    config = dataclasses.replace(PlannerConfig.best(float(np.linalg.norm(goal - start))), max_iterations=700, converge_iterations=0)
+    config = dataclasses.replace(PlannerConfig.best(float(np.linalg.norm(goal - start))), max_iterations=700,
+                                 converge_iterations=0)
     result = RrtStar(config, StateValidityChecker(world), MotionValidator(world), (world.free_min_m, world.free_max_m),
                      time.perf_counter).solve(start, goal, np.random.default_rng(4))
     assert result.iterations == 700

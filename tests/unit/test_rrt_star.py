@@ -161,7 +161,8 @@ def test_connect_chains_steps_up_to_the_first_obstacle() -> None:
         blocks=(Block(Box(np.array([10.0, 0.0, 0.0]), np.array([10.5, 10.0, 5.0])), (255, 0, 0), 1),),
     )
     world = World(wall, margin_m=0.2)
-    config = dataclasses.replace(PlannerConfig.best(16.0), max_iterations=4)  # capacity 5 nodes: the chain grows the tree
+    # Capacity 5 nodes: the chain grows the tree past it.
+    config = dataclasses.replace(PlannerConfig.best(16.0), max_iterations=4)
     start, goal = np.array([2.0, 5.0, 2.5]), np.array([18.0, 5.0, 2.5])
     run = _Run(config, StateValidityChecker(world), MotionValidator(world), start, goal)
     tip = run._chain(run.trees[0], goal, iteration=1)
