@@ -90,3 +90,20 @@ def test_malformed_goal_flag_is_one_line(tmp_path) -> None:
     assert result.returncode == 2
     (line,) = result.stderr.strip().splitlines()
     assert "--goal '1,2'" in line
+
+
+def test_iterations_flag_runs_that_many(tmp_path) -> None:
+    out = tmp_path / "run"
+    result = treehop_gcs("plan", str(WINDOW), "--seed", "1", "--iterations", "700", "-o", str(out))
+    assert result.returncode == 0, result.stderr
+    stats = json.loads((out / "plan.json").read_text())
+    assert stats["iterations"] == 700 and stats["planner"]["converge_iterations"] == 0
+    assert "700 iterations" in result.stdout
+
+
+def test_zero_iterations_is_one_line_and_exit_2(tmp_path) -> None:
+    result = treehop_gcs("plan", str(WINDOW), "--iterations", "0", "-o", str(tmp_path / "run"))
+    assert result.returncode == 2
+    (line,) = result.stderr.strip().splitlines()
+    assert "--iterations 0 must be at least 1" in line
+    assert not (tmp_path / "run").exists()
