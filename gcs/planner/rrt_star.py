@@ -7,8 +7,9 @@ solution until the iteration count or the time budget is used up, or (`converge_
 cost stops falling, recording the best cost over time.
 Bidirectional (as B-RRT* and RRT*-Connect do), a second tree grows from the goal, the two take turns,
 and each new node is joined to the other tree's nodes near it wherever the segment is free. With
-`connect`, until the first solution the other tree also extends greedily toward each new node (RRT-Connect's
-CONNECT, as AORRTC starts): a chain of steps from its nearest node up to the first obstacle, checked as one batch.
+`connect`, until the first solution both trees grow as in RRT-Connect (as AORRTC starts): greedily toward the
+sample, then the other tree toward the new tip, each a chain of steps from the nearest node up to the first
+obstacle, checked as one batch.
 """
 
 import math
