@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 PlannerName = Literal["paper", "best"]
-BEST_CONVERGE_ITERATIONS = 250
+BEST_CONVERGE_ITERATIONS = 400
 
 
 @dataclass(frozen=True, slots=True)
@@ -35,7 +35,8 @@ class PlannerConfig:
     bridge_after_samples: int = 512  # plain sampling first: most maps are solved before the bridge test pays
     informed: bool = False  # after the first solution, sample only where a better path can pass
     bidirectional: bool = False  # grow a second tree from the goal and join the two wherever a segment is free
-    connect: bool = False  # bidirectional, before the first solution: RRT-Connect's greedy steps, no rewiring
+    connect_iterations: int = 0  # bidirectional: RRT-Connect's greedy steps, no rewiring, until the first solution
+                                 # or for this many iterations (a narrow passage needs RRT* steps and the bridge test)
     sample_batch: int = 64  # samples drawn from the generator at a time
     time_budget_s: float | None = None  # stop growing after this long, even before max_iterations
     converge_iterations: int = 0  # after the first solution, stop at the first checkpoint this many iterations
@@ -86,7 +87,7 @@ class PlannerConfig:
             goal_bias_after_solution=False,
             goal_reach_m=distance_m,
             bidirectional=True,
-            connect=True,
+            connect_iterations=32,
             informed=True,
             bridge_fraction=0.15,
             bridge_after_samples=128,

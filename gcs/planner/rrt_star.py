@@ -7,7 +7,7 @@ solution until the iteration count or the time budget is used up, or (`converge_
 cost stops falling, recording the best cost over time.
 Bidirectional (as B-RRT* and RRT*-Connect do), a second tree grows from the goal, the two take turns,
 and each new node is joined to the other tree's nodes near it wherever the segment is free. With
-`connect`, until the first solution both trees grow as in RRT-Connect (as AORRTC starts): greedily toward the
+`connect_iterations`, until the first solution (or for that many iterations) both trees grow as in RRT-Connect (as AORRTC starts): greedily toward the
 sample, then the other tree toward the new tip, each a chain of steps from the nearest node up to the first
 obstacle, checked as one batch.
 """
@@ -148,23 +148,24 @@ class _Run:
         """One iteration: extend a tree toward a sample (the trees take turns); True when a node was added."""
         side = (iteration - 1) % len(self.trees)
         other_root = self.trees[1 - side].pos_enu_m[0] if len(self.trees) == 2 else None
-        extend = self._chain if self._connecting() else self._extend
+        connecting = self._connecting(iteration)
+        extend = self._chain if connecting else self._extend
         node = extend(self.trees[side], sampler.sample(other_root), iteration)
         if node is None:
             return False
         if len(self.trees) == 2:
             self._join_trees(side, node)
-            if self._connecting():
+            if connecting:
                 self._connect_toward(1 - side, self.trees[side].pos_enu_m[node], iteration)
         else:
             self._note_goal(node)
         return True
 
-    def _connecting(self) -> bool:
-        """RRT-Connect's phase: `connect` and no solution yet. Both trees grow greedily toward their targets
+    def _connecting(self, iteration: int) -> bool:
+        """RRT-Connect's phase: no solution yet, within `connect_iterations`. Both trees grow greedily toward their targets
         (the sample, the other tree's new tip) without rewiring: the first solution comes in fewer checks,
         and the rewiring that follows repairs the trees' costs where the informed samples land."""
-        return self.config.connect and self.connections.count == 0
+        return iteration <= self.config.connect_iterations and self.connections.count == 0
 
     def _extend(self, tree: Tree, target: np.ndarray, iteration: int) -> int | None:
         """The RRT* step toward `target`: steer, choose the cheapest free parent, rewire; the new node or None."""

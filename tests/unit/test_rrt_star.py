@@ -144,13 +144,14 @@ def test_path_length_of_a_polyline() -> None:
 
 
 def test_best_grows_bigger_trees_when_the_first_find_no_path() -> None:
-    """The slot map at 400 iterations: `paper` gives up; `best` regrows with 800, then 1600, and solves it, deterministically."""
+    """The slot map at 100 iterations: `paper` gives up; `best` (seed 5) regrows with 200, then 400, and solves
+    it, deterministically."""
     slot = load_map(SHIPPED_MAPS_DIR / "slot.txt")
-    with pytest.raises(UserError, match="no path from start to goal within 400 iterations"):
-        plan_flight(slot, slot.start_enu_m, slot.goal_enu_m, PlanOptions(planner="paper", seed=0, max_iterations=400))
-    plans = [plan_flight(slot, slot.start_enu_m, slot.goal_enu_m, PlanOptions(planner="best", seed=0, max_iterations=400))
+    with pytest.raises(UserError, match="no path from start to goal within 100 iterations"):
+        plan_flight(slot, slot.start_enu_m, slot.goal_enu_m, PlanOptions(planner="paper", seed=5, max_iterations=100))
+    plans = [plan_flight(slot, slot.start_enu_m, slot.goal_enu_m, PlanOptions(planner="best", seed=5, max_iterations=100))
              for _ in range(2)]
-    assert plans[0].stats.iterations == 1600
+    assert plans[0].stats.iterations == 400
     np.testing.assert_array_equal(plans[0].raw_path_enu_m, plans[1].raw_path_enu_m)
 
 
@@ -193,6 +194,7 @@ def test_connect_reaches_a_first_solution_in_fewer_iterations_in_the_open() -> N
     start, goal = world_map.start_enu_m, world_map.goal_enu_m
     firsts = {}
     for connect in (True, False):
-        config = dataclasses.replace(small("best", world, 800), connect=connect, converge_iterations=0)
+        config = dataclasses.replace(small("best", world, 800), converge_iterations=0,
+                                     connect_iterations=32 if connect else 0)
         firsts[connect] = [solve(world, start, goal, config, seed).first_solution_iteration for seed in range(3)]
     assert max(firsts[True]) * 4 < min(firsts[False])
