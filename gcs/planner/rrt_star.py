@@ -7,9 +7,9 @@ solution until the iteration count or the time budget is used up, or (`converge_
 cost stops falling, recording the best cost over time.
 Bidirectional (as B-RRT* and RRT*-Connect do), a second tree grows from the goal, the two take turns,
 and each new node is joined to the other tree's nodes near it wherever the segment is free. With
-`connect_iterations`, until the first solution (or for that many iterations) both trees grow as in RRT-Connect (as AORRTC starts): greedily toward the
-sample, then the other tree toward the new tip, each a chain of steps from the nearest node up to the first
-obstacle, checked as one batch.
+`connect_iterations`, until the first solution (or for that many iterations) both trees grow as in
+RRT-Connect (as AORRTC starts): greedily toward the sample, then the other tree toward the new tip, each
+a chain of steps from the nearest node up to the first obstacle, checked as one batch.
 """
 
 import math
@@ -162,9 +162,9 @@ class _Run:
         return True
 
     def _connecting(self, iteration: int) -> bool:
-        """RRT-Connect's phase: no solution yet, within `connect_iterations`. Both trees grow greedily toward their targets
-        (the sample, the other tree's new tip) without rewiring: the first solution comes in fewer checks,
-        and the rewiring that follows repairs the trees' costs where the informed samples land."""
+        """RRT-Connect's phase: no solution yet, within `connect_iterations`. Both trees grow greedily toward
+        their targets (the sample, the other tree's new tip) without rewiring: the first solution comes in
+        fewer checks, and the rewiring that follows repairs the trees' costs where the informed samples land."""
         return iteration <= self.config.connect_iterations and self.connections.count == 0
 
     def _extend(self, tree: Tree, target: np.ndarray, iteration: int) -> int | None:
