@@ -71,8 +71,8 @@ class PlannerConfig:
     @staticmethod
     def best(distance_m: float) -> "PlannerConfig":
         """The paper's parameters with a wider early rewiring radius over at most 64 neighbours, plus a
-        second tree from the goal joined wherever it can see the first, bridge-test then informed
-        sampling, vertex reduction, continuous shortcuts, pulling the path taut, evenly spaced spline
+        second tree from the goal joined wherever it can see the first, an RRT-Connect start, bridge-test
+        then informed sampling, a stop once the best cost has converged, vertex reduction, continuous shortcuts, pulling the path taut, evenly spaced spline
         knots, curvature-limited timing, and more iterations when the first trees find no path (a
         narrow slot can need them)."""
         paper = PlannerConfig.paper(distance_m)
