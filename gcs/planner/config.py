@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 PlannerName = Literal["paper", "best"]
-BEST_CONVERGE_ITERATIONS = 400
+BEST_CONVERGE_ITERATIONS = 600
 
 
 @dataclass(frozen=True, slots=True)
