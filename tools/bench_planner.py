@@ -52,8 +52,10 @@ OURS = ("paper", "best", "default")
 PLANNERS = OURS + bench_ompl.PLANNERS
 
 
-def problems(shared: pathlib.Path = PROJECT_ROOT.parent / "shared" / "maps") -> list[tuple[str, WorldMap, np.ndarray,
-                                                                                        np.ndarray]]:
+Problem = tuple[str, WorldMap, np.ndarray, np.ndarray]
+
+
+def problems(shared: pathlib.Path = PROJECT_ROOT.parent / "shared" / "maps") -> list[Problem]:
     """(name, map, start, goal) for every benchmark problem; the course maps from `shared` when there."""
     found = []
     for path in sorted((PROJECT_ROOT / "maps").glob("*.txt")):
