@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 PlannerName = Literal["paper", "best"]
+BEST_CONVERGE_ITERATIONS = 600
 
 
 @dataclass(frozen=True, slots=True)
@@ -34,8 +35,13 @@ class PlannerConfig:
     bridge_after_samples: int = 512  # plain sampling first: most maps are solved before the bridge test pays
     informed: bool = False  # after the first solution, sample only where a better path can pass
     bidirectional: bool = False  # grow a second tree from the goal and join the two wherever a segment is free
+    connect_iterations: int = 0  # bidirectional: RRT-Connect's greedy steps, no rewiring, until the first solution
+                                 # or for this many iterations (a narrow passage needs RRT* steps and the bridge test)
     sample_batch: int = 64  # samples drawn from the generator at a time
     time_budget_s: float | None = None  # stop growing after this long, even before max_iterations
+    converge_iterations: int = 0  # after the first solution, stop at the first checkpoint this many iterations
+                                  # apart where the best cost fell by less than converge_fraction (0: never)
+    converge_fraction: float = 0.005
     regrow_unsolved: int = 0  # no solution: grow a fresh tree with twice the iterations, up to this many times
     reduce_vertices: bool = False  # greedy removal of every vertex its neighbours can skip
     shortcut_iterations: int = 0  # random shortcut attempts after the vertex reduction
@@ -65,8 +71,8 @@ class PlannerConfig:
     @staticmethod
     def best(distance_m: float) -> "PlannerConfig":
         """The paper's parameters with a wider early rewiring radius over at most 64 neighbours, plus a
-        second tree from the goal joined wherever it can see the first, bridge-test then informed
-        sampling, vertex reduction, continuous shortcuts, pulling the path taut, evenly spaced spline
+        second tree from the goal joined wherever it can see the first, an RRT-Connect start, bridge-test
+        then informed sampling, a stop once the best cost has converged, vertex reduction, continuous shortcuts, pulling the path taut, evenly spaced spline
         knots, curvature-limited timing, and more iterations when the first trees find no path (a
         narrow slot can need them)."""
         paper = PlannerConfig.paper(distance_m)
@@ -81,6 +87,7 @@ class PlannerConfig:
             goal_bias_after_solution=False,
             goal_reach_m=distance_m,
             bidirectional=True,
+            connect_iterations=32,
             informed=True,
             bridge_fraction=0.15,
             bridge_after_samples=128,
@@ -91,6 +98,7 @@ class PlannerConfig:
             spline_spacing_m=0.5,
             curvature_speed_limit=True,
             regrow_unsolved=2,
+            converge_iterations=BEST_CONVERGE_ITERATIONS,
         )
 
     @staticmethod
