@@ -1,4 +1,5 @@
-# treehop's two set-up commands: `make demo` (plan and fly the forest map headless) and `make test`.
+# treehop's two set-up commands: `make demo` (plan and fly the forest map headless) and `make test`;
+# `make bench` runs every benchmark in tools/ with short settings (a few minutes).
 # Each creates or reuses the virtual environment in .venv and installs what it needs.
 
 PYTHON ?= python3
@@ -22,3 +23,13 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	CI=true $(BIN)/python -m pytest
+
+# Short settings: each benchmark once, small; the README lists the full runs. The link and flight
+# benchmarks start real processes on their own instances (19, 39, 60+).
+bench: $(STAMP)
+	$(BIN)/python tools/bench_world.py --repeats 2
+	$(BIN)/python tools/bench_sim.py --quick
+	$(BIN)/python tools/bench_planner.py --quick --no-ompl --problems forest map4
+	$(BIN)/python tools/bench_link.py --commands 50
+	$(BIN)/python tools/bench_mission_link.py
+	$(BIN)/python tools/bench_flight.py --maps maps/forest.txt --modes mission

@@ -225,7 +225,7 @@ class Commander:
         self._braking = None
         self._fly([(n, e, d), (n, e, target_d)], self._params.get("MPC_TKO_SPEED"), FlightMode.LOITER)
         self.mode = FlightMode.TAKEOFF
-        self._event(now_us, Severity.INFO, f"Takeoff to {height:.1f} m above home")
+        self._event(now_us, Severity.INFO, f"Takeoff to {height:.2f} m above home")
         return ACCEPT
 
     def land(self, state: QuadState, now_us: int) -> Decision:

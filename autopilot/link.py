@@ -56,8 +56,10 @@ class UdpLink:
         source_component: int,
         tlog: TlogWriter | None = None,
         bind_host: str = "0.0.0.0",
+        link_id: int = 0,
     ) -> None:
         self.name = name
+        self.link_id = link_id  # recorded with each of its packets in the .tlog
         self.bind_port = bind_port
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
@@ -109,12 +111,12 @@ class UdpLink:
             self._messages_in += len(messages)
             if self._tlog is not None:
                 for msg in messages:
-                    self._tlog.write(msg.get_msgbuf(), now_us)
+                    self._tlog.write(msg.get_msgbuf(), now_us, self.link_id)
             received.extend(messages)
         return received
 
-    def send(self, msg: mavlink.MAVLink_message, now_us: int) -> None:
-        """Pack `msg` with this link's sequence number and send it to every peer."""
+    def send(self, msg: mavlink.MAVLink_message, now_us: int, record: bool = True) -> None:
+        """Pack `msg` with this link's sequence number and send it to every peer; `record` puts it in the .tlog."""
         packet = msg.pack(self._encoder)
         self._encoder.seq = (self._encoder.seq + 1) % 256
         for peer in self._peers:
@@ -123,8 +125,8 @@ class UdpLink:
             except OSError:
                 self._send_errors += 1
         self._messages_out += 1
-        if self._tlog is not None:
-            self._tlog.write(packet, now_us)
+        if self._tlog is not None and record:
+            self._tlog.write(packet, now_us, self.link_id)
 
     def close(self) -> None:
         self._sock.close()

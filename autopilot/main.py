@@ -37,8 +37,9 @@ from autopilot.params import ParamStore, load_params_file
 from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ
 from autopilot.tlog import TlogWriter
 from autopilot.vehicle import Vehicle
-from sim.clock import RealTimeDriver, SimClock
-from sim.errors import UserError
+from sim.clock import (SPEEDUP_MAX, FreeRunningDriver, RealTimeDriver, SimClock, format_speedup, make_driver,
+                       parse_speedup)
+from sim.errors import AUTOPILOT_READY_PREFIX, UserError
 from sim.frames import enu_to_ned
 from sim.geodesy import DEFAULT_HOME, LocalProjection
 from sim.quadrotor import DEFAULT_PRESET, PHYSICS_DT_US, QuadrotorSim, load_vehicle
@@ -54,6 +55,7 @@ TLOG_NAME, RRD_NAME = "flight.tlog", "autopilot.rrd"
 # MAVSDK resends an unanswered command for about 2 s of wall time; recognised duplicates within
 # this much wall time (scaled to simulated time by the speed-up) are answered, not run again.
 RETRANSMIT_WINDOW_WALL_S = 3.0
+MAX_SPEEDUP_WINDOW_FACTOR = 100.0  # at --speedup max, the window as if the machine reached 100x
 _CEILING_CLEARANCE_M = 0.5
 
 
@@ -76,13 +78,14 @@ def _udp_target(text: str) -> tuple[str, int]:
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="treehop-autopilot", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="treehop-autopilot", description=__doc__.split("\n\n")[0], allow_abbrev=False)
     p.add_argument("--map", required=True, type=Path, help="map file (course format, ENU metres)")
     p.add_argument("--start", type=lambda t: _numbers(t, 3, "--start"),
                    help="X,Y,Z ENU metres: the vehicle spawns landed below it (default: the map's '# start')")
     p.add_argument("--yaw", type=float, default=0.0, help="initial heading, degrees (0 = north, 90 = east)")
     p.add_argument("--instance", type=int, default=0, help="instance number I: system id I+1, ports from I")
-    p.add_argument("--speedup", type=float, default=1.0, help="simulated seconds per wall second (1 = real time)")
+    p.add_argument("--speedup", type=parse_speedup, default=1.0,
+                   help="simulated seconds per wall second (1 = real time), or max: as fast as the machine goes")
     p.add_argument("--vehicle", default=DEFAULT_PRESET, help="vehicle preset name or preset file")
     p.add_argument("--params", type=Path, help="QGC .params file applied at start")
     p.add_argument("--home", type=lambda t: _numbers(t, 3, "--home"), default=DEFAULT_HOME,
@@ -103,7 +106,8 @@ class Autopilot:
     vehicle: Vehicle
     links: list[UdpLink]
     clock: SimClock
-    driver: RealTimeDriver
+    driver: RealTimeDriver | FreeRunningDriver
+    ready_line: str
     tlog: TlogWriter | None
     rerun: "AutopilotRerunLog | None"
     steps: int = 0
@@ -134,7 +138,7 @@ def build(args: argparse.Namespace) -> Autopilot:
     system_id = args.instance + 1
     store.set("MAV_SYS_ID", system_id)
     sim = QuadrotorSim(vehicle_params, world, spawn_ned, yaw_rad=math.radians(args.yaw))
-    driver = RealTimeDriver(args.speedup)
+    driver = make_driver(args.speedup)
     rates = [GCS_RATES_HZ, ONBOARD_RATES_HZ] + [GCS_RATES_HZ] * len(args.out)
     ceiling_down = -(float(world_map.boundary.max_m[2]) - hz - _CEILING_CLEARANCE_M)
     try:
@@ -142,7 +146,7 @@ def build(args: argparse.Namespace) -> Autopilot:
     except ValueError as exc:
         raise UserError(f"--home {','.join(f'{v:g}' for v in args.home)}: {exc}: give LAT,LON,ALT in degrees and metres") from None
     vehicle = Vehicle(sim, store, origin, system_id, rates, ceiling_down,
-                      retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * args.speedup * 1e6))
+                      retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * _window_factor(args.speedup) * 1e6))
     frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2],
                            NedBox.from_enu(world_map.boundary.min_m, world_map.boundary.max_m))
     vehicle.attach_mission(MissionService(frames, store, system_id))
@@ -160,7 +164,15 @@ def build(args: argparse.Namespace) -> Autopilot:
 
         recording_id = args.rerun_recording_id or str(uuid.uuid4())
         rerun = AutopilotRerunLog(args.run_dir / RRD_NAME, recording_id, vehicle_params.box_half_extents_m)
-    return Autopilot(vehicle, links, SimClock(), driver, tlog, rerun)
+    ports = ", ".join(f"{link.name} link UDP {link.bind_port} -> {link.peers[0][1]}" for link in links)
+    ready = (f"{AUTOPILOT_READY_PREFIX} instance {args.instance}, system id {system_id}, {ports}, map "
+             f"{world_map.name}, spawned at ({x:.2f}, {y:.2f}, {-spawn_ned[2] - hz:.2f}) m ENU, speed-up "
+             f"{format_speedup(args.speedup)}, run folder {args.run_dir if args.run_dir is not None else '(none)'}")
+    return Autopilot(vehicle, links, SimClock(), driver, ready, tlog, rerun)
+
+
+def _window_factor(speedup: float) -> float:
+    return MAX_SPEEDUP_WINDOW_FACTOR if speedup == SPEEDUP_MAX else speedup
 
 
 def open_links(args: argparse.Namespace, system_id: int, tlog: TlogWriter | None) -> list[UdpLink]:
@@ -170,7 +182,7 @@ def open_links(args: argparse.Namespace, system_id: int, tlog: TlogWriter | None
     links: list[UdpLink] = []
     try:
         for name, bind_port, remote in specs:
-            links.append(UdpLink(name, bind_port, remote, system_id, 1, tlog))
+            links.append(UdpLink(name, bind_port, remote, system_id, 1, tlog, link_id=len(links)))
     except UserError:
         for link in links:
             link.close()
@@ -212,8 +224,9 @@ def _serve(ap: Autopilot, ready: list, now_us: int) -> None:
 def _send(ap: Autopilot, now_us: int) -> None:
     for target, msg in ap.vehicle.drain_outbox():
         try:
-            for link in ap.links if target is None else (ap.links[target],):
-                link.send(msg, now_us)
+            # A message for every link is recorded once in the .tlog, as sent on the first.
+            for i, link in enumerate(ap.links if target is None else (ap.links[target],)):
+                link.send(msg, now_us, record=i == 0)
         except (struct.error, ValueError, TypeError):
             _report_bug(ap, f"packing {msg.get_type()}")
 
@@ -242,17 +255,20 @@ def main(argv: list[str] | None = None) -> int:
     try:
         ap = build(args)
     except UserError as exc:
-        print(f"treehop-autopilot: {exc}", file=sys.stderr)
+        print(f"treehop-autopilot: error: {exc}", file=sys.stderr)
         return 2
     stop: list[bool] = []
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.append(True))
+    print(ap.ready_line, flush=True)
+    wall_start_s = time.monotonic()
     try:
         run(ap, stop)
     finally:
         ap.close()
     bad = sum(link.stats().bad_datagrams for link in ap.links)
-    print(f"treehop-autopilot: stopped at {ap.clock.now_us() / 1e6:.1f} s simulated after {ap.steps} steps; "
-          f"{ap.driver.late_count} late re-anchors; {bad} bad datagrams; {ap.internal_errors} internal errors",
-          file=sys.stderr)
+    wall_s = max(time.monotonic() - wall_start_s, 1e-9)
+    print(f"treehop-autopilot: stopped at {ap.clock.now_us() / 1e6:.1f} s simulated after {ap.steps} steps "
+          f"({ap.clock.now_us() * 1e-6 / wall_s:.1f}x achieved); {ap.driver.late_count} late re-anchors; "
+          f"{bad} bad datagrams; {ap.internal_errors} internal errors", file=sys.stderr)
     return 0

@@ -12,13 +12,37 @@ import sys
 import gcs.commands
 from sim.errors import UserError
 
+PROG = "treehop-gcs"
+
+
+class CommandParser(argparse.ArgumentParser):
+    """No abbreviated flags (`--speed` is not `--speedup`), and a subcommand reports its own unknown flags.
+
+    argparse hands a subcommand's unknown arguments back to the top parser, which would show the top
+    usage; here the subcommand that was given them reports them with its own usage. Subparsers are
+    made with this class too, so the rules hold at every level. `args.prog` names the innermost
+    command, for the one error-line style `treehop-gcs fly: error: ...`.
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs["allow_abbrev"] = False
+        super().__init__(*args, **kwargs)
+
+    def parse_known_args(self, args=None, namespace=None):  # type: ignore[override]
+        parsed, extras = super().parse_known_args(args, namespace)
+        if extras:
+            self.error(f"unrecognized arguments: {' '.join(extras)}")
+        if getattr(parsed, "prog", None) is None:
+            parsed.prog = self.prog
+        return parsed, extras
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="treehop-gcs",
+    parser = CommandParser(
+        prog=PROG,
         description="treehop ground station: inspect maps, plan RRT* trajectories, fly them over MAVLink.",
     )
-    subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=CommandParser)
     for module_info in sorted(pkgutil.iter_modules(gcs.commands.__path__), key=lambda m: m.name):
         importlib.import_module(f"gcs.commands.{module_info.name}").register(subparsers)
     return parser
@@ -29,10 +53,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.run(args))
     except UserError as error:
-        print(f"treehop-gcs: error: {error}", file=sys.stderr)
+        print(f"{args.prog}: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("treehop-gcs: interrupted", file=sys.stderr)
+        print(f"{args.prog}: interrupted", file=sys.stderr)
         return 130
 
 

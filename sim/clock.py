@@ -16,17 +16,50 @@ time relates to the wall clock:
   stalls of a busy or virtual machine that a shorter one turns into lost time (at 20x, 0.1 s of
   simulated time is 5 ms of wall time).
 
+`--speedup max` (`parse_speedup("max")` is `SPEEDUP_MAX`, infinity) selects the free-running
+driver: the loop runs as fast as the machine goes and the autopilot reports the speed it
+achieved. A number above `MAX_SPEEDUP` is refused: no machine keeps that schedule, and a
+driver that re-anchors on every step would only hide that behind a count.
+
 The real-time driver is the only thing in treehop that reads the wall clock.
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import time
 from collections.abc import Callable
 from typing import Protocol
 
 from sim.errors import UserError
+
+MAX_SPEEDUP = 1000.0
+SPEEDUP_MAX = math.inf  # `--speedup max`: as fast as the machine goes
+
+
+def parse_speedup(text: str) -> float:
+    """`--speedup` text: a factor in (0, MAX_SPEEDUP], or `max` (SPEEDUP_MAX)."""
+    if text.strip().lower() == "max":
+        return SPEEDUP_MAX
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and 0.0 < value <= MAX_SPEEDUP):
+        raise argparse.ArgumentTypeError(
+            f"--speedup {text!r}: give a factor above 0 and at most {MAX_SPEEDUP:g} (1 = real time), "
+            f"or max to run as fast as the machine goes")
+    return value
+
+
+def format_speedup(speedup: float) -> str:
+    return "max" if speedup == SPEEDUP_MAX else f"{speedup:g}x"
+
+
+def make_driver(speedup: float) -> RealTimeDriver | FreeRunningDriver:
+    """The driver for a `--speedup` value from `parse_speedup`."""
+    return FreeRunningDriver() if speedup == SPEEDUP_MAX else RealTimeDriver(speedup)
 
 
 class Clock(Protocol):

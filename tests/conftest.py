@@ -11,7 +11,7 @@ import pytest
 
 PROJECT_ROOT = pathlib.Path(__file__).resolve().parent.parent
 SHIPPED_MAPS_DIR = PROJECT_ROOT / "maps"
-SHARED_MAPS_DIR = PROJECT_ROOT.parent / "shared" / "maps"
+SHARED_MAPS_DIR = SHIPPED_MAPS_DIR / "course"  # the course's own maps, shipped verbatim
 
 
 def shipped_maps() -> list[pathlib.Path]:
@@ -19,8 +19,8 @@ def shipped_maps() -> list[pathlib.Path]:
 
 
 def shared_maps() -> list[pathlib.Path]:
-    """The course's own maps, in the shared folder beside the project when it is there (it is in CI)."""
-    return sorted(SHARED_MAPS_DIR.glob("*.txt")) if SHARED_MAPS_DIR.is_dir() else []
+    """The course's own maps (maps/course), which carry no start or goal lines."""
+    return sorted(SHARED_MAPS_DIR.glob("*.txt"))
 
 
 @pytest.fixture

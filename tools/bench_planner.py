@@ -1,6 +1,6 @@
 """Benchmark the planner: `paper` and `best` against a reference shortest path and OMPL's RRTstar.
 
-Problems: every shipped map, the course maps in ../shared/maps when present (map1 from behind the
+Problems: every shipped map, the course maps in maps/course (map1 from behind the
 slab to the far side of the window wall, map4 with the course's start and goal), and five seeded
 forests of 60-200 trees. Per problem and seed:
   paper  the seed paper's RRT* at its adaptive iteration count;
@@ -52,7 +52,7 @@ def problems() -> list[tuple[str, WorldMap, np.ndarray, np.ndarray]]:
     for path in sorted((PROJECT_ROOT / "maps").glob("*.txt")):
         world_map = load_map(path)
         found.append((path.stem, world_map, world_map.start_enu_m, world_map.goal_enu_m))
-    shared = PROJECT_ROOT.parent / "shared" / "maps"
+    shared = PROJECT_ROOT / "maps" / "course"
     for name, (start, goal) in COURSE_ENDPOINTS.items():
         if (shared / f"{name}.txt").is_file():
             found.append((name, load_map(shared / f"{name}.txt"), np.array(start), np.array(goal)))

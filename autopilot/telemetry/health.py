@@ -2,8 +2,9 @@
 
 MAVSDK reports every health item true only when the gyro, accelerometer and magnetometer are
 present and healthy, GPS is present and healthy, and the PREARM_CHECK health bit says arming
-would be accepted (mavlink-interface section 2). GEOFENCE is kept healthy so MAVProxy does not
-announce a fence breach; RC_RECEIVER stays clear because there is no RC.
+would be accepted (mavlink-interface section 2). GEOFENCE is not present: treehop has no fence,
+and MAVProxy announces "fence present, enabled" from that bit. RC_RECEIVER stays clear because
+there is no RC.
 """
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -21,7 +22,6 @@ _SENSORS = (
     | M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
     | M.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
     | M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
-    | M.MAV_SYS_STATUS_GEOFENCE
     | M.MAV_SYS_STATUS_AHRS
     | M.MAV_SYS_STATUS_SENSOR_BATTERY
     | M.MAV_SYS_STATUS_PREARM_CHECK

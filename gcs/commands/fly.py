@@ -17,6 +17,7 @@ from gcs.flight.procedure import FlightInputs, FlightProcedure, wait_until_ready
 from gcs.flight.recorder import FlightRecord
 from gcs.flight.recording import open_recording
 from gcs.flight.spawn import AutopilotLaunch, SpawnedAutopilot
+from gcs.flight.viewer import LiveViewer
 from gcs.flight.status_line import StatusLine
 from gcs.flight.summary import FlightFacts, summarize
 from gcs.link.connection import GcsConnection
@@ -24,6 +25,7 @@ from gcs.planning import plan_flight
 from gcs.plan_files import write_plan_files
 from gcs.rerun_flight import FlightLog
 from gcs.rerun_plan import log_plan
+from sim.clock import parse_speedup
 from sim.errors import UserError
 from sim.geodesy import LocalProjection
 from sim.world import World, load_map
@@ -44,8 +46,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--connect", metavar="URL",
                         help=f"pymavlink URL of the vehicle (default {QGC_LISTEN_URL}, or the spawned autopilot's API port)")
     parser.add_argument("--spawn-autopilot", action="store_true", help="start treehop-autopilot for this flight")
-    parser.add_argument("--instance", type=int, default=0, help="autopilot instance (PX4 SITL numbering; default 0)")
-    parser.add_argument("--speedup", type=float, default=1.0, help="simulation speed factor of a spawned autopilot")
+    parser.add_argument("--instance", type=int, default=0,
+                        help="autopilot instance (PX4 SITL numbering: system id instance + 1, its ports; default 0)")
+    parser.add_argument("--sysid", type=int, metavar="ID",
+                        help="system id of the vehicle to fly (default instance + 1); other systems are ignored")
+    parser.add_argument("--speedup", type=parse_speedup, default=1.0,
+                        help="simulation speed factor of a spawned autopilot, or max (as fast as the machine goes)")
     parser.add_argument("--mode", choices=("mission", "offboard"), default="mission")
     parser.add_argument("--run-dir", type=pathlib.Path, help="run folder (default runs/<map>-<time>)")
     parser.add_argument("--viewer", action="store_true", help="also stream to a live Rerun viewer")
@@ -54,6 +60,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     wall_start_s = time.monotonic()
+    if not 0 <= args.instance <= 99:
+        raise UserError(f"--instance {args.instance}: must be in [0, 99]")
+    system_id = args.instance + 1 if args.sysid is None else args.sysid
+    if not 1 <= system_id <= 254:
+        raise UserError(f"--sysid {system_id}: a vehicle's MAVLink system id is 1 to 254")
     world_map = load_map(args.map)
     options = plan_options_from_args(args)
     start_enu_m, goal_enu_m = endpoints_from_args(args, world_map)
@@ -70,16 +81,21 @@ def run(args: argparse.Namespace) -> int:
         url = args.connect or (f"udpin:127.0.0.1:{API_PORT_BASE + args.instance}" if autopilot else QGC_LISTEN_URL)
         # A spawned autopilot writes flight.tlog itself; for any other vehicle the ground station does.
         tlog = None if autopilot else cleanup.enter_context((run_dir / "flight.tlog").open("wb"))
-        connection = GcsConnection(url, tlog)
+        connection = GcsConnection(url, tlog, peer_system=system_id)
         cleanup.callback(connection.close)
         record = FlightRecord()
-        link = FlightLink(connection, observers=(record.observe,))
+        link = FlightLink(connection, system_id, observers=(record.observe,))
         _connect(link, url, start_enu_m, autopilot)
+        if autopilot is not None:
+            link.tickers.append(autopilot.check_running)
         rec = open_recording(run_dir / "gcs.rrd", recording_id, viewer=args.viewer)
         cleanup.callback(rec.disconnect)
+        viewer = LiveViewer(run_dir / "viewer.log") if args.viewer else None
         plan = plan_flight(world_map, start_enu_m, goal_enu_m, dataclasses.replace(options, home=_map_origin(link)))
         write_plan_files(plan, run_dir)
         log_plan(rec, world_map, world, plan)
+        if viewer is not None:
+            print(viewer.report(), file=sys.stdout if viewer.problem() is None else sys.stderr)
         print(f"planned {len(plan.mission_items)} mission items, {plan.stats.trajectory_length_m:.2f} m, "
               f"{plan.stats.duration_s:.1f} s; flying in {args.mode} mode")
         flight_log = FlightLog(rec, record, plan.trajectory.pos_enu_m, goal_enu_m)
@@ -90,12 +106,12 @@ def run(args: argparse.Namespace) -> int:
         flight_log.flush()
         summary = summarize(record, FlightFacts(str(args.map), start_enu_m, goal_enu_m, options.seed, args.mode,
                                                 args.speedup, plan.trajectory.pos_enu_m, len(link.view.crash_reports),
-                                                time.monotonic() - wall_start_s), world)
+                                                time.monotonic() - wall_start_s, interrupted, time.monotonic()), world)
         summary.write(run_dir / "summary.json")
         print(summary.table())
         print(f"run folder: {run_dir}\nopen the recording: rerun {run_dir}/*.rrd")
     if failure:
-        print(f"treehop-gcs: flight failed: {failure}", file=sys.stderr)
+        print(f"{args.prog}: error: flight failed: {failure}", file=sys.stderr)
         return EXIT_INTERRUPTED if interrupted else 1
     return 0 if summary.reached_goal else 1
 
@@ -104,7 +120,7 @@ def _fly(link: FlightLink, inputs: FlightInputs, record: FlightRecord, landing: 
     """Fly; (the reason it failed or None, whether the user interrupted it)."""
     status = StatusLine()
     try:
-        with land_on_interrupt(link, status, landing):
+        with land_on_interrupt(link, status, landing, record):
             FlightProcedure(link, inputs, record, status).run()
     except (FlightError, FlightInterrupted) as error:
         status.event(f"flight failed: {error}")
@@ -113,23 +129,40 @@ def _fly(link: FlightLink, inputs: FlightInputs, record: FlightRecord, landing: 
 
 
 def _connect(link: FlightLink, url: str, start_enu_m: np.ndarray, autopilot: SpawnedAutopilot | None) -> None:
-    """A heartbeat, then health, home and a position below the start; a user's problem if they never come."""
+    """Our autopilot ready, a heartbeat, then health, home and a position below the start; a user's problem if
+    they never come. Each wait is announced once, as it starts."""
+    if autopilot is not None:
+        print("waiting for the spawned autopilot to open its ports", flush=True)
+        autopilot.wait_ready()
+    print(f"waiting for a heartbeat from system {link.view.wanted_system_id} on {url}", flush=True)
     _wait_for_vehicle(link, url, autopilot)
+    print("waiting for the vehicle's health, home position and local position", flush=True)
     try:
         wait_until_ready(link, start_enu_m)
     except FlightError as error:
         raise UserError(f"the vehicle on {url} is not ready to fly: {error}") from None
+    if autopilot is not None:
+        autopilot.check_alive()  # the vehicle we hear is ours only while our autopilot runs
 
 
 def _wait_for_vehicle(link: FlightLink, url: str, autopilot: SpawnedAutopilot | None) -> None:
     deadline_s = time.monotonic() + HEARTBEAT_TIMEOUT_S
-    while link.view.system_id is None:
+    view = link.view
+    while view.system_id is None:
         if autopilot is not None:
             autopilot.check_alive()
         if time.monotonic() > deadline_s:
-            raise UserError(f"no vehicle heartbeat on {url} within {HEARTBEAT_TIMEOUT_S:.0f} s: start treehop-autopilot "
-                            f"(or use --spawn-autopilot), or point --connect at it")
+            raise UserError(_no_vehicle(view.wanted_system_id, sorted(view.other_autopilots), url))
         link.pump(0.1)
+
+
+def _no_vehicle(system_id: int, others: list[int], url: str) -> str:
+    if others:
+        heard = ", ".join(f"system {s} (--instance {s - 1})" for s in others)
+        return (f"no heartbeat from system {system_id} on {url} within {HEARTBEAT_TIMEOUT_S:.0f} s; heard the "
+                f"autopilots of {heard}: choose one with --instance or --sysid")
+    return (f"no heartbeat from system {system_id} on {url} within {HEARTBEAT_TIMEOUT_S:.0f} s: start "
+            f"treehop-autopilot --instance {system_id - 1} (or use --spawn-autopilot), or point --connect at it")
 
 
 def _map_origin(link: FlightLink) -> tuple[float, float, float]:

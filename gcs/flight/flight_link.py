@@ -30,9 +30,9 @@ class FlightError(Exception):
 class FlightLink:
     """A connection plus what it has told us of the vehicle (`view`)."""
 
-    def __init__(self, connection: GcsConnection, observers: tuple[MessageObserver, ...] = ()) -> None:
+    def __init__(self, connection: GcsConnection, system_id: int, observers: tuple[MessageObserver, ...] = ()) -> None:
         self.connection = connection
-        self.view = VehicleView()
+        self.view = VehicleView(wanted_system_id=system_id)
         self._observers = observers
         self.tickers: list[Callable[[], None]] = []  # run after every pump: streams that must not pause
         self._last_heartbeat_wall_s = time.monotonic()
@@ -49,10 +49,14 @@ class FlightLink:
         return self.view.system_id
 
     def pump(self, timeout_s: float = 0.01) -> list[mavlink.MAVLink_message]:
-        """Receive what is waiting (up to `timeout_s`), update the view, and check the link is alive."""
-        messages = self.connection.recv(timeout_s)
-        for message in messages:
+        """Receive what is waiting (up to `timeout_s`), update the view, and check the link is alive.
+
+        Returns (and shows the observers) only the vehicle's own messages."""
+        received = self.connection.recv(timeout_s)
+        for message in received:
             self.view.update(message)
+        messages = [m for m in received if m.get_srcSystem() == self.view.wanted_system_id]
+        for message in messages:
             for observer in self._observers:
                 observer(message)
         for ticker in self.tickers:

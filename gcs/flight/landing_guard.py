@@ -10,6 +10,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.flight.flight_link import FlightError, FlightLink
 from gcs.flight.landing_spot import landing_spot
+from gcs.flight.recorder import FlightRecord
 from gcs.flight.status_line import StatusLine
 from sim.geodesy import LocalProjection
 from sim.world import World
@@ -35,12 +36,14 @@ class InterruptLanding:
 
 
 @contextlib.contextmanager
-def land_on_interrupt(link: FlightLink, status: StatusLine, landing: InterruptLanding) -> Iterator[None]:
+def land_on_interrupt(link: FlightLink, status: StatusLine, landing: InterruptLanding,
+                      record: FlightRecord) -> Iterator[None]:
     try:
         yield
     except KeyboardInterrupt:
         status.event("interrupted: bringing the vehicle down")
         view = link.view
+        record.interrupted_us = view.time_us
         try:
             if view.armed and view.landed_state != mavlink.MAV_LANDED_STATE_ON_GROUND:
                 if view.position is not None:

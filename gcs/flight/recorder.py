@@ -18,6 +18,7 @@ class FlightRecord:
     follow_end_us: int | None = None
     landing_start_us: int | None = None
     landed_us: int | None = None
+    interrupted_us: int | None = None  # when the user stopped the flight (Ctrl-C)
     takeoff_wall_s: float | None = None  # monotonic wall clock, to measure the speed-up achieved
     landed_wall_s: float | None = None
     events: list[tuple[int, str]] = field(default_factory=list)

@@ -11,9 +11,13 @@ import sys
 import time
 from dataclasses import dataclass
 
-from sim.errors import UserError
+from gcs.flight.flight_link import FlightError
+from sim.clock import format_speedup
+from sim.errors import AUTOPILOT_READY_PREFIX, UserError
 
 STOP_TIMEOUT_S = 10.0
+READY_TIMEOUT_S = 30.0  # wall time to import, load the map and open the ports; a second or two normally
+READY_POLL_S = 0.05
 
 
 @dataclass(frozen=True, slots=True)
@@ -30,12 +34,17 @@ class AutopilotLaunch:
     def argv(self) -> list[str]:
         x, y, z = self.start_enu_m
         return [sys.executable, "-m", "autopilot", "--map", str(self.map_path), "--start", f"{x!r},{y!r},{z!r}",
-                "--instance", str(self.instance), "--speedup", repr(self.speedup),
+                "--instance", str(self.instance), "--speedup", _speedup_arg(self.speedup),
                 "--run-dir", str(self.run_dir), "--rerun-recording-id", self.recording_id]
 
 
+def _speedup_arg(speedup: float) -> str:
+    text = format_speedup(speedup)
+    return text if text == "max" else repr(speedup)
+
+
 class SpawnedAutopilot:
-    """The child autopilot process. `check_alive()` turns an early exit into its own error line."""
+    """The child autopilot process. `wait_ready()` and `check_alive()` turn an exit into its own error line."""
 
     def __init__(self, launch: AutopilotLaunch) -> None:
         self._log_path = launch.run_dir / "autopilot.log"
@@ -45,15 +54,40 @@ class SpawnedAutopilot:
         self.process = subprocess.Popen(launch.argv(), stdin=subprocess.DEVNULL, stdout=self._log,
                                         stderr=subprocess.STDOUT, start_new_session=True)
 
+    def wait_ready(self) -> str:
+        """Block until the autopilot printed its ready line (its ports are its own); returns that line.
+
+        Until then a heartbeat on its ports may be another process's vehicle (on a port clash the
+        spawned one exits, and the one already there keeps talking)."""
+        deadline_s = time.monotonic() + READY_TIMEOUT_S
+        while True:
+            ready = [line for line in self._lines() if line.startswith(AUTOPILOT_READY_PREFIX)]
+            if ready:
+                return ready[0]
+            self.check_alive()
+            if time.monotonic() > deadline_s:
+                raise UserError(f"the spawned autopilot did not report ready within {READY_TIMEOUT_S:.0f} s "
+                                f"(see {self._log_path})")
+            time.sleep(READY_POLL_S)
+
     def check_alive(self) -> None:
         code = self.process.poll()
         if code is not None:
-            raise UserError(f"the autopilot exited with status {code}: {self.last_line()}")
+            raise UserError(f"the spawned autopilot exited with status {code} before the flight: {self.last_line()}")
+
+    def check_running(self) -> None:
+        """A FlightLink ticker: the flight ends at once if our autopilot does (its vehicle is gone)."""
+        code = self.process.poll()
+        if code is not None:
+            raise FlightError(f"the spawned autopilot exited with status {code}: {self.last_line()}")
 
     def last_line(self) -> str:
-        self._log.flush()
-        lines = self._log_path.read_text(errors="replace").strip().splitlines()
+        lines = self._lines()
         return lines[-1] if lines else "(no output)"
+
+    def _lines(self) -> list[str]:
+        self._log.flush()
+        return [line.strip() for line in self._log_path.read_text(errors="replace").splitlines() if line.strip()]
 
     def stop(self) -> int:
         """SIGINT, as a user's Ctrl-C, so it closes its logs; escalate only if it hangs."""

@@ -1,12 +1,16 @@
 """The flight's summary (summary.json): did it reach the goal, how closely it followed the plan, how close it came.
 
-- final_distance_m: distance from the goal where the landing began (the end of the trajectory).
+- final_distance_m: distance from the goal where the landing began (the end of the trajectory); for
+  an interrupted flight, where the vehicle was when the user stopped it.
 - reached_goal: no collision, final_distance_m within the course's goal tolerance (0.8 m), and
   landed within that tolerance of the goal horizontally.
 - tracking_rms_m / tracking_max_m: distance from each flown position, while the vehicle followed
   the trajectory, to the nearest point of the planned trajectory (the corridor it must keep to).
 - min_clearance_m: the flown path's closest approach to a raw obstacle (vehicle centre).
 - achieved_speedup: simulated time from take-off to landed over the wall time it took.
+- interrupted: the user stopped the flight (Ctrl-C). Its figures then cover what was flown: tracking
+  up to the interruption, time and length up to the last position heard (the landing that followed);
+  a figure of something that never happened (no take-off yet) is null.
 """
 
 import json
@@ -29,7 +33,8 @@ class FlightSummary:
     goal: list[float]
     seed: int
     mode: str
-    speedup: float
+    speedup: float | str  # "max": as fast as the machine went
+    interrupted: bool
     reached_goal: bool
     final_distance_m: float
     collisions: int
@@ -55,7 +60,7 @@ class FlightSummary:
 
 def _format(value: object) -> str:
     if isinstance(value, float):
-        return f"{value:.3f}"
+        return f"{value:.3f}" if math.isfinite(value) else "-"  # not measured: it did not happen
     if isinstance(value, list):
         return "(" + ", ".join(f"{v:.3f}" for v in value) + ")"
     return str(value)
@@ -92,42 +97,56 @@ class FlightFacts:
     trajectory_pos_enu_m: np.ndarray
     collisions: int
     wall_time_s: float
+    interrupted: bool = False
+    end_wall_s: float | None = None  # monotonic wall clock when the flight ended, if it never landed
 
 
 def summarize(record: FlightRecord, facts: FlightFacts, world: World) -> FlightSummary:
     times_us = np.array([p.time_us for p in record.positions], dtype=np.int64)
     flown = np.array([p.pos_enu_m for p in record.positions], dtype=float).reshape(-1, 3)
-    following = flown[(times_us >= (record.follow_start_us or 0)) & (times_us <= (record.follow_end_us or -1))]
-    tracking = distance_to_polyline_m(following, facts.trajectory_pos_enu_m) if len(following) else np.array([np.inf])
-    final_distance_m = _distance_at(record.landing_start_us, times_us, flown, facts.goal_enu_m)
+    last_us = int(times_us[-1]) if len(times_us) else None
+    # An interrupted flight ends where it was last heard of: each phase that began is measured up to there.
+    cut_us = record.interrupted_us if record.interrupted_us is not None else last_us
+    follow_end_us = record.follow_end_us if record.follow_end_us is not None else cut_us
+    end_us = record.landed_us if record.landed_us is not None else last_us
+    if record.follow_start_us is not None and follow_end_us is not None:
+        following = flown[(times_us >= record.follow_start_us) & (times_us <= follow_end_us)]
+    else:
+        following = flown[:0]
+    tracking = distance_to_polyline_m(following, facts.trajectory_pos_enu_m) if len(following) else np.array([np.nan])
+    landing_us = record.landing_start_us if record.landing_start_us is not None else cut_us
+    final_distance_m = _distance_at(landing_us, times_us, flown, facts.goal_enu_m)
     landed_offset_m = float(np.hypot(*(flown[-1, :2] - facts.goal_enu_m[:2]))) if len(flown) else np.inf
-    flight_us = (record.landed_us or 0) - (record.takeoff_start_us or 0)
+    took_off = record.takeoff_start_us is not None and end_us is not None
+    flight_us = end_us - record.takeoff_start_us if took_off else None  # type: ignore[operator]
     return FlightSummary(
         map=facts.map_path,
         start=[float(v) for v in facts.start_enu_m],
         goal=[float(v) for v in facts.goal_enu_m],
         seed=facts.seed,
         mode=facts.mode,
-        speedup=facts.speedup,
+        speedup="max" if facts.speedup == math.inf else facts.speedup,
+        interrupted=facts.interrupted,
         reached_goal=bool(facts.collisions == 0 and record.landed_us is not None and final_distance_m <= GOAL_TOLERANCE_M
                           and landed_offset_m <= GOAL_TOLERANCE_M),
         final_distance_m=final_distance_m,
         collisions=facts.collisions,
-        flight_time_s=max(0.0, flight_us * 1e-6),
+        flight_time_s=max(0.0, flight_us * 1e-6) if flight_us is not None else math.nan,
         planned_length_m=polyline_length_m(facts.trajectory_pos_enu_m),
-        flown_length_m=polyline_length_m(flown),
+        flown_length_m=polyline_length_m(flown) if took_off else math.nan,
         tracking_rms_m=float(np.sqrt(np.mean(tracking ** 2))),
         tracking_max_m=float(tracking.max()),
         min_clearance_m=float(world.clearance_m(flown).min()) if len(flown) else float("nan"),
         wall_time_s=facts.wall_time_s,
-        achieved_speedup=_achieved_speedup(record, flight_us),
+        achieved_speedup=_achieved_speedup(record, flight_us, facts.end_wall_s),
     )
 
 
-def _achieved_speedup(record: FlightRecord, flight_us: int) -> float:
-    if record.takeoff_wall_s is None or record.landed_wall_s is None or record.landed_wall_s <= record.takeoff_wall_s:
-        return float("nan")
-    return flight_us * 1e-6 / (record.landed_wall_s - record.takeoff_wall_s)
+def _achieved_speedup(record: FlightRecord, flight_us: int | None, end_wall_s: float | None) -> float:
+    end_s = record.landed_wall_s if record.landed_wall_s is not None else end_wall_s
+    if flight_us is None or record.takeoff_wall_s is None or end_s is None or end_s <= record.takeoff_wall_s:
+        return math.nan
+    return flight_us * 1e-6 / (end_s - record.takeoff_wall_s)
 
 
 def _distance_at(time_us: int | None, times_us: np.ndarray, flown: np.ndarray, goal_enu_m: np.ndarray) -> float:

@@ -35,9 +35,16 @@ class HomePosition:
 
 @dataclass(slots=True)
 class VehicleView:
-    """The vehicle's state as telemetry reports it. `update(msg)` takes every message from the vehicle."""
+    """The vehicle's state as telemetry reports it. `update(msg)` takes every message the link receives.
 
+    Only system `wanted_system_id` is the vehicle (PX4 SITL: instance + 1); `system_id` is set once its
+    autopilot's heartbeat is heard. Other systems' messages are ignored, and the autopilots among them
+    are remembered in `other_autopilots` so a missing vehicle can be told apart from a wrong one.
+    """
+
+    wanted_system_id: int = 1
     system_id: int | None = None
+    other_autopilots: set[int] = field(default_factory=set)
     armed: bool = False
     custom_mode: int = 0
     system_status: int = 0
@@ -66,12 +73,15 @@ class VehicleView:
         return self.main_mode == main and (main != PX4_MAIN_MODE_AUTO or self.sub_mode == sub)
 
     def update(self, msg: mavlink.MAVLink_message) -> None:
+        source = msg.get_srcSystem()
+        if source != self.wanted_system_id:
+            if msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == mavlink.MAV_COMP_ID_AUTOPILOT1:
+                self.other_autopilots.add(source)
+            return
         if self.system_id is None:
             if msg.get_type() != "HEARTBEAT" or msg.get_srcComponent() != mavlink.MAV_COMP_ID_AUTOPILOT1:
                 return
-            self.system_id = msg.get_srcSystem()
-        if msg.get_srcSystem() != self.system_id:
-            return
+            self.system_id = source
         handler = _HANDLERS.get(msg.get_type())
         if handler is not None:
             handler(self, msg)

@@ -2,7 +2,7 @@
 
 One datagram is parsed at a time with a parser whose state is cleared after it, so a broken
 frame never costs the next datagram. URLs follow pymavlink's spelling:
-`udpin:HOST:PORT` (listen, answer whoever talks; what QGC does on 14550) and
+`udpin:HOST:PORT` (listen, answer the vehicle that talks; what QGC does on 14550) and
 `udpout:HOST:PORT` (send to a known address).
 """
 
@@ -62,8 +62,11 @@ class GcsConnection:
     written with its 64-bit big-endian wall-clock microsecond stamp, the format pymavlink reads.
     """
 
-    def __init__(self, url: str, tlog: BinaryIO | None = None) -> None:
+    def __init__(self, url: str, tlog: BinaryIO | None = None, peer_system: int | None = None) -> None:
         self.url = LinkUrl.parse(url)
+        # On udpin, replies go to whoever last sent a message from this system (any sender if None):
+        # on 14550 every instance on the machine talks, and only one is ours.
+        self._peer_system = peer_system
         self._tlog = tlog
         self._remote: tuple[str, int] | None = None
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -110,9 +113,10 @@ class GcsConnection:
                 return messages
             except ConnectionRefusedError:
                 continue  # an ICMP error for an earlier send; the next datagram is unaffected
-            if self.url.listen:
+            parsed = self._parse(datagram)
+            if self.url.listen and any(self._peer_system in (None, m.get_srcSystem()) for m in parsed):
                 self._remote = sender
-            messages.extend(self._parse(datagram))
+            messages.extend(parsed)
 
     def _parse(self, datagram: bytes) -> list[mavlink.MAVLink_message]:
         try:
@@ -127,7 +131,8 @@ class GcsConnection:
         if len(good) != len(parsed) or not parsed:
             self.bad_datagrams += 1
         for message in good:
-            self._log(message.get_msgbuf())
+            if self._peer_system in (None, message.get_srcSystem()):
+                self._log(message.get_msgbuf())  # the vehicle's side of the conversation, not its neighbours'
         return good
 
     def _log(self, packet: bytes) -> None:

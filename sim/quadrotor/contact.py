@@ -91,7 +91,7 @@ class ContactModel:
         if self._walls is None:
             return None
         n0, n1, e0, e1, ceiling_d = self._walls
-        where = self._map.name  # type: ignore[union-attr]
+        where = self._map.file_name  # type: ignore[union-attr]
         # Walls are named in the map's own ENU coordinates: north is y, east is x.
         if n - self._hn <= n0:
             return f"the boundary wall y = {n0:g} m of {where}"
@@ -130,9 +130,10 @@ def _walls_ned(world_map: WorldMap) -> tuple[float, float, float, float, float]:
 
 
 def _blocks_ned(world_map: WorldMap) -> tuple[np.ndarray, list[str]]:
-    """(N, 6) rows n0, n1, e0, e1, d_top, d_bottom, and one 'block at path:line [box]' label per row."""
+    """(N, 6) rows n0, n1, e0, e1, d_top, d_bottom, and one 'block at file:line [box]' label per row
+    (the file's name, not its path: it travels in STATUSTEXT)."""
     lows = enu_to_ned(np.asarray(world_map.blocks_min_m))
     highs = enu_to_ned(np.asarray(world_map.blocks_max_m))
     rows = np.column_stack([lows[:, 0], highs[:, 0], lows[:, 1], highs[:, 1], highs[:, 2], lows[:, 2]])
-    labels = [f"the block at {world_map.name}:{b.line} {b.box.describe()}" for b in world_map.blocks]
+    labels = [f"the block at {world_map.file_name}:{b.line} {b.box.describe()}" for b in world_map.blocks]
     return rows.reshape(-1, 6), labels

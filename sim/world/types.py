@@ -87,6 +87,11 @@ class WorldMap:
         """The file name for messages, or '<map>' for a map built in memory."""
         return str(self.path) if self.path is not None else "<map>"
 
+    @property
+    def file_name(self) -> str:
+        """The file's name without its folders (for short messages: STATUSTEXT), or '<map>'."""
+        return self.path.name if self.path is not None else "<map>"
+
     def endpoint_enu_m(self, role: str) -> np.ndarray | None:
         """The map's `# start` (role "start") or `# goal` (role "goal") point, or None."""
         if role not in ("start", "goal"):

@@ -152,7 +152,7 @@ def test_a_retransmitted_command_runs_once_and_is_acknowledged_again(vehicle):
     assert the_ack(first).result == the_ack(again).result == M.MAV_RESULT_ACCEPTED
     assert vehicle.commands.duplicates == 1
     started = [m.text for _, m in first + again if m.get_msgId() == M.MAVLINK_MSG_ID_STATUSTEXT]
-    assert started == ["Takeoff to 2.5 m above home"]
+    assert started == ["Takeoff to 2.50 m above home"]  # the ground station prints heights as 2.50 m too
 
 
 def test_the_same_command_after_the_state_changed_runs_again(vehicle):

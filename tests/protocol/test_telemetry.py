@@ -49,9 +49,11 @@ def test_set_interval_stops_restores_and_changes_a_stream():
 def test_health_bits_make_every_mavsdk_health_item_true():
     present, enabled, health = sensor_bits(prearm_ok=True, battery_ok=True)
     needed = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL | M.MAV_SYS_STATUS_SENSOR_3D_MAG
-              | M.MAV_SYS_STATUS_SENSOR_GPS | M.MAV_SYS_STATUS_PREARM_CHECK | M.MAV_SYS_STATUS_GEOFENCE)
+              | M.MAV_SYS_STATUS_SENSOR_GPS | M.MAV_SYS_STATUS_PREARM_CHECK)
     assert present & needed == enabled & needed == health & needed == needed
     assert not present & M.MAV_SYS_STATUS_SENSOR_RC_RECEIVER
+    # No fence: MAVProxy would otherwise report "fence present, enabled".
+    assert not (present | enabled | health) & M.MAV_SYS_STATUS_GEOFENCE
     assert not sensor_bits(prearm_ok=False, battery_ok=True)[2] & M.MAV_SYS_STATUS_PREARM_CHECK
 
 

@@ -93,3 +93,15 @@ def test_the_rrd_reads_back_with_pose_series_and_events(run_dir):
     assert [row[0] for row in modes][:2] == ["LOITER", "TAKEOFF"]
     _, body = read_component(path, "/world/vehicle/body", "Boxes3D:half_sizes")
     assert len(body) == 1
+
+
+def test_the_tlog_records_each_packet_once_with_its_link(run_dir):
+    log = mavutil.mavlink_connection(str(run_dir / "flight.tlog"), dialect="common")
+    takeoff_texts, command_links = [], set()
+    while (msg := log.recv_match(blocking=False)) is not None:
+        if msg.get_type() == "STATUSTEXT" and msg.text.startswith("Takeoff to"):
+            takeoff_texts.append(msg._link)
+        elif msg.get_type() == "COMMAND_LONG":
+            command_links.add(msg._link)
+    # The STATUSTEXT went out on both links and is recorded once; the commands came in on the API link (1).
+    assert takeoff_texts == [0] and command_links == {1}

@@ -35,5 +35,9 @@ def test_ctrl_c_lands_and_disarms_before_exiting(tmp_path) -> None:
     assert flight.returncode == 130, output[-3000:]
     assert "the vehicle landed and disarmed" in output
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert not summary["reached_goal"] and summary["collisions"] == 0 and summary["tracking_max_m"] is None
+    assert not summary["reached_goal"] and summary["collisions"] == 0 and summary["interrupted"] is True
+    # What was flown is measured, up to where the vehicle was when the ground station stopped listening.
+    for figure in ("flight_time_s", "flown_length_m", "tracking_rms_m", "tracking_max_m", "final_distance_m",
+                   "achieved_speedup"):
+        assert summary[figure] is not None and 0 < summary[figure] < 1000, (figure, summary)
     assert "stopped at" in (tmp_path / "autopilot.log").read_text()

@@ -123,3 +123,11 @@ def test_without_a_world_the_floor_is_down_zero():
     assert sim.landed
     run(sim, (0.6,) * 4, 0.5)
     assert not sim.landed and math.isfinite(sim.state.pos_ned_m[2])
+
+
+def test_a_crash_names_the_map_by_its_file_name_for_a_short_statustext():
+    deep = World(parse_map(MAP_TEXT, "/a/long/folder/of/runs/test.txt"), margin_m=0.1,
+                 vehicle_half_extents_m=TELLO.box_half_extents_m)
+    sim = QuadrotorSim(TELLO, deep, on_floor(9.0, 9.0))
+    run(sim, (0.7,) * 4, 3.0)
+    assert sim.crash is not None and "the block at test.txt:4 " in sim.crash.what and "folder" not in sim.crash.what

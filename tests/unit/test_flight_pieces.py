@@ -28,17 +28,20 @@ def heartbeat(armed: bool, custom_mode: int) -> mavlink.MAVLink_message:
                                              mavlink.MAV_STATE_ACTIVE, 3)
 
 
-def test_view_adopts_the_first_autopilot_and_ignores_others() -> None:
-    view = VehicleView()
+def test_view_adopts_only_the_wanted_system_and_names_the_other_autopilots() -> None:
+    view = VehicleView(wanted_system_id=3)
+    view.update(decoded(heartbeat(True, 0), system=7))  # another instance's autopilot, heard first
     view.update(decoded(heartbeat(False, 0), system=9, component=190))  # a ground station, not a vehicle
-    assert view.system_id is None
+    view.update(decoded(mavlink.MAVLink_local_position_ned_message(5_000, 1.0, 2.0, -3.0, 0, 0, 0), system=7))
+    assert view.system_id is None and view.position is None and not view.armed
+    assert view.other_autopilots == {7}
     view.update(decoded(heartbeat(True, (PX4_MAIN_MODE_AUTO << 16) | (PX4_SUB_MODE_MISSION << 24))))
     view.update(decoded(heartbeat(False, 0), system=7))
     assert view.system_id == 3 and view.armed and view.in_mode(PX4_MAIN_MODE_AUTO, PX4_SUB_MODE_MISSION)
 
 
 def test_view_turns_local_position_into_enu_and_tracks_simulated_time() -> None:
-    view = VehicleView()
+    view = VehicleView(wanted_system_id=3)
     view.update(decoded(heartbeat(False, 0)))
     view.update(decoded(mavlink.MAVLink_local_position_ned_message(12_340, 1.0, 2.0, -3.0, 0.1, 0.2, -0.3)))
     assert view.position.pos_enu_m == pytest.approx((2.0, 1.0, 3.0))
@@ -47,7 +50,7 @@ def test_view_turns_local_position_into_enu_and_tracks_simulated_time() -> None:
 
 
 def test_view_counts_only_critical_collision_texts_as_crashes() -> None:
-    view = VehicleView()
+    view = VehicleView(wanted_system_id=3)
     view.update(decoded(heartbeat(True, 0)))
     view.update(decoded(mavlink.MAVLink_statustext_message(mavlink.MAV_SEVERITY_INFO, b"collision avoidance off")))
     assert view.crash_reports == []

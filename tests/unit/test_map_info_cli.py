@@ -49,7 +49,7 @@ def test_a_start_in_an_obstacle_margin_names_it(capsys):
 def test_a_goal_on_the_boundary_is_reported_as_such(capsys):
     code, _, err = run_cli(capsys, SHIPPED_MAPS_DIR / "open.txt", "--goal", "50,20,3")
     assert code == 2
-    assert err == "treehop-gcs: error: goal (50, 20, 3) is on the map boundary (xmax = 50), which counts as a collision: move it inside\n"
+    assert err == "treehop-gcs map info: error: goal (50, 20, 3) is on the map boundary (xmax = 50), which counts as a collision: move it inside\n"
 
 
 @pytest.mark.parametrize("argv, problem", [(["--start", "1,2"], "--start '1,2' is not three"), (["--margin", "-1"], "margin -1 m is invalid")])
@@ -63,7 +63,7 @@ def test_bad_flags_are_one_line_errors(capsys, argv, problem):
 def test_broken_maps_exit_2_with_one_line(capsys, path):
     code, out, err = run_cli(capsys, path)
     assert (code, out) == (2, "")
-    assert err.startswith(f"treehop-gcs: error: {path}")
+    assert err.startswith(f"treehop-gcs map info: error: {path}")
     assert err.count("\n") == 1
 
 
@@ -74,4 +74,4 @@ def test_the_installed_command_prints_no_traceback():
     )
     assert result.returncode == 2
     assert result.stdout == ""
-    assert result.stderr == f"treehop-gcs: error: {path}:3: a second boundary line (the first is on line 1); a map has exactly one\n"
+    assert result.stderr == f"treehop-gcs map info: error: {path}:3: a second boundary line (the first is on line 1); a map has exactly one\n"
