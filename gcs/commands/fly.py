@@ -17,14 +17,14 @@ from gcs.flight.procedure import FlightInputs, FlightProcedure, wait_until_ready
 from gcs.flight.recorder import FlightRecord
 from gcs.flight.recording import open_recording
 from gcs.flight.spawn import AutopilotLaunch, SpawnedAutopilot
-from gcs.flight.viewer import LiveViewer
 from gcs.flight.status_line import StatusLine
 from gcs.flight.summary import FlightFacts, summarize
+from gcs.flight.viewer import LiveViewer
 from gcs.link.connection import GcsConnection
 from gcs.planning import plan_flight
-from gcs.plan_files import write_plan_files
 from gcs.rerun_flight import FlightLog
 from gcs.rerun_plan import log_plan
+from gcs.run_folder import write_plan_files
 from sim.clock import parse_speedup
 from sim.errors import UserError
 from sim.geodesy import LocalProjection
@@ -44,7 +44,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("map", type=pathlib.Path, help="map file (course format)")
     add_plan_arguments(parser)
     parser.add_argument("--connect", metavar="URL",
-                        help=f"pymavlink URL of the vehicle (default {QGC_LISTEN_URL}, or the spawned autopilot's API port)")
+                        help=f"pymavlink URL of the vehicle (default {QGC_LISTEN_URL}, "
+                             "or the spawned autopilot's API port)")
     parser.add_argument("--spawn-autopilot", action="store_true", help="start treehop-autopilot for this flight")
     parser.add_argument("--instance", type=int, default=0,
                         help="autopilot instance (PX4 SITL numbering: system id instance + 1, its ports; default 0)")
@@ -106,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
         flight_log.flush()
         summary = summarize(record, FlightFacts(str(args.map), start_enu_m, goal_enu_m, options.seed, args.mode,
                                                 args.speedup, plan.trajectory.pos_enu_m, len(link.view.crash_reports),
-                                                time.monotonic() - wall_start_s, interrupted, time.monotonic()), world)
+                                                time.monotonic() - wall_start_s, interrupted, link.wall_s()), world)
         summary.write(run_dir / "summary.json")
         print(summary.table())
         print(f"run folder: {run_dir}\nopen the recording: rerun {run_dir}/*.rrd")
@@ -116,7 +117,8 @@ def run(args: argparse.Namespace) -> int:
     return 0 if summary.reached_goal else 1
 
 
-def _fly(link: FlightLink, inputs: FlightInputs, record: FlightRecord, landing: InterruptLanding) -> tuple[str | None, bool]:
+def _fly(link: FlightLink, inputs: FlightInputs, record: FlightRecord,
+         landing: InterruptLanding) -> tuple[str | None, bool]:
     """Fly; (the reason it failed or None, whether the user interrupted it)."""
     status = StatusLine()
     try:
@@ -146,14 +148,9 @@ def _connect(link: FlightLink, url: str, start_enu_m: np.ndarray, autopilot: Spa
 
 
 def _wait_for_vehicle(link: FlightLink, url: str, autopilot: SpawnedAutopilot | None) -> None:
-    deadline_s = time.monotonic() + HEARTBEAT_TIMEOUT_S
-    view = link.view
-    while view.system_id is None:
-        if autopilot is not None:
-            autopilot.check_alive()
-        if time.monotonic() > deadline_s:
-            raise UserError(_no_vehicle(view.wanted_system_id, sorted(view.other_autopilots), url))
-        link.pump(0.1)
+    if not link.wait_for_heartbeat(HEARTBEAT_TIMEOUT_S, autopilot.check_alive if autopilot else lambda: None):
+        view = link.view
+        raise UserError(_no_vehicle(view.wanted_system_id, sorted(view.other_autopilots), url))
 
 
 def _no_vehicle(system_id: int, others: list[int], url: str) -> str:

@@ -74,7 +74,7 @@ def parse_triple(text: str, flag: str, form: str = "X,Y,Z") -> tuple[float, floa
 def run(args: argparse.Namespace) -> int:
     import rerun as rr  # here, not at import: `treehop-gcs --help` should not pay for rerun
 
-    from gcs.plan_files import write_plan_files
+    from gcs.run_folder import write_plan_files
     from gcs.rerun_plan import log_plan
 
     world_map = load_map(args.map)

@@ -1,54 +1,79 @@
-"""The ground station's conversation with one vehicle: waiting on telemetry, commands with ACK and retries.
+"""The ground station's conversation with one vehicle, on the vehicle's clock.
 
-Waits here are on the wall clock (this is the I/O shell); how long a flight may take is judged on
-the vehicle's own simulated time, which telemetry carries.
+Every wait and every exchange (a command, a parameter set, a mission transfer: the pure state
+machines of gcs/link/) runs on the vehicle's simulated time as its telemetry reports it
+(`view.time_us`), so a timeout means the same to both sides at any speed-up. This module is the
+only part of the flight that reads the wall clock, for what simulated time cannot tell: a vehicle
+that went silent (no heartbeat for HEARTBEAT_LOSS_S), one whose clock stopped while it talks, no
+heartbeat heard at all, and the speed-up achieved.
 """
 
-import math
 import time
 from collections.abc import Callable
+from typing import Protocol
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.flight.vehicle_view import VehicleView
-from gcs.link.connection import GcsConnection
+from gcs.link.command_sender import command_int, command_long
+from gcs.link.connection import GCS_COMPONENT_ID, GCS_SYSTEM_ID, GcsConnection
+from gcs.link.exchange import Message, Target
+from gcs.link.param_setter import ParamSetter
 
 HEARTBEAT_LOSS_S = 3.0  # what MAVSDK and QGC allow before they call a link lost
+CLOCK_STALL_S = 3.0  # heartbeats, but no telemetry time: the vehicle's clock stopped
 LISTEN_GAP_S = 0.5
 DRAINED_BELOW_MESSAGES = 8
-COMMAND_TRY_TIMEOUT_S = 0.5
-COMMAND_RETRIES = 4
-_NAN = math.nan
+EXCHANGE_PUMP_S = 0.005
+WAIT_PUMP_S = 0.02
+HEARTBEAT_PUMP_S = 0.1
 
-MessageObserver = Callable[[mavlink.MAVLink_message], None]
+MessageObserver = Callable[[Message], None]
 
 
 class FlightError(Exception):
     """The flight failed (link lost, command refused, crash, goal not reached): a clear one-line reason."""
 
 
-class FlightLink:
-    """A connection plus what it has told us of the vehicle (`view`)."""
+class Exchange(Protocol):
+    done: bool
+    succeeded: bool
+    error: str | None
 
-    def __init__(self, connection: GcsConnection, system_id: int, observers: tuple[MessageObserver, ...] = ()) -> None:
+    def tick(self, now_us: int) -> list[Message]: ...
+
+    def on_message(self, msg: Message, now_us: int) -> list[Message]: ...
+
+
+class FlightLink:
+    """A connection to system `system_id` plus what it has told us of the vehicle (`view`)."""
+
+    def __init__(self, connection: GcsConnection, system_id: int, observers: tuple[MessageObserver, ...] = (),
+                 wall_clock_s: Callable[[], float] = time.monotonic) -> None:
         self.connection = connection
+        self._wall_clock_s = wall_clock_s
         self.view = VehicleView(wanted_system_id=system_id)
+        self.target = Target(system_id, own_sysid=GCS_SYSTEM_ID, own_compid=GCS_COMPONENT_ID)
         self._observers = observers
         self.tickers: list[Callable[[], None]] = []  # run after every pump: streams that must not pause
-        self._last_heartbeat_wall_s = time.monotonic()
-        self._last_pump_wall_s = time.monotonic()
+        now_s = wall_clock_s()
+        self._last_heartbeat_wall_s = self._last_pump_wall_s = self._last_time_wall_s = now_s
         self._seen_heartbeats = 0
+        self._seen_time_us = 0
 
     @property
-    def mav(self) -> mavlink.MAVLink:
-        return self.connection.mav
+    def now_us(self) -> int:
+        """The vehicle's simulated time, as its telemetry last reported it: the clock of every wait."""
+        return self.view.time_us
 
-    @property
-    def target_system(self) -> int:
-        assert self.view.system_id is not None, "no vehicle yet"
-        return self.view.system_id
+    def wall_s(self) -> float:
+        """The monotonic wall clock, to measure the speed-up achieved (never to time a wait)."""
+        return self._wall_clock_s()
 
-    def pump(self, timeout_s: float = 0.01) -> list[mavlink.MAVLink_message]:
+    def send(self, message: Message) -> None:
+        self.connection.send(message)
+
+    def pump(self, timeout_s: float = 0.01) -> list[Message]:
         """Receive what is waiting (up to `timeout_s`), update the view, and check the link is alive.
 
         Returns (and shows the observers) only the vehicle's own messages."""
@@ -61,17 +86,25 @@ class FlightLink:
                 observer(message)
         for ticker in self.tickers:
             ticker()
-        now_s = time.monotonic()
+        self._check_alive(self._wall_clock_s())
+        return messages
+
+    def _check_alive(self, now_s: float) -> None:
         if now_s - self._last_pump_wall_s > LISTEN_GAP_S:
             # We were busy (planning): what the socket kept is not the whole story, so the wait starts now.
-            self._last_heartbeat_wall_s = now_s
+            self._last_heartbeat_wall_s = self._last_time_wall_s = now_s
         self._last_pump_wall_s = now_s
+        if self.view.time_us != self._seen_time_us:
+            self._seen_time_us, self._last_time_wall_s = self.view.time_us, now_s
         if self.view.heartbeats != self._seen_heartbeats:
-            self._seen_heartbeats = self.view.heartbeats
-            self._last_heartbeat_wall_s = now_s
-        elif self.view.system_id is not None and now_s - self._last_heartbeat_wall_s > HEARTBEAT_LOSS_S:
+            self._seen_heartbeats, self._last_heartbeat_wall_s = self.view.heartbeats, now_s
+        if self.view.system_id is None:
+            return
+        if now_s - self._last_heartbeat_wall_s > HEARTBEAT_LOSS_S:
             raise FlightError(f"link lost: no heartbeat from system {self.view.system_id} for {HEARTBEAT_LOSS_S:.0f} s")
-        return messages
+        if now_s - self._last_time_wall_s > CLOCK_STALL_S:
+            raise FlightError(f"the vehicle's clock stopped: no telemetry time from system {self.view.system_id} "
+                              f"for {CLOCK_STALL_S:.0f} s")
 
     def drain(self) -> None:
         """Read what piled up while we were busy (planning), so the next exchange is answered at once.
@@ -81,71 +114,52 @@ class FlightLink:
         while len(self.pump(0.0)) > DRAINED_BELOW_MESSAGES:
             pass
 
+    def wait_for_heartbeat(self, timeout_s: float, while_waiting: Callable[[], None] = lambda: None) -> bool:
+        """Until the vehicle's first heartbeat (wall clock: before it, there is no vehicle time); False on timeout."""
+        deadline_s = self._wall_clock_s() + timeout_s
+        while self.view.system_id is None:
+            while_waiting()
+            if self._wall_clock_s() > deadline_s:
+                return False
+            self.pump(HEARTBEAT_PUMP_S)
+        return True
+
     def wait_until(self, done: Callable[[], bool], timeout_s: float, what: str) -> None:
-        deadline_s = time.monotonic() + timeout_s
+        """Pump until `done()`; FlightError after `timeout_s` of the vehicle's simulated time."""
+        deadline_us = self.now_us + int(timeout_s * 1e6)
         while not done():
-            if time.monotonic() > deadline_s:
-                raise FlightError(f"timed out after {timeout_s:.0f} s waiting for {what}")
-            self.pump(0.02)
+            if self.now_us > deadline_us:
+                raise FlightError(f"timed out after {timeout_s:g} s waiting for {what}")
+            self.pump(WAIT_PUMP_S)
+
+    def run(self, exchange: Exchange, what: str | None = None) -> Exchange:
+        """Drive a pure exchange on the vehicle's clock to its end; FlightError with its reason if it failed."""
+        for message in exchange.tick(self.now_us):
+            self.send(message)
+        while not exchange.done:
+            for inbound in self.pump(EXCHANGE_PUMP_S):
+                for message in exchange.on_message(inbound, self.now_us):
+                    self.send(message)
+            for message in exchange.tick(self.now_us):
+                self.send(message)
+        if not exchange.succeeded:
+            raise FlightError(f"{what} failed: {exchange.error}" if what else str(exchange.error))
+        return exchange
 
     def command(self, command: int, *params: float, what: str) -> None:
-        """Send COMMAND_LONG until its COMMAND_ACK arrives; anything but ACCEPTED is a FlightError."""
-        padded = (tuple(params) + (_NAN,) * 7)[:7]
-
-        def send(confirmation: int) -> None:
-            self.mav.command_long_send(self.target_system, mavlink.MAV_COMP_ID_AUTOPILOT1, command, confirmation, *padded)
-
-        self._until_acked(command, send, what)
+        """COMMAND_LONG until its COMMAND_ACK; anything but ACCEPTED is a FlightError with the vehicle's reason."""
+        self.run(command_long(self.target, command, *params, what=what))
 
     def command_int(self, command: int, frame: int, params: tuple[float, float, float, float], lat_deg: float,
                     lon_deg: float, alt_m: float, what: str) -> None:
-        """COMMAND_INT for a global position: latitude and longitude travel as degrees * 1e7 integers, which a
-        float COMMAND_LONG parameter (7 digits, about 0.5 m) cannot carry precisely."""
-
-        def send(_: int) -> None:
-            self.mav.command_int_send(self.target_system, mavlink.MAV_COMP_ID_AUTOPILOT1, frame, command, 0, 0, *params,
-                                      round(lat_deg * 1e7), round(lon_deg * 1e7), alt_m)
-
-        self._until_acked(command, send, what)
-
-    def _until_acked(self, command: int, send: Callable[[int], None], what: str) -> None:
-        texts_before = len(self.view.status_texts)
-        for confirmation in range(COMMAND_RETRIES):
-            send(confirmation)
-            result = self._wait_ack(command, COMMAND_TRY_TIMEOUT_S)
-            if result is None:
-                continue
-            if result != mavlink.MAV_RESULT_ACCEPTED:
-                name = mavlink.enums["MAV_RESULT"].get(result)
-                reason = "; ".join(self.view.status_texts[texts_before:])  # what the vehicle said since
-                raise FlightError(f"{what} refused ({name.name if name else result}){': ' + reason if reason else ''}")
-            return
-        raise FlightError(f"{what}: no COMMAND_ACK after {COMMAND_RETRIES} tries")
-
-    def _wait_ack(self, command: int, timeout_s: float) -> int | None:
-        deadline_s = time.monotonic() + timeout_s
-        while time.monotonic() < deadline_s:
-            for message in self.pump(0.01):
-                if message.get_type() == "COMMAND_ACK" and message.command == command:
-                    if message.result != mavlink.MAV_RESULT_IN_PROGRESS:
-                        return int(message.result)
-                    deadline_s = time.monotonic() + 3.0
-        return None
+        """COMMAND_INT for a global position (degrees * 1e7 integers), until its COMMAND_ACK."""
+        self.run(command_int(self.target, command, frame, params, lat_deg, lon_deg, alt_m, what=what))
 
     def set_mode(self, main_mode: int, sub_mode: int, what: str) -> None:
-        base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if self.view.armed else 0)
+        armed = mavlink.MAV_MODE_FLAG_SAFETY_ARMED if self.view.armed else 0
+        base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | armed
         self.command(mavlink.MAV_CMD_DO_SET_MODE, base, main_mode, sub_mode, what=what)
 
     def set_param(self, name: str, value: float) -> None:
         """PARAM_SET a float parameter and wait for the echo that carries the value."""
-        for _ in range(COMMAND_RETRIES):
-            self.mav.param_set_send(self.target_system, mavlink.MAV_COMP_ID_AUTOPILOT1, name.encode(), value,
-                                    mavlink.MAV_PARAM_TYPE_REAL32)
-            deadline_s = time.monotonic() + COMMAND_TRY_TIMEOUT_S
-            while time.monotonic() < deadline_s:
-                for message in self.pump(0.01):
-                    if message.get_type() == "PARAM_VALUE" and message.param_id == name:
-                        if abs(message.param_value - value) > 1e-6 * max(1.0, abs(value)):
-                            raise FlightError(f"parameter {name}={value} refused; the vehicle kept {message.param_value}")
-                        return
-        raise FlightError(f"parameter {name}: no PARAM_VALUE after {COMMAND_RETRIES} tries")
+        self.run(ParamSetter(self.target, name, value))

@@ -3,11 +3,11 @@
 Ready (heartbeat, health, home) -> upload the mission and read it back (mission mode) -> arm ->
 take off to the start -> fly (AUTO.MISSION, or OFFBOARD streaming the trajectory) -> land at the
 goal -> disarmed.
-Every wait is bounded; a failure raises FlightError with the reason.
+Every wait is bounded in the vehicle's simulated time (FlightLink's clock); a failure raises
+FlightError with the reason.
 """
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,8 +18,12 @@ from gcs.flight.mission_sync import download_mission, upload_mission
 from gcs.flight.offboard_stream import OffboardStream
 from gcs.flight.recorder import FlightRecord
 from gcs.flight.status_line import StatusLine
-from gcs.flight.vehicle_view import (PX4_MAIN_MODE_AUTO, PX4_MAIN_MODE_OFFBOARD, PX4_SUB_MODE_LOITER,
-                                     PX4_SUB_MODE_MISSION)
+from gcs.flight.vehicle_view import (
+    PX4_MAIN_MODE_AUTO,
+    PX4_MAIN_MODE_OFFBOARD,
+    PX4_SUB_MODE_LOITER,
+    PX4_SUB_MODE_MISSION,
+)
 from gcs.mission.items import MissionItem
 from gcs.trajectory.types import Trajectory
 
@@ -54,8 +58,9 @@ class FlightInputs:
 # Streams the ground station does not read. At 20x they are thousands of datagrams a second, which
 # would only delay the ones it does read; it turns them off on its own link, as MAVSDK and QGC set rates.
 UNREAD_STREAMS = (
-    mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
-    mavlink.MAVLINK_MSG_ID_HIGHRES_IMU, mavlink.MAVLINK_MSG_ID_GPS_RAW_INT, mavlink.MAVLINK_MSG_ID_VFR_HUD,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, mavlink.MAVLINK_MSG_ID_HIGHRES_IMU, mavlink.MAVLINK_MSG_ID_GPS_RAW_INT,
+    mavlink.MAVLINK_MSG_ID_VFR_HUD,
     mavlink.MAVLINK_MSG_ID_ALTITUDE, mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, mavlink.MAVLINK_MSG_ID_BATTERY_STATUS,
 )
 STREAM_DISABLED = -1
@@ -66,9 +71,12 @@ def wait_until_ready(link: FlightLink, start_enu_m: np.ndarray) -> None:
     link.wait_until(lambda: link.view.system_id is not None, READY_TIMEOUT_S, "a vehicle heartbeat")
     view = link.view
     for message_id in UNREAD_STREAMS:
-        link.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, message_id, STREAM_DISABLED, what=f"turning off stream {message_id}")
-    link.mav.command_long_send(link.target_system, mavlink.MAV_COMP_ID_AUTOPILOT1, mavlink.MAV_CMD_REQUEST_MESSAGE,
-                               0, mavlink.MAVLINK_MSG_ID_HOME_POSITION, *([math.nan] * 6))
+        link.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, message_id, STREAM_DISABLED,
+                     what=f"turning off stream {message_id}")
+    # Asked once, unacknowledged: HOME_POSITION also streams, and the wait below is for either.
+    link.send(mavlink.MAVLink_command_long_message(link.target.sysid, link.target.compid,
+                                                   mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                                                   mavlink.MAVLINK_MSG_ID_HOME_POSITION, *([math.nan] * 6)))
     link.wait_until(lambda: view.sensors_healthy and view.home is not None and view.position is not None,
                     READY_TIMEOUT_S, "vehicle health, home and position")
     at = np.asarray(view.position.pos_enu_m)
@@ -111,7 +119,7 @@ class FlightProcedure:
         downloaded = download_mission(self.link)
         if len(downloaded) != len(items):
             raise FlightError(f"the mission read back has {len(downloaded)} items, not the {len(items)} uploaded")
-        differing = [a.seq for a, b in zip(downloaded, items) if a.wire_fields() != b.wire_fields()]
+        differing = [a.seq for a, b in zip(downloaded, items, strict=True) if a.wire_fields() != b.wire_fields()]
         if differing:
             raise FlightError(f"the mission read back differs from the one uploaded, first at item {differing[0]}")
         self._note(f"mission of {len(items)} items uploaded and read back identical")
@@ -124,7 +132,7 @@ class FlightProcedure:
         # COM_DISARM_PRFLT, which at 20x is half a wall second.
         link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, what="arming")
         self.record.takeoff_start_us = self.view.time_us
-        self.record.takeoff_wall_s = time.monotonic()
+        self.record.takeoff_wall_s = link.wall_s()
         link.command(mavlink.MAV_CMD_NAV_TAKEOFF, what="take-off")
         self._note(f"armed, taking off to {takeoff_height_m:.2f} m")
         target_z = float(self.inputs.start_enu_m[2])
@@ -158,11 +166,11 @@ class FlightProcedure:
     def fly_offboard(self) -> None:
         link, view, inputs = self.link, self.view, self.inputs
         yaw_rad = 0.0
-        stream = OffboardStream(inputs.trajectory, yaw_rad, link.target_system)
+        stream = OffboardStream(inputs.trajectory, yaw_rad, link.target.sysid)
         def send_due() -> None:
             message = stream.due(view.time_us)
             if message is not None:
-                link.connection.send(message)
+                link.send(message)
         link.tickers.append(send_due)
         try:
             primed_us = view.time_us + OFFBOARD_PRIME_US
@@ -173,15 +181,12 @@ class FlightProcedure:
             self.record.follow_start_us = stream.start_us
             self._note("offboard trajectory started")
             end_us = stream.start_us + inputs.duration_us
-            deadline_s = time.monotonic() + inputs.duration_us * 1e-6 * 10 + 30.0
-            while view.time_us < end_us:
+            while view.time_us < end_us:  # a vehicle whose clock stops is the link's to notice
                 link.pump(0.005)
                 self._check_crash()
                 if not view.in_mode(PX4_MAIN_MODE_OFFBOARD):
                     raise FlightError("the vehicle left OFFBOARD mode during the trajectory")
                 self.status.show(view, inputs.goal_enu_m, f"offboard {(view.time_us - stream.start_us) * 1e-6:.1f} s")
-                if time.monotonic() > deadline_s:
-                    raise FlightError("goal not reached: the vehicle's clock stopped advancing")
             self.record.follow_end_us = view.time_us
             link.command(mavlink.MAV_CMD_NAV_LAND, what="landing")
             self.record.landing_start_us = view.time_us
@@ -197,5 +202,5 @@ class FlightProcedure:
             return view.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND and not view.armed
         link.wait_until(landed_and_disarmed, LANDED_TIMEOUT_S, "the vehicle to land and disarm")
         self.record.landed_us = view.time_us
-        self.record.landed_wall_s = time.monotonic()
+        self.record.landed_wall_s = link.wall_s()
         self._note("landed and disarmed")

@@ -1,32 +1,34 @@
 """MissionUploader and MissionDownloader: the GCS side of the mission protocol, pure and clock-free.
 
-Each takes inbound messages with `on_message(msg, now_us)` and is driven by `tick(now_us)`;
-both return the messages to send. The first `tick` starts the transfer. Timing follows MAVSDK's
-mission transfer client: every step waits `timeout_us` (0.5 s) and is retried up to `retries`
-(5) times before the transfer fails. When `done`, `succeeded` tells the outcome, `error` says
-what went wrong in one line, and `result` is the MAV_MISSION_RESULT the vehicle sent (if any).
+Each is an Exchange (gcs/link/exchange.py): it takes inbound messages with `on_message(msg, now_us)`
+and is driven by `tick(now_us)`; both return the messages to send. The first `tick` starts the
+transfer. Timing follows MAVSDK's mission transfer client: every step waits `timeout_us` (0.5 s)
+and is retried up to `retries` (5) times before the transfer fails. When `done`, `succeeded`
+tells the outcome, `error` says what went wrong in one line, and `result` is the
+MAV_MISSION_RESULT the vehicle sent (if any).
 
 Upload: MISSION_COUNT (re-sent until the first request) -> answer each MISSION_REQUEST_INT (or
 legacy MISSION_REQUEST) with its MISSION_ITEM_INT -> MISSION_ACK. While items flow the vehicle
 re-requests on its own, so the uploader answers every request but counts only a new seq as
 progress, and re-sends the last item when the final ACK is late (the vehicle answers a repeated
-last item with the ACK again). An ACCEPTED ACK before the last
-item was requested is a protocol error. Download: MISSION_REQUEST_LIST -> MISSION_COUNT ->
+last item with the ACK again). An ACCEPTED ACK before the last item was requested is a protocol
+error. Download: MISSION_REQUEST_LIST -> MISSION_COUNT ->
 MISSION_REQUEST_INT for each seq in turn (re-requested on timeout) -> MISSION_ACK; items with an
 unexpected seq are ignored, so the result has no duplicates.
 """
 
-from dataclasses import dataclass
-
 from pymavlink.dialects.v20 import common as mavlink
 
+from gcs.link.exchange import Exchange, Message, Target
 from gcs.mission.items import MissionItem
 
 TIMEOUT_US = 500_000
 RETRIES = 5
-MISSION_ACCEPTED = 0
-INVALID_SEQUENCE = 13
-OPERATION_CANCELLED = 15
+MISSION_ACCEPTED = mavlink.MAV_MISSION_ACCEPTED
+INVALID_SEQUENCE = mavlink.MAV_MISSION_INVALID_SEQUENCE
+OPERATION_CANCELLED = mavlink.MAV_MISSION_OPERATION_CANCELLED
+
+__all__ = ["MissionDownloader", "MissionUploader", "Target", "result_name"]
 
 
 def result_name(result: int) -> str:
@@ -34,40 +36,17 @@ def result_name(result: int) -> str:
     return entry.name if entry is not None else f"MAV_MISSION_RESULT {result}"
 
 
-@dataclass(frozen=True, slots=True)
-class Target:
-    """Who the transfer talks to (the vehicle) and, when known, who we are (to ignore others' replies)."""
-
-    sysid: int
-    compid: int = 1
-    own_sysid: int | None = None
-    own_compid: int | None = None
-
-    def is_reply(self, msg) -> bool:
-        """msg comes from the vehicle and is addressed to us (or to everyone)."""
-        if msg.get_srcSystem() != self.sysid or msg.get_srcComponent() != self.compid:
-            return False
-        own = (self.own_sysid, self.own_compid)
-        return own == (None, None) or (msg.target_system in (0, own[0]) and msg.target_component in (0, own[1]))
-
-
-class _Transfer:
-    """What uploads and downloads share: targeting, the step timer with retries, and the outcome."""
-
-    def __init__(self, target: Target, mission_type: int, timeout_us: int, retries: int) -> None:
-        self.target, self.mission_type = target, mission_type
-        self._timeout_us, self._retries = timeout_us, retries
-        self._started = False
-        self._step_us = 0
-        self._tries = 0
-        self.done = False
-        self.succeeded = False
-        self.error: str | None = None
-        self.result: int | None = None
+class _Transfer(Exchange):
+    """What uploads and downloads share: the mission type, the MAV_MISSION_RESULT, the ACKs, cancelling."""
 
     HANDLED: frozenset[str] = frozenset()
 
-    def _accepts(self, msg) -> bool:
+    def __init__(self, target: Target, mission_type: int, timeout_us: int, retries: int) -> None:
+        super().__init__(target, timeout_us, retries)
+        self.mission_type = mission_type
+        self.result: int | None = None
+
+    def _accepts(self, msg: Message) -> bool:
         """Only the mission messages this transfer expects, from the target, for our mission type."""
         if self.done or not self._started or msg.get_type() not in self.HANDLED:
             return False
@@ -75,45 +54,32 @@ class _Transfer:
 
     def _step(self, now_us: int) -> None:
         """The transfer made progress now: the step timer and its retry count start again."""
-        self._step_us, self._tries = now_us, 0
+        self._timer.progress(now_us)
 
-    def _timed_out(self, now_us: int) -> bool:
-        """True when the current step is overdue; counts a retry, and fails the transfer after the last."""
-        if now_us - self._step_us < self._timeout_us:
-            return False
-        self._tries += 1
-        self._step_us = now_us
-        if self._tries > self._retries:
-            self._fail(f"no answer from the vehicle after {self._retries} retries")
-            return False
-        return True
+    def _vehicle_busy(self) -> bool:
+        raise NotImplementedError
 
     def _fail(self, error: str, result: int | None = None) -> None:
-        self.done, self.succeeded, self.error, self.result = True, False, error, result
+        super()._fail(error)
+        self.result = result
 
     def _succeed(self) -> None:
-        self.done, self.succeeded, self.result = True, True, MISSION_ACCEPTED
+        super()._succeed()
+        self.result = MISSION_ACCEPTED
 
-    def _ack(self, result: int):
+    def _ack(self, result: int) -> Message:
         return mavlink.MAVLink_mission_ack_message(self.target.sysid, self.target.compid, result, self.mission_type)
 
-    def _ack_failure(self, msg) -> None:
+    def _ack_failure(self, msg: Message) -> None:
         self._fail(f"the vehicle refused the transfer: {result_name(msg.type)}", msg.type)
 
-    def tick(self, now_us: int) -> list:
-        """Start the transfer on the first call; afterwards re-send what the current step is waiting on."""
-        if self.done:
-            return []
-        if not self._started:
-            self._started = True
-            self._step(now_us)
-            return [self._opening()]
-        if self._timed_out(now_us):
-            return self._retry()
-        return [self._ack(OPERATION_CANCELLED)] if self.done and self._vehicle_busy() else []  # gave up: free the vehicle
+    def _after_giving_up(self) -> list[Message]:
+        return [self._ack(OPERATION_CANCELLED)] if self._vehicle_busy() else []  # free the vehicle
 
-    def cancel(self, now_us: int) -> list:
-        """Abandon the transfer; the vehicle is told with MISSION_ACK(OPERATION_CANCELLED). A finished one stays as it was."""
+    def cancel(self, now_us: int) -> list[Message]:
+        """Abandon the transfer; the vehicle is told with MISSION_ACK(OPERATION_CANCELLED).
+
+        A finished one stays as it was."""
         if self.done:
             return []
         if not self._started:
@@ -137,8 +103,8 @@ class MissionUploader(_Transfer):
         if problem is not None:
             self._fail(problem)
 
-    def _opening(self):
-        return self._count()
+    def _opening(self) -> list[Message]:
+        return [self._count()]
 
     def _retry(self) -> list:
         if self._sent_up_to < 0:
@@ -176,7 +142,8 @@ class MissionUploader(_Transfer):
         return [self._item(seq)]
 
     def _count(self):
-        return mavlink.MAVLink_mission_count_message(self.target.sysid, self.target.compid, len(self._items), self.mission_type)
+        return mavlink.MAVLink_mission_count_message(self.target.sysid, self.target.compid, len(self._items),
+                                                     self.mission_type)
 
     def _item(self, seq: int):
         it = self._items[seq]
@@ -191,7 +158,8 @@ class MissionDownloader(_Transfer):
 
     HANDLED = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK"})
 
-    def __init__(self, target: Target, mission_type: int = 0, timeout_us: int = TIMEOUT_US, retries: int = RETRIES) -> None:
+    def __init__(self, target: Target, mission_type: int = 0, timeout_us: int = TIMEOUT_US,
+                 retries: int = RETRIES) -> None:
         super().__init__(target, mission_type, timeout_us, retries)
         self._count: int | None = None
         self._received: list[MissionItem] = []
@@ -200,8 +168,8 @@ class MissionDownloader(_Transfer):
     def items(self) -> list[MissionItem]:
         return list(self._received) if self.succeeded else []
 
-    def _opening(self):
-        return self._request_list()
+    def _opening(self) -> list[Message]:
+        return [self._request_list()]
 
     def _retry(self) -> list:
         return [self._request_list() if self._count is None else self._request(len(self._received))]
@@ -235,7 +203,8 @@ class MissionDownloader(_Transfer):
         return mavlink.MAVLink_mission_request_list_message(self.target.sysid, self.target.compid, self.mission_type)
 
     def _request(self, seq: int):
-        return mavlink.MAVLink_mission_request_int_message(self.target.sysid, self.target.compid, seq, self.mission_type)
+        return mavlink.MAVLink_mission_request_int_message(self.target.sysid, self.target.compid, seq,
+                                                           self.mission_type)
 
 
 def _item_of(msg) -> MissionItem:

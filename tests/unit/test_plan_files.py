@@ -9,8 +9,8 @@ import pytest
 from gcs.mission.items import MissionItem
 from gcs.mission.plan_file import plan_document, read_plan, write_plan
 from gcs.mission.wpl_file import read_wpl, write_wpl
-from gcs.plan_files import write_plan_files
 from gcs.planning import PlanOptions, plan_flight
+from gcs.run_folder import write_plan_files
 from sim.errors import UserError
 from sim.world import load_map
 from tests.conftest import SHIPPED_MAPS_DIR

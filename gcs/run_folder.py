@@ -1,4 +1,5 @@
-"""The plan files of a run folder: trajectory.csv, path.csv, path_short.csv, mission.plan, mission.waypoints, plan.json."""
+"""The plan files of a run folder: trajectory.csv, path.csv, path_short.csv, mission.plan, mission.waypoints and
+plan.json (gcs/mission/plan_file.py is the QGC .plan format alone)."""
 
 import json
 import pathlib
