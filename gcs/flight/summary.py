@@ -19,6 +19,7 @@ import pathlib
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from gcs.flight.recorder import FlightRecord
 from sim.world import World
@@ -49,7 +50,8 @@ class FlightSummary:
 
     def write(self, path: pathlib.Path) -> None:
         """JSON, with a figure that could not be measured (no flight, no landing) as null."""
-        fields = {name: None if isinstance(v, float) and not math.isfinite(v) else v for name, v in asdict(self).items()}
+        fields = {name: None if isinstance(v, float) and not math.isfinite(v) else v
+                  for name, v in asdict(self).items()}
         path.write_text(json.dumps(fields, indent=2, allow_nan=False) + "\n")
 
     def table(self) -> str:
@@ -70,17 +72,35 @@ def polyline_length_m(points: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
 
 
-def distance_to_polyline_m(points: np.ndarray, polyline: np.ndarray, chunk: int = 256) -> np.ndarray:
-    """For each point (N,3), the distance to the nearest point of the polyline (K,3)."""
-    a, b = polyline[:-1], polyline[1:]
+def distance_to_polyline_m(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """For each point (N,3), the exact distance to the nearest point of the polyline (K,3).
+
+    It runs while the vehicle flies (the Rerun flush, every tenth of a second), so it must not cost
+    N x K: a k-d tree of the vertices gives each point's nearest vertex (distance d), and only the
+    segments with an end within d + half the longest segment can hold a nearer point (that point
+    lies within half a segment of one of its ends), so only those are measured.
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    polyline = np.asarray(polyline, dtype=float).reshape(-1, 3)
+    if len(polyline) == 1 or not len(points):
+        return np.linalg.norm(points - polyline[0], axis=1)
+    tree = cKDTree(polyline)
+    vertex_m, _ = tree.query(points)
+    half_segment_m = 0.5 * float(np.linalg.norm(np.diff(polyline, axis=0), axis=1).max())
+    near = tree.query_ball_point(points, vertex_m + half_segment_m + 1e-9)
+    counts = np.fromiter((len(v) for v in near), dtype=np.int64, count=len(points))
+    owner = np.repeat(np.arange(len(points)), counts)
+    vertex = np.concatenate([np.asarray(v, dtype=np.int64) for v in near])
+    # The segments on both sides of each candidate vertex.
+    owner = np.concatenate([owner, owner])
+    segment = np.clip(np.concatenate([vertex - 1, vertex]), 0, len(polyline) - 2)
+    a, b = polyline[segment], polyline[segment + 1]
     ab = b - a
-    ab_len2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
-    out = np.empty(len(points))
-    for lo in range(0, len(points), chunk):
-        p = points[lo:lo + chunk, None, :]
-        t = np.clip(np.einsum("nkj,kj->nk", p - a, ab) / ab_len2, 0.0, 1.0)
-        nearest = a + t[..., None] * ab
-        out[lo:lo + chunk] = np.sqrt(((p - nearest) ** 2).sum(axis=2)).min(axis=1)
+    p = points[owner]
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18), 0.0, 1.0)
+    distance = np.linalg.norm(p - (a + t[:, None] * ab), axis=1)
+    out = vertex_m.copy()
+    np.minimum.at(out, owner, distance)
     return out
 
 
@@ -127,8 +147,8 @@ def summarize(record: FlightRecord, facts: FlightFacts, world: World) -> FlightS
         mode=facts.mode,
         speedup="max" if facts.speedup == math.inf else facts.speedup,
         interrupted=facts.interrupted,
-        reached_goal=bool(facts.collisions == 0 and record.landed_us is not None and final_distance_m <= GOAL_TOLERANCE_M
-                          and landed_offset_m <= GOAL_TOLERANCE_M),
+        reached_goal=bool(facts.collisions == 0 and record.landed_us is not None
+                          and final_distance_m <= GOAL_TOLERANCE_M and landed_offset_m <= GOAL_TOLERANCE_M),
         final_distance_m=final_distance_m,
         collisions=facts.collisions,
         flight_time_s=max(0.0, flight_us * 1e-6) if flight_us is not None else math.nan,

@@ -88,7 +88,15 @@ def test_distance_to_polyline_agrees_with_brute_force(rng: np.random.Generator) 
     points = rng.normal(scale=3.0, size=(200, 3))
     dense = np.concatenate([a + np.linspace(0, 1, 2001)[:, None] * (b - a) for a, b in zip(polyline[:-1], polyline[1:])])
     brute = np.linalg.norm(points[:, None, :] - dense[None], axis=2).min(axis=1)
-    np.testing.assert_allclose(distance_to_polyline_m(points, polyline, chunk=17), brute, atol=5e-3)
+    np.testing.assert_allclose(distance_to_polyline_m(points, polyline), brute, atol=5e-3)
+    # A dense trajectory and points far from it (a large tracking error): still exact.
+    t = np.linspace(0.0, 20.0, 2001)
+    curve = np.stack([t, np.sin(t), 0.1 * t], axis=1)
+    far = rng.uniform(-5.0, 25.0, size=(500, 3))
+    a, b = curve[:-1], curve[1:]
+    s = np.clip(np.einsum("nkj,kj->nk", far[:, None] - a, b - a) / np.einsum("kj,kj->k", b - a, b - a), 0.0, 1.0)
+    exact = np.linalg.norm(far[:, None] - (a + s[..., None] * (b - a)), axis=2).min(axis=1)
+    np.testing.assert_allclose(distance_to_polyline_m(far, curve), exact, rtol=1e-12, atol=1e-12)
     assert polyline_length_m(np.array([[0, 0, 0], [3, 4, 0], [3, 4, 12]])) == pytest.approx(17.0)
 
 
