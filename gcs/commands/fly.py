@@ -15,7 +15,7 @@ from gcs.flight.flight_link import FlightError, FlightLink
 from gcs.flight.landing_guard import FlightInterrupted, InterruptLanding, land_on_interrupt
 from gcs.flight.procedure import FlightInputs, FlightProcedure, wait_until_ready
 from gcs.flight.recorder import FlightRecord
-from gcs.flight.recording import open_recording
+from gcs.flight.rerun_recording import open_recording
 from gcs.flight.spawn import AutopilotLaunch, SpawnedAutopilot
 from gcs.flight.status_line import StatusLine
 from gcs.flight.summary import FlightFacts, summarize

@@ -11,7 +11,7 @@ import subprocess
 
 import rerun_cli
 
-from gcs.flight.recording import VIEWER_PORT
+from gcs.flight.rerun_recording import VIEWER_PORT
 
 VIEWER_URL = f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"
 
