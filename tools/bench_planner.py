@@ -1,6 +1,6 @@
 """Benchmark the planner: `paper` and `best` against a reference shortest path and OMPL's planners.
 
-Problems: every shipped map, the course maps in --course-maps (default ../shared/maps) when present
+Problems: every shipped map, the course maps in --course-maps (default maps/course)
 (map1 from behind the slab to the far side of the window wall, map4 with the course's start and goal),
 and five seeded forests of 60-200 trees. Per problem and seed:
   paper   the seed paper's RRT* at its adaptive iteration count;
@@ -55,7 +55,7 @@ PLANNERS = OURS + bench_ompl.PLANNERS
 Problem = tuple[str, WorldMap, np.ndarray, np.ndarray]
 
 
-def problems(shared: pathlib.Path = PROJECT_ROOT.parent / "shared" / "maps") -> list[Problem]:
+def problems(shared: pathlib.Path = PROJECT_ROOT / "maps" / "course") -> list[Problem]:
     """(name, map, start, goal) for every benchmark problem; the course maps from `shared` when there."""
     found = []
     for path in sorted((PROJECT_ROOT / "maps").glob("*.txt")):
@@ -155,8 +155,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-ompl", action="store_true", help="skip OMPL even when it is installed")
     parser.add_argument("--planners", nargs="*", choices=PLANNERS, help="only these planners (default: all)")
     parser.add_argument("--problems", nargs="*", help="only these problems (names as in the table)")
-    parser.add_argument("--course-maps", type=pathlib.Path, default=PROJECT_ROOT.parent / "shared" / "maps",
-                        metavar="DIR", help="folder with the course's map1.txt and map4.txt (default ../shared/maps)")
+    parser.add_argument("--course-maps", type=pathlib.Path, default=PROJECT_ROOT / "maps" / "course",
+                        metavar="DIR", help="folder with the course's map1.txt and map4.txt (default maps/course)")
     args = parser.parse_args(argv)
     seeds = 3 if args.quick else args.seeds
     with_ompl = not args.no_ompl and bench_ompl.available()

@@ -107,7 +107,7 @@ class Commander:
             return self._refuse(f"Takeoff denied: height {height} m must be positive", now_us, MavResult.DENIED)
         self._navigator.takeoff(self._home.pos_ned_m[2] - height, state, now_us)
         self.mode = FlightMode.TAKEOFF
-        self._event(now_us, MavSeverity.INFO, f"Takeoff to {height:.1f} m above home")
+        self._event(now_us, MavSeverity.INFO, f"Takeoff to {height:.2f} m above home")
         return ACCEPT
 
     def land(self, state: QuadState, now_us: int) -> Decision:

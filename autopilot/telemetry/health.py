@@ -2,8 +2,9 @@
 
 MAVSDK reports every health item true only when the gyro, accelerometer and magnetometer are
 present and healthy, GPS is present and healthy, and the PREARM_CHECK health bit says arming
-would be accepted (mavlink-interface section 2). GEOFENCE is kept healthy so MAVProxy does not
-announce a fence breach; RC_RECEIVER stays clear because there is no RC.
+would be accepted (mavlink-interface section 2). GEOFENCE is not present: treehop has no fence,
+and MAVProxy announces "fence present, enabled" from that bit. RC_RECEIVER stays clear because
+there is no RC.
 """
 
 from sim.mavlink import MavSysStatusSensor
@@ -20,7 +21,6 @@ _SENSORS = (
     | MavSysStatusSensor.SENSOR_Z_ALTITUDE_CONTROL
     | MavSysStatusSensor.SENSOR_XY_POSITION_CONTROL
     | MavSysStatusSensor.SENSOR_MOTOR_OUTPUTS
-    | MavSysStatusSensor.GEOFENCE
     | MavSysStatusSensor.AHRS
     | MavSysStatusSensor.SENSOR_BATTERY
     | MavSysStatusSensor.PREARM_CHECK

@@ -91,6 +91,11 @@ class WorldMap:
             return str(self.path)
         return self.label if self.label is not None else "<map>"
 
+    @property
+    def file_name(self) -> str:
+        """The file's name without its folders (for short messages: STATUSTEXT), or '<map>'."""
+        return self.path.name if self.path is not None else "<map>"
+
     def endpoint_enu_m(self, role: str) -> np.ndarray | None:
         """The map's `# start` (role "start") or `# goal` (role "goal") point, or None."""
         if role not in ("start", "goal"):

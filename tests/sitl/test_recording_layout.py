@@ -19,7 +19,7 @@ from tests.rrd_reader import active_blueprint, read_component, rows_on_timeline,
 
 pytestmark = pytest.mark.sitl
 
-INSTANCE = 73
+INSTANCE = 58
 FLIGHT_TIMEOUT_S = 240
 # The ground station marks take-off at the arm command's acknowledgement and landed when a heartbeat (1 Hz)
 # says disarmed; the autopilot logs its armed state every 20 ms.
