@@ -1,0 +1,61 @@
+"""The bad-link scenarios of reliability.md section 7, runnable one seed at a time by the suite and tools/soak_link.py.
+
+    figures = run_scenario("mission_500", seed=3, instance=60)   # AssertionError naming what failed
+
+Each run starts a real autopilot (open map, speed-up 10) and a real `treehop-link` between it and
+the test's clients, so every scenario crosses real sockets and real processes.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from tests.autopilot_process import running_autopilot
+from tests.conftest import SHIPPED_MAPS_DIR
+from tests.link_process import LinkClient, running_link
+from tests.link_scenarios import mission, params_commands
+
+OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
+START = (5.0, 5.0, 1.5)
+SPEEDUP = 10.0
+RIVAL_SYSTEM = 246
+LP_DROP_PCT, LP_JITTER_MS = 20.0, 25.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One scenario: its body, the figure the soak table shows, and the relay's options."""
+
+    body: Callable[..., dict]
+    figure: str
+    clients: int = 1
+    link_args: tuple[str, ...] = ()
+    wants_stop: bool = False
+    kwargs: dict = field(default_factory=dict)
+
+
+SCENARIOS: dict[str, Scenario] = {
+    "mission_500": Scenario(mission.lossy_500_items, "max_requests"),
+    "abort_silent": Scenario(mission.aborted_upload, "idle_after_s", clients=2, kwargs={"how": "silent"}),
+    "abort_cancel": Scenario(mission.aborted_upload, "idle_after_s", clients=2, kwargs={"how": "cancel"}),
+    "abort_bad_item": Scenario(mission.aborted_upload, "idle_after_s", clients=2, kwargs={"how": "bad_item"}),
+    "competing_count": Scenario(mission.competing_count, "denied", clients=2),
+    "parameters": Scenario(params_commands.lossy_parameters, "set_retries"),
+    "commands": Scenario(params_commands.lossy_commands, "commands_received", link_args=("--drop-down", "0"),
+                         wants_stop=True),
+}
+
+
+def run_scenario(name: str, seed: int, instance: int) -> dict:
+    """Run one scenario under LP(20, 25) with `seed` (the relay's seed); returns its figures."""
+    scenario = SCENARIOS[name]
+    with running_autopilot(instance, OPEN_MAP, START, speedup=SPEEDUP) as ap, \
+            running_link(ap, LP_DROP_PCT, LP_JITTER_MS, seed, scenario.link_args) as link:
+        clients = [LinkClient(link), LinkClient(link, source_system=RIVAL_SYSTEM)][:scenario.clients]
+        try:
+            args = [*clients, (ap.system_id, 1), seed]
+            if scenario.wants_stop:
+                args.append(link.stop)
+            return scenario.body(*args, **scenario.kwargs)
+        finally:
+            for client in clients:
+                client.close()

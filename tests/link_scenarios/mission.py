@@ -1,0 +1,205 @@
+"""Mission-protocol scenarios through the lossy relay (reliability.md section 7, numbers 1, 2, 4).
+
+Each scenario takes a started autopilot, a relay and a client behind it, and the seed; it raises
+AssertionError naming what failed, or returns its figures. Times are the vehicle's simulated seconds.
+"""
+
+import math
+import struct
+from collections import Counter
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from sim.geodesy import DEFAULT_HOME
+from tests.link_process import LinkClient
+
+M = mavlink
+LAT0, LON0 = round(DEFAULT_HOME[0] * 1e7), round(DEFAULT_HOME[1] * 1e7)
+MISSION = 0
+COUNT_RETRY_S = 1.5           # the spec's default timeout, before the vehicle's first request
+ITEM_RETRY_S = 0.25           # the spec's timeout for plan items (the client's download requests)
+SERVER_TIMEOUT_S = 5.0        # PX4's protocol timeout: a silent peer's transfer ends after it
+TRANSFER_DEADLINE_S = 180.0   # scenario 1: ACK ACCEPTED within 180 s of simulated time
+
+
+def mission_items(target: tuple[int, int], count: int, salt: int = 0) -> list[M.MAVLink_mission_item_int_message]:
+    """Speed-tagged waypoints inside the open map; params and z exercise float32 bits; `salt` makes another mission."""
+    out = []
+    for seq in range(count):
+        if seq % 2:
+            out.append(M.MAVLink_mission_item_int_message(
+                *target, seq, 2, M.MAV_CMD_DO_CHANGE_SPEED, 0, 1, 1.0, 0.5 + (seq + salt) / 997.0, -1.0, 0.0, 0, 0,
+                math.nan, MISSION))
+        else:
+            out.append(M.MAVLink_mission_item_int_message(
+                *target, seq, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, M.MAV_CMD_NAV_WAYPOINT, int(seq == 0), 1, 0.0,
+                0.25 + seq / 4001.0, 0.0, math.nan, LAT0 + 900 + seq % 500 * 3, LON0 + 900 + seq % 500 * 5 + salt,
+                1.0 + seq / 1000.0, MISSION))
+    return out
+
+
+def item_bytes(msg) -> tuple:
+    """An item's fields with the floats as their float32 bits (NaN compares equal to itself)."""
+    floats = struct.pack("<5f", msg.param1, msg.param2, msg.param3, msg.param4, msg.z)
+    return (msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.x, msg.y, floats, msg.mission_type)
+
+
+def _mine(client: LinkClient, kinds: tuple[str, ...]):
+    own = client.mav.srcSystem
+    return lambda msg: msg.get_type() in kinds and getattr(msg, "target_system", own) == own
+
+
+def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: int | None = None,
+           replace: dict | None = None, resume: bool = False) -> tuple[int | None, Counter, float]:
+    """Upload as a ground station does over a lossy link: resend MISSION_COUNT until the first request, answer
+    every request, resend the last item if the final ACK seems lost. Returns (the MISSION_ACK result, how often
+    the client was asked for each seq, simulated seconds taken). `stop_at`: return (None, ...) when that seq is
+    first requested, sending nothing for it; `replace`: {seq: item} sent in place of the planned item;
+    `resume`: the upload is under way already (no MISSION_COUNT)."""
+    requests: Counter = Counter()
+    started = heard_s = client.sim_time_s
+    count = M.MAVLink_mission_count_message(*target, len(items), MISSION)
+    if not resume:
+        client.send(count)
+    is_reply = _mine(client, ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"))
+    while client.sim_time_s - started < TRANSFER_DEADLINE_S:
+        msg = client.wait_for(is_reply, sim_timeout_s=COUNT_RETRY_S)
+        if msg is None:
+            if client.sim_time_s - heard_s > SERVER_TIMEOUT_S + COUNT_RETRY_S:
+                raise AssertionError(f"upload stalled after {sum(requests.values())} requests")
+            if not requests and not resume:
+                client.send(count)
+            elif requests.get(len(items) - 1):
+                client.send(items[-1])  # our last item or its ACK was lost
+            continue
+        heard_s = client.sim_time_s
+        if msg.get_type() == "MISSION_ACK":
+            return msg.type, requests, client.sim_time_s - started
+        requests[msg.seq] += 1
+        if stop_at is not None and msg.seq == stop_at:
+            return None, requests, client.sim_time_s - started
+        if not 0 <= msg.seq < len(items):
+            raise AssertionError(f"the vehicle requested seq {msg.seq} of a {len(items)}-item upload")
+        client.send((replace or {}).get(msg.seq, items[msg.seq]))
+    raise AssertionError(f"no MISSION_ACK within {TRANSFER_DEADLINE_S} s of simulated time")
+
+
+def download(client: LinkClient, target: tuple[int, int]) -> tuple[list, float]:
+    """MISSION_REQUEST_LIST, then each item by MISSION_REQUEST_INT, re-requested after ITEM_RETRY_S; the final ACK."""
+    started = client.sim_time_s
+    ask_list = _every(client, ITEM_RETRY_S, M.MAVLink_mission_request_list_message(*target, MISSION))
+    count_msg = client.wait_for(_mine(client, ("MISSION_COUNT",)), sim_timeout_s=TRANSFER_DEADLINE_S, poke=ask_list)
+    if count_msg is None:
+        raise AssertionError("no MISSION_COUNT answered MISSION_REQUEST_LIST")
+    got: list = []
+    is_item = _mine(client, ("MISSION_ITEM_INT",))
+    while len(got) < count_msg.count:
+        seq = len(got)
+        ask = _every(client, ITEM_RETRY_S, M.MAVLink_mission_request_int_message(*target, seq, MISSION))
+        msg = client.wait_for(lambda m, seq=seq: is_item(m) and m.seq == seq, sim_timeout_s=TRANSFER_DEADLINE_S,
+                              poke=ask)
+        if msg is None or client.sim_time_s - started > TRANSFER_DEADLINE_S:
+            raise AssertionError(f"download stalled at item {seq} of {count_msg.count}")
+        got.append(msg)
+    client.send(M.MAVLink_mission_ack_message(*target, M.MAV_MISSION_ACCEPTED, MISSION))
+    return got, client.sim_time_s - started
+
+
+def _every(client: LinkClient, period_s: float, msg):
+    """A poke that sends `msg` now and then again each `period_s` of simulated time."""
+    last = [-math.inf]
+
+    def poke() -> None:
+        if client.sim_time_s - last[0] >= period_s:
+            last[0] = client.sim_time_s
+            client.send(msg)
+    return poke
+
+
+def _accepted_upload(client: LinkClient, target, items) -> Counter:
+    result, requests, _ = upload(client, target, items)
+    assert result == M.MAV_MISSION_ACCEPTED, f"upload of {len(items)} items answered {result}"
+    return requests
+
+
+def lossy_500_items(client: LinkClient, target, seed: int) -> dict:
+    """Scenario 1: 500 items up and down under LP(20, 25), byte for byte; how often each item was requested."""
+    sent = mission_items(target, 500, salt=seed)
+    result, requests, upload_s = upload(client, target, sent)
+    assert result == M.MAV_MISSION_ACCEPTED, f"500-item upload answered {result}"
+    assert sorted(requests) == list(range(500)), "some item was never requested"
+    got, download_s = download(client, target)
+    assert [item_bytes(m) for m in got] == [item_bytes(m) for m in sent], "the download differs from the upload"
+    mean = sum(requests.values()) / 500
+    # A server that waits out the round trip before asking again sends 1 / (0.8 * 0.8) = 1.56 requests per
+    # item under LP(20, 25), of which the client hears 80%: 1.25 on average (0.03 standard error over 500
+    # items). Asking again before the item could have arrived shows as more.
+    assert mean <= 1.4, f"the client was asked {mean:.2f} times per item on average (1.25 expected under LP(20, 25))"
+    return {"max_requests": max(requests.values()), "mean_requests": round(mean, 3),
+            "items_over_6": sum(1 for n in requests.values() if n > 6),
+            "upload_s": round(upload_s, 1), "download_s": round(download_s, 1)}
+
+
+def _idle_after_s(probe: LinkClient, target, since_s: float) -> float:
+    """Simulated seconds from `since_s` until another system's MISSION_REQUEST_LIST is served (not DENIED)."""
+    is_count = _mine(probe, ("MISSION_COUNT",))
+    answer = probe.wait_for(is_count, sim_timeout_s=SERVER_TIMEOUT_S + 3.0,
+                            poke=_every(probe, 0.1, M.MAVLink_mission_request_list_message(*target, MISSION)))
+    assert answer is not None, "the mission server was still busy 8 s after the upload was abandoned"
+    return probe.sim_time_s - since_s
+
+
+def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how: str) -> dict:
+    """Scenario 2: mission A stored; a 200-item upload of B abandoned (silent gcs, cancel, or a bad item 57);
+    A is still the mission, and the server serves another system again within 5 s."""
+    mission_a = mission_items(target, 20, salt=seed)
+    _accepted_upload(client, target, mission_a)
+    current = client.wait_for(_mine(client, ("MISSION_CURRENT",)), sim_timeout_s=3.0)
+    assert current is not None and current.total == 20, "MISSION_CURRENT does not show mission A"
+    mission_b = mission_items(target, 200, salt=seed + 1)
+    if how == "bad_item":
+        bad = mission_items(target, 200, salt=seed + 1)[57]
+        bad.command = 31000 + seed  # a user command number nothing implements: UNSUPPORTED
+        result, _, _ = upload(client, target, mission_b, replace={57: bad})
+        assert result in (M.MAV_MISSION_UNSUPPORTED, M.MAV_MISSION_ERROR), f"a bad item 57 was answered {result}"
+    else:
+        result, requests, _ = upload(client, target, mission_b, stop_at=100)
+        assert result is None and requests[100] == 1, "the upload did not reach item 100"
+        if how == "cancel":
+            client.send(M.MAVLink_mission_ack_message(*target, M.MAV_MISSION_OPERATION_CANCELLED, MISSION))
+    aborted_s = client.sim_time_s
+    idle_s = _idle_after_s(probe, target, aborted_s)
+    # A silent peer is given up SERVER_TIMEOUT_S after its last item; the probe's answer takes one round
+    # trip of at most 2 x 75 ms, and the probe asks every 100 ms.
+    assert idle_s <= SERVER_TIMEOUT_S + 0.3, f"the server was idle only {idle_s:.2f} s after the upload was {how}"
+    got, _ = download(client, target)
+    assert [item_bytes(m) for m in got] == [item_bytes(m) for m in mission_a], f"mission A changed after a {how} upload"
+    after = client.wait_for(_mine(client, ("MISSION_CURRENT",)), sim_timeout_s=3.0)
+    assert after is not None and (after.seq, after.total) == (current.seq, current.total), "MISSION_CURRENT changed"
+    _accepted_upload(client, target, mission_b[:10])  # and a new upload succeeds at once
+    return {"idle_after_s": round(idle_s, 2)}
+
+
+def competing_count(client: LinkClient, rival: LinkClient, target, seed: int) -> dict:
+    """Scenario 4: during one system's upload another's MISSION_COUNT and MISSION_REQUEST_LIST are DENIED,
+    and the first upload completes with its own items."""
+    items = mission_items(target, 60, salt=seed)
+    result, _, _ = upload(client, target, items, stop_at=20)
+    assert result is None
+    denied = set()
+    is_ack = _mine(rival, ("MISSION_ACK", "MISSION_REQUEST_INT", "MISSION_COUNT"))
+    probes = (M.MAVLink_mission_count_message(*target, 5, MISSION),
+              M.MAVLink_mission_request_list_message(*target, MISSION))
+    for probe in probes:
+        answer = rival.wait_for(is_ack, sim_timeout_s=3.0, poke=_every(rival, 0.25, probe))
+        assert answer is not None, f"no answer to the rival's {probe.get_type()}"
+        assert answer.get_type() == "MISSION_ACK" and answer.type == M.MAV_MISSION_DENIED, \
+            f"the rival's {probe.get_type()} was answered {answer.get_type()} {getattr(answer, 'type', '')}"
+        denied.add(probe.get_type())
+    client.send(items[20])
+    result, _, _ = upload(client, target, items, resume=True)
+    assert result == M.MAV_MISSION_ACCEPTED, f"the first upload ended {result} after the rival was denied"
+    got, _ = download(client, target)
+    assert [item_bytes(m) for m in got] == [item_bytes(m) for m in items], "the first upload's items changed"
+    return {"denied": len(denied)}
+
