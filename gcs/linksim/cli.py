@@ -26,14 +26,21 @@ def _address(text: str, default_host: str | None) -> tuple[str, int]:
     host, sep, port = text.rpartition(":")
     if not sep:
         host = default_host or ""
-    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+    lowest = 0 if default_host else 1  # listening on port 0 takes any free port
+    if not host or not port.isdigit() or not lowest <= int(port) < 65536:
         form = "PORT or HOST:PORT" if default_host else "HOST:PORT"
         raise argparse.ArgumentTypeError(f"{text!r}: expected {form}, e.g. 127.0.0.1:18570")
     return host, int(port)
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # type: ignore[override]
+        """One line and status 2, as every treehop command answers a user's mistake."""
+        self.exit(2, f"{PROG}: error: {message} (see {PROG} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    p = _Parser(prog=PROG, description=__doc__.split("\n\n")[0])
     p.add_argument("--listen", required=True, type=lambda t: _address(t, "0.0.0.0"), metavar="[HOST:]PORT",
                    help="where ground peers send (bind address, default host 0.0.0.0)")
     p.add_argument("--to", required=True, type=lambda t: _address(t, None), metavar="HOST:PORT",
@@ -90,7 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
-    print(f"{PROG}: {describe(options)}", file=sys.stderr, flush=True)
+    print(f"{PROG}: {describe(options, relay.port)}", file=sys.stderr, flush=True)
 
     def show(status: LinkStatus) -> None:
         sys.stderr.write(f"\r{status_line(status)}\x1b[K")

@@ -170,8 +170,8 @@ def run_link(options: LinkOptions, stop: threading.Event,
         relay.close()
 
 
-def describe(options: LinkOptions) -> str:
-    """One line: the relay's ports and what it does to each direction."""
+def describe(options: LinkOptions, port: int) -> str:
+    """One line: the relay's ports (`port` the bound one) and what it does to each direction."""
     def side(spec: Impairment) -> str:
         parts = [f"drop {spec.drop_pct:g}%", f"delay {spec.delay_ms:g}+-{spec.jitter_ms:g} ms"]
         if spec.duplicate_pct:
@@ -182,7 +182,7 @@ def describe(options: LinkOptions) -> str:
             parts.append(f"{spec.bandwidth_bytes_per_s:g} B/s")
         return ", ".join(parts)
 
-    host, port = options.listen
+    host = options.listen[0]
     speed = "" if math.isclose(options.speedup, 1.0) else f", times in simulated time at x{options.speedup:g}"
     return (f"{host}:{port} <-> {options.to[0]}:{options.to[1]}, seed {options.seed}{speed}; "
             f"up: {side(options.up)}; down: {side(options.down)}")
