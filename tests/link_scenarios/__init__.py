@@ -6,13 +6,16 @@ Each run starts a real autopilot (open map, speed-up 10) and a real `treehop-lin
 the test's clients, so every scenario crosses real sockets and real processes.
 """
 
+import itertools
 from collections.abc import Callable
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from tests.autopilot_process import running_autopilot
 from tests.conftest import SHIPPED_MAPS_DIR
 from tests.link_process import LinkClient, running_link
-from tests.link_scenarios import mission, params_commands
+from tests.link_scenarios import mission, params_commands, receive
 
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
 START = (5.0, 5.0, 1.5)
@@ -59,3 +62,20 @@ def run_scenario(name: str, seed: int, instance: int) -> dict:
         finally:
             for client in clients:
                 client.close()
+
+
+FLOOD_PER_S = 20_000
+
+
+def flood(seed: int, instance: int, seconds: float) -> dict:
+    """Scenario 19: FLOOD_PER_S junk datagrams a second for `seconds` at speed-up 1; the loop keeps >= 95% of its
+    rate, the heartbeat never pauses over 1.1 s, interleaved commands are answered with p99 under 200 ms."""
+    with running_autopilot(instance, OPEN_MAP, START, speedup=1.0) as ap:
+        figures = receive.attack(ap, iter(itertools.cycle(receive.junk_datagrams(np.random.default_rng(seed), 3000))),
+                                 FLOOD_PER_S, seconds)
+    assert figures["rate"] >= 0.95, f"the simulation kept {figures['rate']:.3f} of real time under the flood"
+    assert figures["heartbeat_gap_s"] <= 1.1, f"a {figures['heartbeat_gap_s']} s gap between heartbeats"
+    answered, asked = (int(n) for n in figures["acks"].split("/"))
+    assert answered == asked, f"only {figures['acks']} commands answered under the flood"
+    assert figures["ack_p99_ms"] < 200, f"command ACK p99 {figures['ack_p99_ms']} ms under the flood"
+    return figures

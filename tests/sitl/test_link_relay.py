@@ -101,7 +101,8 @@ def test_delays_hold_in_the_vehicles_simulated_time(ends):
 
 
 def run_cli(*args: str, timeout_s: float = 10.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "gcs.linksim", *args], capture_output=True, text=True, timeout=timeout_s)
+    command = [sys.executable, "-m", "gcs.linksim", *args]
+    return subprocess.run(command, capture_output=True, text=True, timeout=timeout_s)
 
 
 @pytest.mark.parametrize("args, expected", [
@@ -134,8 +135,9 @@ def test_the_command_line_relays_shows_live_counts_and_stops_cleanly(ends):
     probe = udp_socket()
     port = probe.getsockname()[1]
     probe.close()
+    vehicle_host, vehicle_port = vehicle.getsockname()
     proc = subprocess.Popen([sys.executable, "-m", "gcs.linksim", "--listen", f"{LOCAL}:{port}", "--to",
-                             "%s:%d" % vehicle.getsockname(), "--delay", "1", "--seed", "3"], stderr=subprocess.PIPE)
+                             f"{vehicle_host}:{vehicle_port}", "--delay", "1", "--seed", "3"], stderr=subprocess.PIPE)
     try:
         got = []
         deadline = time.monotonic() + 10
