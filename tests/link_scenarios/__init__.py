@@ -15,7 +15,7 @@ import numpy as np
 from tests.autopilot_process import running_autopilot
 from tests.conftest import SHIPPED_MAPS_DIR
 from tests.link_process import LinkClient, running_link
-from tests.link_scenarios import mission, params_commands, receive
+from tests.link_scenarios import defects, mission, params_commands, receive
 
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
 START = (5.0, 5.0, 1.5)
@@ -34,6 +34,8 @@ class Scenario:
     link_args: tuple[str, ...] = ()
     wants_stop: bool = False
     kwargs: dict = field(default_factory=dict)
+    fails_today: bool = False
+    """A requirement the autopilot does not meet yet (see defects.py): in the soak, not yet in the suite."""
 
 
 SCENARIOS: dict[str, Scenario] = {
@@ -45,6 +47,11 @@ SCENARIOS: dict[str, Scenario] = {
     "parameters": Scenario(params_commands.lossy_parameters, "set_retries"),
     "commands": Scenario(params_commands.lossy_commands, "commands_received", link_args=("--drop-down", "0"),
                          wants_stop=True),
+    "reached": Scenario(defects.reached_under_loss, "reached", fails_today=True),
+    "request_retransmit": Scenario(defects.request_message_retransmit, "versions", link_args=("--drop", "0"),
+                                   fails_today=True),
+    "loiter_nan": Scenario(defects.loiter_time_nan, "result", fails_today=True),
+    "timesync": Scenario(defects.timesync, "tc1", fails_today=True),
 }
 
 

@@ -44,7 +44,7 @@ def item_bytes(msg) -> tuple:
     return (msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue, msg.x, msg.y, floats, msg.mission_type)
 
 
-def _mine(client: LinkClient, kinds: tuple[str, ...]):
+def addressed_to_me(client: LinkClient, kinds: tuple[str, ...]):
     own = client.mav.srcSystem
     return lambda msg: msg.get_type() in kinds and getattr(msg, "target_system", own) == own
 
@@ -61,7 +61,7 @@ def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: in
     count = M.MAVLink_mission_count_message(*target, len(items), MISSION)
     if not resume:
         client.send(count)
-    is_reply = _mine(client, ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"))
+    is_reply = addressed_to_me(client, ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"))
     while client.sim_time_s - started < TRANSFER_DEADLINE_S:
         msg = client.wait_for(is_reply, sim_timeout_s=COUNT_RETRY_S)
         if msg is None:
@@ -87,15 +87,15 @@ def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: in
 def download(client: LinkClient, target: tuple[int, int]) -> tuple[list, float]:
     """MISSION_REQUEST_LIST, then each item by MISSION_REQUEST_INT, re-requested after ITEM_RETRY_S; the final ACK."""
     started = client.sim_time_s
-    ask_list = _every(client, ITEM_RETRY_S, M.MAVLink_mission_request_list_message(*target, MISSION))
-    count_msg = client.wait_for(_mine(client, ("MISSION_COUNT",)), sim_timeout_s=TRANSFER_DEADLINE_S, poke=ask_list)
+    ask_list = every(client, ITEM_RETRY_S, M.MAVLink_mission_request_list_message(*target, MISSION))
+    count_msg = client.wait_for(addressed_to_me(client, ("MISSION_COUNT",)), sim_timeout_s=TRANSFER_DEADLINE_S, poke=ask_list)
     if count_msg is None:
         raise AssertionError("no MISSION_COUNT answered MISSION_REQUEST_LIST")
     got: list = []
-    is_item = _mine(client, ("MISSION_ITEM_INT",))
+    is_item = addressed_to_me(client, ("MISSION_ITEM_INT",))
     while len(got) < count_msg.count:
         seq = len(got)
-        ask = _every(client, ITEM_RETRY_S, M.MAVLink_mission_request_int_message(*target, seq, MISSION))
+        ask = every(client, ITEM_RETRY_S, M.MAVLink_mission_request_int_message(*target, seq, MISSION))
         msg = client.wait_for(lambda m, seq=seq: is_item(m) and m.seq == seq, sim_timeout_s=TRANSFER_DEADLINE_S,
                               poke=ask)
         if msg is None or client.sim_time_s - started > TRANSFER_DEADLINE_S:
@@ -105,7 +105,7 @@ def download(client: LinkClient, target: tuple[int, int]) -> tuple[list, float]:
     return got, client.sim_time_s - started
 
 
-def _every(client: LinkClient, period_s: float, msg):
+def every(client: LinkClient, period_s: float, msg):
     """A poke that sends `msg` now and then again each `period_s` of simulated time."""
     last = [-math.inf]
 
@@ -142,9 +142,9 @@ def lossy_500_items(client: LinkClient, target, seed: int) -> dict:
 
 def _idle_after_s(probe: LinkClient, target, since_s: float) -> float:
     """Simulated seconds from `since_s` until another system's MISSION_REQUEST_LIST is served (not DENIED)."""
-    is_count = _mine(probe, ("MISSION_COUNT",))
+    is_count = addressed_to_me(probe, ("MISSION_COUNT",))
     answer = probe.wait_for(is_count, sim_timeout_s=SERVER_TIMEOUT_S + 3.0,
-                            poke=_every(probe, 0.1, M.MAVLink_mission_request_list_message(*target, MISSION)))
+                            poke=every(probe, 0.1, M.MAVLink_mission_request_list_message(*target, MISSION)))
     assert answer is not None, "the mission server was still busy 8 s after the upload was abandoned"
     return probe.sim_time_s - since_s
 
@@ -154,7 +154,7 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
     A is still the mission, and the server serves another system again within 5 s."""
     mission_a = mission_items(target, 20, salt=seed)
     _accepted_upload(client, target, mission_a)
-    current = client.wait_for(_mine(client, ("MISSION_CURRENT",)), sim_timeout_s=3.0)
+    current = client.wait_for(addressed_to_me(client, ("MISSION_CURRENT",)), sim_timeout_s=3.0)
     assert current is not None and current.total == 20, "MISSION_CURRENT does not show mission A"
     mission_b = mission_items(target, 200, salt=seed + 1)
     if how == "bad_item":
@@ -174,7 +174,7 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
     assert idle_s <= SERVER_TIMEOUT_S + 0.3, f"the server was idle only {idle_s:.2f} s after the upload was {how}"
     got, _ = download(client, target)
     assert [item_bytes(m) for m in got] == [item_bytes(m) for m in mission_a], f"mission A changed after a {how} upload"
-    after = client.wait_for(_mine(client, ("MISSION_CURRENT",)), sim_timeout_s=3.0)
+    after = client.wait_for(addressed_to_me(client, ("MISSION_CURRENT",)), sim_timeout_s=3.0)
     assert after is not None and (after.seq, after.total) == (current.seq, current.total), "MISSION_CURRENT changed"
     _accepted_upload(client, target, mission_b[:10])  # and a new upload succeeds at once
     return {"idle_after_s": round(idle_s, 2)}
@@ -187,11 +187,11 @@ def competing_count(client: LinkClient, rival: LinkClient, target, seed: int) ->
     result, _, _ = upload(client, target, items, stop_at=20)
     assert result is None
     denied = set()
-    is_ack = _mine(rival, ("MISSION_ACK", "MISSION_REQUEST_INT", "MISSION_COUNT"))
+    is_ack = addressed_to_me(rival, ("MISSION_ACK", "MISSION_REQUEST_INT", "MISSION_COUNT"))
     probes = (M.MAVLink_mission_count_message(*target, 5, MISSION),
               M.MAVLink_mission_request_list_message(*target, MISSION))
     for probe in probes:
-        answer = rival.wait_for(is_ack, sim_timeout_s=3.0, poke=_every(rival, 0.25, probe))
+        answer = rival.wait_for(is_ack, sim_timeout_s=3.0, poke=every(rival, 0.25, probe))
         assert answer is not None, f"no answer to the rival's {probe.get_type()}"
         assert answer.get_type() == "MISSION_ACK" and answer.type == M.MAV_MISSION_DENIED, \
             f"the rival's {probe.get_type()} was answered {answer.get_type()} {getattr(answer, 'type', '')}"

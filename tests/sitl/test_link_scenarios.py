@@ -3,7 +3,7 @@
 
 import pytest
 
-from tests.link_scenarios import run_scenario
+from tests.link_scenarios import SCENARIOS, run_scenario
 
 pytestmark = pytest.mark.sitl
 
@@ -11,6 +11,10 @@ SEEDS = (1, 2, 3)
 # One instance per scenario (60-79 are the bad-link tests'), so a leftover of one never meets another.
 INSTANCES = {"mission_500": 60, "abort_silent": 61, "abort_cancel": 62, "abort_bad_item": 63,
              "competing_count": 64, "parameters": 65, "commands": 66}
+
+
+def test_every_scenario_that_passes_today_is_in_the_suite():
+    assert set(INSTANCES) == {name for name, s in SCENARIOS.items() if not s.fails_today}
 
 
 @pytest.mark.parametrize("seed", SEEDS)

@@ -1,0 +1,16 @@
+"""A short run of tools/fuzz_link.py: every handled message id fuzzed over a real socket (scenarios 16-18)."""
+
+import pytest
+
+from tools.fuzz_link import fuzz
+
+pytestmark = pytest.mark.sitl
+
+INSTANCE = 67
+
+
+@pytest.mark.parametrize("seed", (1, 2, 3))
+def test_the_autopilot_survives_fuzzing_and_answers_afterwards(seed):
+    figures = fuzz(minutes=10 / 60, seed=seed, rate_per_s=3000, instance=INSTANCE)
+    assert figures["passed"], figures.get("failure")
+    assert figures["message_ids"] >= 20 and figures["datagrams"] > 10_000
