@@ -71,7 +71,7 @@ def request_message_retransmit(client: LinkClient, target, seed: int) -> dict:
         client.send(M.MAVLink_command_long_message(*target, M.MAV_CMD_REQUEST_MESSAGE, confirmation,
                                                    M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0))
     versions = 0
-    while (msg := client.wait_for(lambda m: m.get_type() == "AUTOPILOT_VERSION", sim_timeout_s=2.0)) is not None:
+    while client.wait_for(lambda m: m.get_type() == "AUTOPILOT_VERSION", sim_timeout_s=2.0) is not None:
         versions += 1
     assert versions == 1, f"a retransmitted REQUEST_MESSAGE produced {versions} AUTOPILOT_VERSION"
     return {"versions": versions}

@@ -88,7 +88,8 @@ def download(client: LinkClient, target: tuple[int, int]) -> tuple[list, float]:
     """MISSION_REQUEST_LIST, then each item by MISSION_REQUEST_INT, re-requested after ITEM_RETRY_S; the final ACK."""
     started = client.sim_time_s
     ask_list = every(client, ITEM_RETRY_S, M.MAVLink_mission_request_list_message(*target, MISSION))
-    count_msg = client.wait_for(addressed_to_me(client, ("MISSION_COUNT",)), sim_timeout_s=TRANSFER_DEADLINE_S, poke=ask_list)
+    is_count = addressed_to_me(client, ("MISSION_COUNT",))
+    count_msg = client.wait_for(is_count, sim_timeout_s=TRANSFER_DEADLINE_S, poke=ask_list)
     if count_msg is None:
         raise AssertionError("no MISSION_COUNT answered MISSION_REQUEST_LIST")
     got: list = []
