@@ -61,6 +61,7 @@ def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: in
     count = M.MAVLink_mission_count_message(*target, len(items), MISSION)
     if not resume:
         client.send(count)
+    last_sent = None
     is_reply = addressed_to_me(client, ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"))
     while client.sim_time_s - started < TRANSFER_DEADLINE_S:
         msg = client.wait_for(is_reply, sim_timeout_s=COUNT_RETRY_S)
@@ -69,8 +70,8 @@ def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: in
                 raise AssertionError(f"upload stalled after {sum(requests.values())} requests")
             if not requests and not resume:
                 client.send(count)
-            elif requests.get(len(items) - 1):
-                client.send(items[-1])  # our last item or its ACK was lost
+            elif last_sent is not None:
+                client.send(last_sent)  # our item, the next request or the final ACK was lost
             continue
         heard_s = client.sim_time_s
         if msg.get_type() == "MISSION_ACK":
@@ -80,7 +81,8 @@ def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: in
             return None, requests, client.sim_time_s - started
         if not 0 <= msg.seq < len(items):
             raise AssertionError(f"the vehicle requested seq {msg.seq} of a {len(items)}-item upload")
-        client.send((replace or {}).get(msg.seq, items[msg.seq]))
+        last_sent = (replace or {}).get(msg.seq, items[msg.seq])
+        client.send(last_sent)
     raise AssertionError(f"no MISSION_ACK within {TRANSFER_DEADLINE_S} s of simulated time")
 
 

@@ -7,6 +7,7 @@ import struct
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot.params import ParamStore
 from tests.link_process import LinkClient
 from tests.link_scenarios.mission import ITEM_RETRY_S
 
@@ -65,6 +66,7 @@ def lossy_parameters(client: LinkClient, target, seed: int) -> dict:
     table = _param_table(client, target)
     floats = [m for m in table.values() if m.param_type == M.MAV_PARAM_TYPE_REAL32]
     rng = np.random.default_rng(seed)
+    specs = ParamStore.default()
     expected = {_name(m): m.param_value for m in floats}
     retries = 0
     for i in range(SETS):
@@ -72,7 +74,8 @@ def lossy_parameters(client: LinkClient, target, seed: int) -> dict:
         name = _name(param)
         old = expected[name]
         refused = i % REFUSED_EVERY == REFUSED_EVERY - 1
-        value = float(np.float32(-1e9 if refused else old * (0.9 + 0.2 * rng.random()) + 0.001))
+        spec = specs.spec(name)
+        value = float(np.float32(spec.min_value - 1.0 if refused else rng.uniform(spec.min_value, spec.max_value)))
         set_msg = M.MAVLink_param_set_message(*target, name.encode(), value, M.MAV_PARAM_TYPE_REAL32)
         last = [-math.inf]
 
@@ -82,13 +85,17 @@ def lossy_parameters(client: LinkClient, target, seed: int) -> dict:
                 retries += last[0] != -math.inf
                 last[0] = client.sim_time_s
                 client.send(set_msg)
-        echo = client.wait_for(lambda m, n=name: m.get_type() == "PARAM_VALUE" and _name(m) == n,
-                               sim_timeout_s=10.0, poke=poke)
-        assert echo is not None, f"PARAM_SET {name} = {value} was never echoed"
         want = old if refused else value
+        echoes: list[float] = []
+
+        def is_echo(m, name=name, want=want, echoes=echoes) -> bool:
+            if m.get_type() != "PARAM_VALUE" or _name(m) != name:
+                return False
+            echoes.append(m.param_value)
+            return _float_bits(m.param_value) == _float_bits(want)
+        echo = client.wait_for(is_echo, sim_timeout_s=10.0, poke=poke)
         what = "refused: the old value" if refused else "accepted"
-        assert _float_bits(echo.param_value) == _float_bits(want), \
-            f"PARAM_SET {name} = {value} echoed {echo.param_value} ({what} {want} expected)"
+        assert echo is not None, f"PARAM_SET {name} = {value} echoed {echoes} ({what} {want} expected)"
         expected[name] = want
     after = _param_table(client, target)
     assert len(after) == len(table)
