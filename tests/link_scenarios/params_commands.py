@@ -64,7 +64,7 @@ def lossy_parameters(client: LinkClient, target, seed: int) -> dict:
     """Scenario 7: 200 PARAM_SETs under LP(20, 25), each retried until its PARAM_VALUE echo; refused ones echo
     the old value; the full list recovers by index with a stable count and the values set, bit for bit."""
     table = _param_table(client, target)
-    floats = [m for m in table.values() if m.param_type == M.MAV_PARAM_TYPE_REAL32]
+    floats = [table[i] for i in sorted(table) if table[i].param_type == M.MAV_PARAM_TYPE_REAL32]
     rng = np.random.default_rng(seed)
     specs = ParamStore.default()
     expected = {_name(m): m.param_value for m in floats}
