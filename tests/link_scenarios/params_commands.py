@@ -9,7 +9,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.params import ParamStore
 from tests.link_process import LinkClient
-from tests.link_scenarios.mission import ITEM_RETRY_S
+from tests.link_scenarios.mission import ITEM_RETRY_S, every
 
 M = mavlink
 SETS = 200
@@ -28,16 +28,17 @@ def _name(msg) -> str:
 
 
 def _param_table(client: LinkClient, target) -> dict[int, M.MAVLink_param_value_message]:
-    """The whole list: PARAM_REQUEST_LIST once, then each missing index by PARAM_REQUEST_READ (as QGC recovers)."""
+    """The whole list: PARAM_REQUEST_LIST (again each second until it starts), then each missing index by
+    PARAM_REQUEST_READ, as QGC recovers."""
     values: dict[int, M.MAVLink_param_value_message] = {}
     counts: set[int] = set()
-    client.send(M.MAVLink_param_request_list_message(*target))
-    while True:
-        msg = client.wait_for(lambda m: m.get_type() == "PARAM_VALUE", sim_timeout_s=1.0)
-        if msg is None:
-            break
+    is_value = lambda m: m.get_type() == "PARAM_VALUE"  # noqa: E731
+    ask = every(client, 1.0, M.MAVLink_param_request_list_message(*target))  # until the list starts
+    msg = client.wait_for(is_value, sim_timeout_s=10.0, poke=ask)
+    while msg is not None:
         counts.add(msg.param_count)
         values[msg.param_index] = msg
+        msg = client.wait_for(is_value, sim_timeout_s=1.0)
     assert len(counts) == 1, f"param_count was not stable: {sorted(counts)}"
     (count,) = counts
     for index in range(count):
