@@ -178,7 +178,7 @@ def attack(ap: AutopilotProcess, datagrams: Iterator[bytes], per_s: float, secon
         figures = {
             "datagrams": sent, "per_s": round(sent / seconds),
             "rate": round(watch.rate(began, ap.speedup), 4),
-            "heartbeat_gap_s": round(watch.heartbeat_gap_s(began) * ap.speedup, 3),
+            "heartbeat_gap_s": round(float(watch.heartbeat_gap_s(began)) * ap.speedup, 3),
             "acks": f"{len(answered)}/{len(latencies)}",
             "ack_p99_ms": round(_p99(answered) * 1e3, 1) if answered else None,
         }
