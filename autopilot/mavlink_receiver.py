@@ -61,6 +61,10 @@ class MavlinkReceiver:
             mavlink.MAVLINK_MSG_ID_PING: self._on_ping, mavlink.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self._on_ftp,
         }
 
+    def handled_ids(self) -> frozenset[int]:
+        """Every message id this receiver acts on (the fuzzer's list)."""
+        return frozenset(self._handlers) | _PARAM_MESSAGES | _MISSION_MESSAGES | _OFFBOARD_MESSAGES
+
     def attach(self, mission: MissionMessages | None, offboard: OffboardMessages | None) -> None:
         self._mission, self._offboard = mission, offboard
 

@@ -5,11 +5,11 @@ import subprocess
 import sys
 
 import numpy as np
-import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
+from tests.rrd_reader import read_component, rows_on_timeline
 
 pytestmark = pytest.mark.unit
 
@@ -17,18 +17,8 @@ WINDOW = SHIPPED_MAPS_DIR / "window.txt"
 
 
 def treehop_gcs(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "gcs", *args], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=120)
-
-
-def read_component(path, entity: str, component: str) -> tuple[list[int], list]:
-    """(plan_iter values or [], rows) of one entity's component, in file order."""
-    times, rows = [], []
-    for chunk in RrdReader(path).stream().filter(content=entity, components=component):
-        batch = chunk.to_record_batch()
-        rows += batch.column(component).to_pylist()
-        if "plan_iter" in batch.schema.names:
-            times += batch.column("plan_iter").cast(pa.int64()).to_pylist()
-    return times, rows
+    return subprocess.run([sys.executable, "-m", "gcs", *args], cwd=PROJECT_ROOT, capture_output=True, text=True,
+                          timeout=120)
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +31,8 @@ def run_dir(tmp_path_factory):
 
 
 def test_plan_writes_the_run_folder(run_dir) -> None:
-    expected = ["gcs.rrd", "mission.plan", "mission.waypoints", "path.csv", "path_short.csv", "plan.json", "trajectory.csv"]
+    expected = ["gcs.rrd", "mission.plan", "mission.waypoints", "path.csv", "path_short.csv", "plan.json",
+                "trajectory.csv"]
     assert sorted(path.name for path in run_dir.iterdir()) == expected
     assert (run_dir / "trajectory.csv").read_text().splitlines()[0] == "t,x,y,z,vx,vy,vz,ax,ay,az"
     assert (run_dir / "path.csv").read_text().splitlines()[0] == "x,y,z"
@@ -58,15 +49,17 @@ def test_gcs_rrd_holds_the_plan(run_dir) -> None:
     assert recording.application_id == "treehop" and len(recording.recording_id) == 36
     _, half_sizes = read_component(path, "/world/map/obstacles", "Boxes3D:half_sizes")
     assert len(half_sizes) == 1 and len(half_sizes[0]) == 8  # window.txt has 8 blocks
-    iterations, trees = read_component(path, "/world/plan/tree", "LineStrips3D:strips")
-    assert len(trees) > 10 and iterations == sorted(iterations)
+    iterations, trees = rows_on_timeline(path, "/world/plan/tree", "LineStrips3D:strips", "plan_iter")
+    assert len(trees) > 10 and len(set(iterations.tolist())) == len(trees)  # one snapshot an iteration
     assert len(trees[-1]) > len(trees[0])  # the tree grew
     _, strips = read_component(path, "/world/plan/trajectory", "LineStrips3D:strips")
     trajectory = np.loadtxt(run_dir / "trajectory.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(np.array(strips[0][0]), trajectory[:, 1:4], atol=1e-5)
     _, arrows = read_component(path, "/world/plan/velocity", "Arrows3D:vectors")
     assert len(arrows[0]) > 5
-    for entity, component in [("/world/plan/path_raw", "LineStrips3D:strips"), ("/world/plan/path_short", "LineStrips3D:strips"), ("/plan/best_cost_m", "Scalars:scalars")]:
+    for entity, component in [("/world/plan/path_raw", "LineStrips3D:strips"),
+                              ("/world/plan/path_short", "LineStrips3D:strips"),
+                              ("/plan/best_cost_m", "Scalars:scalars")]:
         assert read_component(path, entity, component)[1], entity
 
 
