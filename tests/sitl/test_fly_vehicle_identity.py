@@ -82,5 +82,6 @@ def test_plain_fly_flies_only_its_instances_system(neighbours, tmp_path) -> None
         sources.add(msg.get_srcSystem())
     assert sources == {second.system_id, 255}  # the vehicle and the ground station; never the neighbour
     assert armed_heartbeats(root / "a" / "flight.tlog") == 0
-    for wait in ("a heartbeat from system 83", "the vehicle's health, home position and local position"):
+    waits = (f"a heartbeat from system {second.system_id}", "the vehicle's health, home position and local position")
+    for wait in waits:
         assert result.stdout.count(f"waiting for {wait}") == 1
