@@ -5,6 +5,7 @@ The planning flags are shared with `fly`: `add_plan_arguments(parser)` declares 
 """
 
 import argparse
+import dataclasses
 import math
 import pathlib
 import uuid
@@ -13,7 +14,8 @@ import numpy as np
 
 from gcs.planning import FlightPlan, PlanOptions, plan_flight
 from sim.errors import UserError
-from sim.geodesy import DEFAULT_HOME
+from sim.frames import enu_to_ned
+from sim.geodesy import DEFAULT_HOME, projection_placing
 from sim.world import World, WorldMap, load_map, parse_point, resolve_endpoint
 from sim.world.endpoint import format_point
 
@@ -25,10 +27,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("map", type=pathlib.Path, metavar="MAP", help="map file (course format, ENU metres, z up)")
     add_plan_arguments(parser)
-    parser.add_argument(
+    place = parser.add_mutually_exclusive_group()
+    place.add_argument(
         "--home", default=None, metavar="LAT,LON,ALT",
-        help=f"geodetic point at the map's ENU origin, deg, deg, m AMSL (default PX4 SITL home {DEFAULT_HOME})",
+        help="geodetic point of the spot the vehicle rests on below the start, deg, deg, m AMSL, as "
+             f"treehop-autopilot's --home (default PX4 SITL home {DEFAULT_HOME})",
     )
+    place.add_argument("--origin", default=None, metavar="LAT,LON,ALT",
+                       help="geodetic point of the map's ENU origin instead, as treehop-autopilot's --origin")
     parser.add_argument("-o", "--output", type=pathlib.Path, required=True, metavar="DIR", help="run folder to write")
     parser.set_defaults(run=run)
 
@@ -50,11 +56,28 @@ def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def plan_options_from_args(args: argparse.Namespace) -> PlanOptions:
-    home = DEFAULT_HOME if getattr(args, "home", None) is None else parse_triple(args.home, "--home", "LAT,LON,ALT")
+    """The planning options; the map's origin is PX4's home until `placed_options` places the map."""
     return PlanOptions(
         margin_m=args.margin, vmax_mps=args.vmax, amax_mps2=args.amax, planner=args.planner, seed=args.seed,
-        time_budget_s=args.time_budget, max_iterations=args.iterations, home=home,
+        time_budget_s=args.time_budget, max_iterations=args.iterations, home=DEFAULT_HOME,
     )
+
+
+def placed_options(args: argparse.Namespace, options: PlanOptions, world_map: WorldMap,
+                   start_enu_m: np.ndarray) -> PlanOptions:
+    """The options with the map's origin where treehop-autopilot puts it for the same flags: the ground below
+    the start at --home (default PX4's home), or the ENU origin at --origin, so the files fly unchanged."""
+    if args.origin is not None:
+        return dataclasses.replace(options, home=parse_triple(args.origin, "--origin", "LAT,LON,ALT"))
+    home = DEFAULT_HOME if args.home is None else parse_triple(args.home, "--home", "LAT,LON,ALT")
+    half_x, half_y, _ = options.vehicle_half_extents_m
+    x, y, z = (float(v) for v in start_enu_m)
+    ground_ned_m = enu_to_ned((x, y, world_map.support_height_m(x, y, z, half_x, half_y)))
+    try:
+        projection = projection_placing(ground_ned_m, home)
+    except ValueError as exc:
+        raise UserError(f"--home {','.join(f'{v:g}' for v in home)}: {exc}") from None
+    return dataclasses.replace(options, home=(projection.ref_lat_deg, projection.ref_lon_deg, projection.ref_alt_m))
 
 
 def endpoints_from_args(args: argparse.Namespace, world_map: WorldMap) -> tuple[np.ndarray, np.ndarray]:
@@ -83,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
 
     world_map = load_map(args.map)
     start, goal = endpoints_from_args(args, world_map)
-    options = plan_options_from_args(args)
+    options = placed_options(args, plan_options_from_args(args), world_map, start)
     plan = plan_flight(world_map, start, goal, options)
     write_plan_files(plan, args.output)
     rec = rr.RecordingStream("treehop", recording_id=str(uuid.uuid4()))

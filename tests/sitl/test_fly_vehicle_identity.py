@@ -16,9 +16,9 @@ pytestmark = pytest.mark.sitl
 
 FOREST = SHIPPED_MAPS_DIR / "forest.txt"
 FOREST_START_ENU_M = (2.0, 8.0, 1.5)
-CLASH_INSTANCE = 95
-NEIGHBOURS = (96, 97)
-ABSENT_INSTANCE = 99
+CLASH_INSTANCE = 30
+NEIGHBOURS = (31, 32)
+ABSENT_INSTANCE = 34
 TIMEOUT_S = 240
 
 
@@ -66,7 +66,7 @@ def test_an_absent_vehicle_is_named_with_the_autopilots_that_were_heard(neighbou
     assert result.stderr.count("\n") == 1, result.stderr
     line = result.stderr
     assert line.startswith(f"treehop-gcs fly: error: no heartbeat from system {ABSENT_INSTANCE + 1} on udpin:")
-    assert "system 97 (--instance 96)" in line and "system 98 (--instance 97)" in line
+    assert "system 32 (--instance 31)" in line and "system 33 (--instance 32)" in line
     assert f"waiting for a heartbeat from system {ABSENT_INSTANCE + 1}" in result.stdout
 
 

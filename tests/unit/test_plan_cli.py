@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
+from sim.geodesy import DEFAULT_HOME
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
 from tests.rrd_reader import read_component, rows_on_timeline
 
@@ -100,3 +101,22 @@ def test_zero_iterations_is_one_line_and_exit_2(tmp_path) -> None:
     (line,) = result.stderr.strip().splitlines()
     assert "--iterations 0 must be at least 1" in line
     assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("flags, expected_lat_lon", [
+    ((), DEFAULT_HOME[:2]),                                   # the spot below the start at PX4's home
+    (("--home=-33.8568,151.2153,10",), (-33.8568, 151.2153)),
+])
+def test_plan_places_the_start_at_home_as_the_autopilot_does(tmp_path, flags, expected_lat_lon) -> None:
+    result = treehop_gcs("plan", str(WINDOW), "--iterations", "200", "-o", str(tmp_path), *flags)
+    assert result.returncode == 0, result.stderr
+    lat, lon, _alt = json.loads((tmp_path / "mission.plan").read_text())["mission"]["plannedHomePosition"]
+    assert lat == pytest.approx(expected_lat_lon[0], abs=1e-7) and lon == pytest.approx(expected_lat_lon[1], abs=1e-7)
+
+
+def test_plan_with_origin_puts_the_maps_origin_there(tmp_path) -> None:
+    result = treehop_gcs("plan", str(WINDOW), "--iterations", "200", "--origin", "47.4,8.5,400", "-o", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    assert json.loads((tmp_path / "plan.json").read_text())["origin"] == [47.4, 8.5, 400.0]
+    both = treehop_gcs("plan", str(WINDOW), "--home", "1,2,3", "--origin", "4,5,6", "-o", str(tmp_path / "x"))
+    assert both.returncode == 2 and "not allowed with argument" in both.stderr
