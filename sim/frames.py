@@ -18,7 +18,8 @@ from typing import overload
 
 import numpy as np
 
-Vec3 = tuple[float, float, float]
+from sim.vec3 import Vec3
+
 Quat = tuple[float, float, float, float]
 
 QUAT_IDENTITY: Quat = (1.0, 0.0, 0.0, 0.0)

@@ -30,7 +30,7 @@ import math
 
 import numpy as np
 
-Vec3 = tuple[float, float, float]
+from sim.vec3 import Vec3
 
 WIND_MAX_MPS = 50.0
 TURB_MAX_MPS = 10.0

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.frames import enu_to_ned
+from sim.vec3 import Vec3
 from sim.world import WorldMap
 
 MAX_TOUCHDOWN_SPEED_MPS = 3.0
@@ -34,7 +35,6 @@ NEIGHBOURHOOD_M = 1.0
 _TOP_FACE_EPS_M = 1e-6
 """Resting exactly on a top face is support, not contact with the block's sides."""
 
-Vec3 = tuple[float, float, float]
 _NedBox = tuple[float, float, float, float, float, float, str]  # n0, n1, e0, e1, d_top, d_bottom, description
 
 
@@ -84,7 +84,9 @@ class ContactModel:
         if support_d is None:
             return None
         if vel_down_mps > MAX_TOUCHDOWN_SPEED_MPS:
-            return Contact(None, f"{surface} at {vel_down_mps:.1f} m/s (touchdown faster than {MAX_TOUCHDOWN_SPEED_MPS} m/s)")
+            return Contact(
+                None, f"{surface} at {vel_down_mps:.1f} m/s (touchdown faster than {MAX_TOUCHDOWN_SPEED_MPS} m/s)"
+            )
         return Contact(support_d, None)
 
     def _wall_hit(self, n: float, e: float, d: float) -> str | None:

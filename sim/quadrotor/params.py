@@ -20,12 +20,12 @@ from dataclasses import dataclass
 
 from sim.errors import UserError
 from sim.sensors.spec import IDEAL_SENSORS, SensorSpecs, sensor_specs_from_table
+from sim.vec3 import Vec3
 
 PRESETS_DIR = pathlib.Path(__file__).resolve().parent / "presets"
 DEFAULT_PRESET = "tello"
 
 Vec2 = tuple[float, float]
-Vec3 = tuple[float, float, float]
 
 
 @dataclass(frozen=True, slots=True)

@@ -14,8 +14,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sim.vec3 import ZERO, Vec3
+
 State = tuple[float, float, float, float, float, float, float, float, float, float, float, float, float]
-Wind = tuple[float, float, float]
 
 
 @dataclass(frozen=True, slots=True)
@@ -30,11 +31,11 @@ class BodyConstants:
     gravity_mps2: float
 
 
-STILL_AIR: Wind = (0.0, 0.0, 0.0)
+STILL_AIR: Vec3 = ZERO
 
 
 def derivative(s: State, thrust_n: float, tx: float, ty: float, tz: float, c: BodyConstants,
-               wind_ned_mps: Wind = STILL_AIR) -> State:
+               wind_ned_mps: Vec3 = STILL_AIR) -> State:
     """d(state)/dt under thrust (N), body torque (tx, ty, tz) in N m and the wind (NED m/s)."""
     return _derivative(s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], thrust_n, tx, ty, tz, c,
                        wind_ned_mps)
@@ -42,7 +43,7 @@ def derivative(s: State, thrust_n: float, tx: float, ty: float, tz: float, c: Bo
 
 def _derivative(vn: float, ve: float, vd: float, qw: float, qx: float, qy: float, qz: float,
                 p: float, q: float, r: float, thrust_n: float, tx: float, ty: float, tz: float,
-                c: BodyConstants, wind: Wind) -> State:
+                c: BodyConstants, wind: Vec3) -> State:
     # Position does not enter the derivative, so the RK4 stages pass only velocity, attitude and rates.
     inv_m = 1.0 / c.mass_kg
     # Body -z axis in NED (third column of R(q), negated) times the thrust.
@@ -66,7 +67,7 @@ def _derivative(vn: float, ve: float, vd: float, qw: float, qx: float, qy: float
 
 
 def _stage(s: State, h: float, k: State, thrust_n: float, tx: float, ty: float, tz: float, c: BodyConstants,
-           wind: Wind) -> State:
+           wind: Vec3) -> State:
     """The derivative at s + h * k."""
     return _derivative(s[3] + h * k[3], s[4] + h * k[4], s[5] + h * k[5], s[6] + h * k[6], s[7] + h * k[7],
                        s[8] + h * k[8], s[9] + h * k[9], s[10] + h * k[10], s[11] + h * k[11], s[12] + h * k[12],
@@ -74,7 +75,7 @@ def _stage(s: State, h: float, k: State, thrust_n: float, tx: float, ty: float, 
 
 
 def rk4_step(s: State, thrust_n: float, torque_frd_nm: tuple[float, float, float], dt_s: float,
-             c: BodyConstants, wind_ned_mps: Wind = STILL_AIR) -> State:
+             c: BodyConstants, wind_ned_mps: Vec3 = STILL_AIR) -> State:
     """One classical RK4 step of length dt_s with the inputs (and the wind) held; the quaternion is renormalised."""
     tx, ty, tz = torque_frd_nm
     h2 = 0.5 * dt_s
@@ -84,7 +85,7 @@ def rk4_step(s: State, thrust_n: float, torque_frd_nm: tuple[float, float, float
     k3 = _stage(s, h2, k2, thrust_n, tx, ty, tz, c, w)
     k4 = _stage(s, dt_s, k3, thrust_n, tx, ty, tz, c, w)
     h6 = dt_s / 6.0
-    out = [x + h6 * (a + 2.0 * (b + e) + f) for x, a, b, e, f in zip(s, k1, k2, k3, k4)]
+    out = [x + h6 * (a + 2.0 * (b + e) + f) for x, a, b, e, f in zip(s, k1, k2, k3, k4, strict=True)]
     qw, qx, qy, qz = out[6:10]
     inv_norm = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
     out[6:10] = (qw * inv_norm, qx * inv_norm, qy * inv_norm, qz * inv_norm)

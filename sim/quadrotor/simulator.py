@@ -27,12 +27,12 @@ from sim.quadrotor.contact import Contact, ContactModel
 from sim.quadrotor.motors import MotorLag
 from sim.quadrotor.params import VehicleParams
 from sim.quadrotor.rigid_body import STILL_AIR, BodyConstants, State, rk4_step
+from sim.vec3 import Vec3
 from sim.world import World, WorldMap
 
 PHYSICS_RATE_HZ = 500
 PHYSICS_DT_US = 1_000_000 // PHYSICS_RATE_HZ
 
-Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 Rotors = tuple[float, float, float, float]
 

@@ -17,11 +17,11 @@ import numpy as np
 
 from sim.sensors.noise import NormalStream
 from sim.sensors.spec import GpsSpec
+from sim.vec3 import Vec3
 
 if TYPE_CHECKING:
     from sim.quadrotor.simulator import QuadState
 
-Vec3 = tuple[float, float, float]
 
 FIX_TYPE_NO_FIX = 1
 FIX_TYPE_3D = 3

@@ -16,11 +16,11 @@ import numpy as np
 from sim.frames import quat_conjugate, quat_rotate
 from sim.sensors.noise import NormalStream
 from sim.sensors.spec import ImuSpec
+from sim.vec3 import Vec3
 
 if TYPE_CHECKING:
     from sim.quadrotor.simulator import QuadState
 
-Vec3 = tuple[float, float, float]
 
 
 @dataclass(frozen=True, slots=True)

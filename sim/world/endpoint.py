@@ -61,16 +61,20 @@ def _check_boundary(world: World, point: np.ndarray, where: str) -> None:
     nearest = int(np.argmin(gaps_m))
     if gaps_m[nearest] < 0.0:
         raise UserError(
-            f"{where} is outside the map boundary {boundary.describe()} (beyond {_wall(nearest, walls_m)}): move it inside"
+            f"{where} is outside the map boundary {boundary.describe()} "
+            f"(beyond {_wall(nearest, walls_m)}): move it inside"
         )
     if gaps_m[nearest] == 0.0:
-        raise UserError(f"{where} is on the map boundary ({_wall(nearest, walls_m)}), which counts as a collision: move it inside")
+        raise UserError(
+            f"{where} is on the map boundary ({_wall(nearest, walls_m)}), which counts as a collision: move it inside"
+        )
     if not world.inside_free_boundary(point[None, :])[0]:
         needed_m = np.tile(world.inflation_m, 2)
         worst = int(np.argmin(gaps_m - needed_m))
         raise UserError(
-            f"{where} is {gaps_m[worst]:.3g} m from the boundary wall {_wall(worst, walls_m)}; the vehicle box plus the "
-            f"{world.margin_m:g} m margin needs more than {needed_m[worst]:.3g} m: move it or lower --margin"
+            f"{where} is {gaps_m[worst]:.3g} m from the boundary wall {_wall(worst, walls_m)}; "
+            f"the vehicle box plus the {world.margin_m:g} m margin needs more than {needed_m[worst]:.3g} m: "
+            "move it or lower --margin"
         )
 
 

@@ -128,7 +128,9 @@ def _check_spec(spec: ForestSpec) -> None:
     if min(spec.trunk_width_m, spec.canopy_width_m, spec.canopy_depth_m, spec.min_gap_m) <= 0:
         raise UserError("trunk width, canopy width, canopy depth and gap must all be > 0")
     if not 0 < spec.canopy_base_m < size_z - 0.5:
-        raise UserError(f"canopy base {spec.canopy_base_m:g} m must lie between 0 and the ceiling {size_z:g} m minus 0.5 m")
+        raise UserError(
+            f"canopy base {spec.canopy_base_m:g} m must lie between 0 and the ceiling {size_z:g} m minus 0.5 m"
+        )
     for point in default_endpoints(spec):
-        if not all(0 < p < s for p, s in zip(point, spec.size_m)):
+        if not all(0 < p < s for p, s in zip(point, spec.size_m, strict=True)):
             raise UserError(f"start/goal {point} lies outside the forest 0-{spec.size_m}")

@@ -67,12 +67,18 @@ def parse_map(text: str, path: str | pathlib.Path | None = None) -> WorldMap:
             continue
         keyword = fields[0]
         if keyword not in _FIELDS:
-            raise MapError(source, number, f"unknown keyword {keyword!r}: expected 'boundary' or 'block' (or '#' for a comment)")
+            raise MapError(
+                source, number, f"unknown keyword {keyword!r}: expected 'boundary' or 'block' (or '#' for a comment)"
+            )
         values = _numbers(fields, _FIELDS[keyword], source, number)
         box = _box(values[:6], keyword, source, number)
         if keyword == "boundary":
             if boundary is not None:
-                raise MapError(source, number, f"a second boundary line (the first is on line {boundary_line}); a map has exactly one")
+                raise MapError(
+                    source,
+                    number,
+                    f"a second boundary line (the first is on line {boundary_line}); a map has exactly one",
+                )
             boundary, boundary_line = box, number
         else:
             blocks.append(Block(box=box, rgb=_rgb(values[6:], source, number), line=number))
@@ -102,9 +108,11 @@ def _read_endpoint_comment(words: list[str], path, number: int, endpoints: dict)
 def _numbers(fields: list[str], names: tuple[str, ...], path, number: int) -> list[float]:
     keyword = fields[0]
     if len(fields) - 1 != len(names):
-        raise MapError(path, number, f"'{keyword}' needs {len(names)} numbers ({' '.join(names)}), found {len(fields) - 1}")
+        raise MapError(
+            path, number, f"'{keyword}' needs {len(names)} numbers ({' '.join(names)}), found {len(fields) - 1}"
+        )
     values = []
-    for name, word in zip(names, fields[1:]):
+    for name, word in zip(names, fields[1:], strict=True):
         try:
             value = float(word)
         except ValueError:
@@ -120,12 +128,14 @@ def _box(values: list[float], keyword: str, path, number: int) -> Box:
         low, high = values[axis], values[axis + 3]
         if not low < high:
             name = _AXES[axis]
-            raise MapError(path, number, f"{keyword} has {name}min {low:g} >= {name}max {high:g}; min must be below max")
-    return Box(min_m=values[:3], max_m=values[3:])
+            raise MapError(
+                path, number, f"{keyword} has {name}min {low:g} >= {name}max {high:g}; min must be below max"
+            )
+    return Box(min_m=np.array(values[:3]), max_m=np.array(values[3:]))
 
 
 def _rgb(values: list[float], path, number: int) -> tuple[int, int, int]:
-    for channel, value in zip("rgb", values):
+    for channel, value in zip("rgb", values, strict=True):
         if not 0.0 <= value <= 255.0:
             raise MapError(path, number, f"colour {channel}={value:g} is outside 0-255")
     return tuple(int(round(v)) for v in values)  # type: ignore[return-value]
