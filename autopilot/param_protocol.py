@@ -116,7 +116,9 @@ class ParamProtocol:
             self._on_refusal(refusal)
 
     def _error(self, msg: mavlink.MAVLink_message, name: str, index: int, error: int) -> mavlink.MAVLink_message:
-        return mavlink.MAVLink_param_error_message(msg.get_srcSystem(), msg.get_srcComponent(), _name(name).encode(), index, error)
+        return mavlink.MAVLink_param_error_message(
+            msg.get_srcSystem(), msg.get_srcComponent(), _name(name).encode(), index, error
+        )
 
 
 def _name(param_id: str | bytes) -> str:

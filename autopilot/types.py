@@ -4,8 +4,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from sim.mavlink import MavResult, MavSeverity
-
-Vec3 = tuple[float, float, float]
+from sim.vec3 import Vec3
 
 
 class ParamReader(Protocol):

@@ -23,12 +23,17 @@ from __future__ import annotations
 import numpy as np
 
 from sim.quadrotor import VehicleParams
+from sim.vec3 import Vec3
 
-Vec3 = tuple[float, float, float]
 Rotors = tuple[float, float, float, float]
 
 RESERVED_SPREAD = 0.5
 """The spread of rotor commands (max - min, of the full range 1) roll and pitch get before the collective."""
+
+LIMIT_ROUNDING = 1e-12
+"""How far past 0 or 1 a rotor command may land from floating-point rounding alone and still count as on its
+limit: a command that exactly reaches a rotor's limit (thrust 0.3 with roll, pitch and yaw 0.1 on an X
+frame puts one rotor at exactly 0) is reachable, not saturated; the final clamp absorbs the rounding."""
 
 
 class ControlAllocator:
@@ -84,10 +89,10 @@ class ControlAllocator:
 def _fit_scale(base: Rotors, extra: Rotors) -> float:
     """The largest k in [0, 1] keeping every base + k * extra within [0, 1]."""
     k = 1.0
-    for b, e in zip(base, extra):
-        if e > 0.0 and b + k * e > 1.0:
+    for b, e in zip(base, extra, strict=True):
+        if e > 0.0 and b + k * e > 1.0 + LIMIT_ROUNDING:
             k = max(0.0, (1.0 - b) / e)
-        elif e < 0.0 and b + k * e < 0.0:
+        elif e < 0.0 and b + k * e < -LIMIT_ROUNDING:
             k = max(0.0, -b / e)
     return k
 

@@ -15,7 +15,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-Vec3 = tuple[float, float, float]
+from sim import vec3
+from sim.vec3 import Vec3
 
 
 @dataclass(frozen=True, slots=True)
@@ -40,11 +41,10 @@ class Braking:
             raise ValueError(f"braking needs a positive acceleration and jerk, not {acc_mps2} m/s^2, {jerk_mps3} m/s^3")
         self._start_us = start_us
         self._p0 = pos_ned_m
-        speed = math.sqrt(sum(v * v for v in vel_ned_mps))
+        speed = vec3.norm(vel_ned_mps)
         self._v0 = speed
-        scale = 0.0 if speed == 0.0 else 1.0 / speed
-        self._unit: Vec3 = (vel_ned_mps[0] * scale, vel_ned_mps[1] * scale, vel_ned_mps[2] * scale)
-        self._d0 = min(acc_mps2, -sum(a * u for a, u in zip(acc_ned_mps2, self._unit)))
+        self._unit: Vec3 = vec3.unit(vel_ned_mps, fallback=vec3.ZERO)
+        self._d0 = min(acc_mps2, -vec3.dot(acc_ned_mps2, self._unit))
         self._segments = _segments(speed, self._d0, acc_mps2, jerk_mps3)
         self.duration_s = sum(duration for duration, _ in self._segments)
         self.stop_ned_m = self._along(self._profile(self.duration_s)[0])
@@ -55,12 +55,10 @@ class Braking:
 
     def at(self, now_us: int) -> BrakingState:
         s, v, d = self._profile((now_us - self._start_us) * 1e-6)
-        u = self._unit
-        return BrakingState(self._along(s), (u[0] * v, u[1] * v, u[2] * v), (-u[0] * d, -u[1] * d, -u[2] * d))
+        return BrakingState(self._along(s), vec3.scale(self._unit, v), vec3.scale(self._unit, -d))
 
     def _along(self, s_m: float) -> Vec3:
-        p, u = self._p0, self._unit
-        return (p[0] + u[0] * s_m, p[1] + u[1] * s_m, p[2] + u[2] * s_m)
+        return vec3.add(self._p0, vec3.scale(self._unit, s_m))
 
     def _profile(self, t_s: float) -> tuple[float, float, float]:
         """(distance m, speed m/s, deceleration m/s^2) along the direction of travel, t_s after the start."""

@@ -12,8 +12,7 @@ from __future__ import annotations
 import math
 
 from autopilot.control.pid import clamp, integrate_unless_saturated
-
-Vec3 = tuple[float, float, float]
+from sim.vec3 import Vec3
 
 
 class RateControl:

@@ -12,7 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-Vec3 = tuple[float, float, float]
+from sim.vec3 import Vec3
+
 NAN = math.nan
 NAN3: Vec3 = (NAN, NAN, NAN)
 

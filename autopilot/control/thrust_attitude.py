@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 
 from autopilot.control.pid import clamp
+from sim.vec3 import Vec3
 
-Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 
 

@@ -21,8 +21,8 @@ from __future__ import annotations
 import math
 
 from autopilot.control.pid import clamp, integrate_unless_saturated, saturation_sign
-
-Vec3 = tuple[float, float, float]
+from sim import vec3
+from sim.vec3 import Vec3
 
 
 class VelocityControl:
@@ -61,7 +61,7 @@ class VelocityControl:
     def update(self, vel_ned_mps: Vec3, acc_ned_mps2: Vec3, vel_sp_ned_mps: Vec3, acc_ff_ned_mps2: Vec3,
                dt_s: float) -> Vec3:
         """Acceleration setpoint NED (m/s^2), limited; then integrates the error over dt_s."""
-        errors = [sp - v for sp, v in zip(vel_sp_ned_mps, vel_ned_mps)]
+        errors = vec3.sub(vel_sp_ned_mps, vel_ned_mps)
         raw = [self._axis(i, errors[i], acc_ned_mps2[i], acc_ff_ned_mps2[i]) for i in range(3)]
         limited = self._limit(raw)
         for i in range(3):

@@ -17,8 +17,8 @@ import math
 from dataclasses import dataclass
 
 from sim.frames import quat_conjugate, quat_multiply, quat_normalize, quat_rotate, quat_to_euler
+from sim.vec3 import Vec3
 
-Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 
 ACCEL_TRUST_BAND = (0.5, 1.5)

@@ -30,8 +30,8 @@ from autopilot.estimator.kalman import Fusion, KalmanNoise, PositionKalman
 from autopilot.estimator.status import Estimate, EstimatorFlags, EstimatorStatus
 from sim.frames import QUAT_IDENTITY
 from sim.sensors import FIX_TYPE_3D, BaroSample, GpsSample, HeadingSample, ImuSample
+from sim.vec3 import Vec3
 
-Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 
 GATE_PROBABILITY = 0.9999

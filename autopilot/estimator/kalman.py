@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.frames import quat_rotate
+from sim.vec3 import Vec3
 
-Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 
 STATE_SIZE = 10

@@ -5,7 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntFlag
 
-Vec3 = tuple[float, float, float]
+from sim.vec3 import Vec3
+
 Quat = tuple[float, float, float, float]
 
 

@@ -38,10 +38,16 @@ class MissionService:
                 return Decision(MavResult.DENIED, "Mission start denied: no mission uploaded")
             first = cmd.param(1, -1.0)
             if first >= 0 and not self.store.set_current(int(first)):
-                return Decision(MavResult.DENIED, f"Mission start denied: item {first:g} does not exist ({self.store.count} items)")
+                return Decision(
+                    MavResult.DENIED, f"Mission start denied: item {first:g} does not exist ({self.store.count} items)"
+                )
             return Decision(MavResult.ACCEPTED)
         result = self.server.set_current_command(cmd.param(1, -1.0))
-        reason = None if result == MavResult.ACCEPTED else f"Set mission current denied: item {cmd.param(1, -1.0):g} does not exist"
+        reason = (
+            None
+            if result == MavResult.ACCEPTED
+            else f"Set mission current denied: item {cmd.param(1, -1.0):g} does not exist"
+        )
         return Decision(result, reason)
 
     def tick(self, now_us: int) -> list[mavlink.MAVLink_message]:

@@ -2,9 +2,11 @@
 
 from dataclasses import dataclass
 
+from sim import vec3
 from sim.frames import enu_to_ned
 from sim.geodesy import LocalProjection
 from sim.mavlink import DEG_E7, GLOBAL_FRAMES, LOCAL_E4, RELATIVE_ALT_FRAMES, MavFrame
+from sim.vec3 import Vec3
 
 POSITION_FRAMES = GLOBAL_FRAMES | {MavFrame.LOCAL_NED}
 
@@ -13,17 +15,17 @@ POSITION_FRAMES = GLOBAL_FRAMES | {MavFrame.LOCAL_NED}
 class NedBox:
     """An axis-aligned box in local NED metres."""
 
-    min_ned_m: tuple[float, float, float]
-    max_ned_m: tuple[float, float, float]
+    min_ned_m: Vec3
+    max_ned_m: Vec3
 
     @classmethod
     def from_enu(cls, min_enu_m, max_enu_m) -> "NedBox":
-        a, b = enu_to_ned(tuple(float(v) for v in min_enu_m)), enu_to_ned(tuple(float(v) for v in max_enu_m))
-        return cls(tuple(min(p, q) for p, q in zip(a, b)), tuple(max(p, q) for p, q in zip(a, b)))
+        a, b = enu_to_ned(vec3.as_vec3(min_enu_m)), enu_to_ned(vec3.as_vec3(max_enu_m))
+        return cls(vec3.minimum(a, b), vec3.maximum(a, b))
 
-    def axis_outside(self, pos_ned_m: tuple[float, float, float]) -> int | None:
+    def axis_outside(self, pos_ned_m: Vec3) -> int | None:
         """The first axis (0 north, 1 east, 2 down) on which the point is outside the box, or None."""
-        for axis, (v, lo, hi) in enumerate(zip(pos_ned_m, self.min_ned_m, self.max_ned_m)):
+        for axis, (v, lo, hi) in enumerate(zip(pos_ned_m, self.min_ned_m, self.max_ned_m, strict=True)):
             if not lo <= v <= hi:
                 return axis
         return None

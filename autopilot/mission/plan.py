@@ -7,14 +7,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.linalg import solve_banded
 
+from sim import vec3
 from sim.mavlink import GLOBAL_FRAMES, MavCmd, MissionItem
+from sim.vec3 import ZERO, Vec3
 
 from .geometry import MissionFrames
 from .validation import SPEED_DEFAULT, SPEED_UNCHANGED
 
 NAN = math.nan
-Vec3 = tuple[float, float, float]
-ZERO3: Vec3 = (0.0, 0.0, 0.0)
 
 
 class Kind(enum.Enum):
@@ -28,8 +28,13 @@ class Kind(enum.Enum):
 
 
 _KINDS: dict[int, Kind] = {
-    MavCmd.NAV_TAKEOFF: Kind.TAKEOFF, MavCmd.NAV_WAYPOINT: Kind.WAYPOINT, MavCmd.NAV_LOITER_TIME: Kind.LOITER,
-    MavCmd.NAV_DELAY: Kind.DELAY, MavCmd.NAV_LAND: Kind.LAND, MavCmd.NAV_RETURN_TO_LAUNCH: Kind.RTL, MavCmd.DO_CHANGE_SPEED: Kind.SPEED,
+    MavCmd.NAV_TAKEOFF: Kind.TAKEOFF,
+    MavCmd.NAV_WAYPOINT: Kind.WAYPOINT,
+    MavCmd.NAV_LOITER_TIME: Kind.LOITER,
+    MavCmd.NAV_DELAY: Kind.DELAY,
+    MavCmd.NAV_LAND: Kind.LAND,
+    MavCmd.NAV_RETURN_TO_LAUNCH: Kind.RTL,
+    MavCmd.DO_CHANGE_SPEED: Kind.SPEED,
 }
 _FLOWN = (Kind.WAYPOINT, Kind.LOITER)
 
@@ -67,7 +72,7 @@ class Step:
     yaw_rad: float
     stop: bool
     pass_mps: float = 0.0
-    curvature_ned_per_m: Vec3 = ZERO3
+    curvature_ned_per_m: Vec3 = ZERO
     next_ned_m: Vec3 | None = None
 
 
@@ -115,10 +120,16 @@ def _with_stops_and_curvature(steps: list[Step]) -> tuple[Step, ...]:
         after = steps[nav[k + 1]] if k + 1 < len(nav) else None
         before = steps[nav[k - 1]] if k > 0 else None
         through = step.kind is Kind.WAYPOINT and step.hold_s == 0.0 and after is not None and after.kind in _FLOWN
-        curvature = ZERO3
-        if through and before is not None and before.kind in _FLOWN:
-            curvature = _curvature(before.pos_ned_m, step.pos_ned_m, after.pos_ned_m)
-        out[i] = replace(step, stop=not through, curvature_ned_per_m=curvature, next_ned_m=after.pos_ned_m if through else None)
+        flown_to = after if through else None
+        curvature = ZERO
+        if flown_to is not None and before is not None and before.kind in _FLOWN:
+            curvature = _curvature(before.pos_ned_m, step.pos_ned_m, flown_to.pos_ned_m)
+        out[i] = replace(
+            step,
+            stop=flown_to is None,
+            curvature_ned_per_m=curvature,
+            next_ned_m=None if flown_to is None else flown_to.pos_ned_m,
+        )
     return _with_pass_speeds(out, nav)
 
 
@@ -131,7 +142,7 @@ def _with_pass_speeds(steps: list[Step], nav: list[int]) -> tuple[Step, ...]:
             continue
         if run:  # the stop that ends a run is a waypoint or loiter: flying through needs one next
             speeds = _pass_speeds([steps[j].speed_mps for j in run] + [steps[i].speed_mps])
-            for j, pass_mps in zip(run, speeds):
+            for j, pass_mps in zip(run, speeds, strict=True):
                 steps[j] = replace(steps[j], pass_mps=pass_mps)
         run = []
     return tuple(steps)
@@ -180,30 +191,23 @@ def corner_speed_limit(a: Vec3, b: Vec3, c: Vec3, accel_mps2: float) -> float:
     2 v sin(angle / 2): along a planner's densely sampled curve that is about its centripetal
     acceleration times the sample spacing (no limit), at a sharp corner a near stop.
     """
-    u = [q - p for p, q in zip(a, b)]
-    w = [q - p for p, q in zip(b, c)]
-    norms = math.sqrt(sum(x * x for x in u)) * math.sqrt(sum(x * x for x in w))
+    u, w = vec3.sub(b, a), vec3.sub(c, b)
+    norms = vec3.norm(u) * vec3.norm(w)
     if norms < 1e-12:
         return math.inf
-    cos_turn = max(-1.0, min(1.0, sum(x * y for x, y in zip(u, w)) / norms))
+    cos_turn = max(-1.0, min(1.0, vec3.dot(u, w) / norms))
     step_per_mps = math.sqrt(2.0 * (1.0 - cos_turn))  # 2 sin(angle / 2)
     return accel_mps2 * CORNER_STEP_S / step_per_mps if step_per_mps > 1e-9 else math.inf
 
 
 def _curvature(a: Vec3, b: Vec3, c: Vec3) -> Vec3:
     """Curvature vector at b of the circle through a, b, c: towards its centre, magnitude 1/radius."""
-    u = [p - q for p, q in zip(a, b)]
-    w = [p - q for p, q in zip(c, b)]
-    cross = _cross(u, w)
-    cross_sq = sum(v * v for v in cross)
+    u, w = vec3.sub(a, b), vec3.sub(c, b)
+    cross = vec3.cross(u, w)
+    cross_sq = vec3.dot(cross, cross)
     if cross_sq < 1e-12:
-        return ZERO3
-    uu, ww = sum(v * v for v in u), sum(v * v for v in w)
-    lever = [uu * wi - ww * ui for ui, wi in zip(u, w)]
-    centre = [v / (2.0 * cross_sq) for v in _cross(lever, cross)]  # circumcentre relative to b
-    r_sq = sum(v * v for v in centre)
-    return tuple(v / r_sq for v in centre) if r_sq > 0 else ZERO3
-
-
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+        return ZERO
+    lever = vec3.sub(vec3.scale(w, vec3.dot(u, u)), vec3.scale(u, vec3.dot(w, w)))
+    centre = vec3.scale(vec3.cross(lever, cross), 1.0 / (2.0 * cross_sq))  # circumcentre relative to b
+    r_sq = vec3.dot(centre, centre)
+    return vec3.scale(centre, 1.0 / r_sq) if r_sq > 0 else ZERO

@@ -46,7 +46,9 @@ def apply_params_text(store: ParamStore, text: str, source: str = "<params>") ->
         if not fields or fields[0].startswith("#"):
             continue
         if len(fields) != 5:
-            raise UserError(f"{source}:{number}: expected 'vehicle-id component-id name value type', got {raw.strip()!r}")
+            raise UserError(
+                f"{source}:{number}: expected 'vehicle-id component-id name value type', got {raw.strip()!r}"
+            )
         name, value_text, type_text = fields[2], fields[3], fields[4]
         if name not in store:
             unknown.append(name)

@@ -64,7 +64,9 @@ class ParamSpec:
         return value
 
 
-def float_param(name: str, default: float, min_value: float, max_value: float, unit: str, description: str) -> ParamSpec:
+def float_param(
+    name: str, default: float, min_value: float, max_value: float, unit: str, description: str
+) -> ParamSpec:
     return ParamSpec(name, ParamType.FLOAT, float(default), float(min_value), float(max_value), unit, description)
 
 

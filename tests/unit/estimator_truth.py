@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+from sim import vec3
 from sim.frames import quat_conjugate, quat_multiply, quat_normalize
 from sim.quadrotor.simulator import QuadState
 
@@ -16,7 +17,7 @@ G_MPS2 = 9.81
 A_M, OMEGA_RADPS = 3.0, 0.45
 
 
-def _kinematics(t: float) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+def _kinematics(t: float) -> tuple[vec3.Vec3, vec3.Vec3, vec3.Vec3]:
     w = OMEGA_RADPS
     s, c, s2, c2 = math.sin(w * t), math.cos(w * t), math.sin(2 * w * t), math.cos(2 * w * t)
     pos = (A_M * s, 0.5 * A_M * s2, -2.0 - 0.5 * math.sin(0.3 * t))
@@ -27,13 +28,12 @@ def _kinematics(t: float) -> tuple[tuple[float, ...], tuple[float, ...], tuple[f
 
 def _attitude(t: float) -> tuple[float, float, float, float]:
     _, _, acc = _kinematics(t)
-    fx, fy, fz = acc[0], acc[1], acc[2] - G_MPS2
-    norm = math.sqrt(fx * fx + fy * fy + fz * fz)
-    zb = (-fx / norm, -fy / norm, -fz / norm)  # body z (down) in NED
+    specific_force = vec3.sub(acc, (0.0, 0.0, G_MPS2))
+    zb = vec3.scale(specific_force, -1.0 / vec3.norm(specific_force))  # body z (down) in NED
     yaw = 0.4 * math.sin(0.2 * t)
     heading = (math.cos(yaw), math.sin(yaw), 0.0)
-    yb = _unit(_cross(zb, heading))
-    xb = _cross(yb, zb)
+    yb = vec3.unit(vec3.cross(zb, heading), fallback=(0.0, 1.0, 0.0))  # the body is never vertical here
+    xb = vec3.cross(yb, zb)
     return _quat_from_columns(xb, yb, zb)
 
 
@@ -45,15 +45,6 @@ def truth_at(t: float) -> QuadState:
     rate = quat_multiply(quat_conjugate(q), dq)  # type: ignore[arg-type]
     return QuadState(round(t * 1e6), pos, vel, acc, q, (2 * rate[1], 2 * rate[2], 2 * rate[3]),  # type: ignore[arg-type]
                      (0.5,) * 4)
-
-
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _unit(v):
-    n = math.sqrt(sum(x * x for x in v))
-    return tuple(x / n for x in v)
 
 
 def _quat_from_columns(x, y, z):

@@ -1,7 +1,8 @@
-"""The mixer: exact when unsaturated; when saturated, a roll/pitch reserve, then thrust, then the rest of roll/pitch, then yaw."""
+"""The mixer: exact when unsaturated; when saturated, a roll/pitch reserve, then thrust, then the rest
+of roll/pitch, then yaw."""
 
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 from autopilot.control.allocation import RESERVED_SPREAD, ControlAllocator
@@ -17,9 +18,13 @@ def produced(vehicle, u):
     roll_levers = [-y for _, y in vehicle.rotor_pos_frd_m]
     pitch_levers = [x for x, _ in vehicle.rotor_pos_frd_m]
     return (sum(u) / 4.0,
-            sum(l * c for l, c in zip(roll_levers, u)) / sum(abs(l) for l in roll_levers),
-            sum(l * c for l, c in zip(pitch_levers, u)) / sum(abs(l) for l in pitch_levers),
-            sum(s * c for s, c in zip(vehicle.rotor_yaw_sign, u)) / 4.0)
+            _moment(roll_levers, u) / sum(abs(lever) for lever in roll_levers),
+            _moment(pitch_levers, u) / sum(abs(lever) for lever in pitch_levers),
+            _moment(vehicle.rotor_yaw_sign, u) / 4.0)
+
+
+def _moment(levers, u):
+    return sum(lever * c for lever, c in zip(levers, u, strict=True))
 
 
 def test_tello_mixer_is_the_course_mixer():
@@ -31,6 +36,7 @@ def test_tello_mixer_is_the_course_mixer():
 
 @pytest.mark.parametrize("preset", ["tello", "x500"])
 @given(thrust=st.floats(0.3, 0.7), roll=st.floats(-0.1, 0.1), pitch=st.floats(-0.1, 0.1), yaw=st.floats(-0.1, 0.1))
+@example(thrust=0.3, roll=0.1, pitch=0.1, yaw=0.1)  # one rotor exactly at 0: on the limit, not past it
 def test_unsaturated_commands_reproduce_the_commanded_thrust_and_torques(preset, thrust, roll, pitch, yaw):
     vehicle = load_vehicle(preset)
     allocator = ControlAllocator(vehicle)

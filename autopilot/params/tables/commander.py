@@ -14,16 +14,26 @@ DLL_ACTION_NONE, DLL_ACTION_HOLD, DLL_ACTION_RETURN, DLL_ACTION_LAND = 0, 1, 2, 
 
 PARAMS = (
     float_param("COM_DISARM_LAND", 2.0, 0.0, 20.0, "s", "Auto-disarm this long after landing (0 = never)"),
-    float_param("COM_DISARM_PRFLT", 10.0, 0.0, 60.0, "s", "Auto-disarm this long after arming without takeoff (0 = never)"),
+    float_param(
+        "COM_DISARM_PRFLT", 10.0, 0.0, 60.0, "s", "Auto-disarm this long after arming without takeoff (0 = never)"
+    ),
     float_param("COM_OF_LOSS_T", 1.0, 0.0, 60.0, "s", "Offboard setpoint stream loss timeout"),
-    float_param("COM_DL_LOSS_T", 10.0, 5.0, 300.0, "s", "Data link loss: time without a GCS heartbeat before NAV_DLL_ACT"),
+    float_param(
+        "COM_DL_LOSS_T", 10.0, 5.0, 300.0, "s", "Data link loss: time without a GCS heartbeat before NAV_DLL_ACT"
+    ),
     int_param("NAV_DLL_ACT", DLL_ACTION_NONE, 0, 3, "", "Data link loss action: 0 none, 1 hold, 2 return, 3 land"),
     float_param("MIS_TAKEOFF_ALT", 2.5, 0.3, 100.0, "m", "Takeoff height above home"),
     float_param("MPC_TKO_SPEED", 1.5, 0.2, 5.0, "m/s", "Takeoff climb speed"),
     float_param("MPC_LAND_SPEED", 0.7, 0.2, 3.0, "m/s", "Landing descent speed"),
     float_param("MPC_XY_CRUISE", 3.0, 0.5, 12.0, "m/s", "Horizontal speed of returns and repositions"),
-    float_param("TH_BRAKE_ACC", 3.0, 0.5, 10.0, "m/s^2",
-                "Deceleration of the stop when a hold, land, return or reposition starts at speed"),
+    float_param(
+        "TH_BRAKE_ACC",
+        3.0,
+        0.5,
+        10.0,
+        "m/s^2",
+        "Deceleration of the stop when a hold, land, return or reposition starts at speed",
+    ),
     float_param("MPC_JERK_AUTO", 8.0, 1.0, 80.0, "m/s^3", "Jerk limit of that stop"),
     float_param("RTL_RETURN_ALT", 60.0, 0.0, 500.0, "m", "Return height above home when there is no breadcrumb trail"),
     int_param("MAV_SYS_ID", 1, 1, 250, "", "MAVLink system id (set from --instance at start)"),
