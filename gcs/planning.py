@@ -86,7 +86,8 @@ class PlanStats:
 
 @dataclass(frozen=True, slots=True)
 class FlightPlan:
-    """Everything planned for one flight. ENU metres; `home_enu_m` is where the vehicle spawns (landed below the start)."""
+    """Everything planned for one flight. ENU metres; `home_enu_m` is where the vehicle spawns
+    (landed below the start)."""
 
     start_enu_m: np.ndarray
     goal_enu_m: np.ndarray
@@ -127,20 +128,36 @@ def plan_flight(
     trajectory = time_trajectory(checked.spline, options.vmax_mps, options.amax_mps2, config.curvature_speed_limit)
     # Home and the landing point are where the vehicle's centre rests: on the support surface, half its height up.
     half_x, half_y, half_z = options.vehicle_half_extents_m
-    home = np.array([start[0], start[1], world_map.support_height_m(*start, half_x, half_y) + half_z])
-    land = np.array([goal[0], goal[1], world_map.support_height_m(*goal, half_x, half_y) + half_z])
+    home = np.array([start[0], start[1], _rest_height_m(world_map, start, half_x, half_y) + half_z])
+    land = np.array([goal[0], goal[1], _rest_height_m(world_map, goal, half_x, half_y) + half_z])
     geometry = MissionGeometry(LocalProjection(*options.home), home, land)
     items = encode_mission(trajectory, world, geometry, options.waypoint_spacing_s)
     stats = PlanStats(
-        planner=config.as_dict(), seed=options.seed, margin_m=options.margin_m, vmax_mps=options.vmax_mps,
-        amax_mps2=options.amax_mps2, iterations=result.iterations, nodes=sum(tree.size for tree in result.trees),
-        state_checks=result.state_checks, motion_checks=result.motion_checks,
-        time_to_first_solution_s=result.first_solution_time_s, planning_time_s=result.planning_time_s,
-        total_time_s=clock() - began_s, raw_length_m=path_length_m(raw_path), short_length_m=path_length_m(short_path),
-        trajectory_length_m=trajectory.length_m, duration_s=trajectory.duration_s, max_speed_mps=trajectory.max_speed_mps,
-        max_acceleration_mps2=trajectory.max_acceleration_mps2, min_clearance_m=checked.min_clearance_m,
-        repair_rounds=checked.repair_rounds, mission_items=len(items), start_enu_m=start.tolist(), goal_enu_m=goal.tolist(),
-        home_enu_m=home.tolist(), origin=list(options.home),
+        planner=config.as_dict(),
+        seed=options.seed,
+        margin_m=options.margin_m,
+        vmax_mps=options.vmax_mps,
+        amax_mps2=options.amax_mps2,
+        iterations=result.iterations,
+        nodes=sum(tree.size for tree in result.trees),
+        state_checks=result.state_checks,
+        motion_checks=result.motion_checks,
+        time_to_first_solution_s=result.first_solution_time_s,
+        planning_time_s=result.planning_time_s,
+        total_time_s=clock() - began_s,
+        raw_length_m=path_length_m(raw_path),
+        short_length_m=path_length_m(short_path),
+        trajectory_length_m=trajectory.length_m,
+        duration_s=trajectory.duration_s,
+        max_speed_mps=trajectory.max_speed_mps,
+        max_acceleration_mps2=trajectory.max_acceleration_mps2,
+        min_clearance_m=checked.min_clearance_m,
+        repair_rounds=checked.repair_rounds,
+        mission_items=len(items),
+        start_enu_m=start.tolist(),
+        goal_enu_m=goal.tolist(),
+        home_enu_m=home.tolist(),
+        origin=list(options.home),
     )
     return FlightPlan(
         start_enu_m=start, goal_enu_m=goal, home_enu_m=home, config=config, options=options, raw_path_enu_m=raw_path,
@@ -154,21 +171,32 @@ def planner_config(options: PlanOptions, distance_m: float) -> PlannerConfig:
 
     An iteration count or a time budget the user gives is run out: it replaces the convergence stop."""
     config = PlannerConfig.named(options.planner, distance_m)
-    overrides: dict[str, object] = {"time_budget_s": options.time_budget_s}
-    if options.max_iterations is not None:
-        overrides["max_iterations"] = options.max_iterations
-    if options.max_iterations is not None or options.time_budget_s is not None:
-        overrides["converge_iterations"] = 0
-    return dataclasses.replace(config, **overrides)
+    run_out = options.max_iterations is not None or options.time_budget_s is not None
+    return dataclasses.replace(
+        config,
+        time_budget_s=options.time_budget_s,
+        max_iterations=config.max_iterations if options.max_iterations is None else options.max_iterations,
+        converge_iterations=0 if run_out else config.converge_iterations,
+    )
 
 
-def simplify_path(raw_path: np.ndarray, config: PlannerConfig, motion: MotionValidator, rng: np.random.Generator) -> np.ndarray:
-    """The config's simplification: vertex reduction, random shortcuts, pulling taut, reduction again (each optional)."""
+def simplify_path(
+    raw_path: np.ndarray, config: PlannerConfig, motion: MotionValidator, rng: np.random.Generator
+) -> np.ndarray:
+    """The config's simplification: vertex reduction, random shortcuts, pulling taut, reduction again
+    (each optional)."""
     path = reduce_vertices(raw_path, motion) if config.reduce_vertices else raw_path
     path = shortcut(path, motion, rng, config.shortcut_iterations, config.shortcut_continuous)
     if config.tighten_rounds:
         path = tighten(densify(path, config.tighten_spacing_m), motion, config.tighten_rounds, halvings=10)
     return reduce_vertices(path, motion) if config.reduce_vertices else path
+
+
+def _rest_height_m(world_map: WorldMap, point_enu_m: np.ndarray, half_x_m: float, half_y_m: float) -> float:
+    """The height of the surface the vehicle's footprint rests on below the point."""
+    return world_map.support_height_m(
+        float(point_enu_m[0]), float(point_enu_m[1]), float(point_enu_m[2]), half_x_m, half_y_m
+    )
 
 
 def _check_options(options: PlanOptions) -> None:
@@ -198,7 +226,8 @@ def _nested_worlds(world: World, start: np.ndarray, goal: np.ndarray) -> tuple[W
     Without the buffer when start or goal lies inside it.
     """
     planning, check = (
-        World(world.world_map, world.margin_m + extra_m, world.vehicle_half_extents_m) for extra_m in (PLANNING_BUFFER_M, 0.5 * PLANNING_BUFFER_M)
+        World(world.world_map, world.margin_m + extra_m, world.vehicle_half_extents_m)
+        for extra_m in (PLANNING_BUFFER_M, 0.5 * PLANNING_BUFFER_M)
     )
     if not planning.points_free(np.vstack([start, goal])).all():
         return world, world
@@ -222,8 +251,12 @@ def _solve(config: PlannerConfig, checker: StateValidityChecker, motion: MotionV
 def _solved_path(result: RrtStarResult, config: PlannerConfig) -> np.ndarray:
     if result.path_enu_m is not None:
         return result.path_enu_m
-    budget = f"{result.planning_time_s:.3g} s" if config.time_budget_s is not None else f"{result.iterations} iterations"
-    reach = "the trees from start and goal came no closer than" if config.bidirectional else "the tree came no closer than"
+    budget = (
+        f"{result.planning_time_s:.3g} s" if config.time_budget_s is not None else f"{result.iterations} iterations"
+    )
+    reach = (
+        "the trees from start and goal came no closer than" if config.bidirectional else "the tree came no closer than"
+    )
     apart = "to each other" if config.bidirectional else "to the goal"
     raise UserError(
         f"no path from start to goal within {budget}: {reach} {result.closest_approach_m:.3g} m {apart}; "

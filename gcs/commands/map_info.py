@@ -43,7 +43,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     world_map = load_map(args.map)
     world = World(world_map, margin_m=args.margin)
-    given = {role: parse_point(text, role) if text else None for role, text in (("start", args.start), ("goal", args.goal))}
+    given = {
+        role: parse_point(text, role) if text else None for role, text in (("start", args.start), ("goal", args.goal))
+    }
     for line in describe_world(world):
         print(line)
     endpoints = {}

@@ -37,11 +37,23 @@ def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
     """The planning flags `plan` and `fly` share."""
     parser.add_argument("--start", metavar="X,Y,Z", help="start, ENU metres (default: the map's '# start' line)")
     parser.add_argument("--goal", metavar="X,Y,Z", help="goal, ENU metres (default: the map's '# goal' line)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed: the same seed gives the same plan (default 0)")
+    parser.add_argument(
+        "--seed", type=int, default=0, help="random seed: the same seed gives the same plan (default 0)"
+    )
     parser.add_argument("--vmax", type=float, default=2.0, metavar="V", help="maximum speed, m/s (default 2.0)")
-    parser.add_argument("--amax", type=float, default=1.0, metavar="A", help="maximum acceleration, m/s^2 (default 1.0)")
-    parser.add_argument("--margin", type=float, default=0.5, metavar="M", help="safety margin around obstacles, m (default 0.5)")
-    parser.add_argument("--planner", choices=("paper", "best"), default="best", help="'paper': the seed paper's RRT*; 'best' (default): plus informed sampling, shortcutting, curvature-aware timing")
+    parser.add_argument(
+        "--amax", type=float, default=1.0, metavar="A", help="maximum acceleration, m/s^2 (default 1.0)"
+    )
+    parser.add_argument(
+        "--margin", type=float, default=0.5, metavar="M", help="safety margin around obstacles, m (default 0.5)"
+    )
+    parser.add_argument(
+        "--planner",
+        choices=("paper", "best"),
+        default="best",
+        help="'paper': the seed paper's RRT*; "
+        "'best' (default): plus informed sampling, shortcutting, curvature-aware timing",
+    )
     parser.add_argument("--time-budget", type=float, default=None, metavar="S",
                         help="grow the trees for S seconds, within the iteration count (default: until converged)")
     parser.add_argument("--iterations", type=int, default=None, metavar="N",
@@ -78,8 +90,8 @@ def parse_triple(text: str, flag: str, form: str = "X,Y,Z") -> tuple[float, floa
 def run(args: argparse.Namespace) -> int:
     import rerun as rr  # here, not at import: `treehop-gcs --help` should not pay for rerun
 
-    from gcs.run_folder import write_plan_files
     from gcs.rerun_plan import log_plan
+    from gcs.run_folder import write_plan_files
 
     world_map = load_map(args.map)
     start, goal = endpoints_from_args(args, world_map)
@@ -97,13 +109,19 @@ def run(args: argparse.Namespace) -> int:
 def summary(plan: FlightPlan, world_map: WorldMap, run_dir: pathlib.Path) -> str:
     stats = plan.stats
     first = "none" if stats.time_to_first_solution_s is None else f"{stats.time_to_first_solution_s:.3f} s"
-    return "\n".join([
-        f"planner {plan.config.describe()}",
-        f"{world_map.name}: {format_point(plan.start_enu_m)} -> {format_point(plan.goal_enu_m)}, seed {stats.seed}, margin {stats.margin_m:g} m",
-        f"RRT*: {stats.iterations} iterations, {stats.nodes} nodes, first solution {first}, planning {stats.planning_time_s:.2f} s",
-        f"path: raw {stats.raw_length_m:.2f} m, short {stats.short_length_m:.2f} m ({len(plan.short_path_enu_m)} waypoints), "
-        f"trajectory {stats.trajectory_length_m:.2f} m in {stats.duration_s:.1f} s",
-        f"limits: max speed {stats.max_speed_mps:.2f} m/s, max acceleration {stats.max_acceleration_mps2:.2f} m/s^2, "
-        f"min clearance {stats.min_clearance_m:.2f} m",
-        f"mission: {stats.mission_items} items; files in {run_dir}",
-    ])
+    return "\n".join(
+        [
+            f"planner {plan.config.describe()}",
+            f"{world_map.name}: {format_point(plan.start_enu_m)} -> {format_point(plan.goal_enu_m)}, "
+            f"seed {stats.seed}, margin {stats.margin_m:g} m",
+            f"RRT*: {stats.iterations} iterations, {stats.nodes} nodes, first solution {first}, "
+            f"planning {stats.planning_time_s:.2f} s",
+            f"path: raw {stats.raw_length_m:.2f} m, short {stats.short_length_m:.2f} m "
+            f"({len(plan.short_path_enu_m)} waypoints), "
+            f"trajectory {stats.trajectory_length_m:.2f} m in {stats.duration_s:.1f} s",
+            f"limits: max speed {stats.max_speed_mps:.2f} m/s, "
+            f"max acceleration {stats.max_acceleration_mps2:.2f} m/s^2, "
+            f"min clearance {stats.min_clearance_m:.2f} m",
+            f"mission: {stats.mission_items} items; files in {run_dir}",
+        ]
+    )

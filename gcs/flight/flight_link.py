@@ -12,13 +12,12 @@ import time
 from collections.abc import Callable
 from typing import Protocol
 
-from pymavlink.dialects.v20 import common as mavlink
-
 from gcs.flight.vehicle_view import VehicleView
 from gcs.link.command_sender import command_int, command_long
 from gcs.link.connection import GCS_COMPONENT_ID, GCS_SYSTEM_ID, GcsConnection
 from gcs.link.exchange import Message, Target
 from gcs.link.param_setter import ParamSetter
+from sim.mavlink import FlightMode, MavCmd, MavModeFlag
 
 HEARTBEAT_LOSS_S = 3.0  # what MAVSDK and QGC allow before they call a link lost
 CLOCK_STALL_S = 3.0  # heartbeats, but no telemetry time: the vehicle's clock stopped
@@ -155,10 +154,11 @@ class FlightLink:
         """COMMAND_INT for a global position (degrees * 1e7 integers), until its COMMAND_ACK."""
         self.run(command_int(self.target, command, frame, params, lat_deg, lon_deg, alt_m, what=what))
 
-    def set_mode(self, main_mode: int, sub_mode: int, what: str) -> None:
-        armed = mavlink.MAV_MODE_FLAG_SAFETY_ARMED if self.view.armed else 0
-        base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | armed
-        self.command(mavlink.MAV_CMD_DO_SET_MODE, base, main_mode, sub_mode, what=what)
+    def set_mode(self, mode: FlightMode, what: str) -> None:
+        armed = MavModeFlag.SAFETY_ARMED if self.view.armed else 0
+        base = MavModeFlag.CUSTOM_MODE_ENABLED | armed
+        main_mode, sub_mode = mode.value
+        self.command(MavCmd.DO_SET_MODE, base, main_mode, sub_mode, what=what)
 
     def set_param(self, name: str, value: float) -> None:
         """PARAM_SET a float parameter and wait for the echo that carries the value."""

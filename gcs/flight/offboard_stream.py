@@ -11,11 +11,13 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.trajectory.types import Trajectory
+from sim import vec3
 from sim.frames import enu_to_ned
+from sim.mavlink import MavComponent, MavFrame, PositionTargetTypemask
 
 SETPOINT_PERIOD_US = 20_000  # 50 Hz
 # Position, velocity and acceleration are used; yaw is held, yaw rate ignored (MAVSDK's 0x0800 plus yaw).
-TYPE_MASK_POS_VEL_ACC_YAW = mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
+TYPE_MASK_POS_VEL_ACC_YAW = PositionTargetTypemask.YAW_RATE_IGNORE
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,13 +33,13 @@ def sample_trajectory(trajectory: Trajectory, at_s: float) -> TrajectorySample:
     """Linear interpolation of the sampled trajectory at `at_s`, held at rest beyond its ends."""
     t_s, pos, vel, acc = trajectory.t_s, trajectory.pos_enu_m, trajectory.vel_enu_mps, trajectory.acc_enu_mps2
     if at_s <= t_s[0]:
-        return TrajectorySample(tuple(pos[0]), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        return TrajectorySample(vec3.as_vec3(pos[0]), vec3.ZERO, vec3.ZERO)
     if at_s >= t_s[-1]:
-        return TrajectorySample(tuple(pos[-1]), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        return TrajectorySample(vec3.as_vec3(pos[-1]), vec3.ZERO, vec3.ZERO)
     i = int(np.searchsorted(t_s, at_s)) - 1
     f = (at_s - t_s[i]) / (t_s[i + 1] - t_s[i])
-    def lerp(a: np.ndarray) -> tuple[float, float, float]:
-        return tuple(float(v) for v in a[i] + f * (a[i + 1] - a[i]))
+    def lerp(a: np.ndarray) -> vec3.Vec3:
+        return vec3.as_vec3(a[i] + f * (a[i + 1] - a[i]))
     return TrajectorySample(lerp(pos), lerp(vel), lerp(acc))
 
 
@@ -68,5 +70,14 @@ class OffboardStream:
         sample = self.setpoint_at(now_us)
         pos, vel, acc = (enu_to_ned(v) for v in (sample.pos_enu_m, sample.vel_enu_mps, sample.acc_enu_mps2))
         return mavlink.MAVLink_set_position_target_local_ned_message(
-            now_us // 1000, self._target_system, mavlink.MAV_COMP_ID_AUTOPILOT1, mavlink.MAV_FRAME_LOCAL_NED, TYPE_MASK_POS_VEL_ACC_YAW,
-            *pos, *vel, *acc, self._yaw_rad, 0.0)
+            now_us // 1000,
+            self._target_system,
+            MavComponent.AUTOPILOT1,
+            MavFrame.LOCAL_NED,
+            TYPE_MASK_POS_VEL_ACC_YAW,
+            *pos,
+            *vel,
+            *acc,
+            self._yaw_rad,
+            0.0,
+        )

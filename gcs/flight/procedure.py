@@ -18,14 +18,8 @@ from gcs.flight.mission_sync import download_mission, upload_mission
 from gcs.flight.offboard_stream import OffboardStream
 from gcs.flight.recorder import FlightRecord
 from gcs.flight.status_line import StatusLine
-from gcs.flight.vehicle_view import (
-    PX4_MAIN_MODE_AUTO,
-    PX4_MAIN_MODE_OFFBOARD,
-    PX4_SUB_MODE_LOITER,
-    PX4_SUB_MODE_MISSION,
-)
-from sim.mavlink import MissionItem
 from gcs.trajectory.types import Trajectory
+from sim.mavlink import FlightMode, MavCmd, MavLandedState, MissionItem
 
 READY_TIMEOUT_S = 20.0
 TAKEOFF_TOLERANCE_M = 0.15
@@ -71,14 +65,15 @@ def wait_until_ready(link: FlightLink, start_enu_m: np.ndarray) -> None:
     link.wait_until(lambda: link.view.system_id is not None, READY_TIMEOUT_S, "a vehicle heartbeat")
     view = link.view
     for message_id in UNREAD_STREAMS:
-        link.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, message_id, STREAM_DISABLED,
+        link.command(MavCmd.SET_MESSAGE_INTERVAL, message_id, STREAM_DISABLED,
                      what=f"turning off stream {message_id}")
     # Asked once, unacknowledged: HOME_POSITION also streams, and the wait below is for either.
     link.send(mavlink.MAVLink_command_long_message(link.target.sysid, link.target.compid,
-                                                   mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                                                   MavCmd.REQUEST_MESSAGE, 0,
                                                    mavlink.MAVLINK_MSG_ID_HOME_POSITION, *([math.nan] * 6)))
     link.wait_until(lambda: view.sensors_healthy and view.home is not None and view.position is not None,
                     READY_TIMEOUT_S, "vehicle health, home and position")
+    assert view.position is not None  # the wait above returns only once a position has arrived
     at = np.asarray(view.position.pos_enu_m)
     if np.hypot(*(at[:2] - start_enu_m[:2])) > 0.5:
         raise FlightError(f"the vehicle is at ({at[0]:.2f}, {at[1]:.2f}, {at[2]:.2f}), not below the plan's start "
@@ -130,17 +125,22 @@ class FlightProcedure:
         link.set_param("MIS_TAKEOFF_ALT", takeoff_height_m)
         # Take off straight after the ACK: a vehicle armed on the ground disarms itself after
         # COM_DISARM_PRFLT, which at 20x is half a wall second.
-        link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, what="arming")
+        link.command(MavCmd.COMPONENT_ARM_DISARM, 1, what="arming")
         self.record.takeoff_start_us = self.view.time_us
         self.record.takeoff_wall_s = link.wall_s()
-        link.command(mavlink.MAV_CMD_NAV_TAKEOFF, what="take-off")
+        link.command(MavCmd.NAV_TAKEOFF, what="take-off")
         self._note(f"armed, taking off to {takeoff_height_m:.2f} m")
         target_z = float(self.inputs.start_enu_m[2])
         def at_start_height() -> bool:
             self._check_crash()
             p = self.view.position
-            return (abs(p.pos_enu_m[2] - target_z) < TAKEOFF_TOLERANCE_M and abs(p.vel_enu_mps[2]) < SETTLED_SPEED_MPS
-                    and self.view.in_mode(PX4_MAIN_MODE_AUTO, PX4_SUB_MODE_LOITER))
+            return (
+                p is not None
+                and abs(p.pos_enu_m[2] - target_z) < TAKEOFF_TOLERANCE_M
+                and abs(p.vel_enu_mps[2]) < SETTLED_SPEED_MPS
+                and self.view.mode is FlightMode.LOITER
+            )
+
         link.wait_until(at_start_height, 30.0, "the vehicle to reach the start height and hold")
 
     def _flight_deadline_us(self) -> int:
@@ -149,7 +149,7 @@ class FlightProcedure:
     def fly_mission(self) -> None:
         link, view = self.link, self.view
         last_seq = len(self.inputs.mission_items) - 1
-        link.set_mode(PX4_MAIN_MODE_AUTO, PX4_SUB_MODE_MISSION, what="mission start")
+        link.set_mode(FlightMode.MISSION, what="mission start")
         self.record.follow_start_us = view.time_us
         self._note("mission started")
         deadline_us = self._flight_deadline_us()
@@ -175,8 +175,8 @@ class FlightProcedure:
         try:
             primed_us = view.time_us + OFFBOARD_PRIME_US
             link.wait_until(lambda: view.time_us >= primed_us, 10.0, "the offboard stream to prime")
-            link.set_mode(PX4_MAIN_MODE_OFFBOARD, 0, what="offboard mode")
-            link.wait_until(lambda: view.in_mode(PX4_MAIN_MODE_OFFBOARD), 5.0, "OFFBOARD in the heartbeat")
+            link.set_mode(FlightMode.OFFBOARD, what="offboard mode")
+            link.wait_until(lambda: view.mode is FlightMode.OFFBOARD, 5.0, "OFFBOARD in the heartbeat")
             stream.start_us = view.time_us
             self.record.follow_start_us = stream.start_us
             self._note("offboard trajectory started")
@@ -184,11 +184,11 @@ class FlightProcedure:
             while view.time_us < end_us:  # a vehicle whose clock stops is the link's to notice
                 link.pump(0.005)
                 self._check_crash()
-                if not view.in_mode(PX4_MAIN_MODE_OFFBOARD):
+                if view.mode is not FlightMode.OFFBOARD:
                     raise FlightError("the vehicle left OFFBOARD mode during the trajectory")
                 self.status.show(view, inputs.goal_enu_m, f"offboard {(view.time_us - stream.start_us) * 1e-6:.1f} s")
             self.record.follow_end_us = view.time_us
-            link.command(mavlink.MAV_CMD_NAV_LAND, what="landing")
+            link.command(MavCmd.NAV_LAND, what="landing")
             self.record.landing_start_us = view.time_us
             self._note("landing at the goal")
         finally:
@@ -199,7 +199,7 @@ class FlightProcedure:
         def landed_and_disarmed() -> bool:
             self._check_crash()
             self.status.show(view, self.inputs.goal_enu_m, "landing")
-            return view.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND and not view.armed
+            return view.landed_state == MavLandedState.ON_GROUND and not view.armed
         link.wait_until(landed_and_disarmed, LANDED_TIMEOUT_S, "the vehicle to land and disarm")
         self.record.landed_us = view.time_us
         self.record.landed_wall_s = link.wall_s()

@@ -6,6 +6,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.flight.vehicle_view import PositionSample
 from sim.frames import ned_to_enu
+from sim.mavlink import MavComponent
 
 
 @dataclass(slots=True)
@@ -25,7 +26,7 @@ class FlightRecord:
 
     def observe(self, msg: mavlink.MAVLink_message) -> None:
         """A FlightLink observer: keeps every LOCAL_POSITION_NED from the autopilot."""
-        if msg.get_type() == "LOCAL_POSITION_NED" and msg.get_srcComponent() == mavlink.MAV_COMP_ID_AUTOPILOT1:
+        if msg.get_type() == "LOCAL_POSITION_NED" and msg.get_srcComponent() == MavComponent.AUTOPILOT1:
             time_us = int(msg.time_boot_ms) * 1000
             if not self.positions or time_us > self.positions[-1].time_us:
                 self.positions.append(

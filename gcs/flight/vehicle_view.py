@@ -5,12 +5,8 @@ from dataclasses import dataclass, field
 from pymavlink.dialects.v20 import common as mavlink
 
 from sim.frames import ned_to_enu
+from sim.mavlink import FlightMode, MavComponent, MavLandedState, MavModeFlag, MavSeverity
 
-PX4_MAIN_MODE_AUTO = 4
-PX4_MAIN_MODE_OFFBOARD = 6
-PX4_SUB_MODE_LOITER = 3
-PX4_SUB_MODE_MISSION = 4
-PX4_SUB_MODE_LAND = 6
 _CRASH_WORDS = ("crash", "collision", "collided")
 
 
@@ -48,7 +44,7 @@ class VehicleView:
     armed: bool = False
     custom_mode: int = 0
     system_status: int = 0
-    landed_state: int = mavlink.MAV_LANDED_STATE_UNDEFINED
+    landed_state: int = MavLandedState.UNDEFINED
     sensors_healthy: bool = False
     time_us: int = 0
     home: HomePosition | None = None
@@ -62,24 +58,18 @@ class VehicleView:
     heartbeats: int = 0
 
     @property
-    def main_mode(self) -> int:
-        return (self.custom_mode >> 16) & 0xFF
-
-    @property
-    def sub_mode(self) -> int:
-        return (self.custom_mode >> 24) & 0xFF
-
-    def in_mode(self, main: int, sub: int = 0) -> bool:
-        return self.main_mode == main and (main != PX4_MAIN_MODE_AUTO or self.sub_mode == sub)
+    def mode(self) -> FlightMode | None:
+        """The PX4 flight mode the heartbeat's custom mode names, or None for one treehop does not know."""
+        return FlightMode.from_custom_mode(self.custom_mode)
 
     def update(self, msg: mavlink.MAVLink_message) -> None:
         source = msg.get_srcSystem()
         if source != self.wanted_system_id:
-            if msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == mavlink.MAV_COMP_ID_AUTOPILOT1:
+            if msg.get_type() == "HEARTBEAT" and msg.get_srcComponent() == MavComponent.AUTOPILOT1:
                 self.other_autopilots.add(source)
             return
         if self.system_id is None:
-            if msg.get_type() != "HEARTBEAT" or msg.get_srcComponent() != mavlink.MAV_COMP_ID_AUTOPILOT1:
+            if msg.get_type() != "HEARTBEAT" or msg.get_srcComponent() != MavComponent.AUTOPILOT1:
                 return
             self.system_id = source
         handler = _HANDLERS.get(msg.get_type())
@@ -90,10 +80,10 @@ class VehicleView:
             self.time_us = max(self.time_us, int(boot_ms) * 1000)
 
     def _heartbeat(self, msg: mavlink.MAVLink_message) -> None:
-        if msg.get_srcComponent() != mavlink.MAV_COMP_ID_AUTOPILOT1:
+        if msg.get_srcComponent() != MavComponent.AUTOPILOT1:
             return
         self.heartbeats += 1
-        self.armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        self.armed = bool(msg.base_mode & MavModeFlag.SAFETY_ARMED)
         self.custom_mode = msg.custom_mode
         self.system_status = msg.system_status
 
@@ -123,7 +113,7 @@ class VehicleView:
         text = msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace")
         text = text.rstrip("\x00")
         self.status_texts.append(text)
-        if msg.severity <= mavlink.MAV_SEVERITY_CRITICAL and any(word in text.lower() for word in _CRASH_WORDS):
+        if msg.severity <= MavSeverity.CRITICAL and any(word in text.lower() for word in _CRASH_WORDS):
             self.crash_reports.append(text)
 
 

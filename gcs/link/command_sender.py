@@ -13,6 +13,7 @@ from collections.abc import Callable
 from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.link.exchange import Exchange, Message, Target
+from sim.mavlink import MavResult
 
 TIMEOUT_US = 500_000
 RETRIES = 3  # four sends in all
@@ -66,9 +67,9 @@ class CommandSender(Exchange):
 
     def _on_ack(self, result: int, now_us: int) -> None:
         self.result = result
-        if result == mavlink.MAV_RESULT_IN_PROGRESS:
+        if result == MavResult.IN_PROGRESS:
             self._timer.progress(now_us, IN_PROGRESS_TIMEOUT_US)
-        elif result == mavlink.MAV_RESULT_ACCEPTED:
+        elif result == MavResult.ACCEPTED:
             self._succeed()
         else:
             reason = "; ".join(self.vehicle_said)

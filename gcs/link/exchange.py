@@ -15,6 +15,8 @@ from typing import TypeAlias
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sim.mavlink import MavComponent
+
 Message: TypeAlias = mavlink.MAVLink_message
 
 
@@ -23,7 +25,7 @@ class Target:
     """Who the exchange talks to (the vehicle) and, when known, who we are (to ignore others' replies)."""
 
     sysid: int
-    compid: int = mavlink.MAV_COMP_ID_AUTOPILOT1
+    compid: int = MavComponent.AUTOPILOT1
     own_sysid: int | None = None
     own_compid: int | None = None
 

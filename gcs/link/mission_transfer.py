@@ -20,13 +20,10 @@ unexpected seq are ignored, so the result has no duplicates.
 from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.link.exchange import Exchange, Message, Target
-from sim.mavlink import MissionItem
+from sim.mavlink import MavMissionResult, MissionItem
 
 TIMEOUT_US = 500_000
 RETRIES = 5
-MISSION_ACCEPTED = mavlink.MAV_MISSION_ACCEPTED
-INVALID_SEQUENCE = mavlink.MAV_MISSION_INVALID_SEQUENCE
-OPERATION_CANCELLED = mavlink.MAV_MISSION_OPERATION_CANCELLED
 
 __all__ = ["MissionDownloader", "MissionUploader", "Target", "result_name"]
 
@@ -65,7 +62,7 @@ class _Transfer(Exchange):
 
     def _succeed(self) -> None:
         super()._succeed()
-        self.result = MISSION_ACCEPTED
+        self.result = MavMissionResult.ACCEPTED
 
     def _ack(self, result: int) -> Message:
         return mavlink.MAVLink_mission_ack_message(self.target.sysid, self.target.compid, result, self.mission_type)
@@ -74,7 +71,7 @@ class _Transfer(Exchange):
         self._fail(f"the vehicle refused the transfer: {result_name(msg.type)}", msg.type)
 
     def _after_giving_up(self) -> list[Message]:
-        return [self._ack(OPERATION_CANCELLED)] if self._vehicle_busy() else []  # free the vehicle
+        return [self._ack(MavMissionResult.OPERATION_CANCELLED)] if self._vehicle_busy() else []  # free the vehicle
 
     def cancel(self, now_us: int) -> list[Message]:
         """Abandon the transfer; the vehicle is told with MISSION_ACK(OPERATION_CANCELLED).
@@ -85,8 +82,8 @@ class _Transfer(Exchange):
         if not self._started:
             self._fail("cancelled")
             return []
-        self._fail("cancelled", OPERATION_CANCELLED)
-        return [self._ack(OPERATION_CANCELLED)]
+        self._fail("cancelled", MavMissionResult.OPERATION_CANCELLED)
+        return [self._ack(MavMissionResult.OPERATION_CANCELLED)]
 
 
 class MissionUploader(_Transfer):
@@ -123,7 +120,7 @@ class MissionUploader(_Transfer):
         if kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
             return self._on_request(msg.seq, now_us)
         if kind == "MISSION_ACK":
-            if msg.type != MISSION_ACCEPTED:
+            if msg.type != MavMissionResult.ACCEPTED:
                 self._ack_failure(msg)
             elif self._sent_up_to == len(self._items) - 1:
                 self._succeed()
@@ -134,8 +131,11 @@ class MissionUploader(_Transfer):
     def _on_request(self, seq: int, now_us: int) -> list:
         """Answer every request for the next item or one already sent; only a new seq counts as progress."""
         if not 0 <= seq < len(self._items) or seq > self._sent_up_to + 1:
-            self._fail(f"the vehicle requested item {seq}, which is not next of {len(self._items)}", INVALID_SEQUENCE)
-            return [self._ack(INVALID_SEQUENCE)]
+            self._fail(
+                f"the vehicle requested item {seq}, which is not next of {len(self._items)}",
+                MavMissionResult.INVALID_SEQUENCE,
+            )
+            return [self._ack(MavMissionResult.INVALID_SEQUENCE)]
         if seq > self._sent_up_to:
             self._sent_up_to = seq
             self._step(now_us)
@@ -186,16 +186,16 @@ class MissionDownloader(_Transfer):
             self._step(now_us)
             if msg.count == 0:
                 self._succeed()
-                return [self._ack(MISSION_ACCEPTED)]
+                return [self._ack(MavMissionResult.ACCEPTED)]
             return [self._request(0)]
         if kind == "MISSION_ITEM_INT" and self._count is not None and msg.seq == len(self._received):
-            self._received.append(_item_of(msg))
+            self._received.append(MissionItem.from_message(msg))
             self._step(now_us)
             if len(self._received) < self._count:
                 return [self._request(len(self._received))]
             self._succeed()
-            return [self._ack(MISSION_ACCEPTED)]
-        if kind == "MISSION_ACK" and msg.type != MISSION_ACCEPTED:
+            return [self._ack(MavMissionResult.ACCEPTED)]
+        if kind == "MISSION_ACK" and msg.type != MavMissionResult.ACCEPTED:
             self._ack_failure(msg)
         return []
 
@@ -205,14 +205,6 @@ class MissionDownloader(_Transfer):
     def _request(self, seq: int):
         return mavlink.MAVLink_mission_request_int_message(self.target.sysid, self.target.compid, seq,
                                                            self.mission_type)
-
-
-def _item_of(msg) -> MissionItem:
-    return MissionItem(
-        seq=msg.seq, frame=msg.frame, command=msg.command, current=msg.current, autocontinue=msg.autocontinue,
-        param1=msg.param1, param2=msg.param2, param3=msg.param3, param4=msg.param4,
-        x=msg.x, y=msg.y, z=msg.z, mission_type=msg.mission_type,
-    )
 
 
 def _plan_problem(items: list[MissionItem], mission_type: int) -> str | None:

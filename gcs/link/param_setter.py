@@ -8,6 +8,7 @@ re-sent on silence and fails after `retries`.
 from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.link.exchange import Exchange, Message, Target
+from sim.mavlink import MavParamType
 
 TIMEOUT_US = 500_000
 RETRIES = 3
@@ -25,7 +26,7 @@ class ParamSetter(Exchange):
 
     def _opening(self) -> list[Message]:
         return [mavlink.MAVLink_param_set_message(self.target.sysid, self.target.compid, self.name.encode(), self.value,
-                                                  mavlink.MAV_PARAM_TYPE_REAL32)]
+                                                  MavParamType.REAL32)]
 
     _retry = _opening
 

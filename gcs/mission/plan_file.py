@@ -11,19 +11,18 @@ import math
 import pathlib
 from dataclasses import dataclass
 
-from pymavlink.dialects.v20 import common as mavlink
-
+from sim import vec3
 from sim.errors import UserError
-from sim.mavlink import MissionItem
+from sim.mavlink import MavFrame, MissionItem
 
-_INT_TO_FILE = {
-    mavlink.MAV_FRAME_GLOBAL_INT: mavlink.MAV_FRAME_GLOBAL,
-    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT: mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+_INT_TO_FILE: dict[int, int] = {
+    MavFrame.GLOBAL_INT: MavFrame.GLOBAL,
+    MavFrame.GLOBAL_RELATIVE_ALT_INT: MavFrame.GLOBAL_RELATIVE_ALT,
+    MavFrame.GLOBAL_TERRAIN_ALT_INT: MavFrame.GLOBAL_TERRAIN_ALT,
 }
-_FILE_TO_INT = {file_frame: int_frame for int_frame, file_frame in _INT_TO_FILE.items()}
+_FILE_TO_INT: dict[int, int] = {file_frame: int_frame for int_frame, file_frame in _INT_TO_FILE.items()}
 GLOBAL_FRAMES = frozenset(_INT_TO_FILE) | frozenset(_FILE_TO_INT)
-LOCAL_FRAMES = frozenset({mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_LOCAL_ENU, mavlink.MAV_FRAME_LOCAL_OFFSET_NED})
+LOCAL_FRAMES = frozenset({MavFrame.LOCAL_NED, MavFrame.LOCAL_ENU, MavFrame.LOCAL_OFFSET_NED})
 
 
 def file_frame(frame: int) -> int:
@@ -79,7 +78,9 @@ def plan_document(items: list[MissionItem], planned_home: tuple[float, float, fl
     }
 
 
-def write_plan(path: pathlib.Path, items: list[MissionItem], planned_home: tuple[float, float, float], cruise_speed_mps: float) -> None:
+def write_plan(
+    path: pathlib.Path, items: list[MissionItem], planned_home: tuple[float, float, float], cruise_speed_mps: float
+) -> None:
     text = json.dumps(plan_document(items, planned_home, cruise_speed_mps), indent=2, allow_nan=False)
     pathlib.Path(path).write_text(text + "\n")
 
@@ -90,8 +91,14 @@ def read_plan(path: pathlib.Path) -> MissionFile:
     try:
         document = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise UserError(f"{path}: not a readable .plan JSON file ({error}): export it again from QGroundControl") from None
-    if not isinstance(document, dict) or document.get("fileType") != "Plan" or not isinstance(document.get("mission"), dict):
+        raise UserError(
+            f"{path}: not a readable .plan JSON file ({error}): export it again from QGroundControl"
+        ) from None
+    if (
+        not isinstance(document, dict)
+        or document.get("fileType") != "Plan"
+        or not isinstance(document.get("mission"), dict)
+    ):
         raise UserError(f'{path}: not a QGroundControl plan (needs "fileType": "Plan" and a "mission" object)')
     mission = document["mission"]
     raw_items = mission.get("items")
@@ -101,7 +108,7 @@ def read_plan(path: pathlib.Path) -> MissionFile:
     if not (isinstance(home, list) and len(home) == 3):
         raise UserError(f"{path}: plannedHomePosition must be [lat, lon, alt]")
     items = [_parse_item(path, seq, raw) for seq, raw in enumerate(raw_items)]
-    return MissionFile(items, tuple(_number(path, "plannedHomePosition", v) for v in home))
+    return MissionFile(items, vec3.as_vec3(_number(path, "plannedHomePosition", v) for v in home))
 
 
 def _simple_item(item: MissionItem) -> dict:
@@ -123,7 +130,8 @@ def _simple_item(item: MissionItem) -> dict:
 def _parse_item(path: pathlib.Path, seq: int, raw: object) -> MissionItem:
     where = f"{path}: mission item {seq + 1}"
     if not isinstance(raw, dict) or raw.get("type") != "SimpleItem":
-        raise UserError(f"{where}: only SimpleItem entries are supported (got {raw.get('type') if isinstance(raw, dict) else raw!r})")
+        got = raw.get("type") if isinstance(raw, dict) else raw
+        raise UserError(f"{where}: only SimpleItem entries are supported (got {got!r})")
     missing = [key for key in ("command", "frame", "params", "autoContinue") if key not in raw]
     if missing:
         raise UserError(f"{where}: missing {', '.join(missing)}")
@@ -134,9 +142,18 @@ def _parse_item(path: pathlib.Path, seq: int, raw: object) -> MissionItem:
     frame = wire_frame(_integer(where, "frame", raw["frame"]))
     scale = position_scale(frame)
     return MissionItem(
-        seq=seq, frame=frame, command=_integer(where, "command", raw["command"]), current=int(seq == 0),
-        autocontinue=int(bool(raw["autoContinue"])), param1=values[0], param2=values[1], param3=values[2], param4=values[3],
-        x=_scaled(values[4], scale), y=_scaled(values[5], scale), z=values[6],
+        seq=seq,
+        frame=frame,
+        command=_integer(where, "command", raw["command"]),
+        current=int(seq == 0),
+        autocontinue=int(bool(raw["autoContinue"])),
+        param1=values[0],
+        param2=values[1],
+        param3=values[2],
+        param4=values[3],
+        x=_scaled(values[4], scale),
+        y=_scaled(values[5], scale),
+        z=values[6],
     )
 
 

@@ -44,7 +44,7 @@ def read_wpl(path: pathlib.Path) -> list[MissionItem]:
         raise UserError(f"{path}: cannot read the waypoint file ({error})") from None
     if not lines or lines[0].strip() != HEADER:
         raise UserError(f"{path}:1: the first line must be '{HEADER}'")
-    items = []
+    items: list[MissionItem] = []
     for number, line in enumerate(lines[1:], start=2):
         if line.strip() and not line.lstrip().startswith("#"):
             items.append(_parse_line(f"{path}:{number}", line, len(items)))
@@ -61,15 +61,26 @@ def _parse_line(where: str, line: str, seq: int) -> MissionItem:
         index, current, frame, command, autocontinue = (int(fields[i]) for i in (0, 1, 2, 3, 11))
         values = [_float(text) for text in fields[4:11]]
     except ValueError:
-        raise UserError(f"{where}: fields must be numbers (index, current, frame, command and autocontinue integers)") from None
+        raise UserError(
+            f"{where}: fields must be numbers (index, current, frame, command and autocontinue integers)"
+        ) from None
     if index != seq:
         raise UserError(f"{where}: index {index} out of order, expected {seq}")
     frame = wire_frame(frame)
     scale = position_scale(frame)
     return MissionItem(
-        seq=seq, frame=frame, command=command, current=current, autocontinue=autocontinue,
-        param1=values[0], param2=values[1], param3=values[2], param4=values[3],
-        x=0 if math.isnan(values[4]) else round(values[4] * scale), y=0 if math.isnan(values[5]) else round(values[5] * scale), z=values[6],
+        seq=seq,
+        frame=frame,
+        command=command,
+        current=current,
+        autocontinue=autocontinue,
+        param1=values[0],
+        param2=values[1],
+        param3=values[2],
+        param4=values[3],
+        x=0 if math.isnan(values[4]) else round(values[4] * scale),
+        y=0 if math.isnan(values[5]) else round(values[5] * scale),
+        z=values[6],
     )
 
 

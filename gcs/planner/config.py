@@ -72,9 +72,9 @@ class PlannerConfig:
     def best(distance_m: float) -> "PlannerConfig":
         """The paper's parameters with a wider early rewiring radius over at most 64 neighbours, plus a
         second tree from the goal joined wherever it can see the first, an RRT-Connect start, bridge-test
-        then informed sampling, a stop once the best cost has converged, vertex reduction, continuous shortcuts, pulling the path taut, evenly spaced spline
-        knots, curvature-limited timing, and more iterations when the first trees find no path (a
-        narrow slot can need them)."""
+        then informed sampling, a stop once the best cost has converged, vertex reduction, continuous
+        shortcuts, pulling the path taut, evenly spaced spline knots, curvature-limited timing, and more
+        iterations when the first trees find no path (a narrow slot can need them)."""
         paper = PlannerConfig.paper(distance_m)
         return dataclasses.replace(
             paper,
@@ -119,7 +119,9 @@ class PlannerConfig:
     def describe(self) -> str:
         """One line `name: field=value ...`, printed with the result."""
         fields = " ".join(
-            f"{field.name}={_format(getattr(self, field.name))}" for field in dataclasses.fields(self) if field.name != "name"
+            f"{field.name}={_format(getattr(self, field.name))}"
+            for field in dataclasses.fields(self)
+            if field.name != "name"
         )
         return f"{self.name}: {fields}"
 

@@ -5,6 +5,7 @@ polyline segments around the cut; the denser the waypoints, the closer the inter
 the polyline, which is free. The check is at arc-length samples spaced well below the margin.
 """
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,7 +69,7 @@ def densify(waypoints_enu_m: np.ndarray, spacing_m: float) -> np.ndarray:
     if spacing_m <= 0.0:
         return waypoints_enu_m
     pieces = [waypoints_enu_m[:1]]
-    for a, b in zip(waypoints_enu_m[:-1], waypoints_enu_m[1:]):
+    for a, b in itertools.pairwise(waypoints_enu_m):
         count = max(1, int(np.ceil(np.linalg.norm(b - a) / spacing_m)))
         pieces.append(a + (b - a) * (np.arange(1, count + 1) / count)[:, None])
     return np.vstack(pieces)

@@ -38,7 +38,11 @@ def time_trajectory(
     The speed profile is the trapezoid along arc length, or with `curvature_limited` the fastest profile
     that also slows for curves; either way a uniform time scaling then removes any excess.
     """
-    profile = curvature_profile(spline, vmax_mps, amax_mps2) if curvature_limited else TrapezoidProfile.fastest(spline.length_m, vmax_mps, amax_mps2)
+    profile = (
+        curvature_profile(spline, vmax_mps, amax_mps2)
+        if curvature_limited
+        else TrapezoidProfile.fastest(spline.length_m, vmax_mps, amax_mps2)
+    )
     stretch = 1.0
     for _ in range(_SCALING_ROUNDS):
         trajectory = sample(spline, profile, stretch, spacing_s)
@@ -54,7 +58,9 @@ def curvature_profile(spline: PathSpline, vmax_mps: float, amax_mps2: float) -> 
     s_m = arc_grid_m(spline.length_m)
     _, d1, d2 = spline.evaluate(spline.u_at_arc_length(s_m))
     curvature_1pm = np.linalg.norm(np.cross(d1, d2), axis=1) / np.linalg.norm(d1, axis=1) ** 3
-    return GridProfile.under_limits(s_m, curve_speed_limit(curvature_1pm, vmax_mps, amax_mps2), TANGENTIAL_SHARE * amax_mps2)
+    return GridProfile.under_limits(
+        s_m, curve_speed_limit(curvature_1pm, vmax_mps, amax_mps2), TANGENTIAL_SHARE * amax_mps2
+    )
 
 
 def sample(spline: PathSpline, profile: SpeedProfile, stretch: float, spacing_s: float) -> Trajectory:

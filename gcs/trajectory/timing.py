@@ -53,7 +53,9 @@ class TrapezoidProfile:
         s = np.where(
             t < ramp_s,
             0.5 * a * t * t,
-            np.where(t <= braking, 0.5 * a * ramp_s * ramp_s + v * (t - ramp_s), self.length_m - 0.5 * a * (total_s - t) ** 2),
+            np.where(
+                t <= braking, 0.5 * a * ramp_s * ramp_s + v * (t - ramp_s), self.length_m - 0.5 * a * (total_s - t) ** 2
+            ),
         )
         return s, speed, accel
 

@@ -1,15 +1,18 @@
 """The ground station's flight pieces that need no vehicle: telemetry view, offboard stream, summary maths."""
 
+import itertools
+
 import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.flight.offboard_stream import SETPOINT_PERIOD_US, OffboardStream, sample_trajectory
 from gcs.flight.summary import distance_to_polyline_m, polyline_length_m
-from gcs.flight.vehicle_view import PX4_MAIN_MODE_AUTO, PX4_SUB_MODE_MISSION, VehicleView
+from gcs.flight.vehicle_view import VehicleView
 from gcs.link.connection import LinkUrl
 from gcs.trajectory.types import Trajectory
 from sim.errors import UserError
+from sim.mavlink import FlightMode
 
 pytestmark = pytest.mark.unit
 
@@ -35,9 +38,9 @@ def test_view_adopts_only_the_wanted_system_and_names_the_other_autopilots() -> 
     view.update(decoded(mavlink.MAVLink_local_position_ned_message(5_000, 1.0, 2.0, -3.0, 0, 0, 0), system=7))
     assert view.system_id is None and view.position is None and not view.armed
     assert view.other_autopilots == {7}
-    view.update(decoded(heartbeat(True, (PX4_MAIN_MODE_AUTO << 16) | (PX4_SUB_MODE_MISSION << 24))))
+    view.update(decoded(heartbeat(True, FlightMode.MISSION.custom_mode)))
     view.update(decoded(heartbeat(False, 0), system=7))
-    assert view.system_id == 3 and view.armed and view.in_mode(PX4_MAIN_MODE_AUTO, PX4_SUB_MODE_MISSION)
+    assert view.system_id == 3 and view.armed and view.mode is FlightMode.MISSION
 
 
 def test_view_turns_local_position_into_enu_and_tracks_simulated_time() -> None:
@@ -86,7 +89,9 @@ def test_offboard_stream_paces_at_50_hz_of_simulated_time_and_sends_ned() -> Non
 def test_distance_to_polyline_agrees_with_brute_force(rng: np.random.Generator) -> None:
     polyline = np.cumsum(rng.normal(size=(30, 3)), axis=0)
     points = rng.normal(scale=3.0, size=(200, 3))
-    dense = np.concatenate([a + np.linspace(0, 1, 2001)[:, None] * (b - a) for a, b in zip(polyline[:-1], polyline[1:])])
+    dense = np.concatenate(
+        [a + np.linspace(0, 1, 2001)[:, None] * (b - a) for a, b in itertools.pairwise(polyline)]
+    )
     brute = np.linalg.norm(points[:, None, :] - dense[None], axis=2).min(axis=1)
     np.testing.assert_allclose(distance_to_polyline_m(points, polyline), brute, atol=5e-3)
     # A dense trajectory and points far from it (a large tracking error): still exact.

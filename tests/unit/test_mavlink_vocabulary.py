@@ -14,8 +14,8 @@ from tests.conftest import PROJECT_ROOT
 
 pytestmark = pytest.mark.unit
 
-CHECKED_PACKAGES = ("autopilot", "sim")
-"""Packages that must spell every MAVLink value through the vocabulary (the gcs joins later)."""
+CHECKED_PACKAGES = ("autopilot", "sim", "gcs")
+"""Packages that must spell every MAVLink value through the vocabulary."""
 VOCABULARY = PROJECT_ROOT / "sim" / "mavlink"
 
 _DIALECT_PREFIX = {
