@@ -1,4 +1,5 @@
-# treehop's two set-up commands: `make demo` (plan and fly the forest map headless) and `make test`;
+# treehop's two set-up commands: `make demo` (plan and fly the forest map headless) and `make test`
+# (ruff, mypy, then every test tier);
 # `make bench` runs every benchmark in tools/ with short settings (a few minutes).
 # Each creates or reuses the virtual environment in .venv and installs what it needs.
 
@@ -21,7 +22,10 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/treehop-gcs fly maps/forest.txt --spawn-autopilot --speedup 20 --instance 0 --run-dir $(RUN_DIR)
 
+# Lint and type-check first: a style or type error fails the run before the slow tiers start.
 test: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/mypy
 	CI=true $(BIN)/python -m pytest
 
 # Short settings: each benchmark once, small; the README lists the full runs. The link and flight

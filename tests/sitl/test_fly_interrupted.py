@@ -6,13 +6,42 @@ import subprocess
 import time
 
 import pytest
+from pymavlink import mavutil
 
+from sim.mavlink import px4_ports
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
 from tests.flight_process import FLIGHT_ENV, fly_argv
 
 pytestmark = pytest.mark.sitl
 
 INSTANCE = 56
+INTO_THE_MISSION_MS = 2000
+"""How far into the mission, in the vehicle's simulated time, the user presses Ctrl-C."""
+
+
+def wait_until_simulated_ms_pass(elapsed_ms: int, timeout_s: float) -> None:
+    """Watch the vehicle's own clock on the GCS link (LOCAL_POSITION_NED.time_boot_ms) until elapsed_ms pass.
+
+    Simulated time, not a wall-clock sleep: on a busy machine the vehicle may run far slower than its
+    speed-up, and the interrupt must still come a known way into the flight."""
+    watcher = mavutil.mavlink_connection(f"udpout:127.0.0.1:{px4_ports(INSTANCE).gcs_bind}",
+                                         source_system=201, source_component=190)
+    deadline_s, start_ms, last_heartbeat_s = time.monotonic() + timeout_s, None, 0.0
+    try:
+        while time.monotonic() < deadline_s:
+            if time.monotonic() - last_heartbeat_s > 0.5:  # the autopilot answers a peer it has heard from
+                watcher.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID,
+                                           0, 0, 0)
+                last_heartbeat_s = time.monotonic()
+            msg = watcher.recv_match(type="LOCAL_POSITION_NED", blocking=True, timeout=0.2)
+            if msg is None or msg.get_srcSystem() != INSTANCE + 1:
+                continue
+            start_ms = msg.time_boot_ms if start_ms is None else start_ms
+            if msg.time_boot_ms - start_ms >= elapsed_ms:
+                return
+        raise AssertionError(f"the vehicle's clock did not advance {elapsed_ms} ms in {timeout_s} s")
+    finally:
+        watcher.close()
 
 
 def test_ctrl_c_lands_and_disarms_before_exiting(tmp_path) -> None:
@@ -25,7 +54,7 @@ def test_ctrl_c_lands_and_disarms_before_exiting(tmp_path) -> None:
         while time.monotonic() < deadline_s and (line := flight.stdout.readline()):
             lines.append(line)
             if line.startswith("mission started"):
-                time.sleep(0.5)  # a few simulated seconds into the mission
+                wait_until_simulated_ms_pass(INTO_THE_MISSION_MS, timeout_s=60)
                 flight.send_signal(signal.SIGINT)
                 break
         output = "".join(lines) + flight.communicate(timeout=90)[0]

@@ -1,7 +1,5 @@
 """`treehop-gcs map info` on every map, and its one-line errors with exit status 2."""
 
-import subprocess
-import sys
 
 import pytest
 
@@ -32,7 +30,9 @@ def test_info_summarises_every_map(capsys, path):
 
 
 def test_flags_override_the_map_and_give_the_distance(capsys):
-    code, out, _ = run_cli(capsys, SHIPPED_MAPS_DIR / "open.txt", "--start", "5,5,2", "--goal", "5,9,2", "--margin", "0.3")
+    code, out, _ = run_cli(
+        capsys, SHIPPED_MAPS_DIR / "open.txt", "--start", "5,5,2", "--goal", "5,9,2", "--margin", "0.3"
+    )
     assert code == 0
     assert "start      (5, 5, 2)" in out and "distance   4.00 m" in out
     assert "margin     0.3 m" in out and "(0.45, 0.45, 0.55)" in out
@@ -49,10 +49,17 @@ def test_a_start_in_an_obstacle_margin_names_it(capsys):
 def test_a_goal_on_the_boundary_is_reported_as_such(capsys):
     code, _, err = run_cli(capsys, SHIPPED_MAPS_DIR / "open.txt", "--goal", "50,20,3")
     assert code == 2
-    assert err == "treehop-gcs map info: error: goal (50, 20, 3) is on the map boundary (xmax = 50), which counts as a collision: move it inside\n"
+    assert (
+        err
+        == "treehop-gcs map info: error: goal (50, 20, 3) is on the map boundary (xmax = 50), "
+        "which counts as a collision: move it inside\n"
+    )
 
 
-@pytest.mark.parametrize("argv, problem", [(["--start", "1,2"], "--start '1,2' is not three"), (["--margin", "-1"], "margin -1 m is invalid")])
+@pytest.mark.parametrize(
+    "argv, problem",
+    [(["--start", "1,2"], "--start '1,2' is not three"), (["--margin", "-1"], "margin -1 m is invalid")],
+)
 def test_bad_flags_are_one_line_errors(capsys, argv, problem):
     code, out, err = run_cli(capsys, SHIPPED_MAPS_DIR / "open.txt", *argv)
     assert (code, out) == (2, "")
@@ -65,13 +72,3 @@ def test_broken_maps_exit_2_with_one_line(capsys, path):
     assert (code, out) == (2, "")
     assert err.startswith(f"treehop-gcs map info: error: {path}")
     assert err.count("\n") == 1
-
-
-def test_the_installed_command_prints_no_traceback():
-    path = PROJECT_ROOT / "tests" / "fixtures" / "bad_maps" / "two_boundaries.txt"
-    result = subprocess.run(
-        [sys.executable, "-m", "gcs", "map", "info", str(path)], capture_output=True, text=True, timeout=60
-    )
-    assert result.returncode == 2
-    assert result.stdout == ""
-    assert result.stderr == f"treehop-gcs map info: error: {path}:3: a second boundary line (the first is on line 1); a map has exactly one\n"

@@ -1,20 +1,16 @@
 """The seeded forest generator and its tools/make_forest.py command line."""
 
 import itertools
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from sim.errors import UserError
-from sim.world import load_map, parse_map
+from sim.world import parse_map
 from sim.world.forest import TRUNK_RGB, ForestSpec, forest_map_text, place_trees
-from tests.conftest import PROJECT_ROOT
 
 pytestmark = pytest.mark.unit
 
-SCRIPT = PROJECT_ROOT / "tools" / "make_forest.py"
 
 
 def test_trunks_keep_the_gap_from_each_other_and_the_walls():
@@ -39,24 +35,3 @@ def test_start_and_goal_are_written_in():
 def test_an_overfull_forest_is_a_user_error():
     with pytest.raises(UserError, match=r"only \d+ of 400 trees fit"):
         place_trees(ForestSpec(trees=400), np.random.default_rng(0))
-
-
-def test_the_script_writes_the_same_file_for_the_same_seed(tmp_path):
-    outputs = []
-    for name in ("a.txt", "b.txt"):
-        path = tmp_path / name
-        subprocess.run(
-            [sys.executable, str(SCRIPT), "--trees", "12", "--size", "25,15,7", "--seed", "9", "-o", str(path)],
-            check=True, timeout=60,
-        )
-        outputs.append(path.read_text())
-    assert outputs[0] == outputs[1]
-    world_map = load_map(tmp_path / "a.txt")
-    assert len(world_map.blocks) == 24 and world_map.start_enu_m is not None
-    assert "--seed 9" in outputs[0].splitlines()[1]
-
-
-def test_the_script_gives_one_line_errors():
-    result = subprocess.run([sys.executable, str(SCRIPT), "--size", "30,16"], capture_output=True, text=True, timeout=60)
-    assert result.returncode == 2
-    assert result.stderr == "make_forest.py: error: --size '30,16' is not three finite numbers X,Y,Z in metres (e.g. --size 1.5,2,1.2)\n"

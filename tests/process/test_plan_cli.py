@@ -11,13 +11,15 @@ from rerun.chunk import RrdReader
 
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
 
-pytestmark = pytest.mark.unit
+pytestmark = pytest.mark.process
 
 WINDOW = SHIPPED_MAPS_DIR / "window.txt"
 
 
 def treehop_gcs(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "gcs", *args], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "gcs", *args], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=120
+    )
 
 
 def read_component(path, entity: str, component: str) -> tuple[list[int], list]:
@@ -41,7 +43,15 @@ def run_dir(tmp_path_factory):
 
 
 def test_plan_writes_the_run_folder(run_dir) -> None:
-    expected = ["gcs.rrd", "mission.plan", "mission.waypoints", "path.csv", "path_short.csv", "plan.json", "trajectory.csv"]
+    expected = [
+        "gcs.rrd",
+        "mission.plan",
+        "mission.waypoints",
+        "path.csv",
+        "path_short.csv",
+        "plan.json",
+        "trajectory.csv",
+    ]
     assert sorted(path.name for path in run_dir.iterdir()) == expected
     assert (run_dir / "trajectory.csv").read_text().splitlines()[0] == "t,x,y,z,vx,vy,vz,ax,ay,az"
     assert (run_dir / "path.csv").read_text().splitlines()[0] == "x,y,z"
@@ -66,7 +76,11 @@ def test_gcs_rrd_holds_the_plan(run_dir) -> None:
     np.testing.assert_allclose(np.array(strips[0][0]), trajectory[:, 1:4], atol=1e-5)
     _, arrows = read_component(path, "/world/plan/velocity", "Arrows3D:vectors")
     assert len(arrows[0]) > 5
-    for entity, component in [("/world/plan/path_raw", "LineStrips3D:strips"), ("/world/plan/path_short", "LineStrips3D:strips"), ("/plan/best_cost_m", "Scalars:scalars")]:
+    for entity, component in [
+        ("/world/plan/path_raw", "LineStrips3D:strips"),
+        ("/world/plan/path_short", "LineStrips3D:strips"),
+        ("/plan/best_cost_m", "Scalars:scalars"),
+    ]:
         assert read_component(path, entity, component)[1], entity
 
 
