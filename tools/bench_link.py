@@ -59,7 +59,9 @@ def stop(proc: subprocess.Popen) -> str:
 
 
 def api_client(instance: int):
-    mav = mavutil.mavlink_connection(f"udpin:127.0.0.1:{px4_ports(instance).api_remote}", source_system=245, source_component=190)
+    mav = mavutil.mavlink_connection(
+        f"udpin:127.0.0.1:{px4_ports(instance).api_remote}", source_system=245, source_component=190
+    )
     mav.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 * 1024 * 1024)  # a slow reader must not lose messages
     if mav.wait_heartbeat(timeout=20) is None:
         raise SystemExit("no heartbeat from the autopilot")
@@ -121,7 +123,9 @@ class Drain(threading.Thread):
 
     def __init__(self, instance: int) -> None:
         super().__init__(daemon=True)
-        self._mav = mavutil.mavlink_connection(f"udpout:127.0.0.1:{px4_ports(instance).gcs_bind}", source_system=255, source_component=190)
+        self._mav = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{px4_ports(instance).gcs_bind}", source_system=255, source_component=190
+        )
         self.count = 0
         self.running = True
 
@@ -190,7 +194,9 @@ def measure_loop(instance: int, map_path: Path, speedup: float, wall_seconds: fl
     drain = Drain(instance)
     drain.start()
     try:
-        if command(mav, instance + 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 1) or command(mav, instance + 1, M.MAV_CMD_NAV_TAKEOFF):
+        if command(mav, instance + 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 1) or command(
+            mav, instance + 1, M.MAV_CMD_NAV_TAKEOFF
+        ):
             raise SystemExit("arming or takeoff was refused")
         time.sleep(0.5)
         ratio = loop_rate(mav, wall_seconds, speedup)
@@ -232,17 +238,26 @@ def main() -> int:
     latencies.sort()
     median_ms = statistics.median(latencies)
     p99_ms = latencies[min(len(latencies) - 1, int(0.99 * len(latencies)))]
-    errors = {M.mavlink_map[i].msgname: rates.get(M.mavlink_map[i].msgname, 0.0) / hz - 1.0 for i, hz in ONBOARD_RATES_HZ.items()}
+    errors = {
+        M.mavlink_map[i].msgname: rates.get(M.mavlink_map[i].msgname, 0.0) / hz - 1.0
+        for i, hz in ONBOARD_RATES_HZ.items()
+    }
     worst_name = max(errors, key=lambda n: abs(errors[n]))
 
     rows = [
         ("COMMAND_ACK latency median, speed-up 1", f"{median_ms:.2f} ms", "<= 5 ms"),
         ("COMMAND_ACK latency p99, speed-up 1", f"{p99_ms:.2f} ms", ""),
         (f"parameter download ({count} params), speed-up 1", f"{download_s * 1e3:.1f} ms", "<= 1 s"),
-        (f"worst stream rate error ({worst_name}), 30 s sim at x10", f"{errors[worst_name] * 100:+.2f} %", "within 5 %"),
+        (
+            f"worst stream rate error ({worst_name}), 30 s sim at x10",
+            f"{errors[worst_name] * 100:+.2f} %",
+            "within 5 %",
+        ),
     ]
-    rows += [(f"loop rate hovering at speed-up {s}, two clients", f"{ratio:.3f}", "1.00" if s <= 10 else "tests run here")
-             for s, (ratio, _) in loop.items()]
+    rows += [
+        (f"loop rate hovering at speed-up {s}, two clients", f"{ratio:.3f}", "1.00" if s <= 10 else "tests run here")
+        for s, (ratio, _) in loop.items()
+    ]
     rows.append(("vehicle step while hovering, in process", f"{step_us:.1f} us", "<= 100 us at x20"))
     rows += mission_rows
     width = max(len(r[0]) for r in rows)

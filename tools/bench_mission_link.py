@@ -172,7 +172,17 @@ def fly_offboard(plan, world_map, frames, home_ned_m, traj_ned) -> tuple[float, 
             if t == 0.0:
                 sample[1] = sample[2] = [0.0, 0.0, 0.0]
             msg = mavlink.MAVLink_set_position_target_local_ned_message(
-                now_us // 1000, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 2048 | 1024, *sample[0], *sample[1], *sample[2], 0.0, 0.0)
+                now_us // 1000,
+                1,
+                1,
+                mavlink.MAV_FRAME_LOCAL_NED,
+                2048 | 1024,
+                *sample[0],
+                *sample[1],
+                *sample[2],
+                0.0,
+                0.0,
+            )
             offboard.on_message(decoder.decode(bytearray(msg.pack(encoder))), now_us)
         return offboard.setpoint(state, now_us)
 
@@ -182,7 +192,9 @@ def fly_offboard(plan, world_map, frames, home_ned_m, traj_ned) -> tuple[float, 
 
 def tracking(map_path: Path, seed: int) -> dict[str, tuple[float, float]]:
     world_map = load_map(map_path)
-    plan = plan_flight(world_map, world_map.start_enu_m, world_map.goal_enu_m, PlanOptions(seed=seed, max_iterations=1500))
+    plan = plan_flight(
+        world_map, world_map.start_enu_m, world_map.goal_enu_m, PlanOptions(seed=seed, max_iterations=1500)
+    )
     home_ned_m = enu_to_ned(tuple(float(v) for v in plan.home_enu_m))
     frames = MissionFrames(LocalProjection(*DEFAULT_HOME), DEFAULT_HOME[2] - home_ned_m[2])
     to_ned = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # the sim.frames swap, batched
@@ -206,9 +218,15 @@ def results(instance: int, map_path: Path, seed: int, transfer_map: Path) -> tup
         rows += [(f"upload {n} items, speed-up 1", f"{up_s:.3f} s", target),
                  (f"download {n} items, speed-up 1", f"{down_s:.3f} s", target)]
     (m_rms, m_max), (o_rms, o_max) = track["mission"], track["offboard"]
-    rows += [("mission tracking RMS / max", f"{m_rms:.3f} / {m_max:.3f} m", ""),
-             ("offboard tracking RMS / max", f"{o_rms:.3f} / {o_max:.3f} m", ""),
-             ("mission / offboard, RMS and max", f"{m_rms / o_rms:.2f}, {m_max / o_max:.2f}", f"<= {TRACKING_RATIO_TARGET:g}")]
+    rows += [
+        ("mission tracking RMS / max", f"{m_rms:.3f} / {m_max:.3f} m", ""),
+        ("offboard tracking RMS / max", f"{o_rms:.3f} / {o_max:.3f} m", ""),
+        (
+            "mission / offboard, RMS and max",
+            f"{m_rms / o_rms:.2f}, {m_max / o_max:.2f}",
+            f"<= {TRACKING_RATIO_TARGET:g}",
+        ),
+    ]
     fields = {
         "transfer_s": {str(n): {"upload": up, "download": down} for n, (up, down) in times.items()},
         "tracking_m": {"mission": {"rms": m_rms, "max": m_max}, "offboard": {"rms": o_rms, "max": o_max}},

@@ -44,7 +44,10 @@ BUDGET_S = 1.0
 FOREST_TREES = (60, 95, 130, 165, 200)
 COURSE_ENDPOINTS = {
     "map1": ((5.0, 17.5, 2.0), (5.0, -3.0, 3.5)),
-    "map4": ((7.954360487979886, 6.822833826909669, 1.058209137433761), (44.304797815557095, 29.328280798754054, 4.454834705539382)),
+    "map4": (
+        (7.954360487979886, 6.822833826909669, 1.058209137433761),
+        (44.304797815557095, 29.328280798754054, 4.454834705539382),
+    ),
 }
 
 
@@ -83,7 +86,9 @@ def run_ours(world_map: WorldMap, start, goal, planner: str, seed: int) -> dict:
     name = "best" if planner == "default" else planner
     began_s = time.perf_counter()
     try:
-        stats = plan_flight(world_map, start, goal, PlanOptions(planner=name, seed=seed, margin_m=MARGIN_M, **budget)).stats
+        stats = plan_flight(
+            world_map, start, goal, PlanOptions(planner=name, seed=seed, margin_m=MARGIN_M, **budget)
+        ).stats
     except UserError as error:
         return {"ok": False, "error": str(error)}
     return {
@@ -111,8 +116,12 @@ def bench_problem(name: str, world_map: WorldMap, start, goal, seeds: int, plann
     world = World(world_map, MARGIN_M)
     began_s = time.perf_counter()
     reference = shortest_reference(world, start, goal)
-    result = {"problem": name, "blocks": len(world_map.blocks), "reference_m": reference.length_m if reference else math.nan,
-              "reference_s": time.perf_counter() - began_s}
+    result = {
+        "problem": name,
+        "blocks": len(world_map.blocks),
+        "reference_m": reference.length_m if reference else math.nan,
+        "reference_s": time.perf_counter() - began_s,
+    }
     reference_m = result["reference_m"]
     for planner in planners:
         if planner in OURS:
@@ -123,9 +132,15 @@ def bench_problem(name: str, world_map: WorldMap, start, goal, seeds: int, plann
     return result
 
 
-COLUMNS = [("success", "ok", "{:.0%}"), ("first_s_median", "first", "{:.3f}"), ("first_s_p90", "p90", "{:.3f}"),
-           ("planning_s_median", "plan s", "{:.2f}"), ("raw_m_ratio", "raw", "{:.3f}"), ("short_m_ratio", "short", "{:.3f}"),
-           ("trajectory_m_ratio", "traj", "{:.3f}")]
+COLUMNS = [
+    ("success", "ok", "{:.0%}"),
+    ("first_s_median", "first", "{:.3f}"),
+    ("first_s_p90", "p90", "{:.3f}"),
+    ("planning_s_median", "plan s", "{:.2f}"),
+    ("raw_m_ratio", "raw", "{:.3f}"),
+    ("short_m_ratio", "short", "{:.3f}"),
+    ("trajectory_m_ratio", "traj", "{:.3f}"),
+]
 
 
 def table(results: list[dict]) -> str:
@@ -137,7 +152,9 @@ def table(results: list[dict]) -> str:
             if planner not in result:
                 continue
             row = result[planner]
-            cells = " ".join(f"{(fmt.format(row[key]) if key in row and not _nan(row[key]) else '-'):>7}" for key, _, fmt in COLUMNS)
+            cells = " ".join(
+                f"{(fmt.format(row[key]) if key in row and not _nan(row[key]) else '-'):>7}" for key, _, fmt in COLUMNS
+            )
             name = f"{result['problem']:<11} {result['blocks']:>6} {result['reference_m']:>7.2f}"
             lines.append(f"{name}  {planner:<10} {cells}")
     return "\n".join(lines)

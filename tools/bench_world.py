@@ -3,13 +3,15 @@
     python tools/bench_world.py [--repeats 5] [--seed 0]
 
 Prints a table, then one JSON line. Segments are planner-like: a free start point and a
-step of --length metres in a random direction, clipped to stay inside the shrunk boundary. The figure of merit is segment-box tests per
-second in batch (segments x obstacles / wall time); single calls show the per-call overhead.
+step of --length metres in a random direction, clipped to stay inside the shrunk boundary. The
+figure of merit is segment-box tests per second in batch (segments x obstacles / wall time);
+single calls show the per-call overhead.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import time
 
@@ -50,7 +52,7 @@ def measure(world: World, rng: np.random.Generator, repeats: int, length_m: floa
     rows = [_row("segment_free", SINGLE_CALLS, boxes, seconds, world.segments_free(a, b))]
     for count in BATCH_SIZES:
         a, b = planner_like_segments(world, rng, count, length_m)
-        seconds = best_time_s(lambda: world.segments_free(a, b), repeats)
+        seconds = best_time_s(functools.partial(world.segments_free, a, b), repeats)
         rows.append(_row("segments_free", count, boxes, seconds, world.segments_free(a, b)))
     return rows
 

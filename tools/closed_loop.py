@@ -23,11 +23,12 @@ import numpy as np
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.flight_control import FlightControl
 from autopilot.params import ParamStore
+from sim import vec3
 from sim.frames import enu_to_ned, ned_to_enu
 from sim.quadrotor import PHYSICS_DT_US, CrashEvent, QuadrotorSim, QuadState, VehicleParams
+from sim.vec3 import Vec3
 from sim.world import World
 
-Vec3 = tuple[float, float, float]
 _Derivatives = tuple[Vec3, Vec3, Vec3]  # a path point and its first two derivatives in the phase
 
 
@@ -50,10 +51,10 @@ class ReferenceTrajectory:
     def setpoint(self, t_s: float) -> TrajectorySetpoint:
         phi, phi_dot, phi_ddot = self._phase(t_s)
         (p, dp, ddp) = self._path(phi)
-        pos = tuple(c + x for c, x in zip(self.centre_ned_m, p))
-        vel = tuple(d * phi_dot for d in dp)
-        acc = tuple(dd * phi_dot * phi_dot + d * phi_ddot for d, dd in zip(dp, ddp))
-        return TrajectorySetpoint(pos, vel, acc, 0.0, 0.0)  # type: ignore[arg-type]
+        pos = vec3.add(self.centre_ned_m, p)
+        vel = vec3.scale(dp, phi_dot)
+        acc = vec3.add(vec3.scale(ddp, phi_dot * phi_dot), vec3.scale(dp, phi_ddot))
+        return TrajectorySetpoint(pos, vel, acc, 0.0, 0.0)
 
     def _phase(self, t_s: float) -> tuple[float, float, float]:
         """phi, dphi/dt, d2phi/dt2: the phase rate rises from 0 to omega along a smoothstep over ramp_s."""
@@ -61,7 +62,7 @@ class ReferenceTrajectory:
         if t_s >= ramp:
             return w * (0.5 * ramp + (t_s - ramp)), w, 0.0
         tau = max(t_s, 0.0) / ramp
-        return w * ramp * (tau ** 3 - 0.5 * tau ** 4), w * (3.0 * tau ** 2 - 2.0 * tau ** 3), w * 6.0 * tau * (1.0 - tau) / ramp
+        return w * ramp * (tau**3 - 0.5 * tau**4), w * (3.0 * tau**2 - 2.0 * tau**3), w * 6.0 * tau * (1.0 - tau) / ramp
 
     def _path(self, phi: float) -> _Derivatives:
         a, s, c = self.size_m, math.sin(phi), math.cos(phi)
@@ -97,7 +98,9 @@ class SampledReference:
     """A sampled trajectory (a planner's: times s, ENU positions m, velocities m/s, accelerations m/s^2,
     arrays (N,) and (N, 3)) as NED TrajectorySetpoints, linearly interpolated between samples."""
 
-    def __init__(self, t_s: np.ndarray, pos_enu_m: np.ndarray, vel_enu_mps: np.ndarray, acc_enu_mps2: np.ndarray) -> None:
+    def __init__(
+        self, t_s: np.ndarray, pos_enu_m: np.ndarray, vel_enu_mps: np.ndarray, acc_enu_mps2: np.ndarray
+    ) -> None:
         self._t = [float(t) for t in t_s]
         self._rows = [[tuple(map(float, row)) for row in enu_to_ned(np.asarray(a, dtype=float))]
                       for a in (pos_enu_m, vel_enu_mps, acc_enu_mps2)]
@@ -109,8 +112,8 @@ class SampledReference:
     def setpoint(self, t_s: float) -> TrajectorySetpoint:
         i = min(max(bisect.bisect_right(self._t, t_s) - 1, 0), len(self._t) - 2)
         f = min(max((t_s - self._t[i]) / (self._t[i + 1] - self._t[i]), 0.0), 1.0)
-        pos, vel, acc = (tuple(a + f * (b - a) for a, b in zip(rows[i], rows[i + 1])) for rows in self._rows)
-        return TrajectorySetpoint(pos, vel, acc, 0.0, 0.0)  # type: ignore[arg-type]
+        pos, vel, acc = (vec3.lerp(rows[i], rows[i + 1], f) for rows in self._rows)
+        return TrajectorySetpoint(pos, vel, acc, 0.0, 0.0)
 
 
 class Observer(Protocol):

@@ -79,8 +79,9 @@ def header(spec: ForestSpec, seed: int) -> str:
         return ",".join(f"{v:g}" for v in values)
 
     command = (
-        f"python tools/make_forest.py --size {xyz(spec.size_m)} --trees {spec.trees} --trunk-width {spec.trunk_width_m:g} "
-        f"--canopy-base {spec.canopy_base_m:g} --canopy-width {spec.canopy_width_m:g} --canopy-depth {spec.canopy_depth_m:g} "
+        f"python tools/make_forest.py --size {xyz(spec.size_m)} --trees {spec.trees} "
+        f"--trunk-width {spec.trunk_width_m:g} --canopy-base {spec.canopy_base_m:g} "
+        f"--canopy-width {spec.canopy_width_m:g} --canopy-depth {spec.canopy_depth_m:g} "
         f"--min-gap {spec.min_gap_m:g} --start {xyz(start)} --goal {xyz(goal)} --seed {seed}"
     )
     return f"Random forest: {spec.trees} trees (trunks and canopies), seed {seed}.\nWritten by: {command}"

@@ -10,6 +10,7 @@ homotopy class the graph found. Every segment of the result is checked exactly, 
 path and its length an upper bound on the true optimum.
 """
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -40,7 +41,7 @@ class ReferencePath:
 def edge_points(world: World, spacing_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Free points on the inflated boxes' edges and, for each, the edge (a, b) it lies on."""
     points, edge_a, edge_b = [], [], []
-    for low, high in zip(world.inflated_min_m - _PUSH_OUT_M, world.inflated_max_m + _PUSH_OUT_M):
+    for low, high in zip(world.inflated_min_m - _PUSH_OUT_M, world.inflated_max_m + _PUSH_OUT_M, strict=True):
         corners = low + _CORNERS * (high - low)
         for i, j in _BOX_EDGES:
             a, b = corners[i], corners[j]
@@ -57,7 +58,8 @@ def edge_points(world: World, spacing_m: float) -> tuple[np.ndarray, np.ndarray,
 
 
 def candidate_pairs(points: np.ndarray) -> np.ndarray:
-    """Index pairs (k, 2) to check: all of them when few, else those within the largest radius that keeps it affordable."""
+    """Index pairs (k, 2) to check: all of them when few, else those within the largest radius that keeps
+    it affordable."""
     n = len(points)
     if n * (n - 1) // 2 <= _MAX_PAIRS:
         return np.array(np.triu_indices(n, k=1)).T
@@ -70,14 +72,21 @@ def candidate_pairs(points: np.ndarray) -> np.ndarray:
         radius_m *= 0.8 * math.sqrt(_MAX_PAIRS / len(pairs))
 
 
-def shortest_reference(world: World, start_enu_m: np.ndarray, goal_enu_m: np.ndarray, spacing_m: float = 0.5) -> ReferencePath | None:
+def shortest_reference(
+    world: World, start_enu_m: np.ndarray, goal_enu_m: np.ndarray, spacing_m: float = 0.5
+) -> ReferencePath | None:
     """The refined visibility-graph path from start to goal, or None when the graph does not connect them."""
     start, goal = np.asarray(start_enu_m, float), np.asarray(goal_enu_m, float)
     points, edge_a, edge_b = edge_points(world, spacing_m)
     nodes = np.vstack([start, goal, points])
     n = len(nodes)
     pairs = np.vstack([candidate_pairs(points) + 2, [[0, k] for k in range(1, n)], [[1, k] for k in range(2, n)]])
-    free = np.concatenate([world.segments_free(nodes[c[:, 0]], nodes[c[:, 1]]) for c in np.array_split(pairs, max(1, len(pairs) // _CHUNK))])
+    free = np.concatenate(
+        [
+            world.segments_free(nodes[c[:, 0]], nodes[c[:, 1]])
+            for c in np.array_split(pairs, max(1, len(pairs) // _CHUNK))
+        ]
+    )
     pairs = pairs[free]
     weights = np.linalg.norm(nodes[pairs[:, 0]] - nodes[pairs[:, 1]], axis=1)
     graph = coo_matrix((weights, (pairs[:, 0], pairs[:, 1])), shape=(n, n)).tocsr()
@@ -112,11 +121,7 @@ def _slide_along_edges(world: World, path: np.ndarray, on_a: np.ndarray, on_b: n
     path = path.copy()
     for i in range(1, len(path) - 1):
         a, b, before, after = on_a[i], on_b[i], path[i - 1], path[i + 1]
-
-        def through(t: float) -> float:
-            p = a + t * (b - a)
-            return float(np.linalg.norm(p - before) + np.linalg.norm(after - p))
-
+        through = functools.partial(_length_through, a, b, before, after)
         low, high = 0.0, 1.0
         for _ in range(60):
             left, right = high - _GOLDEN * (high - low), low + _GOLDEN * (high - low)
@@ -126,6 +131,12 @@ def _slide_along_edges(world: World, path: np.ndarray, on_a: np.ndarray, on_b: n
             if world.segments_free(np.array([before, candidate]), np.array([candidate, after])).all():
                 path[i] = candidate
     return path
+
+
+def _length_through(a: np.ndarray, b: np.ndarray, before: np.ndarray, after: np.ndarray, t: float) -> float:
+    """The length of before -> (the point t of the way from a to b) -> after."""
+    p = a + t * (b - a)
+    return float(np.linalg.norm(p - before) + np.linalg.norm(after - p))
 
 
 def _length(path: np.ndarray) -> float:

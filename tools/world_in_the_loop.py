@@ -17,8 +17,7 @@ from autopilot.estimator import Estimator
 from sim.environment import Wind
 from sim.quadrotor import QuadrotorSim, QuadState, VehicleParams
 from sim.sensors import SensorSuite
-
-Vec3 = tuple[float, float, float]
+from sim.vec3 import Vec3
 
 BOOT_POS_STD_M, BOOT_VEL_STD_MPS = 0.2, 0.1
 """The vehicle boots hovering at its known start."""

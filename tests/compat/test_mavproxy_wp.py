@@ -81,7 +81,13 @@ def test_mavproxy_wp_load_then_wp_list_shows_the_same_items(tmp_path):
     assert not any("ERR" in line or "timed out" in line for line in mavproxy.output), "".join(mavproxy.output)
     loaded, listed = read_wpl(tmp_path / "mission.txt"), read_wpl(tmp_path / "listed.txt")
     assert len(listed) == len(loaded) == 6
-    for a, b in zip(loaded, listed):
-        assert (a.seq, a.frame, a.command, a.current, a.autocontinue) == (b.seq, b.frame, b.command, b.current, b.autocontinue)
+    for a, b in zip(loaded, listed, strict=True):
+        assert (a.seq, a.frame, a.command, a.current, a.autocontinue) == (
+            b.seq,
+            b.frame,
+            b.command,
+            b.current,
+            b.autocontinue,
+        )
         assert (a.param1, a.param2, a.param3, a.param4) == pytest.approx((b.param1, b.param2, b.param3, b.param4))
         assert abs(a.x - b.x) <= 2 and abs(a.y - b.y) <= 2 and a.z == pytest.approx(b.z, abs=1e-5)

@@ -6,15 +6,14 @@ import math
 import time
 
 import pytest
-
-from tests.autopilot_process import running_autopilot
-from tests.conftest import SHIPPED_MAPS_DIR
-
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action.action import ActionAsync
 from mavsdk.asyncio.plugins.param.param import ParamAsync
 from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 from mavsdk.plugins.telemetry import FlightMode
+
+from tests.autopilot_process import running_autopilot
+from tests.conftest import SHIPPED_MAPS_DIR
 
 pytestmark = pytest.mark.compat
 
@@ -44,7 +43,9 @@ async def fly(api_client_port: int, system_id: int) -> dict:
         assert drone is not None, "MAVSDK found no autopilot"
         tel, action, param = TelemetryAsync(drone), ActionAsync(drone), ParamAsync(drone)
 
-        health = await until(tel.health, lambda h: h.is_armable and h.is_home_position_ok and h.is_global_position_ok, 10, "health")
+        health = await until(
+            tel.health, lambda h: h.is_armable and h.is_home_position_ok and h.is_global_position_ok, 10, "health"
+        )
         results["health"] = health
         results["health_all_ok"] = await tel.health_all_ok()
         home = await tel.home()

@@ -34,18 +34,25 @@ def mission_plan(projection: LocalProjection, home_ne_m: tuple[float, float]) ->
         lat, lon, _ = projection.to_global(ne[0], ne[1], 0.0)
         return MissionItem(latitude_deg=lat, longitude_deg=lon, relative_altitude_m=ALT_M, **kwargs)
 
-    items = [item(home_ne_m, vehicle_action=MissionItem.VehicleAction.TAKEOFF, is_fly_through=False, acceptance_radius_m=0.5)]
+    items = [
+        item(home_ne_m, vehicle_action=MissionItem.VehicleAction.TAKEOFF, is_fly_through=False, acceptance_radius_m=0.5)
+    ]
     items += [item(ne, speed_m_s=2.0, is_fly_through=i < len(WAYPOINTS_NE_M) - 1, acceptance_radius_m=0.5)
               for i, ne in enumerate(WAYPOINTS_NE_M)]
     return MissionPlan(items)
 
 
 def same_item(a: MissionItem, b: MissionItem) -> bool:
-    return (math.isclose(a.latitude_deg, b.latitude_deg, abs_tol=1e-6)
-            and math.isclose(a.longitude_deg, b.longitude_deg, abs_tol=1e-6)
-            and math.isclose(a.relative_altitude_m, b.relative_altitude_m, abs_tol=1e-3)
-            and a.vehicle_action == b.vehicle_action and a.is_fly_through == b.is_fly_through
-            and (math.isnan(a.speed_m_s) and math.isnan(b.speed_m_s) or math.isclose(a.speed_m_s, b.speed_m_s, abs_tol=1e-4)))
+    return (
+        math.isclose(a.latitude_deg, b.latitude_deg, abs_tol=1e-6)
+        and math.isclose(a.longitude_deg, b.longitude_deg, abs_tol=1e-6)
+        and math.isclose(a.relative_altitude_m, b.relative_altitude_m, abs_tol=1e-3)
+        and a.vehicle_action == b.vehicle_action
+        and a.is_fly_through == b.is_fly_through
+        and (
+            math.isnan(a.speed_m_s) and math.isnan(b.speed_m_s) or math.isclose(a.speed_m_s, b.speed_m_s, abs_tol=1e-4)
+        )
+    )
 
 
 @contextlib.asynccontextmanager
@@ -93,7 +100,7 @@ def test_mavsdk_mission_upload_download_fly_and_return_to_launch():
     with running_autopilot(INSTANCE, OPEN_MAP, START, speedup=5, extra_args=ORIGIN_AT_DEFAULT_HOME) as ap:
         run = asyncio.run(fly(ap.api_client_port))
     plan, downloaded = run["plan"].mission_items, run["downloaded"].mission_items
-    assert len(downloaded) == len(plan) and all(same_item(a, b) for a, b in zip(plan, downloaded))
+    assert len(downloaded) == len(plan) and all(same_item(a, b) for a, b in zip(plan, downloaded, strict=True))
     assert run["finished"]
     currents = [current for current, _ in run["progress"]]
     assert currents == sorted(currents) and currents[-1] == len(plan) and run["progress"][-1][1] == len(plan)

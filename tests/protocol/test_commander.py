@@ -48,6 +48,11 @@ def settled(vehicle):
     return math.hypot(*vehicle.state.vel_ned_mps) < 0.1
 
 
+def settled_at(target_ned_m):
+    """A `fly(until=...)` condition: within 0.3 m of the target and at rest."""
+    return lambda vehicle: math.dist(vehicle.state.pos_ned_m, target_ned_m) < 0.3 and settled(vehicle)
+
+
 @pytest.fixture
 def vehicle():
     return in_process_vehicle()
@@ -124,7 +129,7 @@ def test_rtl_returns_along_the_flown_path_and_lands_at_home(vehicle, clock):
     # An L-shaped outbound flight: the way back must retrace it, not cut the corner.
     for target in ((n0 + 8.0, e0, d0), (n0 + 8.0, e0 + 8.0, d0)):
         vehicle.commander.reposition(target, math.nan, vehicle.state, vehicle.landed, clock.now_us)
-        assert fly(vehicle, clock, 20.0, until=lambda v: math.dist(v.state.pos_ned_m, target) < 0.3 and settled(v))
+        assert fly(vehicle, clock, 20.0, until=settled_at(target))
     assert vehicle.commander.return_home(vehicle.state, vehicle.landed, clock.now_us).accepted
     corner_cut = []
 
@@ -225,7 +230,10 @@ def test_a_crash_is_announced_and_disarms(vehicle, clock):
     assert any(t.startswith("Crash: the vehicle hit") for t in events)
     heartbeat = BUILDERS[M.MAVLINK_MSG_ID_HEARTBEAT](vehicle._snapshot())
     assert heartbeat.system_status == M.MAV_STATE_EMERGENCY
-    assert vehicle.commander.arm(vehicle.landed, clock.now_us).reason == "Arming denied: vehicle crashed: restart the autopilot"
+    assert (
+        vehicle.commander.arm(vehicle.landed, clock.now_us).reason
+        == "Arming denied: vehicle crashed: restart the autopilot"
+    )
 
 
 def fly_out_around_the_cube():
@@ -241,14 +249,16 @@ def fly_out_around_the_cube():
     d = vehicle.state.pos_ned_m[2]
     for target in ((12.0, 5.0, d), (12.0, 12.0, d)):
         vehicle.commander.reposition(target, math.nan, vehicle.state, vehicle.landed, clock.now_us)
-        assert fly(vehicle, clock, 30.0, until=lambda v: math.dist(v.state.pos_ned_m, target) < 0.3 and settled(v))
+        assert fly(vehicle, clock, 30.0, until=settled_at(target))
     return vehicle, clock
 
 
 def test_the_straight_way_home_in_that_map_crashes():
     vehicle, clock = fly_out_around_the_cube()
     home = vehicle.commander.home.pos_ned_m
-    vehicle.commander.reposition((home[0], home[1], vehicle.state.pos_ned_m[2]), math.nan, vehicle.state, False, clock.now_us)
+    vehicle.commander.reposition(
+        (home[0], home[1], vehicle.state.pos_ned_m[2]), math.nan, vehicle.state, False, clock.now_us
+    )
     assert fly(vehicle, clock, 30.0, until=lambda v: v.sim.crash is not None)
 
 

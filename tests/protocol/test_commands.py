@@ -129,7 +129,9 @@ def test_get_message_interval_reports_the_link_rates(vehicle):
     out = send(vehicle, command_long(M.MAV_CMD_GET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE), link=1)
     (interval,) = [m for _, m in out if m.get_msgId() == M.MAVLINK_MSG_ID_MESSAGE_INTERVAL]
     assert interval.interval_us == 10_000  # 100 Hz on the API (onboard) link
-    assert the_ack(send(vehicle, command_long(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, -1))).result == 0
+    assert (
+        the_ack(send(vehicle, command_long(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE, -1))).result == 0
+    )
     out = send(vehicle, command_long(M.MAV_CMD_GET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE))
     assert [m.interval_us for _, m in out if m.get_msgId() == M.MAVLINK_MSG_ID_MESSAGE_INTERVAL] == [-1]
     out = send(vehicle, command_long(M.MAV_CMD_GET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_ATTITUDE), link=0)
@@ -170,7 +172,9 @@ def test_set_mode_message_changes_the_mode_without_an_ack(vehicle):
 def test_do_set_mode_maps_px4_main_and_sub_modes(vehicle):
     assert the_ack(send(vehicle, command_long(M.MAV_CMD_DO_SET_MODE, 1, 4, 6))).result == 0
     assert vehicle.commander.mode is FlightMode.LAND
-    assert the_ack(send(vehicle, command_long(M.MAV_CMD_DO_SET_MODE, 1, 1, 0))).result == M.MAV_RESULT_TEMPORARILY_REJECTED
+    assert (
+        the_ack(send(vehicle, command_long(M.MAV_CMD_DO_SET_MODE, 1, 1, 0))).result == M.MAV_RESULT_TEMPORARILY_REJECTED
+    )
     assert the_ack(send(vehicle, command_long(M.MAV_CMD_DO_SET_MODE, 1, 42, 0))).result == M.MAV_RESULT_DENIED
     assert vehicle.commander.mode is FlightMode.LAND
 

@@ -3,7 +3,8 @@
 import math
 
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
 from tests.autopilot_process import in_process_vehicle, over_the_wire
@@ -22,16 +23,32 @@ commands = st.one_of(st.sampled_from([
 ]), st.integers(min_value=0, max_value=65535))
 
 messages = st.one_of(
-    st.builds(lambda c, p, t: M.MAVLink_command_long_message(1, t, c, 0, *p), commands, st.tuples(*[floats] * 7), st.sampled_from([0, 1])),
-    st.builds(lambda c, f, p, x, y, z: M.MAVLink_command_int_message(1, 1, f, c, 0, 0, *p, x, y, z),
-              commands, uint8, st.tuples(*[floats] * 4), int32, int32, floats),
+    st.builds(
+        lambda c, p, t: M.MAVLink_command_long_message(1, t, c, 0, *p),
+        commands,
+        st.tuples(*[floats] * 7),
+        st.sampled_from([0, 1]),
+    ),
+    st.builds(
+        lambda c, f, p, x, y, z: M.MAVLink_command_int_message(1, 1, f, c, 0, 0, *p, x, y, z),
+        commands,
+        uint8,
+        st.tuples(*[floats] * 4),
+        int32,
+        int32,
+        floats,
+    ),
     st.builds(lambda b, c: M.MAVLink_set_mode_message(1, b, c), uint8, st.integers(min_value=0, max_value=2**32 - 1)),
-    st.builds(lambda n, v, t: M.MAVLink_param_set_message(1, 1, n, v, t),
-              st.binary(max_size=16), floats, uint8),
-    st.builds(lambda n, i: M.MAVLink_param_request_read_message(1, 1, n, i), st.binary(max_size=16),
-              st.integers(min_value=-32768, max_value=32767)),
+    st.builds(lambda n, v, t: M.MAVLink_param_set_message(1, 1, n, v, t), st.binary(max_size=16), floats, uint8),
+    st.builds(
+        lambda n, i: M.MAVLink_param_request_read_message(1, 1, n, i),
+        st.binary(max_size=16),
+        st.integers(min_value=-32768, max_value=32767),
+    ),
     st.builds(lambda n: M.MAVLink_mission_count_message(1, 1, n, 0), st.integers(min_value=0, max_value=65535)),
-    st.builds(lambda p: M.MAVLink_file_transfer_protocol_message(0, 1, 1, list(p)), st.binary(min_size=251, max_size=251)),
+    st.builds(
+        lambda p: M.MAVLink_file_transfer_protocol_message(0, 1, 1, list(p)), st.binary(min_size=251, max_size=251)
+    ),
 )
 
 

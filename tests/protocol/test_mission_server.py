@@ -29,7 +29,9 @@ def wire(msg, src=GCS):
 
 def map_frames() -> MissionFrames:
     """The default home as map origin and home, and a 120 x 120 x 40 m map around it."""
-    return MissionFrames(LocalProjection(*DEFAULT_HOME), DEFAULT_HOME[2], NedBox((-60.0, -60.0, -40.0), (60.0, 60.0, 0.0)))
+    return MissionFrames(
+        LocalProjection(*DEFAULT_HOME), DEFAULT_HOME[2], NedBox((-60.0, -60.0, -40.0), (60.0, 60.0, 0.0))
+    )
 
 
 class Vehicle:
@@ -104,7 +106,9 @@ def test_download_returns_what_was_stored_bit_for_bit():
         fields = ("seq", "frame", "command", "current", "autocontinue", "x", "y", "mission_type")
         assert [getattr(got, f) for f in fields] == [getattr(it, f) for f in fields]
         floats = ("param1", "param2", "param3", "param4", "z")
-        assert [struct.pack("<f", getattr(got, f)) for f in floats] == [struct.pack("<f", getattr(it, f)) for f in floats]
+        assert [struct.pack("<f", getattr(got, f)) for f in floats] == [
+            struct.pack("<f", getattr(it, f)) for f in floats
+        ]
     assert v.send(mavlink.MAVLink_mission_ack_message(*VEHICLE, 0, 0)) == [] and not v.server.busy
 
 
@@ -266,7 +270,9 @@ def test_a_count_from_another_sender_mid_transfer_is_denied_and_the_transfer_com
 def test_a_download_request_during_an_upload_is_denied():
     v = Vehicle()
     v.send(count(3))
-    assert acks(v.send(mavlink.MAVLink_mission_request_list_message(*VEHICLE, 0), OTHER)) == [mavlink.MAV_MISSION_DENIED]
+    assert acks(v.send(mavlink.MAVLink_mission_request_list_message(*VEHICLE, 0), OTHER)) == [
+        mavlink.MAV_MISSION_DENIED
+    ]
     assert acks(v.send(mavlink.MAVLink_mission_request_list_message(*VEHICLE, 0))) == [mavlink.MAV_MISSION_DENIED]
     assert v.server.busy
 

@@ -33,7 +33,9 @@ def items_of(n: int) -> list[MissionItem]:
         if seq % 2:
             out.append(MissionItem(seq, 2, 178, 0, 1, 1.0, 1.0 + 0.001 * seq, -1.0, 0.0, 0, 0, math.nan))
         else:
-            out.append(MissionItem(seq, 6, 16, 0, 1, 0.0, 0.5, 0.0, math.nan, LAT0 + 3 * seq, LON0 - 2 * seq, 2.5 + 1e-4 * seq))
+            out.append(
+                MissionItem(seq, 6, 16, 0, 1, 0.0, 0.5, 0.0, math.nan, LAT0 + 3 * seq, LON0 - 2 * seq, 2.5 + 1e-4 * seq)
+            )
     out.append(MissionItem(n - 1, 6, 21, 0, 1, math.nan, math.nan, math.nan, math.nan, 0, 0, 0.0))
     return out
 
@@ -117,7 +119,13 @@ def test_upload_resends_mission_items_but_gives_up_after_some_retries():
     """UploadMissionResendsMissionItemsButGivesUpAfterSomeRetries: the vehicle never hears item 1."""
     uploader = MissionUploader(items_of(4), TARGET)
     up = Channel(GCS)
-    run(uploader, new_server(), 10_000_000, up=up, deaf=lambda msg: msg.get_type() == "MISSION_ITEM_INT" and msg.seq == 1)
+    run(
+        uploader,
+        new_server(),
+        10_000_000,
+        up=up,
+        deaf=lambda msg: msg.get_type() == "MISSION_ITEM_INT" and msg.seq == 1,
+    )
     assert uploader.done and not uploader.succeeded
     resent = [m.seq for m in up.sent if m.get_type() == "MISSION_ITEM_INT"]
     assert resent.count(1) >= 5 and max(resent) == 1
@@ -232,7 +240,9 @@ def test_download_resends_requests_and_times_out_eventually():
     run(MissionUploader(items_of(4), TARGET), server, 5_000_000)
     downloader = MissionDownloader(TARGET)
     up = Channel(GCS)
-    run(downloader, server, 10_000_000, up=up, deaf=lambda msg: msg.get_type() == "MISSION_REQUEST_INT" and msg.seq == 2)
+    run(
+        downloader, server, 10_000_000, up=up, deaf=lambda msg: msg.get_type() == "MISSION_REQUEST_INT" and msg.seq == 2
+    )
     assert downloader.done and not downloader.succeeded and downloader.items == []
     requests = [m.seq for m in up.sent if m.get_type() == "MISSION_REQUEST_INT"]
     assert requests.count(2) == 6 and up.sent[-1].get_type() == "MISSION_ACK"

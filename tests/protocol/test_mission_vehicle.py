@@ -65,7 +65,9 @@ def local(seq, command, n=0.0, e=0.0, d=-2.0):
 def test_mission_commands_broadcasts_and_the_rtl_hand_over():
     w = Wired()
     assert w.command(mavlink.MAV_CMD_MISSION_START, 0.0, 0.0) == mavlink.MAV_RESULT_DENIED  # no mission yet
-    rtl = mavlink.MAVLink_mission_item_int_message(SYSID, 1, 3, MavFrame.MISSION, 20, 0, 1, NAN, NAN, NAN, NAN, 0, 0, NAN, 0)
+    rtl = mavlink.MAVLink_mission_item_int_message(
+        SYSID, 1, 3, MavFrame.MISSION, 20, 0, 1, NAN, NAN, NAN, NAN, 0, 0, NAN, 0
+    )
     w.upload([local(0, 22), local(1, 16, n=3.0), local(2, 16, n=3.0, e=3.0), rtl])
     assert w.command(mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, 9.0) == mavlink.MAV_RESULT_DENIED
     assert w.command(mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, 1.0) == mavlink.MAV_RESULT_ACCEPTED

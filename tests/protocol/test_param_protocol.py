@@ -4,7 +4,8 @@ import math
 import struct
 
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.param_protocol import ParamProtocol, ftp_nak, int_to_wire, wire_to_int

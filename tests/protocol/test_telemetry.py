@@ -79,7 +79,9 @@ def test_heartbeat_reports_px4_quadrotor_mode_and_arming(vehicle):
 def test_prearm_bit_follows_the_commander(vehicle):
     assert build(vehicle, M.MAVLINK_MSG_ID_SYS_STATUS).onboard_control_sensors_health & M.MAV_SYS_STATUS_PREARM_CHECK
     vehicle.commander.mode = FlightMode.RTL
-    assert not build(vehicle, M.MAVLINK_MSG_ID_SYS_STATUS).onboard_control_sensors_health & M.MAV_SYS_STATUS_PREARM_CHECK
+    assert (
+        not build(vehicle, M.MAVLINK_MSG_ID_SYS_STATUS).onboard_control_sensors_health & M.MAV_SYS_STATUS_PREARM_CHECK
+    )
 
 
 def test_positions_are_consistent_between_local_global_and_home(vehicle):

@@ -6,8 +6,8 @@ import time
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.telemetry.streams import ONBOARD_RATES_HZ
 from autopilot.link import parse_datagram
+from autopilot.telemetry.streams import ONBOARD_RATES_HZ
 from tests.autopilot_process import mavlink_client, running_autopilot, send_command
 from tests.conftest import SHIPPED_MAPS_DIR
 
@@ -34,7 +34,9 @@ def out_listener():
 
 @pytest.fixture(scope="module")
 def autopilot(out_listener):
-    with running_autopilot(INSTANCE, OPEN_MAP, START, speedup=20, extra_args=["--out", f"udp:127.0.0.1:{OUT_PORT}"]) as ap:
+    with running_autopilot(
+        INSTANCE, OPEN_MAP, START, speedup=20, extra_args=["--out", f"udp:127.0.0.1:{OUT_PORT}"]
+    ) as ap:
         yield ap
 
 

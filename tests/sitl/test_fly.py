@@ -38,7 +38,9 @@ def flight_cases() -> list[tuple[pathlib.Path, list[str]]]:
     return cases
 
 
-def fly(map_path: pathlib.Path, mode: str, instance: int, run_dir: pathlib.Path, *extra: str) -> subprocess.CompletedProcess:
+def fly(
+    map_path: pathlib.Path, mode: str, instance: int, run_dir: pathlib.Path, *extra: str
+) -> subprocess.CompletedProcess:
     # An offboard stream may pause at most COM_OF_LOSS_T (1 s) of simulated time. This machine kind
     # stalls a process for up to about 150 ms of wall time now and then: 3 s of simulated time at 20x,
     # 0.75 s at 5x. So offboard streams fly at 5x; missions, which fly on the vehicle, at 20x.

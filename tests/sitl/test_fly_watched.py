@@ -28,7 +28,9 @@ def test_a_pymavlink_client_sees_the_flight_from_its_own_port(tmp_path) -> None:
         while flight.poll() is None and time.monotonic() < deadline_s:
             if time.monotonic() - last_heartbeat_s > 0.5:
                 try:
-                    watcher.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                    watcher.mav.heartbeat_send(
+                        mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0
+                    )
                 except ConnectionRefusedError:
                     pass  # the autopilot is not up yet
                 last_heartbeat_s = time.monotonic()

@@ -10,7 +10,9 @@ from sim.world import Block, Box, World, WorldMap
 
 pytestmark = pytest.mark.unit
 
-ZIGZAG = np.array([[0.0, 0.0, 1.0], [3.0, 1.0, 1.5], [4.0, 4.0, 2.0], [7.0, 4.5, 1.0], [9.0, 1.0, 1.2], [12.0, 2.0, 1.0]])
+ZIGZAG = np.array(
+    [[0.0, 0.0, 1.0], [3.0, 1.0, 1.5], [4.0, 4.0, 2.0], [7.0, 4.5, 1.0], [9.0, 1.0, 1.2], [12.0, 2.0, 1.0]]
+)
 
 
 def unit_box_world() -> World:
@@ -29,8 +31,12 @@ def test_ends_leave_along_the_first_and_last_segments() -> None:
     spline = fit_spline(ZIGZAG)
     start_dir = spline.curve(0.0, 1)
     end_dir = spline.curve(spline.knots_u_m[-1], 1)
-    np.testing.assert_allclose(start_dir / np.linalg.norm(start_dir), (ZIGZAG[1] - ZIGZAG[0]) / np.linalg.norm(ZIGZAG[1] - ZIGZAG[0]))
-    np.testing.assert_allclose(end_dir / np.linalg.norm(end_dir), (ZIGZAG[-1] - ZIGZAG[-2]) / np.linalg.norm(ZIGZAG[-1] - ZIGZAG[-2]))
+    np.testing.assert_allclose(
+        start_dir / np.linalg.norm(start_dir), (ZIGZAG[1] - ZIGZAG[0]) / np.linalg.norm(ZIGZAG[1] - ZIGZAG[0])
+    )
+    np.testing.assert_allclose(
+        end_dir / np.linalg.norm(end_dir), (ZIGZAG[-1] - ZIGZAG[-2]) / np.linalg.norm(ZIGZAG[-1] - ZIGZAG[-2])
+    )
 
 
 def test_two_waypoints_give_the_straight_segment() -> None:

@@ -76,7 +76,8 @@ def test_falling_far_behind_reanchors_instead_of_sprinting():
 
 
 def test_the_catch_up_bound_is_simulated_time_so_a_fast_loop_never_bursts():
-    """At 20x, the default 0.5 s of simulated catch-up is 25 ms of wall time: a 20 ms stall is made up, a 40 ms one re-anchors."""
+    """At 20x, the default 0.5 s of simulated catch-up is 25 ms of wall time: a 20 ms stall is made up,
+    a 40 ms one re-anchors."""
     wall = FakeWall()
     driver = RealTimeDriver(20.0, wall_s=wall, sleep_s=wall.sleep)
     driver.wait_until(0)

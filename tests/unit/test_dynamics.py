@@ -111,6 +111,8 @@ def test_presets_load_with_units_and_bad_presets_are_user_errors(tmp_path):
     with pytest.raises(UserError, match="unknown vehicle"):
         load_vehicle("nonesuch")
     bad = tmp_path / "bad.toml"
-    bad.write_text((load_vehicle.__globals__["PRESETS_DIR"] / "tello.toml").read_text().replace("mass_kg = 0.08", "mass_kg = -1"))
+    bad.write_text(
+        (load_vehicle.__globals__["PRESETS_DIR"] / "tello.toml").read_text().replace("mass_kg = 0.08", "mass_kg = -1")
+    )
     with pytest.raises(UserError, match=r"bad.toml: mass_kg = -1"):
         load_vehicle(bad)

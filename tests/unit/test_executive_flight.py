@@ -4,6 +4,7 @@ The planner's style of mission: a takeoff, then a waypoint every 0.75 s of a tim
 each preceded by DO_CHANGE_SPEED carrying the leg's mean speed, then the end (hold or land).
 """
 
+import itertools
 import math
 
 import pytest
@@ -50,7 +51,7 @@ PLAN_S = 12.0
 def dense_mission(end_command: int) -> list[MissionItem]:
     items = [local(0, 22, down_m=CRUISE_Z_M, current=1)]
     times = [SPACING_S * i for i in range(int(PLAN_S / SPACING_S) + 1)]
-    for t0, t1 in zip(times, times[1:]):
+    for t0, t1 in itertools.pairwise(times):
         a, b = planned(t0), planned(t1)
         items.append(speed(len(items), math.dist(a, b) / (t1 - t0)))
         items.append(local(len(items), 16, *b, p2=0.3))

@@ -21,7 +21,9 @@ AIRBORNE = (0.0, 0.0, -2.0)
 
 
 def local(seq, command, n=0.0, e=0.0, d=-2.0, p1=0.0, p2=0.0, p4=NAN) -> MissionItem:
-    return MissionItem(seq, MavFrame.LOCAL_NED, command, int(seq == 0), 1, p1, p2, 0.0, p4, round(n * 1e4), round(e * 1e4), d)
+    return MissionItem(
+        seq, MavFrame.LOCAL_NED, command, int(seq == 0), 1, p1, p2, 0.0, p4, round(n * 1e4), round(e * 1e4), d
+    )
 
 
 def other(seq, command, p1=NAN, p2=NAN) -> MissionItem:
@@ -29,7 +31,9 @@ def other(seq, command, p1=NAN, p2=NAN) -> MissionItem:
 
 
 def state_at(pos, vel=(0.0, 0.0, 0.0), time_us=0) -> QuadState:
-    return QuadState(time_us, tuple(pos), tuple(vel), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.5,) * 4)
+    return QuadState(
+        time_us, tuple(pos), tuple(vel), (0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.5,) * 4
+    )
 
 
 class Follower:
@@ -39,20 +43,23 @@ class Follower:
         self.params = ParamStore.default()
         self.store = MissionStore()
         self.store.replace(tuple(items))
-        self.executive = MissionExecutive(self.store, MissionFrames(LocalProjection(*DEFAULT_HOME), DEFAULT_HOME[2]), self.params)
+        self.executive = MissionExecutive(
+            self.store, MissionFrames(LocalProjection(*DEFAULT_HOME), DEFAULT_HOME[2]), self.params
+        )
         self.reporter = MissionReporter(self.store, self.executive)
         self.now_us, self.pos, self.vel = 0, start, (0.0, 0.0, 0.0)
         self.reached: list[int] = []
         self.speeds: list[float] = []
 
     def run(self, seconds: float, frozen: bool = False, report: bool = False) -> list:
-        """Fly for `seconds`; with `report`, the reporter's messages are returned instead of collecting reached items."""
+        """Fly for `seconds`; with `report`, the reporter's messages are returned instead of collecting
+        reached items."""
         messages = []
         for _ in range(int(seconds * 1e6 / TICK_US)):
             sp = self.executive.setpoint(state_at(self.pos, self.vel, self.now_us), self.now_us, landed=False)
             if not frozen:
                 self.pos = tuple(p if not math.isnan(p) else q + v * TICK_US * 1e-6
-                                 for p, q, v in zip(sp.pos_ned_m, self.pos, sp.vel_ned_mps))
+                                 for p, q, v in zip(sp.pos_ned_m, self.pos, sp.vel_ned_mps, strict=True))
                 self.vel = tuple(0.0 if math.isnan(v) else v for v in sp.vel_ned_mps)
             self.speeds.append(math.hypot(*self.vel))
             if report:

@@ -52,7 +52,9 @@ def test_positions_are_the_trajectory_and_altitudes_are_above_home(window_plan) 
     assert home_z_m == world_map.support_height_m(*plan.start_enu_m, 0.15, 0.15) + 0.25  # the resting centre
     takeoff = to_enu(plan.mission_items[0], origin, home_z_m)
     np.testing.assert_allclose(takeoff, plan.start_enu_m, atol=0.02)
-    waypoints = np.array([to_enu(item, origin, home_z_m) for item in plan.mission_items if item.command == mavlink.MAV_CMD_NAV_WAYPOINT])
+    waypoints = np.array(
+        [to_enu(item, origin, home_z_m) for item in plan.mission_items if item.command == mavlink.MAV_CMD_NAV_WAYPOINT]
+    )
     np.testing.assert_allclose(waypoints[-1], plan.goal_enu_m, atol=0.02)
     gaps = np.min(np.linalg.norm(waypoints[:, None, :] - plan.trajectory.pos_enu_m[None, :, :], axis=2), axis=1)
     assert gaps.max() < 0.02  # 1e-7 deg is about 1 cm
@@ -64,7 +66,11 @@ def test_the_mission_polyline_is_free(window_plan) -> None:
     world_map, plan = window_plan
     world = World(world_map, plan.options.margin_m)
     origin = LocalProjection(*plan.options.home)
-    legs = [to_enu(item, origin, float(plan.home_enu_m[2])) for item in plan.mission_items[:-1] if item.command != mavlink.MAV_CMD_DO_CHANGE_SPEED]
+    legs = [
+        to_enu(item, origin, float(plan.home_enu_m[2]))
+        for item in plan.mission_items[:-1]
+        if item.command != mavlink.MAV_CMD_DO_CHANGE_SPEED
+    ]
     legs = np.array(legs)
     assert world.segments_free(legs[:-1], legs[1:]).all()
 
@@ -73,7 +79,13 @@ def test_leg_speeds_reproduce_the_planned_timing(window_plan) -> None:
     _, plan = window_plan
     origin = LocalProjection(*plan.options.home)
     items = plan.mission_items
-    points = np.array([to_enu(item, origin, float(plan.home_enu_m[2])) for item in items[:-1] if item.command != mavlink.MAV_CMD_DO_CHANGE_SPEED])
+    points = np.array(
+        [
+            to_enu(item, origin, float(plan.home_enu_m[2]))
+            for item in items[:-1]
+            if item.command != mavlink.MAV_CMD_DO_CHANGE_SPEED
+        ]
+    )
     speeds = np.array([item.param2 for item in items if item.command == mavlink.MAV_CMD_DO_CHANGE_SPEED])
     leg_s = np.linalg.norm(np.diff(points, axis=0), axis=1) / speeds
     assert leg_s.sum() == pytest.approx(plan.trajectory.duration_s, rel=0.02)

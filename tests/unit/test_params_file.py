@@ -30,7 +30,9 @@ def test_the_file_is_tab_separated_with_mav_param_types():
 
 def test_loading_accepts_spaces_skips_comments_and_reports_unknown_and_mistyped():
     store = ParamStore.default()
-    text = "# # Vehicle-Id Component-Id Name Value Type\n1 1 MPC_XY_P 1.5 9\n1 1 SYS_AUTOSTART 4001 6\n1 1 MPC_Z_P 2 6\n"
+    text = (
+        "# # Vehicle-Id Component-Id Name Value Type\n1 1 MPC_XY_P 1.5 9\n1 1 SYS_AUTOSTART 4001 6\n1 1 MPC_Z_P 2 6\n"
+    )
     result = apply_params_text(store, text)
     assert store.get("MPC_XY_P") == 1.5
     assert result.applied == ("MPC_XY_P",) and result.unknown == ("SYS_AUTOSTART",)

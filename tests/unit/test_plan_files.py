@@ -49,7 +49,12 @@ def test_plan_document_has_what_qgc_and_mavsdk_require(plan) -> None:
     mission = document["mission"]
     assert mission["version"] == 2 and mission["firmwareType"] == 12 and mission["vehicleType"] == 2
     takeoff = mission["items"][0]
-    assert takeoff["command"] == 22 and takeoff["frame"] == 3 and takeoff["params"][3] is None and len(takeoff["params"]) == 7
+    assert (
+        takeoff["command"] == 22
+        and takeoff["frame"] == 3
+        and takeoff["params"][3] is None
+        and len(takeoff["params"]) == 7
+    )
     assert [item["doJumpId"] for item in mission["items"]] == list(range(1, len(mission["items"]) + 1))
 
 
@@ -65,8 +70,11 @@ def test_wpl_round_trip_and_format(plan, tmp_path) -> None:
 
 def test_wpl_reader_accepts_a_mavproxy_file_with_comments_and_blank_lines(tmp_path) -> None:
     path = tmp_path / "mavproxy.txt"
-    path.write_text("QGC WPL 110\n# home\n0\t1\t0\t16\t0.000000\t0.000000\t0.000000\t0.000000\t-35.363262\t149.165237\t583.429993\t1\n\n"
-                    "1\t0\t3\t22\t10.000000\t0.000000\t0.000000\t0.000000\t-35.361279\t149.164230\t30.000000\t1\n")
+    path.write_text(
+        "QGC WPL 110\n# home\n"
+        "0\t1\t0\t16\t0.000000\t0.000000\t0.000000\t0.000000\t-35.363262\t149.165237\t583.429993\t1\n\n"
+        "1\t0\t3\t22\t10.000000\t0.000000\t0.000000\t0.000000\t-35.361279\t149.164230\t30.000000\t1\n"
+    )
     items = read_wpl(path)
     assert [(i.frame, i.command, i.x) for i in items] == [(5, 16, -353632620), (6, 22, -353612790)]
 
@@ -85,8 +93,15 @@ def test_bad_wpl_files_name_the_line(tmp_path, text: str, message: str) -> None:
 
 @pytest.mark.parametrize(
     ("document", "message"),
-    [("{", "not a readable"), ('{"fileType": "Plan"}', "mission"), ('{"fileType": "Plan", "mission": {"items": []}}', "no items"),
-     ('{"fileType": "Plan", "mission": {"items": [{"type": "SimpleItem", "command": 16}]}}', "missing frame, params, autoContinue")],
+    [
+        ("{", "not a readable"),
+        ('{"fileType": "Plan"}', "mission"),
+        ('{"fileType": "Plan", "mission": {"items": []}}', "no items"),
+        (
+            '{"fileType": "Plan", "mission": {"items": [{"type": "SimpleItem", "command": 16}]}}',
+            "missing frame, params, autoContinue",
+        ),
+    ],
 )
 def test_bad_plan_files_are_user_errors(tmp_path, document: str, message: str) -> None:
     path = tmp_path / "bad.plan"
@@ -103,10 +118,26 @@ def test_run_folder_files_and_headers(plan, tmp_path) -> None:
     assert (tmp_path / "run" / "trajectory.csv").read_text().splitlines()[0] == "t,x,y,z,vx,vy,vz,ax,ay,az"
     assert trajectory.shape[1] == 10 and np.diff(trajectory[:, 0]).max() <= 0.02 + 1e-6
     assert (tmp_path / "run" / "path.csv").read_text().splitlines()[0] == "x,y,z"
-    np.testing.assert_allclose(np.loadtxt(tmp_path / "run" / "path_short.csv", delimiter=",", skiprows=1), plan.short_path_enu_m, atol=1e-6)
+    np.testing.assert_allclose(
+        np.loadtxt(tmp_path / "run" / "path_short.csv", delimiter=",", skiprows=1), plan.short_path_enu_m, atol=1e-6
+    )
     stats = json.loads((tmp_path / "run" / "plan.json").read_text())
-    for field in ("planner", "seed", "iterations", "nodes", "time_to_first_solution_s", "planning_time_s", "raw_length_m",
-                  "short_length_m", "trajectory_length_m", "duration_s", "max_speed_mps", "max_acceleration_mps2", "min_clearance_m", "home_enu_m"):
+    for field in (
+        "planner",
+        "seed",
+        "iterations",
+        "nodes",
+        "time_to_first_solution_s",
+        "planning_time_s",
+        "raw_length_m",
+        "short_length_m",
+        "trajectory_length_m",
+        "duration_s",
+        "max_speed_mps",
+        "max_acceleration_mps2",
+        "min_clearance_m",
+        "home_enu_m",
+    ):
         assert field in stats
     assert stats["max_speed_mps"] <= 2.0 and stats["max_acceleration_mps2"] <= 1.0 and stats["min_clearance_m"] > 0.5
     assert stats["planner"]["max_iterations"] == 500

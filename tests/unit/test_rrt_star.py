@@ -20,7 +20,13 @@ pytestmark = pytest.mark.unit
 
 
 def solve(world: World, start, goal, config: PlannerConfig, seed: int):
-    planner = RrtStar(config, StateValidityChecker(world), MotionValidator(world), (world.free_min_m, world.free_max_m), time.perf_counter)
+    planner = RrtStar(
+        config,
+        StateValidityChecker(world),
+        MotionValidator(world),
+        (world.free_min_m, world.free_max_m),
+        time.perf_counter,
+    )
     return planner.solve(np.asarray(start, float), np.asarray(goal, float), np.random.default_rng(seed))
 
 
@@ -115,7 +121,9 @@ def test_enclosed_goal_gives_no_path_and_the_closest_approach() -> None:
     walls = [((4, 0, 0), (4.2, 10, 5)), ((4, 0, 0), (10, 0.2, 5)), ((4, 9.8, 0), (10, 10, 5))]
     world_map = WorldMap(
         boundary=Box(np.zeros(3), np.array([10.0, 10.0, 5.0])),
-        blocks=tuple(Block(Box(np.array(lo, float), np.array(hi, float)), (255, 0, 0), i + 1) for i, (lo, hi) in enumerate(walls)),
+        blocks=tuple(
+            Block(Box(np.array(lo, float), np.array(hi, float)), (255, 0, 0), i + 1) for i, (lo, hi) in enumerate(walls)
+        ),
     )
     world = World(world_map, margin_m=0.2)
     config = dataclasses.replace(PlannerConfig.paper(6.0), max_iterations=300)
@@ -130,7 +138,14 @@ def test_enclosed_goal_gives_no_path_and_the_closest_approach() -> None:
 def test_informed_samples_lie_where_a_shorter_path_can_pass(window_world: World) -> None:
     start, goal = window_world.world_map.start_enu_m, window_world.world_map.goal_enu_m
     config = dataclasses.replace(small("best", window_world), goal_bias=0.0)
-    sampler = GoalBiasedSampler(config, StateValidityChecker(window_world), start, goal, (window_world.free_min_m, window_world.free_max_m), np.random.default_rng(0))
+    sampler = GoalBiasedSampler(
+        config,
+        StateValidityChecker(window_world),
+        start,
+        goal,
+        (window_world.free_min_m, window_world.free_max_m),
+        np.random.default_rng(0),
+    )
     best_m = 1.1 * float(np.linalg.norm(goal - start))
     sampler.set_best_cost(best_m)
     samples = np.array([sampler.sample() for _ in range(500)])
@@ -149,8 +164,10 @@ def test_best_grows_bigger_trees_when_the_first_find_no_path() -> None:
     slot = load_map(SHIPPED_MAPS_DIR / "slot.txt")
     with pytest.raises(UserError, match="no path from start to goal within 100 iterations"):
         plan_flight(slot, slot.start_enu_m, slot.goal_enu_m, PlanOptions(planner="paper", seed=5, max_iterations=100))
-    plans = [plan_flight(slot, slot.start_enu_m, slot.goal_enu_m, PlanOptions(planner="best", seed=5, max_iterations=100))
-             for _ in range(2)]
+    plans = [
+        plan_flight(slot, slot.start_enu_m, slot.goal_enu_m, PlanOptions(planner="best", seed=5, max_iterations=100))
+        for _ in range(2)
+    ]
     assert plans[0].stats.iterations == 400
     np.testing.assert_array_equal(plans[0].raw_path_enu_m, plans[1].raw_path_enu_m)
 

@@ -1,7 +1,6 @@
 """Path simplification: shortcuts keep the path free, never lengthen it, and keep its ends."""
 
 import dataclasses
-import time
 
 import numpy as np
 import pytest
@@ -9,12 +8,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gcs.planner.config import PlannerConfig
-from gcs.planner.rrt_star import RrtStar, path_length_m
+from gcs.planner.rrt_star import path_length_m
 from gcs.planner.simplify import reduce_vertices, shortcut, tighten
-from gcs.planner.validity import MotionValidator, StateValidityChecker
+from gcs.planner.validity import MotionValidator
 from gcs.trajectory.repair import densify
 from sim.world import World, load_map
 from tests.conftest import SHIPPED_MAPS_DIR
+from tests.unit.test_rrt_star import solve
 
 pytestmark = pytest.mark.unit
 
@@ -24,8 +24,7 @@ def forest() -> tuple[World, np.ndarray]:
     world = World(load_map(SHIPPED_MAPS_DIR / "forest.txt"), margin_m=0.5)
     config = dataclasses.replace(PlannerConfig.paper(26.0), max_iterations=400)
     start, goal = world.world_map.start_enu_m, world.world_map.goal_enu_m
-    planner = RrtStar(config, StateValidityChecker(world), MotionValidator(world), (world.free_min_m, world.free_max_m), time.perf_counter)
-    result = planner.solve(start, goal, np.random.default_rng(0))
+    result = solve(world, start, goal, config, seed=0)
     assert result.path_enu_m is not None
     return world, result.path_enu_m
 

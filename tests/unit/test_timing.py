@@ -9,7 +9,9 @@ from gcs.trajectory.timing import GridProfile, TrapezoidProfile, arc_grid_m, tim
 
 pytestmark = pytest.mark.unit
 
-WAYPOINTS = np.array([[0.0, 0.0, 1.0], [3.0, 1.0, 1.5], [4.0, 4.0, 2.0], [7.0, 4.5, 1.0], [9.0, 1.0, 1.2], [12.0, 2.0, 1.0]])
+WAYPOINTS = np.array(
+    [[0.0, 0.0, 1.0], [3.0, 1.0, 1.5], [4.0, 4.0, 2.0], [7.0, 4.5, 1.0], [9.0, 1.0, 1.2], [12.0, 2.0, 1.0]]
+)
 
 
 def test_trapezoid_reaches_cruise_and_covers_the_length() -> None:
@@ -44,7 +46,9 @@ def test_time_scale_is_one_within_limits_and_fits_otherwise() -> None:
 
 @pytest.mark.parametrize("curvature_limited", [False, True])
 @pytest.mark.parametrize(("vmax", "amax"), [(2.0, 1.0), (3.0, 0.5)])
-def test_limits_hold_at_every_sample_and_it_starts_and_ends_at_rest(curvature_limited: bool, vmax: float, amax: float) -> None:
+def test_limits_hold_at_every_sample_and_it_starts_and_ends_at_rest(
+    curvature_limited: bool, vmax: float, amax: float
+) -> None:
     spline = fit_spline(WAYPOINTS)
     trajectory = time_trajectory(spline, vmax, amax, curvature_limited)
     assert np.diff(trajectory.t_s).max() <= MAX_SAMPLE_SPACING_S + 1e-12

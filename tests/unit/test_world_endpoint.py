@@ -45,7 +45,10 @@ def test_too_near_a_wall_names_the_wall_and_the_margin():
 
 
 def test_inside_an_obstacle_names_its_line():
-    assert error_for((5.0, 5.0, 1.0)) == "start (5, 5, 1) is inside the obstacle on test.txt:2 [4, 4, 0]-[6, 6, 2] (clearance 0 m): move it"
+    assert (
+        error_for((5.0, 5.0, 1.0))
+        == "start (5, 5, 1) is inside the obstacle on test.txt:2 [4, 4, 0]-[6, 6, 2] (clearance 0 m): move it"
+    )
 
 
 def test_inside_the_margin_gives_clearance_and_hint():

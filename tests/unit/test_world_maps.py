@@ -23,7 +23,10 @@ ENDPOINT_CLEARANCE_M = 1.0
 
 def grid_connected(world: World, start, goal, spacing_m: float = GRID_SPACING_M) -> bool:
     assert spacing_m < 2 * world.inflation_m.min(), "edges must be shorter than the thinnest inflated box"
-    axes = [np.arange(np.ceil(lo / spacing_m) * spacing_m, hi, spacing_m) for lo, hi in zip(world.free_min_m, world.free_max_m)]
+    axes = [
+        np.arange(np.ceil(lo / spacing_m) * spacing_m, hi, spacing_m)
+        for lo, hi in zip(world.free_min_m, world.free_max_m, strict=True)
+    ]
     nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
     free = world.points_free(nodes.reshape(-1, 3)).reshape(nodes.shape[:3])
     labels, _ = ndimage.label(free)  # face (6-) connectivity: axis-parallel edges only
@@ -91,7 +94,10 @@ def test_generated_forests_are_solvable_and_seeded(seed):
 
 # The course's documented endpoints (reference: course-p2a.md section 9).
 COURSE_ENDPOINTS = {
-    "map4.txt": ((7.954360487979886, 6.822833826909669, 1.058209137433761), (44.304797815557095, 29.328280798754054, 4.454834705539382)),
+    "map4.txt": (
+        (7.954360487979886, 6.822833826909669, 1.058209137433761),
+        (44.304797815557095, 29.328280798754054, 4.454834705539382),
+    ),
     "map1.txt": ((5.0, 17.5, 2.0), (5.0, -3.0, 3.5)),
 }
 

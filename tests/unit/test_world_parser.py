@@ -66,7 +66,9 @@ def test_course_quirks_are_accepted():
 
 
 def test_start_and_goal_comments_are_read():
-    world_map = parse_map("boundary 0 0 0 10 10 6\n# start 1 2 3\n#goal 7.5 8 2.25\n# starting here is only a comment\n")
+    world_map = parse_map(
+        "boundary 0 0 0 10 10 6\n# start 1 2 3\n#goal 7.5 8 2.25\n# starting here is only a comment\n"
+    )
     np.testing.assert_array_equal(world_map.start_enu_m, [1, 2, 3])
     np.testing.assert_array_equal(world_map.goal_enu_m, [7.5, 8, 2.25])
 

@@ -18,7 +18,7 @@ coordinate = st.one_of(st.integers(-8, 8).map(lambda i: i / 2), st.floats(-4.0, 
 point = st.tuples(coordinate, coordinate, coordinate)
 size = st.one_of(st.sampled_from([0.5, 1.0, 2.0]), st.floats(0.05, 3.0))
 box_corners = st.tuples(point, st.tuples(size, size, size)).map(
-    lambda ps: (ps[0], tuple(lo + s for lo, s in zip(ps[0], ps[1])))
+    lambda ps: (ps[0], tuple(lo + s for lo, s in zip(ps[0], ps[1], strict=True)))
 )
 
 
@@ -52,7 +52,7 @@ def ref_box_distance(p, lo, hi):
 
 
 def inflated(world):
-    return list(zip(world.inflated_min_m.tolist(), world.inflated_max_m.tolist()))
+    return list(zip(world.inflated_min_m.tolist(), world.inflated_max_m.tolist(), strict=True))
 
 
 @settings(max_examples=80, deadline=None)
@@ -98,14 +98,16 @@ def test_point_queries_match_per_box_reference(corners, points):
     raw = [(b.box.min_m.tolist(), b.box.max_m.tolist()) for b in world.blocks]
     expected_clearance = [min((ref_box_distance(p, lo, hi) for lo, hi in raw), default=math.inf) for p in points]
     np.testing.assert_allclose(world.clearance_m(array), expected_clearance, rtol=1e-12, atol=1e-12)
-    for p, clearance in zip(points, expected_clearance):
+    for p, clearance in zip(points, expected_clearance, strict=True):
         nearest = world.nearest_block(p)
         if not raw:
             assert nearest is None
             continue
         block, distance = nearest
         assert distance == pytest.approx(clearance, abs=1e-12)
-        assert ref_box_distance(p, block.box.min_m.tolist(), block.box.max_m.tolist()) == pytest.approx(clearance, abs=1e-12)
+        assert ref_box_distance(p, block.box.min_m.tolist(), block.box.max_m.tolist()) == pytest.approx(
+            clearance, abs=1e-12
+        )
 
 
 def sampled_hit(a, b, lo, hi, samples):
@@ -162,7 +164,7 @@ def test_degenerate_and_axis_parallel_segments_raise_no_warnings():
     with warnings.catch_warnings(), np.errstate(all="raise"):
         warnings.simplefilter("error")
         assert world.segments_free(a, b).tolist() == [False, True, True, False, False]
-        assert [world.segment_free(sa, sb) for sa, sb in zip(a, b)] == [False, True, True, False, False]
+        assert [world.segment_free(sa, sb) for sa, sb in zip(a, b, strict=True)] == [False, True, True, False, False]
 
 
 def test_batches_larger_than_a_chunk_match_single_queries(rng):
@@ -190,7 +192,9 @@ def test_boundary_distance_is_signed():
 
 
 def test_sample_free_is_free_seeded_and_uniform():
-    world = World(make_map([((-10.0, -10.0, -10.0), (0.0, 10.0, 10.0))]), margin_m=0.0, vehicle_half_extents_m=(0, 0, 0))
+    world = World(
+        make_map([((-10.0, -10.0, -10.0), (0.0, 10.0, 10.0))]), margin_m=0.0, vehicle_half_extents_m=(0, 0, 0)
+    )
     samples = world.sample_free(np.random.default_rng(7), 4000)
     assert samples.shape == (4000, 3)
     assert world.points_free(samples).all()
@@ -209,7 +213,12 @@ def test_sample_free_without_free_space_is_a_user_error():
 
 @pytest.mark.parametrize(
     "margin, half, problem",
-    [(-0.1, (0.1, 0.1, 0.1), "margin"), (math.nan, (0.1, 0.1, 0.1), "margin"), (0.5, (0.1, -1, 0.1), "half-extents"), (9.9, (0.1, 0.1, 0.1), "no free space")],
+    [
+        (-0.1, (0.1, 0.1, 0.1), "margin"),
+        (math.nan, (0.1, 0.1, 0.1), "margin"),
+        (0.5, (0.1, -1, 0.1), "half-extents"),
+        (9.9, (0.1, 0.1, 0.1), "no free space"),
+    ],
 )
 def test_bad_margin_or_vehicle_is_a_user_error(margin, half, problem):
     with pytest.raises(UserError, match=problem):
