@@ -74,7 +74,7 @@ def _stage(s: State, h: float, k: State, thrust_n: float, tx: float, ty: float, 
                        thrust_n, tx, ty, tz, c, wind)
 
 
-def rk4_step(s: State, thrust_n: float, torque_frd_nm: tuple[float, float, float], dt_s: float,
+def rk4_step(s: State, thrust_n: float, torque_frd_nm: Vec3, dt_s: float,
              c: BodyConstants, wind_ned_mps: Vec3 = STILL_AIR) -> State:
     """One classical RK4 step of length dt_s with the inputs (and the wind) held; the quaternion is renormalised."""
     tx, ty, tz = torque_frd_nm

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.errors import UserError
+from sim.vec3 import Vec3
 
 TRUNK_RGB = (120, 80, 40)
 CANOPY_RGB = (40, 150, 60)
@@ -28,15 +29,15 @@ _MISSES_BEFORE_GIVING_UP = 5000
 class ForestSpec:
     """What to generate. Sizes in metres; start/goal None means mid-height at the two short ends."""
 
-    size_m: tuple[float, float, float] = (30.0, 16.0, 7.0)
+    size_m: Vec3 = (30.0, 16.0, 7.0)
     trees: int = 30
     trunk_width_m: float = 0.4
     canopy_base_m: float = 3.0
     canopy_width_m: float = 2.4
     canopy_depth_m: float = 1.5
     min_gap_m: float = 1.6
-    start_enu_m: tuple[float, float, float] | None = None
-    goal_enu_m: tuple[float, float, float] | None = None
+    start_enu_m: Vec3 | None = None
+    goal_enu_m: Vec3 | None = None
     endpoint_clearance_m: float = 2.0
     """No trunk or canopy comes nearer (along x or y) to the start or goal."""
 
@@ -52,7 +53,7 @@ class Tree:
     canopy_top_m: float
 
 
-def default_endpoints(spec: ForestSpec) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+def default_endpoints(spec: ForestSpec) -> tuple[Vec3, Vec3]:
     """(start, goal): 2 m in from the x ends, centred in y, at half the canopy base height (>= 1.5 m)."""
     size_x, size_y, _ = spec.size_m
     height = max(1.5, 0.5 * spec.canopy_base_m)

@@ -13,11 +13,12 @@ import math
 import numpy as np
 
 from sim.errors import UserError
+from sim.vec3 import Vec3
 from sim.world import geometry
 from sim.world.types import Block, WorldMap
 
 DEFAULT_MARGIN_M = 0.5
-DEFAULT_VEHICLE_HALF_EXTENTS_M: tuple[float, float, float] = (0.15, 0.15, 0.25)
+DEFAULT_VEHICLE_HALF_EXTENTS_M: Vec3 = (0.15, 0.15, 0.25)
 
 
 class World:
@@ -27,7 +28,7 @@ class World:
         self,
         world_map: WorldMap,
         margin_m: float = DEFAULT_MARGIN_M,
-        vehicle_half_extents_m: tuple[float, float, float] = DEFAULT_VEHICLE_HALF_EXTENTS_M,
+        vehicle_half_extents_m: Vec3 = DEFAULT_VEHICLE_HALF_EXTENTS_M,
     ) -> None:
         if not (math.isfinite(margin_m) and margin_m >= 0.0):
             raise UserError(f"margin {margin_m:g} m is invalid: give a finite margin >= 0 (--margin M, metres)")
@@ -36,7 +37,7 @@ class World:
             raise UserError(f"vehicle half-extents {tuple(half)} m are invalid: give three finite values >= 0")
         self.world_map = world_map
         self.margin_m = float(margin_m)
-        self.vehicle_half_extents_m: tuple[float, float, float] = tuple(float(h) for h in half)  # type: ignore[assignment]
+        self.vehicle_half_extents_m: Vec3 = tuple(float(h) for h in half)  # type: ignore[assignment]
         self.inflation_m = half + self.margin_m
         """(3,) how far each block grows and the boundary shrinks, per axis."""
         self.inflated_min_m = world_map.blocks_min_m - self.inflation_m
