@@ -8,12 +8,12 @@ position, velocity and acceleration at that instant (PX4 uses all three: feed-fo
 from dataclasses import dataclass
 
 import numpy as np
-from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.trajectory.types import Trajectory
 from sim import vec3
 from sim.frames import enu_to_ned
-from sim.mavlink import MavComponent, MavFrame, PositionTargetTypemask
+from sim.mavlink import MavComponent, MavFrame, PositionTargetTypemask, mavlink
+from sim.vec3 import Vec3
 
 SETPOINT_PERIOD_US = 20_000  # 50 Hz
 # Position, velocity and acceleration are used; yaw is held, yaw rate ignored (MAVSDK's 0x0800 plus yaw).
@@ -24,9 +24,9 @@ TYPE_MASK_POS_VEL_ACC_YAW = PositionTargetTypemask.YAW_RATE_IGNORE
 class TrajectorySample:
     """The trajectory at one instant, in the map's ENU frame (m, m/s, m/s^2)."""
 
-    pos_enu_m: tuple[float, float, float]
-    vel_enu_mps: tuple[float, float, float]
-    acc_enu_mps2: tuple[float, float, float]
+    pos_enu_m: Vec3
+    vel_enu_mps: Vec3
+    acc_enu_mps2: Vec3
 
 
 def sample_trajectory(trajectory: Trajectory, at_s: float) -> TrajectorySample:

@@ -11,7 +11,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.flight.flight_link import FlightError, FlightLink
 from gcs.flight.mission_sync import download_mission, upload_mission
@@ -19,7 +18,7 @@ from gcs.flight.offboard_stream import OffboardStream
 from gcs.flight.recorder import FlightRecord
 from gcs.flight.status_line import StatusLine
 from gcs.trajectory.types import Trajectory
-from sim.mavlink import FlightMode, MavCmd, MavLandedState, MissionItem
+from sim.mavlink import FlightMode, MavCmd, MavLandedState, MissionItem, mavlink
 
 READY_TIMEOUT_S = 20.0
 TAKEOFF_TOLERANCE_M = 0.15

@@ -2,11 +2,9 @@
 
 from dataclasses import dataclass, field
 
-from pymavlink.dialects.v20 import common as mavlink
-
 from gcs.flight.vehicle_view import PositionSample
 from sim.frames import ned_to_enu
-from sim.mavlink import MavComponent
+from sim.mavlink import MavComponent, mavlink
 
 
 @dataclass(slots=True)

@@ -8,6 +8,7 @@ from typing import TextIO
 import numpy as np
 
 from gcs.flight.vehicle_view import VehicleView
+from sim import vec3
 
 REFRESH_S = 0.25
 PLAIN_REFRESH_S = 5.0  # when the output is not a terminal, a line every few seconds instead of redrawing
@@ -29,7 +30,7 @@ class StatusLine:
         self._last_s = now_s
         position = view.position
         distance_m = float(np.linalg.norm(np.asarray(position.pos_enu_m) - goal_enu_m))
-        speed_mps = math.sqrt(sum(v * v for v in position.vel_enu_mps))
+        speed_mps = vec3.norm(position.vel_enu_mps)
         line = f"{progress:<22} goal {distance_m:6.2f} m   speed {speed_mps:4.2f} m/s   t {view.time_us * 1e-6:7.2f} s"
         if self._live:
             self._stream.write("\r" + line + "\x1b[K")

@@ -2,10 +2,9 @@
 
 from dataclasses import dataclass, field
 
-from pymavlink.dialects.v20 import common as mavlink
-
 from sim.frames import ned_to_enu
-from sim.mavlink import FlightMode, MavComponent, MavLandedState, MavModeFlag, MavSeverity
+from sim.mavlink import FlightMode, MavComponent, MavLandedState, MavModeFlag, MavSeverity, mavlink
+from sim.vec3 import Vec3
 
 _CRASH_WORDS = ("crash", "collision", "collided")
 
@@ -15,8 +14,8 @@ class PositionSample:
     """One LOCAL_POSITION_NED, turned into the map's ENU frame, on the autopilot's clock."""
 
     time_us: int
-    pos_enu_m: tuple[float, float, float]
-    vel_enu_mps: tuple[float, float, float]
+    pos_enu_m: Vec3
+    vel_enu_mps: Vec3
 
 
 @dataclass(frozen=True, slots=True)
@@ -26,7 +25,7 @@ class HomePosition:
     lat_deg: float
     lon_deg: float
     alt_amsl_m: float
-    pos_ned_m: tuple[float, float, float]
+    pos_ned_m: Vec3
 
 
 @dataclass(slots=True)

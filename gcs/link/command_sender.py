@@ -10,10 +10,8 @@ STATUSTEXTs the vehicle sent while it was pending as the reason (PX4 explains a 
 import math
 from collections.abc import Callable
 
-from pymavlink.dialects.v20 import common as mavlink
-
 from gcs.link.exchange import Exchange, Message, Target
-from sim.mavlink import MavResult
+from sim.mavlink import MavResult, mavlink
 
 TIMEOUT_US = 500_000
 RETRIES = 3  # four sends in all

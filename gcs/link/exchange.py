@@ -13,9 +13,7 @@ one line.
 from dataclasses import dataclass
 from typing import TypeAlias
 
-from pymavlink.dialects.v20 import common as mavlink
-
-from sim.mavlink import MavComponent
+from sim.mavlink import MavComponent, mavlink
 
 Message: TypeAlias = mavlink.MAVLink_message
 

@@ -17,10 +17,9 @@ MISSION_REQUEST_INT for each seq in turn (re-requested on timeout) -> MISSION_AC
 unexpected seq are ignored, so the result has no duplicates.
 """
 
-from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.link.exchange import Exchange, Message, Target
-from sim.mavlink import MavMissionResult, MissionItem
+from sim.mavlink import MavMissionResult, MissionItem, mavlink
 
 TIMEOUT_US = 500_000
 RETRIES = 5

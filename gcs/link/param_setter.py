@@ -5,10 +5,9 @@ it was taken, the old one when it was refused. The echo is recognised by its nam
 re-sent on silence and fails after `retries`.
 """
 
-from pymavlink.dialects.v20 import common as mavlink
 
 from gcs.link.exchange import Exchange, Message, Target
-from sim.mavlink import MavParamType
+from sim.mavlink import MavParamType, mavlink
 
 TIMEOUT_US = 500_000
 RETRIES = 3

@@ -13,8 +13,8 @@ pytestmark = pytest.mark.unit
 
 FORBIDDEN = {"sim": {"autopilot", "gcs"}, "autopilot": {"gcs"}, "gcs": {"autopilot"}}
 VOCABULARY = "sim/mavlink"
-PYMAVLINK_FREE = ("sim", "autopilot")
-"""Packages that reach MAVLink only through the vocabulary (the gcs joins later)."""
+PYMAVLINK_FREE = ("sim", "autopilot", "gcs")
+"""Packages that reach MAVLink only through the vocabulary (its `mavlink` is the dialect's message classes)."""
 IO_FREE = ("sim", "autopilot")
 """Packages whose modules, but for the shells below, are pure: no sockets, files, wall clock or rerun."""
 IO_SHELLS = {"link.py", "main.py", "tlog.py", "rerun_log.py"}
