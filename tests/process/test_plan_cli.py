@@ -70,7 +70,9 @@ def test_gcs_rrd_holds_the_plan(run_dir) -> None:
     assert len(half_sizes) == 1 and len(half_sizes[0]) == 8  # window.txt has 8 blocks
     iterations, trees = read_component(path, "/world/plan/tree", "LineStrips3D:strips")
     assert len(trees) > 10 and iterations == sorted(iterations)
-    assert len(trees[-1]) > len(trees[0])  # the tree grew
+    # The tree grew: the snapshots come in the order the SDK flushed its chunks, which puts the finished
+    # tree (also logged on sim_time) first or last, so compare the smallest snapshot with the largest.
+    assert min(len(tree) for tree in trees) < max(len(tree) for tree in trees)
     _, strips = read_component(path, "/world/plan/trajectory", "LineStrips3D:strips")
     trajectory = np.loadtxt(run_dir / "trajectory.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(np.array(strips[0][0]), trajectory[:, 1:4], atol=1e-5)
