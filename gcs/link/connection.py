@@ -17,12 +17,11 @@ import time
 from dataclasses import dataclass
 from typing import BinaryIO
 
-from pymavlink.dialects.v20 import common as mavlink
-
 from sim.errors import UserError
+from sim.mavlink import MavComponent, mavlink
 
 GCS_SYSTEM_ID = 255
-GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
+GCS_COMPONENT_ID = MavComponent.MISSIONPLANNER
 _DATAGRAM_MAX_BYTES = 65535
 RECEIVE_BUFFER_BYTES = 1024 * 1024
 

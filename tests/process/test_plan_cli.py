@@ -12,7 +12,7 @@ from sim.geodesy import DEFAULT_HOME
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
 from tests.rrd_reader import read_component, rows_on_timeline
 
-pytestmark = pytest.mark.unit
+pytestmark = pytest.mark.process
 
 WINDOW = SHIPPED_MAPS_DIR / "window.txt"
 
