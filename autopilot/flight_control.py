@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 from autopilot.control.allocation import ControlAllocator
 from autopilot.control.attitude import AttitudeControl
@@ -27,7 +28,7 @@ from autopilot.control.velocity import VelocityControl
 from autopilot.params import ParamStore
 from autopilot.params.tables.control import GAIN_PRESET_PAPER, PAPER_GAINS
 from sim.frames import quat_to_euler
-from sim.quadrotor import PHYSICS_RATE_HZ, QuadState, VehicleParams
+from sim.quadrotor import PHYSICS_RATE_HZ, VehicleParams
 
 RATE_LOOP_HZ = PHYSICS_RATE_HZ
 ATTITUDE_LOOP_HZ = 250
@@ -36,6 +37,21 @@ POSITION_LOOP_HZ = 100
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 Rotors = tuple[float, float, float, float]
+
+
+class ControlledState(Protocol):
+    """What the cascade reads of the vehicle's state: the estimator's Estimate or a QuadState (NED, FRD, SI)."""
+
+    @property
+    def pos_ned_m(self) -> Vec3: ...
+    @property
+    def vel_ned_mps(self) -> Vec3: ...
+    @property
+    def acc_ned_mps2(self) -> Vec3: ...
+    @property
+    def q_wxyz(self) -> Quat: ...
+    @property
+    def rate_frd_radps(self) -> Vec3: ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,7 +113,7 @@ class FlightControl:
         return ControlSnapshot(self._vel_sp, self._acc_sp, self._q_sp, self._rate_sp, self._torque,
                                self._thrust, self._rotor_cmd)
 
-    def update(self, state: QuadState, setpoint: TrajectorySetpoint, now_us: int) -> Rotors:
+    def update(self, state: ControlledState, setpoint: TrajectorySetpoint, now_us: int) -> Rotors:
         """Rotor commands in [0, 1] for this step; runs each loop whose period is due at now_us."""
         if self._params.version != self._params_version:
             self._apply_params()
@@ -112,14 +128,14 @@ class FlightControl:
             self._rotor_cmd = self._allocator.allocate(self._thrust, self._torque)
         return self._rotor_cmd
 
-    def _run_position(self, state: QuadState, sp: TrajectorySetpoint, dt_s: float) -> None:
+    def _run_position(self, state: ControlledState, sp: TrajectorySetpoint, dt_s: float) -> None:
         self._vel_sp = self._position.update(state.pos_ned_m, state.vel_ned_mps, sp.pos_ned_m, sp.vel_ned_mps)
         self._acc_sp = self._velocity.update(state.vel_ned_mps, state.acc_ned_mps2, self._vel_sp,
                                              sp.acc_ned_mps2, dt_s)
         yaw_sp = self._yaw_setpoint(state, sp, dt_s)
         self._thrust, self._q_sp = self._thrust_attitude.update(self._acc_sp, yaw_sp)
 
-    def _yaw_setpoint(self, state: QuadState, sp: TrajectorySetpoint, dt_s: float) -> float:
+    def _yaw_setpoint(self, state: ControlledState, sp: TrajectorySetpoint, dt_s: float) -> float:
         """The setpoint's yaw, or a held heading that the yaw-speed feed-forward turns."""
         self._yawspeed_ff = 0.0 if math.isnan(sp.yawspeed_radps) else sp.yawspeed_radps
         if not math.isnan(sp.yaw_rad):

@@ -8,7 +8,10 @@ MulticopterLandDetector, simplified).
 - maybe landed: ground contact, no horizontal movement (< LNDMC_XY_VEL_MAX) and no rotation
   (every body rate < LNDMC_ROT_MAX);
 - landed: maybe landed without a break for LNDMC_TRIG_TIME; any break clears it at once,
-  so a takeoff is seen on the first step that moves.
+  so a takeoff is seen on the first step that moves (the thrust rising above low).
+While landed the vertical speed may reach LANDED_Z_VEL_FACTOR x LNDMC_Z_VEL_MAX: the detector
+reads the estimate, whose vertical velocity at rest is noisy (PX4 widens the same threshold
+by the same factor right after arming), so a vehicle standing still stays landed.
 Pure: simulated time comes in as now_us. Thresholds are read from the ParamStore when it
 changes.
 """
@@ -25,6 +28,7 @@ LOW_THRUST_FRACTION = 0.3
 """How far from MPC_THR_MIN towards hover thrust still counts as low thrust (PX4's 0.3)."""
 DESCEND_FACTOR = 1.1
 """A commanded descent counts once it is this many times LNDMC_Z_VEL_MAX (PX4's 1.1)."""
+LANDED_Z_VEL_FACTOR = 2.5
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,7 +57,8 @@ class LandDetector:
         vn, ve, vd = state.vel_ned_mps
         low_thrust = thrust_norm < self._low_thrust
         descending = descent_sp_mps >= DESCEND_FACTOR * self._z_vel_max  # False for NaN
-        ground_contact = abs(vd) < self._z_vel_max and (low_thrust or descending)
+        z_vel_max = self._z_vel_max * (LANDED_Z_VEL_FACTOR if self.state.landed else 1.0)
+        ground_contact = abs(vd) < z_vel_max and (low_thrust or descending)
         still = math.hypot(vn, ve) < self._xy_vel_max and all(abs(r) < self._rot_max for r in state.rate_frd_radps)
         maybe_landed = ground_contact and still
         landed = self.state.landed

@@ -12,12 +12,14 @@ Entities (3D in the map's ENU frame, z up; series in the autopilot's NED/FRD fra
   world/vehicle/axes          TransformAxes3D, static: the body axes (x forward, y left, z up)
   world/vehicle_trail         LineStrips3D: the flown path so far (10 Hz points)
   world/setpoint              Points3D: the position setpoint (ENU m) when one is controlled (grey, as desired)
-  autopilot/position/{north,east,down}     Scalars [desired, actual], m (NED); desired grey, actual orange
+  autopilot/position/{north,east,down}     Scalars [desired, actual (true)], m (NED); desired grey, actual orange
   autopilot/velocity/{north,east,down}     Scalars [desired, actual], m/s (NED)
   autopilot/attitude          Scalars [roll, pitch, yaw], deg
   autopilot/rates/{roll,pitch,yaw}         Scalars [desired, actual], deg/s (FRD)
   autopilot/rotors            Scalars [u1, u2, u3, u4], normalised command
   autopilot/armed             Scalars 0/1
+  autopilot/estimate/position/{north,east,down}   Scalars [estimate, truth], m (NED): the estimator against the truth
+  autopilot/estimate/velocity/{north,east,down}   Scalars [estimate, truth], m/s (NED)
   autopilot/mode              TextLog on each change (PX4 mode name)
   autopilot/events            TextLog: STATUSTEXT events (arming, modes, failsafes, crashes)
 """
@@ -46,6 +48,7 @@ _SETPOINT_RADIUS_M = 0.1
 _AXES_LENGTH_M = 0.6
 _DESIRED_RGB = (170, 170, 170)
 _ACTUAL_RGB = (255, 140, 0)
+_ESTIMATE_RGB = (40, 150, 255)
 
 
 class AutopilotRerunLog:
@@ -81,6 +84,10 @@ class AutopilotRerunLog:
         for group, axes in (("position", _AXES_NED), ("velocity", _AXES_NED), ("rates", _AXES_FRD)):
             for axis in axes:
                 self._rec.log(f"autopilot/{group}/{axis}", desired_actual, static=True)
+        estimate_truth = rr.SeriesLines(names=["estimate", "truth"], colors=[_ESTIMATE_RGB, _ACTUAL_RGB])
+        for group in ("position", "velocity"):
+            for axis in _AXES_NED:
+                self._rec.log(f"autopilot/estimate/{group}/{axis}", estimate_truth, static=True)
         self._rec.log("autopilot/attitude", rr.SeriesLines(names=list(_AXES_FRD)), static=True)
         self._rec.log("autopilot/rotors", rr.SeriesLines(names=["u1", "u2", "u3", "u4"]), static=True)
         self._rec.log("autopilot/armed", rr.SeriesLines(names=["armed"]), static=True)
@@ -93,7 +100,7 @@ class AutopilotRerunLog:
         self._next_sample_us = s.time_us + SAMPLE_INTERVAL_US
         self._rows.append((s.time_us, *s.pos_ned_m, *s.pos_sp_ned_m, *s.vel_ned_mps, *s.vel_sp_ned_mps,
                            *s.q_wxyz, *s.euler_deg, *s.rate_frd_radps, *s.rate_sp_frd_radps,
-                           *s.rotor_cmd, float(s.armed)))
+                           *s.rotor_cmd, float(s.armed), *s.est_pos_ned_m, *s.est_vel_ned_mps))
         if s.time_us >= self._next_trail_us:
             self._next_trail_us = s.time_us + TRAIL_INTERVAL_US
             self._trail_enu.append(ned_to_enu(s.pos_ned_m))
@@ -142,6 +149,8 @@ class AutopilotRerunLog:
         for i, axis in enumerate(_AXES_NED):
             self._scalars(f"autopilot/position/{axis}", index, data[:, [4 + i, 1 + i]])
             self._scalars(f"autopilot/velocity/{axis}", index, data[:, [10 + i, 7 + i]])
+            self._scalars(f"autopilot/estimate/position/{axis}", index, data[:, [31 + i, 1 + i]])
+            self._scalars(f"autopilot/estimate/velocity/{axis}", index, data[:, [34 + i, 7 + i]])
         for i, axis in enumerate(_AXES_FRD):
             self._scalars(f"autopilot/rates/{axis}", index, np.degrees(data[:, [23 + i, 20 + i]]))
         self._scalars("autopilot/attitude", index, data[:, 17:20])

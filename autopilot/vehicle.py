@@ -1,8 +1,10 @@
 """The vehicle: the composition root of one simulated PX4-style vehicle behind MAVLink (pure).
 
 It builds the parts and steps them: `handle(link, msg, now_us)` passes one received message to
-the MavlinkReceiver; `step(now_us)` runs one physics step (land detector, battery and commander
-at COMMANDER_RATE_HZ, flight control and physics every step, telemetry when due). What the parts
+the MavlinkReceiver; `step(now_us)` runs one physics step (the world and the estimator, then the
+land detector, battery and commander at COMMANDER_RATE_HZ, flight control and physics every step,
+telemetry when due). Everything that decides flies on the estimate (`state`): flight control, the
+land detector, commander, navigator and telemetry; only crash detection reads the truth (`sim`). What the parts
 return to send collects in `outbox` as (link index, message) pairs; link None means every link.
 Links are numbered as main opens them: 0 the GCS link, 1 the API link, then --out links. The
 commander's and the parameter protocol's events become STATUSTEXT and `events` (for Rerun).
@@ -30,6 +32,7 @@ from autopilot.navigator.navigator import Navigator
 from autopilot.navigator.sources import MissionSource, OffboardSource
 from autopilot.param_protocol import ParamProtocol, Refusal
 from autopilot.params import ParamStore
+from autopilot.state_estimation import StateEstimation
 from autopilot.telemetry.battery import BatteryModel
 from autopilot.telemetry.messages import VehicleSnapshot, statustext
 from autopilot.telemetry.service import TelemetryService
@@ -54,7 +57,9 @@ _REQUEST_COMMANDS = frozenset((
 
 @dataclass(frozen=True, slots=True)
 class LogSample:
-    """One row of the autopilot's time series; NaN where a quantity is not controlled."""
+    """One row of the autopilot's time series; NaN where a quantity is not controlled.
+
+    Position, velocity, attitude and rates are the truth (what the vehicle did); est_* the estimate."""
 
     time_us: int
     pos_ned_m: tuple[float, float, float]
@@ -67,6 +72,8 @@ class LogSample:
     rate_sp_frd_radps: tuple[float, float, float]
     rotor_cmd: tuple[float, float, float, float]
     armed: bool
+    est_pos_ned_m: tuple[float, float, float]
+    est_vel_ned_mps: tuple[float, float, float]
 
 
 class MissionComponent(MissionSource, Protocol):
@@ -94,13 +101,15 @@ class Vehicle:
     """One simulated PX4-style vehicle behind MAVLink; see the module docstring."""
 
     def __init__(self, sim: QuadrotorSim, store: ParamStore, origin: LocalProjection, system_id: int,
-                 link_rates_hz: list[Mapping[int, float]], ceiling_down_m: float, retransmit_window_us: int) -> None:
+                 link_rates_hz: list[Mapping[int, float]], ceiling_down_m: float, retransmit_window_us: int,
+                 seed: int = 0) -> None:
         self.sim = sim
         self.store = store
         self.origin = origin
         self.system_id = system_id
         self.flight_control = FlightControl(store, sim.params)
         self.land_detector = LandDetector(store, sim.params)
+        self.estimation = StateEstimation(sim.params, store, sim.state, seed)
         state = sim.state
         self.navigator = Navigator(store, ceiling_down_m)
         self.commander = Commander(store, Home(state.pos_ned_m, yaw_of(state)), self.navigator, state.time_us)
@@ -143,7 +152,8 @@ class Vehicle:
 
     @property
     def state(self) -> QuadState:
-        return self.sim.state
+        """The vehicle's state as its estimator knows it (the truth is `sim.state`)."""
+        return self.estimation.flown_state
 
     @property
     def landed(self) -> bool:
@@ -154,7 +164,7 @@ class Vehicle:
         self.telemetry.send_now(mavlink.MAVLINK_MSG_ID_HOME_POSITION)
 
     def _sensed(self) -> tuple[QuadState, bool]:
-        return self.sim.state, self.land_detector.state.landed
+        return self.estimation.flown_state, self.land_detector.state.landed
 
     def _command_handlers(self) -> dict[int, Handler]:
         t = self.telemetry
@@ -185,13 +195,14 @@ class Vehicle:
         The land detector, battery and commander run at COMMANDER_RATE_HZ (PX4 runs its land
         detector at 50 Hz too); flight control and physics every step.
         """
-        state = self.sim.state
+        self.estimation.step(self.sim)
         if now_us >= self._next_commander_us:
             self._next_commander_us += _COMMANDER_PERIOD_US
+            state = self.estimation.flown_state
             self._sense(state, now_us)
             self._run_commander(state, now_us)
         if self.commander.armed and self.setpoint is not None:
-            rotors = self.flight_control.update(state, self.setpoint, now_us)
+            rotors = self.flight_control.update(self.estimation.estimate, self.setpoint, now_us)
         else:
             rotors = _ROTORS_IDLE if self.commander.armed else _MOTORS_OFF
         self.sim.step(rotors, _PHYSICS_DT_S)
@@ -238,10 +249,11 @@ class Vehicle:
         c = self.commander
         landed = self.landed
         return VehicleSnapshot(
-            time_us=self.sim.time_us, system_id=self.system_id, state=self.sim.state, armed=c.armed, mode=c.mode,
+            time_us=self.sim.time_us, system_id=self.system_id, state=self.state, armed=c.armed, mode=c.mode,
             landed=landed, failsafe=c.link_lost, crashed=self.sim.crash is not None,
             prearm_ok=c.prearm_failure(landed, self.sim.time_us) is None, home=c.home, origin=self.origin,
             battery=self.battery.state, comm_errors=self.comm_errors,
+            estimator=self.estimation.status(), gps=self.estimation.gps,
         )
 
     def log_sample(self) -> LogSample:
@@ -255,4 +267,5 @@ class Vehicle:
             q_wxyz=s.q_wxyz, euler_deg=tuple(math.degrees(a) for a in quat_to_euler(s.q_wxyz)),
             rate_frd_radps=s.rate_frd_radps, rate_sp_frd_radps=control.rate_sp_frd_radps if sp else _NAN3,
             rotor_cmd=s.rotor_cmd, armed=self.commander.armed,
+            est_pos_ned_m=self.estimation.estimate.pos_ned_m, est_vel_ned_mps=self.estimation.estimate.vel_ned_mps,
         )

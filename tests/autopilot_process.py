@@ -168,11 +168,13 @@ def enlarge_receive_buffer(sock: socket.socket) -> None:
 
 
 def in_process_vehicle(instance: int = 0, spawn_ned_m: tuple[float, float, float] = (0.0, 0.0, -0.1),
-                       retransmit_window_us: int = 3_000_000, world=None):
+                       retransmit_window_us: int = 3_000_000, world=None, sensor_noise: float = 0.0,
+                       seed: int = 0):
     """The same Vehicle the process runs, for protocol tests driven by a fake clock.
 
     `world` is a sim.world World or WorldMap (None: an open floor); the vehicle settles on the
-    surface below `spawn_ned_m`.
+    surface below `spawn_ned_m`. `sensor_noise` is TH_SENS_NOISE: 0 (noise-free sensors, so the
+    estimate follows the truth closely and flight assertions can be tight) unless a test is about noise.
     """
     from autopilot.params import ParamStore
     from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ
@@ -181,9 +183,10 @@ def in_process_vehicle(instance: int = 0, spawn_ned_m: tuple[float, float, float
     from sim.quadrotor import QuadrotorSim, load_vehicle
 
     store = ParamStore.default()
+    store.set("TH_SENS_NOISE", sensor_noise)
     sim = QuadrotorSim(load_vehicle(), world, spawn_ned_m)
     return Vehicle(sim, store, LocalProjection(*DEFAULT_HOME), instance + 1, [GCS_RATES_HZ, ONBOARD_RATES_HZ],
-                   ceiling_down_m=-50.0, retransmit_window_us=retransmit_window_us)
+                   ceiling_down_m=-50.0, retransmit_window_us=retransmit_window_us, seed=seed)
 
 
 def over_the_wire(msg, source_system: int = 245, source_component: int = 190):

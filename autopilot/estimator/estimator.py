@@ -39,6 +39,9 @@ CHI2_GATE_3DOF = 21.108
 """The chi-square quantile at GATE_PROBABILITY for 3 degrees of freedom (scipy.stats.chi2.ppf(0.9999, 3))."""
 CHI2_GATE_1DOF = 15.137
 DV_HISTORY_LENGTH = 256
+GPS_VERTICAL_VEL_VAR_RATIO = 1.5 ** 2
+"""A receiver's vertical velocity is worse than its horizontal: EKF2 fuses it with 1.5 times the reported
+speed accuracy (gps_control.cpp)."""
 GPS_TIMEOUT_S = 0.5
 GPS_RESET_AFTER_S = 5.0
 DEAD_RECKON_LIMIT_S = 5.0
@@ -124,8 +127,8 @@ class Estimator:
         pos = self._kalman.fuse_states(_POS_STATES, np.array(sample.pos_ned_m) - p_past,
                                        np.array([h_var, h_var, v_var]), CHI2_GATE_3DOF)
         s_var = max(sample.speed_accuracy_mps, c.gps_vel_noise_min_mps) ** 2
-        vel = self._kalman.fuse_states(_VEL_STATES, np.array(sample.vel_ned_mps) - v_past, np.full(3, s_var),
-                                       CHI2_GATE_3DOF)
+        vel_var = np.array([s_var, s_var, s_var * GPS_VERTICAL_VEL_VAR_RATIO])
+        vel = self._kalman.fuse_states(_VEL_STATES, np.array(sample.vel_ned_mps) - v_past, vel_var, CHI2_GATE_3DOF)
         if vel.accepted:
             self._correct_tilt(sample)
         self._ratios["pos"], self._ratios["vel"] = pos.test_ratio, vel.test_ratio

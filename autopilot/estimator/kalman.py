@@ -38,9 +38,11 @@ HISTORY_LENGTH = 256
 class KalmanNoise:
     """Process noise densities and initial standard deviations."""
 
-    accel_mps2_rthz: float = 0.5
-    """The prediction's acceleration error (PX4 EKF2_ACC_NOISE's part, default 0.35): above PX4's, since it also
-    covers the attitude filter's tilt error, which this filter does not estimate."""
+    accel_mps2_rthz: float = 0.2
+    """The prediction's acceleration error (PX4 EKF2_ACC_NOISE's part, default 0.35). Below PX4's: more lets
+    each GPS and baro sample jolt the velocity (0.5 gave 0.12 m/s of vertical velocity noise at rest, which
+    the land detector's 0.25 m/s threshold reads as motion); less and the attitude filter's tilt error,
+    which this filter does not estimate, shows (0.1 let the tilt drift past 3 degrees)."""
     accel_bias_walk_mps2_rts: float = 3e-3
     """PX4 EKF2_ACC_B_NOISE."""
     baro_bias_walk_m_rts: float = 0.05

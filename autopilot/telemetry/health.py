@@ -2,7 +2,9 @@
 
 MAVSDK reports every health item true only when the gyro, accelerometer and magnetometer are
 present and healthy, GPS is present and healthy, and the PREARM_CHECK health bit says arming
-would be accepted (mavlink-interface section 2). GEOFENCE is kept healthy so MAVProxy does not
+would be accepted (mavlink-interface section 2). GPS is healthy with a recent 3D fix; AHRS and
+the position-control bits with the estimator's absolute position valid (PX4 clears them as
+its EKF2 loses the position). GEOFENCE is kept healthy so MAVProxy does not
 announce a fence breach; RC_RECEIVER stays clear because there is no RC.
 """
 
@@ -27,9 +29,17 @@ _SENSORS = (
 )
 
 
-def sensor_bits(prearm_ok: bool, battery_ok: bool) -> tuple[int, int, int]:
+_POSITION = MavSysStatusSensor.AHRS | MavSysStatusSensor.SENSOR_XY_POSITION_CONTROL
+
+
+def sensor_bits(prearm_ok: bool, battery_ok: bool, gps_ok: bool = True,
+                position_ok: bool = True) -> tuple[int, int, int]:
     """(present, enabled, health) for SYS_STATUS's onboard_control_sensors_* fields."""
     health = _SENSORS
+    if not gps_ok:
+        health &= ~MavSysStatusSensor.SENSOR_GPS
+    if not position_ok:
+        health &= ~_POSITION
     if not prearm_ok:
         health &= ~MavSysStatusSensor.PREARM_CHECK
     if not battery_ok:

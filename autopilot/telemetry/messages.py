@@ -10,6 +10,7 @@ import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from autopilot.estimator import EstimatorFlags, EstimatorStatus
 from autopilot.telemetry.battery import BatteryState
 from autopilot.telemetry.health import sensor_bits
 from autopilot.types import Home
@@ -31,6 +32,7 @@ from sim.mavlink import (
     mavlink,
 )
 from sim.quadrotor import QuadState
+from sim.sensors import GpsSample
 
 GRAVITY_MPS2 = 9.80665
 UINT16_MAX = 65535
@@ -41,6 +43,11 @@ _SEA_LEVEL_HPA = 1013.25
 _STATUSTEXT_CHUNK = 50
 _AUTO_FLAGS = MavModeFlag.AUTO_ENABLED | MavModeFlag.GUIDED_ENABLED | MavModeFlag.STABILIZE_ENABLED
 _BATTERY_LOW_FRAC = 0.15
+# PX4 SITL's simulated receiver reports these dilutions of precision (SensorGpsSim); GPS_RAW_INT
+# carries them in eph/epv, and the receiver's own accuracies (the noise figures) in h_acc/v_acc.
+_GPS_HDOP, _GPS_VDOP = 0.7, 1.1
+_GPS_STALE_US = 1_000_000
+_POSITION_FLAGS = EstimatorFlags.POS_HORIZ_ABS | EstimatorFlags.POS_VERT_ABS
 
 CAPABILITIES = (
     MavProtocolCapability.MISSION_FLOAT
@@ -75,6 +82,19 @@ class VehicleSnapshot:
     battery: BatteryState
     comm_errors: int = 0
     """Bad datagrams received on all links, reported as SYS_STATUS.errors_comm."""
+    estimator: EstimatorStatus | None = None
+    """The estimator's health (ESTIMATOR_STATUS, SYS_STATUS's AHRS and position bits); None: not running."""
+    gps: GpsSample | None = None
+    """The latest GPS sample received (GPS_RAW_INT), None before the first."""
+
+
+def _gps_ok(s: VehicleSnapshot) -> bool:
+    g = s.gps
+    return g is not None and g.fix_type >= GpsFixType.FIX_3D and s.time_us - g.time_us <= _GPS_STALE_US
+
+
+def _position_ok(s: VehicleSnapshot) -> bool:
+    return s.estimator is not None and _POSITION_FLAGS in s.estimator.flags
 
 
 def _time_ms(s: VehicleSnapshot) -> int:
@@ -104,7 +124,8 @@ def heartbeat(s: VehicleSnapshot) -> mavlink.MAVLink_message:
 
 def sys_status(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     b = s.battery
-    present, enabled, health = sensor_bits(s.prearm_ok, b.remaining_frac > _BATTERY_LOW_FRAC)
+    present, enabled, health = sensor_bits(s.prearm_ok, b.remaining_frac > _BATTERY_LOW_FRAC, _gps_ok(s),
+                                           _position_ok(s))
     return mavlink.MAVLink_sys_status_message(
         present, enabled, health, 0, int(b.voltage_v * 1000), int(b.current_a * 100),
         int(b.remaining_frac * 100), 0, min(s.comm_errors, UINT16_MAX), 0, 0, 0, 0,
@@ -143,13 +164,29 @@ def global_position_int(s: VehicleSnapshot) -> mavlink.MAVLink_message:
 
 
 def gps_raw_int(s: VehicleSnapshot) -> mavlink.MAVLink_message:
-    lat, lon, alt = s.origin.to_global(*s.state.pos_ned_m)
-    vn, ve, _ = s.state.vel_ned_mps
+    """The receiver's latest sample as it measured it (noise and all), as PX4 forwards sensor_gps."""
+    g = s.gps
+    if g is None:
+        return mavlink.MAVLink_gps_raw_int_message(s.time_us, GpsFixType.NO_FIX, 0, 0, 0, UINT16_MAX, UINT16_MAX,
+                                                   UINT16_MAX, UINT16_MAX, 0)
+    lat, lon, alt = s.origin.to_global(*g.pos_ned_m)
+    vn, ve, _ = g.vel_ned_mps
     ground_mps = math.hypot(vn, ve)
     cog_cdeg = int(round(math.degrees(math.atan2(ve, vn)) % 360.0 * 100)) % 36000 if ground_mps > 0.1 else UINT16_MAX
     return mavlink.MAVLink_gps_raw_int_message(
-        s.time_us, GpsFixType.FIX_3D, _deg_e7(lat), _deg_e7(lon), int(alt * 1000),
-        80, 100, int(ground_mps * 100), cog_cdeg, 12,
+        g.time_us, g.fix_type, _deg_e7(lat), _deg_e7(lon), int(alt * 1000),
+        int(_GPS_HDOP * 100), int(_GPS_VDOP * 100), int(ground_mps * 100), cog_cdeg, g.satellites,
+        int(alt * 1000), int(g.eph_m * 1000), int(g.epv_m * 1000), int(g.speed_accuracy_mps * 1000),
+    )
+
+
+def estimator_status(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    e = s.estimator
+    if e is None:
+        return mavlink.MAVLink_estimator_status_message(s.time_us, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    return mavlink.MAVLink_estimator_status_message(
+        s.time_us, int(e.flags), e.vel_test_ratio, e.pos_horiz_test_ratio, e.pos_vert_test_ratio, 0.0, 0.0, 0.0,
+        e.pos_horiz_accuracy_m, e.pos_vert_accuracy_m,
     )
 
 
@@ -251,6 +288,7 @@ BUILDERS: dict[int, Builder] = {
     mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: local_position_ned,
     mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: global_position_int,
     mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw_int,
+    mavlink.MAVLINK_MSG_ID_ESTIMATOR_STATUS: estimator_status,
     mavlink.MAVLINK_MSG_ID_HOME_POSITION: home_position,
     mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: extended_sys_state,
     mavlink.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,

@@ -25,7 +25,7 @@ class Baro:
     def __init__(self, spec: BaroSpec, rng: np.random.Generator, noise_scale: float = 1.0) -> None:
         self._spec = spec
         self._noise = NormalStream(rng, 2)
-        self._scale = noise_scale
+        self.noise_scale = noise_scale
         self.reset()
 
     @property
@@ -42,9 +42,9 @@ class Baro:
     def sample(self, truth: QuadState) -> BaroSample:
         """The sample at truth.time_us, one period after the previous one."""
         height_m = -truth.pos_ned_m[2]
-        if self._scale == 0.0:
+        if self.noise_scale == 0.0:
             return BaroSample(truth.time_us, height_m)
         n = self._noise.row()
-        k, s = self._scale, self._spec
+        k, s = self.noise_scale, self._spec
         self._drift_m += k * s.drift_m_rts * math.sqrt(1.0 / s.rate_hz) * n[1]
         return BaroSample(truth.time_us, height_m + self._drift_m + k * s.noise_m * n[0])

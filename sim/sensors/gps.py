@@ -46,7 +46,7 @@ class Gps:
     def __init__(self, spec: GpsSpec, rng: np.random.Generator, noise_scale: float = 1.0) -> None:
         self._spec = spec
         self._noise = NormalStream(rng, 6)
-        self._scale = noise_scale
+        self.noise_scale = noise_scale
         self._delay_us = round(spec.delay_s * 1e6)
         self._in_flight: collections.deque[tuple[int, GpsSample]] = collections.deque()
         self.enabled = True
@@ -63,7 +63,7 @@ class Gps:
         """Take a measurement now (the caller schedules it every period_us)."""
         if not self.enabled:
             return
-        k, s = self._scale, self._spec
+        k, s = self.noise_scale, self._spec
         p, v = truth.pos_ned_m, truth.vel_ned_mps
         if k != 0.0:
             n = self._noise.row()

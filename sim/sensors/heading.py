@@ -27,7 +27,7 @@ class Heading:
     def __init__(self, spec: HeadingSpec, rng: np.random.Generator, noise_scale: float = 1.0) -> None:
         self._spec = spec
         self._noise = NormalStream(rng, 1)
-        self._scale = noise_scale
+        self.noise_scale = noise_scale
 
     @property
     def period_us(self) -> int:
@@ -38,7 +38,7 @@ class Heading:
 
     def sample(self, truth: QuadState) -> HeadingSample:
         yaw = quat_to_euler(truth.q_wxyz)[2]
-        if self._scale == 0.0:
+        if self.noise_scale == 0.0:
             return HeadingSample(truth.time_us, yaw)
-        noisy = yaw + self._scale * self._spec.noise_rad * self._noise.row()[0]
+        noisy = yaw + self.noise_scale * self._spec.noise_rad * self._noise.row()[0]
         return HeadingSample(truth.time_us, math.atan2(math.sin(noisy), math.cos(noisy)))

@@ -38,7 +38,7 @@ class Imu:
         self._g = gravity_mps2
         self._rng = rng
         self._noise = NormalStream(rng, 12)
-        self._scale = noise_scale
+        self.noise_scale = noise_scale
         self._sigmas_dt_s, self._sigmas = 0.0, (0.0, 0.0, 0.0, 0.0)
         self.reset()
 
@@ -52,7 +52,7 @@ class Imu:
 
     def reset(self) -> None:
         """Draw new turn-on biases."""
-        s, k = self._spec, self._scale
+        s, k = self._spec, self.noise_scale
         g, a = self._rng.standard_normal(3), self._rng.standard_normal(3)
         self._gyro_bias: Vec3 = tuple(k * s.gyro_bias_turn_on_radps * float(x) for x in g)  # type: ignore[assignment]
         self._accel_bias: Vec3 = tuple(k * s.accel_bias_turn_on_mps2 * float(x) for x in a)  # type: ignore[assignment]
@@ -61,7 +61,7 @@ class Imu:
         """The sample at truth.time_us, dt_s after the previous one."""
         specific = quat_rotate(quat_conjugate(truth.q_wxyz), (truth.acc_ned_mps2[0], truth.acc_ned_mps2[1],
                                                               truth.acc_ned_mps2[2] - self._g))
-        if self._scale == 0.0:
+        if self.noise_scale == 0.0:
             return ImuSample(truth.time_us, truth.rate_frd_radps, specific)
         if dt_s != self._sigmas_dt_s:
             self._sigmas_dt_s, self._sigmas = dt_s, self._per_sample_sigmas(dt_s)
@@ -78,7 +78,7 @@ class Imu:
 
     def _per_sample_sigmas(self, dt_s: float) -> tuple[float, float, float, float]:
         """White noise (density / sqrt(dt)) and bias-walk steps (density * sqrt(dt)), gyro and accelerometer."""
-        s, k = self._spec, self._scale
+        s, k = self._spec, self.noise_scale
         root_rate, walk = 1.0 / math.sqrt(dt_s), math.sqrt(dt_s)
         return (k * s.gyro_noise_density_radps_rthz * root_rate, k * s.accel_noise_density_mps2_rthz * root_rate,
                 k * s.gyro_bias_walk_radps_rts * walk, k * s.accel_bias_walk_mps2_rts * walk)

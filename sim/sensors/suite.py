@@ -34,8 +34,7 @@ IMU_RATE_HZ = 250
 class SensorSuite:
     def __init__(self, specs: SensorSpecs, gravity_mps2: float, rng: np.random.Generator,
                  noise_scale: float = 1.0, imu_rate_hz: float = IMU_RATE_HZ) -> None:
-        if not (math.isfinite(noise_scale) and noise_scale >= 0.0):
-            raise ValueError(f"noise scale must be a finite number >= 0, got {noise_scale}")
+        _check_noise_scale(noise_scale)
         if not (math.isfinite(imu_rate_hz) and imu_rate_hz > 0.0):
             raise ValueError(f"IMU rate must be a positive number of Hz, got {imu_rate_hz}")
         self.imu_period_us = round(1e6 / imu_rate_hz)
@@ -46,6 +45,12 @@ class SensorSuite:
         self.heading_source = Heading(specs.heading, heading_rng, noise_scale)
         self.receiver = Gps(specs.gps, gps_rng, noise_scale)
         self.reset()
+
+    def set_noise_scale(self, noise_scale: float) -> None:
+        """TH_SENS_NOISE at run time: every sensor's noise and bias figures from the next sample."""
+        _check_noise_scale(noise_scale)
+        for sensor in (self.imu, self.barometer, self.heading_source, self.receiver):
+            sensor.noise_scale = noise_scale
 
     def reset(self) -> None:
         for sensor in (self.imu, self.barometer, self.heading_source, self.receiver):
@@ -72,6 +77,11 @@ class SensorSuite:
             return None
         self._next_imu_us = _next_due(self._next_imu_us, now, self.imu_period_us)
         return self.imu.sample(truth, self.imu_dt_s)
+
+
+def _check_noise_scale(noise_scale: float) -> None:
+    if not (math.isfinite(noise_scale) and noise_scale >= 0.0):
+        raise ValueError(f"noise scale must be a finite number >= 0, got {noise_scale}")
 
 
 def _next_due(due_us: int, now_us: int, period_us: int) -> int:

@@ -10,6 +10,7 @@ from autopilot.telemetry.messages import BUILDERS, statustext
 from autopilot.telemetry.service import STREAMABLE_IDS
 from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ, StreamSchedule
 from sim.mavlink import FlightMode
+from sim.quadrotor import PHYSICS_DT_US
 from tests.autopilot_process import in_process_vehicle
 
 pytestmark = pytest.mark.protocol
@@ -92,9 +93,55 @@ def test_positions_are_consistent_between_local_global_and_home(vehicle):
     assert (home.x, home.y, home.z) == pytest.approx((n, e, d))
 
 
-def test_gps_has_a_3d_fix_and_enough_satellites(vehicle):
+def step_for(vehicle, seconds, now_us=0):
+    for _ in range(round(seconds * 1e6 / PHYSICS_DT_US)):
+        vehicle.step(now_us)
+        now_us += PHYSICS_DT_US
+    return now_us
+
+
+def test_gps_raw_int_before_the_first_fix_reports_none(vehicle):
     gps = build(vehicle, M.MAVLINK_MSG_ID_GPS_RAW_INT)
-    assert gps.fix_type >= 3 and gps.satellites_visible >= 8
+    assert gps.fix_type == M.GPS_FIX_TYPE_NO_FIX and gps.satellites_visible == 0
+    assert not build(vehicle, M.MAVLINK_MSG_ID_SYS_STATUS).onboard_control_sensors_health & M.MAV_SYS_STATUS_SENSOR_GPS
+
+
+def test_gps_raw_int_carries_the_receivers_noisy_fix_and_accuracies():
+    vehicle = in_process_vehicle(instance=4, sensor_noise=1.0)
+    now_us = step_for(vehicle, 0.2)
+    spec = vehicle.sim.params.sensors.gps
+    positions = set()
+    for _ in range(10):
+        gps = build(vehicle, M.MAVLINK_MSG_ID_GPS_RAW_INT)
+        assert gps.fix_type == M.GPS_FIX_TYPE_3D_FIX and gps.satellites_visible == spec.satellites
+        assert (gps.h_acc, gps.v_acc) == (round(spec.horizontal_noise_m * 1000), round(spec.vertical_noise_m * 1000))
+        positions.add((gps.lat, gps.lon, gps.alt))
+        now_us = step_for(vehicle, 0.1, now_us)
+    assert len(positions) == 10  # a new noisy position every sample, though the vehicle stands still
+    health = build(vehicle, M.MAVLINK_MSG_ID_SYS_STATUS).onboard_control_sensors_health
+    assert health & M.MAV_SYS_STATUS_SENSOR_GPS and health & M.MAV_SYS_STATUS_AHRS
+
+
+def test_estimator_status_reports_a_valid_position_and_its_accuracy():
+    vehicle = in_process_vehicle(instance=4, sensor_noise=1.0)
+    step_for(vehicle, 2.0)
+    status = build(vehicle, M.MAVLINK_MSG_ID_ESTIMATOR_STATUS)
+    needed = (M.ESTIMATOR_ATTITUDE | M.ESTIMATOR_VELOCITY_HORIZ | M.ESTIMATOR_POS_HORIZ_ABS
+              | M.ESTIMATOR_POS_VERT_ABS)
+    assert status.flags & needed == needed
+    assert 0.0 < status.pos_horiz_accuracy < 0.5 and 0.0 < status.pos_vert_accuracy < 1.0
+    assert 0.0 <= status.pos_horiz_ratio < 1.0
+
+
+def test_losing_gps_clears_its_health_bit_and_then_the_position():
+    vehicle = in_process_vehicle(instance=4, sensor_noise=1.0)
+    now_us = step_for(vehicle, 1.0)
+    vehicle.estimation.sensors.receiver.enabled = False
+    step_for(vehicle, 7.0, now_us)
+    health = build(vehicle, M.MAVLINK_MSG_ID_SYS_STATUS).onboard_control_sensors_health
+    assert not health & M.MAV_SYS_STATUS_SENSOR_GPS
+    assert not health & M.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+    assert not build(vehicle, M.MAVLINK_MSG_ID_ESTIMATOR_STATUS).flags & M.ESTIMATOR_POS_HORIZ_ABS
 
 
 def test_landed_state_and_imu_at_rest(vehicle):

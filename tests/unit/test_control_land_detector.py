@@ -46,7 +46,7 @@ def test_a_slow_commanded_descent_while_hovering_is_not_a_landing():
 
 
 @pytest.mark.parametrize("moving", [
-    state(vel_ned_mps=(0.0, 0.0, -0.5)),
+    state(vel_ned_mps=(0.0, 0.0, -0.7)),  # beyond 2.5 LNDMC_Z_VEL_MAX
     state(vel_ned_mps=(2.0, 0.0, 0.0)),
     state(rate_frd_radps=(0.0, 1.0, 0.0)),
 ])
@@ -54,6 +54,16 @@ def test_movement_breaks_landed_at_once(moving):
     detector = LandDetector(ParamStore.default(), TELLO)
     assert detector.state.landed
     assert not detector.update(moving, 0.1, 0.0, 0).landed
+
+
+def test_a_landed_vehicle_stays_landed_through_the_estimates_vertical_velocity_noise():
+    """At rest the estimate's vertical velocity wanders by a few tenths of a m/s; landing still needs the
+    threshold itself."""
+    detector = LandDetector(ParamStore.default(), TELLO)
+    for now_us, vd in enumerate((0.4, -0.4, 0.5, -0.5)):
+        assert detector.update(state(vel_ned_mps=(0.0, 0.0, vd)), 0.1, 0.0, now_us * 20_000).landed
+    detector.reset(landed=False)
+    assert not detector.update(state(vel_ned_mps=(0.0, 0.0, 0.4)), 0.1, 0.0, 0).ground_contact
 
 
 def test_the_trigger_time_is_a_live_parameter():

@@ -1,0 +1,127 @@
+"""StateEstimation: the world pushing on the simulator and the vehicle's knowledge of it, per physics step (pure).
+
+    estimation = StateEstimation(vehicle_params, store, sim.state, seed)
+    estimation.step(sim)          # before the control update: wind onto the simulator, sensors, fusion
+    estimation.estimate           # what the controller flies on (autopilot.estimator.Estimate)
+    estimation.flown_state        # the estimate as a QuadState, for the commander, navigator, land detector
+    estimation.status() ; estimation.gps ; estimation.position_error
+
+Per step, in this order (as tools/world_in_the_loop.py): the sensors sample the truth; on an
+IMU sample the wind advances by the IMU period (the gusts change over seconds) and is set on
+the simulator; whatever baro, heading and GPS sample arrived is fused; the IMU sample runs the
+estimator's prediction. SIM_WIND_* and TH_SENS_NOISE are read whenever the ParamStore's version
+changes, so a PARAM_SET takes effect on the next step. The wind and each sensor draw from their
+own child of one seeded Generator: the same seed gives the same gusts and noise. The
+estimator's position error against the truth is kept for the run's report (the truth itself
+never reaches telemetry).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from autopilot.estimator import Estimate, Estimator, EstimatorStatus
+from autopilot.params import ParamStore
+from sim.environment import Wind
+from sim.quadrotor import QuadrotorSim, QuadState, VehicleParams
+from sim.sensors import GpsSample, SensorSuite
+
+BOOT_POS_STD_M, BOOT_VEL_STD_MPS = 0.2, 0.1
+"""The vehicle boots at rest where it was placed, as PX4 SITL's EKF2 starts from its first GPS fix."""
+
+
+@dataclass(frozen=True, slots=True)
+class WindSetting:
+    """The wind as flown: SIM_WIND_SPD (m/s), SIM_WIND_DIR (deg, where it comes FROM), SIM_WIND_TURB (m/s)."""
+
+    speed_mps: float
+    from_deg: float
+    turbulence_mps: float
+
+
+@dataclass(frozen=True, slots=True)
+class PositionError:
+    """The estimator's position error against the truth over the run, sampled at each IMU sample (m)."""
+
+    rms_m: float
+    max_m: float
+    samples: int
+
+
+class StateEstimation:
+    def __init__(self, vehicle: VehicleParams, store: ParamStore, boot: QuadState, seed: int = 0) -> None:
+        wind_rng, sensor_rng = np.random.default_rng(seed).spawn(2)
+        self._store = store
+        self._params_version = -1
+        self.wind = Wind(wind_rng)
+        self.sensors = SensorSuite(vehicle.sensors, vehicle.gravity_mps2, sensor_rng, store.get("TH_SENS_NOISE"))
+        self.estimator = Estimator(vehicle.gravity_mps2)
+        self.estimator.reset(boot.pos_ned_m, boot.vel_ned_mps, boot.q_wxyz, boot.time_us,
+                             pos_std_m=BOOT_POS_STD_M, vel_std_mps=BOOT_VEL_STD_MPS)
+        self.estimate: Estimate = self.estimator.estimate
+        self.gps: GpsSample | None = None
+        """The latest GPS sample that arrived (GPS_RAW_INT reports it), None before the first."""
+        self._rotor_cmd = boot.rotor_cmd
+        self._flown: QuadState | None = None
+        self._squared_m2, self._samples, self._max_m = 0.0, 0, 0.0
+
+    @property
+    def flown_state(self) -> QuadState:
+        """The estimate with QuadState's fields (time and rotor commands as last stepped)."""
+        if self._flown is None:
+            e = self.estimate
+            self._flown = QuadState(e.time_us, e.pos_ned_m, e.vel_ned_mps, e.acc_ned_mps2, e.q_wxyz,
+                                    e.rate_frd_radps, self._rotor_cmd)
+        return self._flown
+
+    @property
+    def wind_setting(self) -> WindSetting:
+        get = self._store.get
+        return WindSetting(float(get("SIM_WIND_SPD")), float(get("SIM_WIND_DIR")), float(get("SIM_WIND_TURB")))
+
+    @property
+    def position_error(self) -> PositionError:
+        rms = math.sqrt(self._squared_m2 / self._samples) if self._samples else 0.0
+        return PositionError(rms, self._max_m, self._samples)
+
+    def status(self) -> EstimatorStatus:
+        return self.estimator.status()
+
+    def step(self, sim: QuadrotorSim) -> None:
+        """Sense the truth, push the wind and fuse; call once per physics step before the control update."""
+        if self._store.version != self._params_version:
+            self._apply_params()
+        truth = sim.state
+        sensors, estimator = self.sensors, self.estimator
+        imu = sensors.update(truth)
+        if imu is not None:
+            self.wind.update(sensors.imu_dt_s)
+            sim.set_wind(self.wind.velocity_ned_mps)
+        if sensors.baro is not None:
+            estimator.fuse_baro(sensors.baro)
+        if sensors.heading is not None:
+            estimator.fuse_heading(sensors.heading)
+        if sensors.gps is not None:
+            estimator.fuse_gps(sensors.gps)
+            self.gps = sensors.gps
+        if imu is None:
+            return
+        estimator.update(imu, sensors.imu_dt_s)
+        self.estimate = estimator.estimate
+        self._rotor_cmd = truth.rotor_cmd
+        self._flown = None
+        error_m = math.dist(self.estimate.pos_ned_m, truth.pos_ned_m)
+        self._squared_m2 += error_m * error_m
+        self._samples += 1
+        self._max_m = max(self._max_m, error_m)
+
+    def _apply_params(self) -> None:
+        """The table has range-checked every value, so the setters cannot refuse them."""
+        self._params_version = self._store.version
+        get = self._store.get
+        self.wind.set_steady(get("SIM_WIND_SPD"), get("SIM_WIND_DIR"), get("SIM_WIND_DIR_Z"))
+        self.wind.set_turbulence(get("SIM_WIND_TURB"), get("TH_WIND_TURB_L"))
+        self.sensors.set_noise_scale(get("TH_SENS_NOISE"))
