@@ -3,6 +3,7 @@
     treehop-autopilot [--map MAP] [--start X,Y,Z] [--yaw DEG] [--instance I] [--speedup N]
                       [--vehicle NAME] [--params FILE] [--home LAT,LON,ALT | --origin LAT,LON,ALT]
                       [--out udp:HOST:PORT ...] [--run-dir DIR] [--rerun-recording-id ID]
+                      [--wind SPEED,DIR[,TURB]] [--seed N]
 
 Instance I is system id I+1, component 1; the GCS link binds UDP 18570+I and sends to 14550, the
 API link binds 14580+I and sends to 14540+I; every link also answers whoever talks to it. Without
@@ -10,7 +11,10 @@ API link binds 14580+I and sends to 14540+I; every link also answers whoever tal
 landed on the surface below --start (ENU metres, map frame), and that spot is the home: --home
 (default PX4 SITL's) unless --origin puts the map's ENU origin at a geodetic point instead. With --run-dir, the
 flight is logged to DIR/flight.tlog (every MAVLink packet) and DIR/autopilot.rrd (Rerun);
-without it nothing is written. SIGINT or SIGTERM stops it cleanly; a user error prints one
+without it nothing is written. --wind sets SIM_WIND_SPD, SIM_WIND_DIR and SIM_WIND_TURB (m/s, degrees
+the wind comes from, m/s; PARAM_SET changes them in flight); --seed seeds the gusts and the sensor noise
+(the same seed, the same run). At exit the run folder also gets truth.csv and estimator.json
+(autopilot/run_report.py). SIGINT or SIGTERM stops it cleanly; a user error prints one
 line and exits with status 2.
 """
 
@@ -36,10 +40,12 @@ from autopilot.mission.component import MissionService
 from autopilot.mission.geometry import MissionFrames, NedBox
 from autopilot.offboard import OffboardInput
 from autopilot.params import ParamStore, load_params_file
+from autopilot.run_report import RunReport
 from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ
 from autopilot.tlog import TlogWriter
 from autopilot.vehicle import Vehicle
 from sim.clock import RealTimeDriver, SimClock
+from sim.environment import parse_wind
 from sim.errors import UserError
 from sim.frames import enu_to_ned
 from sim.geodesy import DEFAULT_HOME, LocalProjection, projection_placing
@@ -94,6 +100,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--out", type=_udp_target, action="append", default=[], help="extra udp:HOST:PORT to stream to")
     p.add_argument("--run-dir", type=Path, help="folder for flight.tlog and autopilot.rrd")
     p.add_argument("--rerun-recording-id", help="Rerun recording id to join (default: a fresh uuid)")
+    p.add_argument("--wind", metavar="SPEED,DIR[,TURB]",
+                   help="wind: m/s, degrees it comes FROM, gust std m/s (SIM_WIND_SPD, _DIR, _TURB); default calm")
+    p.add_argument("--seed", type=int, default=0, help="seed of the gusts and the sensor noise (default 0)")
     args = p.parse_args(argv)
     if not 0 <= args.instance <= 99:
         p.error(f"--instance {args.instance}: must be in [0, 99]")
@@ -110,10 +119,13 @@ class Autopilot:
     driver: RealTimeDriver
     tlog: TlogWriter | None
     rerun: "AutopilotRerunLog | None"
+    report: RunReport | None = None
     steps: int = 0
     internal_errors: int = 0
 
     def close(self) -> None:
+        if self.report is not None:
+            self.report.write(self.vehicle.estimation)
         if self.rerun is not None:
             self.rerun.close()
         if self.tlog is not None:
@@ -136,6 +148,12 @@ def build(args: argparse.Namespace) -> Autopilot:
     store = ParamStore.default(vehicle_params)
     if args.params is not None:
         load_params_file(store, args.params)
+    if args.seed < 0:
+        raise UserError(f"--seed {args.seed}: must be a whole number >= 0")
+    if args.wind is not None:
+        wind = parse_wind(args.wind)
+        store.set_many({"SIM_WIND_SPD": wind.speed_mps, "SIM_WIND_DIR": wind.from_deg,
+                        "SIM_WIND_TURB": wind.turbulence_mps})
     system_id = args.instance + 1
     store.set("MAV_SYS_ID", system_id)
     sim = QuadrotorSim(vehicle_params, world, spawn_ned, yaw_rad=math.radians(args.yaw))
@@ -144,16 +162,17 @@ def build(args: argparse.Namespace) -> Autopilot:
     ceiling_down = -(float(world_map.boundary.max_m[2]) - hz - _CEILING_CLEARANCE_M)
     origin = _placed(args, enu_to_ned((x, y, ground_m)))
     vehicle = Vehicle(sim, store, origin, system_id, rates, ceiling_down,
-                      retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * args.speedup * 1e6))
+                      retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * args.speedup * 1e6), seed=args.seed)
     frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2],
                            NedBox.from_enu(world_map.boundary.min_m, world_map.boundary.max_m))
     vehicle.attach_mission(MissionService(frames, store, system_id))
     vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store))
-    tlog = rerun = None
+    tlog = rerun = report = None
     if args.run_dir is not None:
         try:
             args.run_dir.mkdir(parents=True, exist_ok=True)
             tlog = TlogWriter(args.run_dir / TLOG_NAME, epoch_unix_us=int(time.time() * 1e6))
+            report = RunReport(args.run_dir, args.seed)
         except OSError as exc:
             raise UserError(f"--run-dir {args.run_dir}: {exc.strerror}: choose a folder you can write") from None
     links = open_links(args, system_id, tlog)
@@ -162,7 +181,7 @@ def build(args: argparse.Namespace) -> Autopilot:
 
         recording_id = args.rerun_recording_id or str(uuid.uuid4())
         rerun = AutopilotRerunLog(args.run_dir / RRD_NAME, recording_id, vehicle_params.box_half_extents_m)
-    return Autopilot(vehicle, links, SimClock(), driver, tlog, rerun)
+    return Autopilot(vehicle, links, SimClock(), driver, tlog, rerun, report)
 
 
 def _placed(args: argparse.Namespace, ground_ned_m: tuple[float, float, float]) -> LocalProjection:
@@ -244,6 +263,8 @@ def _report_bug(ap: Autopilot, what: str) -> None:
 
 def _log(ap: Autopilot, now_us: int) -> None:
     events = ap.vehicle.drain_events()
+    if ap.report is not None:
+        ap.report.record(now_us, ap.vehicle.sim.state.pos_ned_m)
     if ap.rerun is None:
         return
     for event in events:
@@ -268,7 +289,8 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         ap.close()
     bad = sum(link.stats().bad_datagrams for link in ap.links)
+    error = ap.vehicle.estimation.position_error
     print(f"treehop-autopilot: stopped at {ap.clock.now_us() / 1e6:.1f} s simulated after {ap.steps} steps; "
-          f"{ap.driver.late_count} late re-anchors; {bad} bad datagrams; {ap.internal_errors} internal errors",
-          file=sys.stderr)
+          f"{ap.driver.late_count} late re-anchors; {bad} bad datagrams; {ap.internal_errors} internal errors; "
+          f"estimator position error RMS {error.rms_m:.3f} m, max {error.max_m:.3f} m", file=sys.stderr)
     return 0

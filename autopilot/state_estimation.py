@@ -25,21 +25,12 @@ import numpy as np
 
 from autopilot.estimator import Estimate, Estimator, EstimatorStatus
 from autopilot.params import ParamStore
-from sim.environment import Wind
+from sim.environment import Wind, WindSetting
 from sim.quadrotor import QuadrotorSim, QuadState, VehicleParams
 from sim.sensors import GpsSample, SensorSuite
 
 BOOT_POS_STD_M, BOOT_VEL_STD_MPS = 0.2, 0.1
 """The vehicle boots at rest where it was placed, as PX4 SITL's EKF2 starts from its first GPS fix."""
-
-
-@dataclass(frozen=True, slots=True)
-class WindSetting:
-    """The wind as flown: SIM_WIND_SPD (m/s), SIM_WIND_DIR (deg, where it comes FROM), SIM_WIND_TURB (m/s)."""
-
-    speed_mps: float
-    from_deg: float
-    turbulence_mps: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,6 +70,7 @@ class StateEstimation:
 
     @property
     def wind_setting(self) -> WindSetting:
+        """The wind as flown now (SIM_WIND_SPD, SIM_WIND_DIR, SIM_WIND_TURB)."""
         get = self._store.get
         return WindSetting(float(get("SIM_WIND_SPD")), float(get("SIM_WIND_DIR")), float(get("SIM_WIND_TURB")))
 

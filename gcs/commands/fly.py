@@ -19,11 +19,13 @@ from gcs.flight.recording import open_recording
 from gcs.flight.spawn import AutopilotLaunch, SpawnedAutopilot
 from gcs.flight.status_line import StatusLine
 from gcs.flight.summary import FlightFacts, summarize
+from gcs.flight.truth import load_truth
 from gcs.link.connection import GcsConnection
 from gcs.planning import plan_flight
 from gcs.plan_files import write_plan_files
 from gcs.rerun_flight import FlightLog
 from gcs.rerun_plan import log_plan
+from sim.environment import parse_wind
 from sim.errors import UserError
 from sim.geodesy import LocalProjection
 from sim.mavlink import px4_ports
@@ -47,6 +49,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--instance", type=int, default=0, help="autopilot instance (PX4 SITL numbering; default 0)")
     parser.add_argument("--speedup", type=float, default=1.0, help="simulation speed factor of a spawned autopilot")
     parser.add_argument("--mode", choices=("mission", "offboard"), default="mission")
+    parser.add_argument("--wind", metavar="SPEED,DIR[,TURB]",
+                        help="wind for a spawned autopilot: m/s, degrees it comes FROM, gust std m/s")
     parser.add_argument("--run-dir", type=pathlib.Path, help="run folder (default runs/<map>-<time>)")
     parser.add_argument("--viewer", action="store_true", help="also stream to a live Rerun viewer")
     parser.set_defaults(run=run)
@@ -55,6 +59,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     wall_start_s = time.monotonic()
     world_map = load_map(args.map)
+    wind = None if args.wind is None else parse_wind(args.wind)
+    if wind is not None and not args.spawn_autopilot:
+        raise UserError("--wind sets a spawned autopilot's wind: add --spawn-autopilot "
+                        "(or set SIM_WIND_* on the vehicle)")
     options = plan_options_from_args(args)
     start_enu_m, goal_enu_m = endpoints_from_args(args, world_map)
     world = World(world_map, margin_m=options.margin_m)
@@ -65,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
         autopilot = None
         if args.spawn_autopilot:
             autopilot = SpawnedAutopilot(AutopilotLaunch(args.map, tuple(float(v) for v in start_enu_m), args.instance,
-                                                         args.speedup, run_dir, recording_id))
+                                                         args.speedup, run_dir, recording_id, wind))
             cleanup.callback(autopilot.stop)
         api_url = f"udpin:127.0.0.1:{px4_ports(args.instance).api_remote}"
         url = args.connect or (api_url if autopilot else QGC_LISTEN_URL)
@@ -89,9 +97,12 @@ def run(args: argparse.Namespace) -> int:
         failure, interrupted = _fly(link, FlightInputs(plan.mission_items, plan.trajectory, plan.home_enu_m,
                                                        plan.goal_enu_m, args.mode), record, landing)
         flight_log.flush()
+        if autopilot is not None:
+            autopilot.stop()  # it writes its truth.csv and estimator.json as it exits
+        truth = load_truth(run_dir) if autopilot is not None else None
         summary = summarize(record, FlightFacts(str(args.map), start_enu_m, goal_enu_m, options.seed, args.mode,
                                                 args.speedup, plan.trajectory.pos_enu_m, len(link.view.crash_reports),
-                                                time.monotonic() - wall_start_s), world)
+                                                time.monotonic() - wall_start_s), world, truth)
         summary.write(run_dir / "summary.json")
         print(summary.table())
         print(f"run folder: {run_dir}\nopen the recording: rerun {run_dir}/*.rrd")

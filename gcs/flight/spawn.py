@@ -11,6 +11,7 @@ import sys
 import time
 from dataclasses import dataclass
 
+from sim.environment import WindSetting
 from sim.errors import UserError
 
 STOP_TIMEOUT_S = 10.0
@@ -26,12 +27,14 @@ class AutopilotLaunch:
     speedup: float
     run_dir: pathlib.Path
     recording_id: str
+    wind: WindSetting | None = None
 
     def argv(self) -> list[str]:
         x, y, z = self.start_enu_m
+        wind = [] if self.wind is None else ["--wind", self.wind.option()]
         return [sys.executable, "-m", "autopilot", "--map", str(self.map_path), "--start", f"{x!r},{y!r},{z!r}",
                 "--instance", str(self.instance), "--speedup", repr(self.speedup),
-                "--run-dir", str(self.run_dir), "--rerun-recording-id", self.recording_id]
+                "--run-dir", str(self.run_dir), "--rerun-recording-id", self.recording_id, *wind]
 
 
 class SpawnedAutopilot:

@@ -6,6 +6,11 @@
 - tracking_rms_m / tracking_max_m: distance from each flown position, while the vehicle followed
   the trajectory, to the nearest point of the planned trajectory (the corridor it must keep to).
 - min_clearance_m: the flown path's closest approach to a raw obstacle (vehicle centre).
+- figures_from: "truth" when the autopilot reported its true path (a spawned autopilot's
+  truth.csv, gcs/flight/truth.py): tracking and clearance are then the truth's; "telemetry"
+  otherwise: they are measured on the vehicle's own estimate, as reported.
+- wind, estimator_error_rms_m / _max_m: the wind as flown and the estimator's position error
+  against the truth, from the autopilot's report (null without one).
 - achieved_speedup: simulated time from take-off to landed over the wall time it took.
 """
 
@@ -17,6 +22,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from gcs.flight.recorder import FlightRecord
+from gcs.flight.truth import VehicleTruth
 from sim.world import World
 
 GOAL_TOLERANCE_M = 0.8
@@ -39,6 +45,10 @@ class FlightSummary:
     tracking_rms_m: float
     tracking_max_m: float
     min_clearance_m: float
+    figures_from: str
+    wind: dict[str, float] | None
+    estimator_error_rms_m: float
+    estimator_error_max_m: float
     wall_time_s: float
     achieved_speedup: float  # simulated flight time over the wall time it took
 
@@ -58,6 +68,8 @@ def _format(value: object) -> str:
         return f"{value:.3f}"
     if isinstance(value, list):
         return "(" + ", ".join(f"{v:.3f}" for v in value) + ")"
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {v:g}" for k, v in value.items())
     return str(value)
 
 
@@ -94,10 +106,13 @@ class FlightFacts:
     wall_time_s: float
 
 
-def summarize(record: FlightRecord, facts: FlightFacts, world: World) -> FlightSummary:
+def summarize(record: FlightRecord, facts: FlightFacts, world: World,
+              truth: VehicleTruth | None = None) -> FlightSummary:
     times_us = np.array([p.time_us for p in record.positions], dtype=np.int64)
     flown = np.array([p.pos_enu_m for p in record.positions], dtype=float).reshape(-1, 3)
-    following = flown[(times_us >= (record.follow_start_us or 0)) & (times_us <= (record.follow_end_us or -1))]
+    measured_times_us, measured = (truth.times_us, truth.pos_enu_m) if truth is not None else (times_us, flown)
+    window = (measured_times_us >= (record.follow_start_us or 0)) & (measured_times_us <= (record.follow_end_us or -1))
+    following = measured[window]
     tracking = distance_to_polyline_m(following, facts.trajectory_pos_enu_m) if len(following) else np.array([np.inf])
     final_distance_m = _distance_at(record.landing_start_us, times_us, flown, facts.goal_enu_m)
     landed_offset_m = float(np.hypot(*(flown[-1, :2] - facts.goal_enu_m[:2]))) if len(flown) else np.inf
@@ -118,7 +133,11 @@ def summarize(record: FlightRecord, facts: FlightFacts, world: World) -> FlightS
         flown_length_m=polyline_length_m(flown),
         tracking_rms_m=float(np.sqrt(np.mean(tracking ** 2))),
         tracking_max_m=float(tracking.max()),
-        min_clearance_m=float(world.clearance_m(flown).min()) if len(flown) else float("nan"),
+        min_clearance_m=float(world.clearance_m(measured).min()) if len(measured) else float("nan"),
+        figures_from="truth" if truth is not None else "telemetry",
+        wind=truth.wind if truth is not None else None,
+        estimator_error_rms_m=truth.estimator_error_rms_m if truth is not None else float("nan"),
+        estimator_error_max_m=truth.estimator_error_max_m if truth is not None else float("nan"),
         wall_time_s=facts.wall_time_s,
         achieved_speedup=_achieved_speedup(record, flight_us),
     )

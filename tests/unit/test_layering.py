@@ -17,7 +17,7 @@ PYMAVLINK_FREE = ("sim", "autopilot")
 """Packages that reach MAVLink only through the vocabulary (the gcs joins later)."""
 IO_FREE = ("sim", "autopilot")
 """Packages whose modules, but for the shells below, are pure: no sockets, files, wall clock or rerun."""
-IO_SHELLS = {"link.py", "main.py", "tlog.py", "rerun_log.py"}
+IO_SHELLS = {"link.py", "main.py", "tlog.py", "rerun_log.py", "run_report.py"}
 IO_ALLOWED = {
     "sim/clock.py": "the real-time driver paces simulated time by the wall clock (injected, faked in tests)",
     "sim/world/parser.py": "load_map reads the map file the user names",
