@@ -117,7 +117,7 @@ def world_case(name: str, reference, preset: str, wind_mps: float, seed: int) ->
     began = time.perf_counter()
     result = track(reference, vehicle, ParamStore.default(vehicle), None, observer=observer)
     wall_s = time.perf_counter() - began
-    status = observer.estimator.status()
+    status = observer.estimation.status()
     return {"case": f"world/{preset}/wind{wind_mps:g}/{name}",
             "real_time_factor": round(result.steps / PHYSICS_RATE_HZ / wall_s, 1),
             "tracking_rms_m": round(result.rms_error_m, 4), "tracking_max_m": round(result.max_error_m, 4),

@@ -21,10 +21,10 @@ from typing import Protocol
 import numpy as np
 
 from autopilot.control.setpoint import TrajectorySetpoint
-from autopilot.flight_control import FlightControl
+from autopilot.flight_control import ControlledState, FlightControl
 from autopilot.params import ParamStore
 from sim.frames import enu_to_ned, ned_to_enu
-from sim.quadrotor import PHYSICS_DT_US, CrashEvent, QuadrotorSim, QuadState, VehicleParams
+from sim.quadrotor import PHYSICS_DT_US, CrashEvent, QuadrotorSim, VehicleParams
 from sim.world import World
 
 Vec3 = tuple[float, float, float]
@@ -116,7 +116,7 @@ class SampledReference:
 class Observer(Protocol):
     """Called before each control update: may act on the simulator (wind) and returns the state to fly on."""
 
-    def observe(self, sim: QuadrotorSim) -> QuadState: ...
+    def observe(self, sim: QuadrotorSim) -> ControlledState: ...
 
 
 class Reference(Protocol):
@@ -156,7 +156,7 @@ def track(reference: Reference, vehicle: VehicleParams, params: ParamStore, worl
     control = FlightControl(params, vehicle)
     dt_s = PHYSICS_DT_US * 1e-6
 
-    def flown_on() -> QuadState:
+    def flown_on() -> ControlledState:
         return sim.state if observer is None else observer.observe(sim)
 
     for _ in range(round(settle_s / dt_s)):

@@ -22,9 +22,9 @@ def test_the_tello_tracks_the_figure_eight_in_3_mps_wind_on_its_estimate():
     assert not result.crashed
     assert result.rms_error_m <= 0.15 and result.max_error_m <= 0.40
     assert observer.rms_error_m <= 0.3
-    status = observer.estimator.status()
+    status = observer.estimation.status()
     assert status.gps_pos_rejected == 0 and not status.dead_reckoning
-    assert observer.wind.steady_ned_mps == pytest.approx((0.0, 3.0, 0.0), abs=1e-12)  # from the west
+    assert observer.estimation.wind.steady_ned_mps == pytest.approx((0.0, 3.0, 0.0), abs=1e-12)  # from the west
 
 
 def test_the_same_seed_flies_the_same_flight_and_the_wind_changes_it():
