@@ -31,6 +31,9 @@ from sim.sensors import GpsSample, SensorSuite
 
 BOOT_POS_STD_M, BOOT_VEL_STD_MPS = 0.2, 0.1
 """The vehicle boots at rest where it was placed, as PX4 SITL's EKF2 starts from its first GPS fix."""
+STATUS_PERIOD_US = 100_000
+"""The health is recomputed at most this often: SYS_STATUS (5 Hz) and ESTIMATOR_STATUS (1 Hz) read it,
+but a telemetry snapshot is taken on every step that sends anything."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,6 +59,8 @@ class StateEstimation:
         self.gps: GpsSample | None = None
         """The latest GPS sample that arrived (GPS_RAW_INT reports it), None before the first."""
         self._rotor_cmd = boot.rotor_cmd
+        self._status: EstimatorStatus | None = None
+        self._status_us = 0
         self._flown: QuadState | None = None
         self._squared_m2, self._samples, self._max_m = 0.0, 0, 0.0
 
@@ -80,7 +85,11 @@ class StateEstimation:
         return PositionError(rms, self._max_m, self._samples)
 
     def status(self) -> EstimatorStatus:
-        return self.estimator.status()
+        """The estimator's health, at most STATUS_PERIOD_US old."""
+        now_us = self.estimate.time_us
+        if self._status is None or now_us - self._status_us >= STATUS_PERIOD_US or now_us < self._status_us:
+            self._status, self._status_us = self.estimator.status(), now_us
+        return self._status
 
     def step(self, sim: QuadrotorSim) -> None:
         """Sense the truth, push the wind and fuse; call once per physics step before the control update."""
