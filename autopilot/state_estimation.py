@@ -2,15 +2,19 @@
 
     estimation = StateEstimation(vehicle_params, store, sim.state, seed)
     estimation.step(sim)          # before the control update: wind onto the simulator, sensors, fusion
-    estimation.estimate           # what the controller flies on (autopilot.estimator.Estimate)
+    estimation.estimate           # the estimator's output (autopilot.estimator.Estimate), ESTIMATOR_RATE_HZ
+    estimation.control_state      # what the controller flies on: the estimate with this step's gyro rate
     estimation.flown_state        # the estimate as a QuadState, for the commander, navigator, land detector
     estimation.status() ; estimation.gps ; estimation.position_error
 
-Per step, in this order (as tools/world_in_the_loop.py): the sensors sample the truth; on an
-IMU sample the wind advances by the IMU period (the gusts change over seconds) and is set on
-the simulator; whatever baro, heading and GPS sample arrived is fused; the IMU sample runs the
-estimator's prediction. SIM_WIND_* and TH_SENS_NOISE are read whenever the ParamStore's version
-changes, so a PARAM_SET takes effect on the next step. The wind and each sensor draw from their
+Per step, in this order: the sensors sample the truth; on an IMU sample the wind advances by
+the IMU period (the gusts change over seconds) and is set on the simulator; whatever baro,
+heading and GPS sample arrived is fused; the IMU sample runs the estimator's prediction. The
+estimator takes IMU samples at ESTIMATOR_RATE_HZ, as PX4's EKF2 runs at 100 Hz on integrated
+IMU samples, while the rate loop reads the gyro every physics step (less the estimated bias),
+as PX4's rate controller reads the gyro directly: the estimator is the costly part of a step.
+SIM_WIND_* and TH_SENS_NOISE are read whenever the ParamStore's version changes, so a PARAM_SET
+takes effect on the next step. The wind and each sensor draw from their
 own child of one seeded Generator: the same seed gives the same gusts and noise. The
 estimator's position error against the truth is kept for the run's report (the truth itself
 never reaches telemetry).
@@ -26,11 +30,13 @@ import numpy as np
 from autopilot.estimator import Estimate, Estimator, EstimatorStatus
 from autopilot.params import ParamStore
 from sim.environment import Wind, WindSetting
-from sim.quadrotor import QuadrotorSim, QuadState, VehicleParams
-from sim.sensors import GpsSample, SensorSuite
+from sim.quadrotor import PHYSICS_DT_US, QuadrotorSim, QuadState, VehicleParams
+from sim.sensors import GpsSample, ImuSample, SensorSuite
 
 BOOT_POS_STD_M, BOOT_VEL_STD_MPS = 0.2, 0.1
 """The vehicle boots at rest where it was placed, as PX4 SITL's EKF2 starts from its first GPS fix."""
+ESTIMATOR_RATE_HZ = 100
+_PHYSICS_DT_S = PHYSICS_DT_US * 1e-6
 STATUS_PERIOD_US = 100_000
 """The health is recomputed at most this often: SYS_STATUS (5 Hz) and ESTIMATOR_STATUS (1 Hz) read it,
 but a telemetry snapshot is taken on every step that sends anything."""
@@ -51,11 +57,13 @@ class StateEstimation:
         self._store = store
         self._params_version = -1
         self.wind = Wind(wind_rng)
-        self.sensors = SensorSuite(vehicle.sensors, vehicle.gravity_mps2, sensor_rng, store.get("TH_SENS_NOISE"))
+        self.sensors = SensorSuite(vehicle.sensors, vehicle.gravity_mps2, sensor_rng, store.get("TH_SENS_NOISE"),
+                                   imu_rate_hz=ESTIMATOR_RATE_HZ)
         self.estimator = Estimator(vehicle.gravity_mps2)
         self.estimator.reset(boot.pos_ned_m, boot.vel_ned_mps, boot.q_wxyz, boot.time_us,
                              pos_std_m=BOOT_POS_STD_M, vel_std_mps=BOOT_VEL_STD_MPS)
         self.estimate: Estimate = self.estimator.estimate
+        self.control_state: Estimate = self.estimate
         self.gps: GpsSample | None = None
         """The latest GPS sample that arrived (GPS_RAW_INT reports it), None before the first."""
         self._rotor_cmd = boot.rotor_cmd
@@ -108,9 +116,15 @@ class StateEstimation:
         if sensors.gps is not None:
             estimator.fuse_gps(sensors.gps)
             self.gps = sensors.gps
-        if imu is None:
-            return
-        estimator.update(imu, sensors.imu_dt_s)
+        if imu is not None:
+            self._predict(imu, truth)
+        g, b, e = sensors.imu.gyro(truth, _PHYSICS_DT_S), estimator.gyro_bias_frd_radps, self.estimate
+        self.control_state = Estimate(truth.time_us, e.pos_ned_m, e.vel_ned_mps, e.acc_ned_mps2, e.q_wxyz,
+                                      (g[0] - b[0], g[1] - b[1], g[2] - b[2]))
+
+    def _predict(self, imu: ImuSample, truth: QuadState) -> None:
+        estimator = self.estimator
+        estimator.update(imu, self.sensors.imu_dt_s)
         self.estimate = estimator.estimate
         self._rotor_cmd = truth.rotor_cmd
         self._flown = None

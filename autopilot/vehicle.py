@@ -202,7 +202,7 @@ class Vehicle:
             self._sense(state, now_us)
             self._run_commander(state, now_us)
         if self.commander.armed and self.setpoint is not None:
-            rotors = self.flight_control.update(self.estimation.estimate, self.setpoint, now_us)
+            rotors = self.flight_control.update(self.estimation.control_state, self.setpoint, now_us)
         else:
             rotors = _ROTORS_IDLE if self.commander.armed else _MOTORS_OFF
         self.sim.step(rotors, _PHYSICS_DT_S)

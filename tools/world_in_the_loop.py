@@ -37,4 +37,4 @@ class WorldInTheLoop:
 
     def observe(self, sim: QuadrotorSim) -> Estimate:
         self.estimation.step(sim)
-        return self.estimation.estimate
+        return self.estimation.control_state

@@ -38,6 +38,8 @@ class Imu:
         self._g = gravity_mps2
         self._rng = rng
         self._noise = NormalStream(rng, 12)
+        self._gyro_noise = NormalStream(rng.spawn(1)[0], 3)
+        self._gyro_sigma_dt_s, self._gyro_sigma = 0.0, 0.0
         self.noise_scale = noise_scale
         self._sigmas_dt_s, self._sigmas = 0.0, (0.0, 0.0, 0.0, 0.0)
         self.reset()
@@ -75,6 +77,19 @@ class Imu:
                          (r[0] + gb[0] + gs * n[0], r[1] + gb[1] + gs * n[1], r[2] + gb[2] + gs * n[2]),
                          (specific[0] + ab[0] + as_ * n[3], specific[1] + ab[1] + as_ * n[4],
                           specific[2] + ab[2] + as_ * n[5]))
+
+    def gyro(self, truth: QuadState, dt_s: float) -> Vec3:
+        """The gyro alone, read every dt_s (the physics step) for the rate loop, as PX4's rate controller
+        reads the gyro at its own rate while the estimator takes the slower integrated samples; the
+        same bias, its own white noise."""
+        r = truth.rate_frd_radps
+        if self.noise_scale == 0.0:
+            return r
+        if dt_s != self._gyro_sigma_dt_s:
+            self._gyro_sigma_dt_s = dt_s
+            self._gyro_sigma = self.noise_scale * self._spec.gyro_noise_density_radps_rthz / math.sqrt(dt_s)
+        n, s, b = self._gyro_noise.row(), self._gyro_sigma, self._gyro_bias
+        return (r[0] + b[0] + s * n[0], r[1] + b[1] + s * n[1], r[2] + b[2] + s * n[2])
 
     def _per_sample_sigmas(self, dt_s: float) -> tuple[float, float, float, float]:
         """White noise (density / sqrt(dt)) and bias-walk steps (density * sqrt(dt)), gyro and accelerometer."""
