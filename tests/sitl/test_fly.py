@@ -82,6 +82,12 @@ def test_fly_reaches_the_goal_without_collision(map_path: pathlib.Path, extra: l
     autopilot_lo, autopilot_hi = timeline_range_ns(autopilot_rrd)
     assert gcs_lo < autopilot_hi and autopilot_lo < gcs_hi, "the two files' sim_time ranges do not overlap"
 
+    # summary.json measures the autopilot's true path (truth.csv); the tlog carries the estimate, which
+    # is the same path plus the estimator's jitter, so never much shorter.
+    assert summary["figures_from"] == "truth"
+    truth = np.loadtxt(tmp_path / "truth.csv", delimiter=",", skiprows=1)
+    truth_length_m = float(np.linalg.norm(np.diff(truth[:, 1:4], axis=0), axis=1).sum())
+    assert truth_length_m == pytest.approx(summary["flown_length_m"], rel=1e-9)
     reports, tlog_length_m = tlog_path_length_m(tmp_path / "flight.tlog")
     assert reports > 100
-    assert tlog_length_m == pytest.approx(summary["flown_length_m"], rel=0.02)
+    assert tlog_length_m > 0.95 * truth_length_m
