@@ -21,11 +21,11 @@ from typing import Protocol
 import numpy as np
 
 from autopilot.control.setpoint import TrajectorySetpoint
-from autopilot.flight_control import FlightControl
+from autopilot.flight_control import ControlledState, FlightControl
 from autopilot.params import ParamStore
 from sim import vec3
 from sim.frames import enu_to_ned, ned_to_enu
-from sim.quadrotor import PHYSICS_DT_US, CrashEvent, QuadrotorSim, QuadState, VehicleParams
+from sim.quadrotor import PHYSICS_DT_US, CrashEvent, QuadrotorSim, VehicleParams
 from sim.vec3 import Vec3
 from sim.world import World
 
@@ -119,7 +119,7 @@ class SampledReference:
 class Observer(Protocol):
     """Called before each control update: may act on the simulator (wind) and returns the state to fly on."""
 
-    def observe(self, sim: QuadrotorSim) -> QuadState: ...
+    def observe(self, sim: QuadrotorSim) -> ControlledState: ...
 
 
 class Reference(Protocol):
@@ -159,7 +159,7 @@ def track(reference: Reference, vehicle: VehicleParams, params: ParamStore, worl
     control = FlightControl(params, vehicle)
     dt_s = PHYSICS_DT_US * 1e-6
 
-    def flown_on() -> QuadState:
+    def flown_on() -> ControlledState:
         return sim.state if observer is None else observer.observe(sim)
 
     for _ in range(round(settle_s / dt_s)):

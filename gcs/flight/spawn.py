@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 from gcs.flight.flight_link import FlightError
 from sim.clock import format_speedup
+from sim.environment import WindSetting
 from sim.errors import AUTOPILOT_READY_PREFIX, UserError
 
 STOP_TIMEOUT_S = 10.0
@@ -30,12 +31,14 @@ class AutopilotLaunch:
     speedup: float
     run_dir: pathlib.Path
     recording_id: str
+    wind: WindSetting | None = None
 
     def argv(self) -> list[str]:
         x, y, z = self.start_enu_m
+        wind = [] if self.wind is None else ["--wind", self.wind.option()]
         return [sys.executable, "-m", "autopilot", "--map", str(self.map_path), "--start", f"{x!r},{y!r},{z!r}",
                 "--instance", str(self.instance), "--speedup", _speedup_arg(self.speedup),
-                "--run-dir", str(self.run_dir), "--rerun-recording-id", self.recording_id]
+                "--run-dir", str(self.run_dir), "--rerun-recording-id", self.recording_id, *wind]
 
 
 def _speedup_arg(speedup: float) -> str:

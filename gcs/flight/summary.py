@@ -7,6 +7,11 @@
 - tracking_rms_m / tracking_max_m: distance from each flown position, while the vehicle followed
   the trajectory, to the nearest point of the planned trajectory (the corridor it must keep to).
 - min_clearance_m: the flown path's closest approach to a raw obstacle (vehicle centre).
+- figures_from: "truth" when the autopilot reported its true path (a spawned autopilot's
+  truth.csv, gcs/flight/truth.py): tracking and clearance are then the truth's; "telemetry"
+  otherwise: they are measured on the vehicle's own estimate, as reported.
+- wind, estimator_error_rms_m / _max_m: the wind as flown and the estimator's position error
+  against the truth, from the autopilot's report (null without one).
 - achieved_speedup: simulated time from take-off to landed over the wall time it took.
 - interrupted: the user stopped the flight (Ctrl-C). Its figures then cover what was flown: tracking
   up to the interruption, time and length up to the last position heard (the landing that followed);
@@ -22,6 +27,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from gcs.flight.recorder import FlightRecord
+from gcs.flight.truth import VehicleTruth
 from sim.world import World
 
 GOAL_TOLERANCE_M = 0.8
@@ -45,6 +51,10 @@ class FlightSummary:
     tracking_rms_m: float
     tracking_max_m: float
     min_clearance_m: float
+    figures_from: str
+    wind: dict[str, float] | None
+    estimator_error_rms_m: float
+    estimator_error_max_m: float
     wall_time_s: float
     achieved_speedup: float  # simulated flight time over the wall time it took
 
@@ -65,6 +75,8 @@ def _format(value: object) -> str:
         return f"{value:.3f}" if math.isfinite(value) else "-"  # not measured: it did not happen
     if isinstance(value, list):
         return "(" + ", ".join(f"{v:.3f}" for v in value) + ")"
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {v:g}" for k, v in value.items())
     return str(value)
 
 
@@ -121,7 +133,8 @@ class FlightFacts:
     end_wall_s: float | None = None  # monotonic wall clock when the flight ended, if it never landed
 
 
-def summarize(record: FlightRecord, facts: FlightFacts, world: World) -> FlightSummary:
+def summarize(record: FlightRecord, facts: FlightFacts, world: World,
+              truth: VehicleTruth | None = None) -> FlightSummary:
     times_us = np.array([p.time_us for p in record.positions], dtype=np.int64)
     flown = np.array([p.pos_enu_m for p in record.positions], dtype=float).reshape(-1, 3)
     last_us = int(times_us[-1]) if len(times_us) else None
@@ -129,10 +142,11 @@ def summarize(record: FlightRecord, facts: FlightFacts, world: World) -> FlightS
     cut_us = record.interrupted_us if record.interrupted_us is not None else last_us
     follow_end_us = record.follow_end_us if record.follow_end_us is not None else cut_us
     end_us = record.landed_us if record.landed_us is not None else last_us
+    measured_times_us, measured = (truth.times_us, truth.pos_enu_m) if truth is not None else (times_us, flown)
     if record.follow_start_us is not None and follow_end_us is not None:
-        following = flown[(times_us >= record.follow_start_us) & (times_us <= follow_end_us)]
+        following = measured[(measured_times_us >= record.follow_start_us) & (measured_times_us <= follow_end_us)]
     else:
-        following = flown[:0]
+        following = measured[:0]
     tracking = distance_to_polyline_m(following, facts.trajectory_pos_enu_m) if len(following) else np.array([np.nan])
     landing_us = record.landing_start_us if record.landing_start_us is not None else cut_us
     final_distance_m = _distance_at(landing_us, times_us, flown, facts.goal_enu_m)
@@ -153,10 +167,14 @@ def summarize(record: FlightRecord, facts: FlightFacts, world: World) -> FlightS
         collisions=facts.collisions,
         flight_time_s=max(0.0, flight_us * 1e-6) if flight_us is not None else math.nan,
         planned_length_m=polyline_length_m(facts.trajectory_pos_enu_m),
-        flown_length_m=polyline_length_m(flown) if took_off else math.nan,
+        flown_length_m=polyline_length_m(measured) if took_off else math.nan,
         tracking_rms_m=float(np.sqrt(np.mean(tracking ** 2))),
         tracking_max_m=float(tracking.max()),
-        min_clearance_m=float(world.clearance_m(flown).min()) if len(flown) else float("nan"),
+        min_clearance_m=float(world.clearance_m(measured).min()) if len(measured) else float("nan"),
+        figures_from="truth" if truth is not None else "telemetry",
+        wind=truth.wind if truth is not None else None,
+        estimator_error_rms_m=truth.estimator_error_rms_m if truth is not None else float("nan"),
+        estimator_error_max_m=truth.estimator_error_max_m if truth is not None else float("nan"),
         wall_time_s=facts.wall_time_s,
         achieved_speedup=_achieved_speedup(record, flight_us, facts.end_wall_s),
     )
