@@ -15,8 +15,9 @@ mission service:
 - while one peer transfers, any other peer's COUNT, REQUEST_LIST, items or CLEAR_ALL get DENIED;
   the same peer sending MISSION_COUNT again restarts its upload (ArduPilot's policy: a client
   that gave up and retried is served at once);
-- fence and rally: there are none, so their download has count 0, clearing them succeeds,
-  and uploading any is UNSUPPORTED.
+- fence and rally (mission types FENCE and RALLY) go through the same transfers into their own
+  stores (`fence.py`), each item checked on arrival; a refused item is also a STATUSTEXT, as PX4
+  explains it ("Fence: too few vertices"). CLEAR_ALL with MAV_MISSION_TYPE_ALL clears all three.
 """
 
 from collections.abc import Callable
@@ -24,7 +25,16 @@ from dataclasses import dataclass, field
 
 from sim.mavlink import MavComponent, MavMissionResult, MavMissionType, MavResult, MavSeverity, MissionItem, mavlink
 
-from .store import MISSION_CAPACITY, Mission, MissionStore
+from .fence import (
+    FENCE_CAPACITY,
+    RALLY_CAPACITY,
+    FenceStore,
+    PlanError,
+    RallyStore,
+    fence_item_problem,
+    rally_item_problem,
+)
+from .store import MISSION_CAPACITY, MissionStore
 
 RETRY_US = 250_000
 TIMEOUT_US = 5_000_000
@@ -41,6 +51,7 @@ class Peer:
 @dataclass(slots=True)
 class _Upload:
     peer: Peer
+    mission_type: int
     count: int
     requested_us: int
     heard_us: int
@@ -51,14 +62,16 @@ class _Upload:
 @dataclass(slots=True)
 class _Download:
     peer: Peer
-    mission: Mission
+    mission_type: int
+    items: tuple[MissionItem, ...]
     heard_us: int
 
 
 class MissionServer:
-    """Answers mission-protocol messages addressed to (sysid, compid); writes accepted missions to `store`.
+    """Answers mission-protocol messages addressed to (sysid, compid); writes accepted missions to `store`,
+    fences to `fence` and rally points to `rally`.
 
-    `validator(item) -> MAV_MISSION_RESULT` judges each item as it arrives. Times are simulated
+    `validator(item) -> MAV_MISSION_RESULT` judges each mission item as it arrives. Times are simulated
     microseconds; call `tick` every loop for re-requests and timeouts. `ignored` counts messages
     dropped as not for us, out of sequence or unexpected.
     """
@@ -66,13 +79,19 @@ class MissionServer:
     def __init__(
         self, store: MissionStore, validator: Callable[[MissionItem], int], sysid: int, compid: int,
         capacity: int = MISSION_CAPACITY, retry_us: int = RETRY_US, timeout_us: int = TIMEOUT_US,
+        fence: FenceStore | None = None, rally: RallyStore | None = None,
     ) -> None:
         self._store, self._validate = store, validator
+        self.fence = fence if fence is not None else FenceStore()
+        self.rally = rally if rally is not None else RallyStore()
         self._sysid, self._compid = sysid, compid
-        self._capacity, self._retry_us, self._timeout_us = capacity, retry_us, timeout_us
+        self._capacities = {MavMissionType.MISSION: capacity, MavMissionType.FENCE: FENCE_CAPACITY,
+                            MavMissionType.RALLY: RALLY_CAPACITY}
+        self._retry_us, self._timeout_us = retry_us, timeout_us
         self._upload: _Upload | None = None
         self._download: _Download | None = None
-        self._accepted_last: tuple[Peer, int] | None = None  # (uploader, last seq) of the last accepted upload
+        # (uploader, mission type, last seq) of the last accepted upload
+        self._accepted_last: tuple[Peer, int, int] | None = None
         self.ignored = 0
         self._handlers = {
             "MISSION_COUNT": self._on_count,
@@ -107,7 +126,8 @@ class MissionServer:
         if up is not None:
             if now_us - up.heard_us >= self._timeout_us:
                 self._upload = None
-                return [self._ack(up.peer, MavMissionResult.OPERATION_CANCELLED), _status("Mission upload timed out")]
+                return [self._ack(up.peer, MavMissionResult.OPERATION_CANCELLED, up.mission_type),
+                        _status("Mission upload timed out")]
             if now_us - up.requested_us >= self._retry_us:
                 return [self._request(up, now_us)]
         if down is not None and now_us - down.heard_us >= self._timeout_us:
@@ -123,82 +143,122 @@ class MissionServer:
         seq = self._store.current_seq if not param1 >= 0 else int(param1)
         return MavResult.ACCEPTED if self._store.set_current(seq) else MavResult.DENIED
 
+    # -- the three stores ---------------------------------------------------------------------
+
+    def _stored(self, mission_type: int) -> tuple[MissionItem, ...]:
+        if mission_type == MavMissionType.FENCE:
+            return self.fence.items
+        if mission_type == MavMissionType.RALLY:
+            return self.rally.items
+        return self._store.mission.items
+
+    def _replace(self, mission_type: int, items: tuple[MissionItem, ...]) -> None:
+        """Store a whole accepted upload (PlanError: the fence's items do not fit together)."""
+        if mission_type == MavMissionType.FENCE:
+            self.fence.replace(items)
+        elif mission_type == MavMissionType.RALLY:
+            self.rally.replace(items)
+        else:
+            self._store.replace(items)
+
+    def _item_problem(self, item: MissionItem) -> tuple[int, str | None] | None:
+        """The MAV_MISSION_RESULT refusing one arriving item (with a STATUSTEXT for fence and rally), or None."""
+        if item.mission_type == MavMissionType.FENCE:
+            return fence_item_problem(item)
+        if item.mission_type == MavMissionType.RALLY:
+            return rally_item_problem(item)
+        result = self._validate(item)
+        return None if result == MavMissionResult.ACCEPTED else (result, None)
+
     # -- upload -------------------------------------------------------------------------------
 
     def _on_count(self, msg, peer: Peer, now_us: int) -> list:
-        if msg.mission_type != MavMissionType.MISSION:
-            result = MavMissionResult.ACCEPTED if msg.count == 0 else MavMissionResult.UNSUPPORTED
-            return [self._ack(peer, result, msg.mission_type)]
+        kind = msg.mission_type
+        if kind not in self._capacities:
+            return [self._ack(peer, MavMissionResult.UNSUPPORTED, kind)]
         if self._other_peer_busy(peer):
-            return [self._ack(peer, MavMissionResult.DENIED)]
+            return [self._ack(peer, MavMissionResult.DENIED, kind)]
         self._upload = self._download = None
         self._accepted_last = None
-        if msg.count > self._capacity:
-            return [self._ack(peer, MavMissionResult.NO_SPACE)]
+        if msg.count > self._capacities[kind]:
+            return [self._ack(peer, MavMissionResult.NO_SPACE, kind)]
         if msg.count == 0:
-            self._store.clear()
-            return [self._ack(peer, MavMissionResult.ACCEPTED)]
-        self._upload = _Upload(peer, msg.count, now_us, now_us)
+            self._replace(kind, ())
+            return [self._ack(peer, MavMissionResult.ACCEPTED, kind)]
+        self._upload = _Upload(peer, kind, msg.count, now_us, now_us)
         return [self._request(self._upload, now_us)]
 
     def _on_item(self, msg, peer: Peer, now_us: int) -> list:
         up = self._upload
         if up is None:
-            if self._accepted_last == (peer, msg.seq) and msg.mission_type == MavMissionType.MISSION:
-                return [self._ack(peer, MavMissionResult.ACCEPTED)]
+            if self._accepted_last == (peer, msg.mission_type, msg.seq):
+                return [self._ack(peer, MavMissionResult.ACCEPTED, msg.mission_type)]
             return [self._ack(peer, MavMissionResult.ERROR, msg.mission_type)]
         if up.peer != peer:
             return [self._ack(peer, MavMissionResult.DENIED, msg.mission_type)]
-        if msg.seq != len(up.items) or msg.mission_type != MavMissionType.MISSION:
+        if msg.seq != len(up.items) or msg.mission_type != up.mission_type:
             self.ignored += 1
             return []
         legacy = msg.get_type() == "MISSION_ITEM"
         item: MissionItem | None
-        result: int
+        problem: tuple[int, str | None] | None = None
         if legacy:
             item, result = MissionItem.from_legacy_message(msg)
+            if item is None:
+                problem = (result, None)
         else:
-            item, result = MissionItem.from_message(msg), MavMissionResult.ACCEPTED
-        if item is not None and result == MavMissionResult.ACCEPTED:
-            result = self._validate(item)
-        if item is None or result != MavMissionResult.ACCEPTED:
+            item = MissionItem.from_message(msg)
+        if item is not None and problem is None:
+            problem = self._item_problem(item)
+        if item is None or problem is not None:
             self._upload = None
-            return [self._ack(peer, result)]
+            return self._refusal(up, problem or (MavMissionResult.ERROR, None))
         up.items.append(item)
         up.legacy, up.heard_us = legacy, now_us
         if len(up.items) < up.count:
             return [self._request(up, now_us)]
-        self._store.replace(tuple(up.items))
-        self._upload, self._accepted_last = None, (peer, up.count - 1)
-        return [self._ack(peer, MavMissionResult.ACCEPTED)]
+        self._upload = None
+        try:
+            self._replace(up.mission_type, tuple(up.items))
+        except PlanError as error:
+            return self._refusal(up, (MavMissionResult.ERROR, str(error)))
+        self._accepted_last = (peer, up.mission_type, up.count - 1)
+        return [self._ack(peer, MavMissionResult.ACCEPTED, up.mission_type)]
+
+    def _refusal(self, up: _Upload, problem: tuple[int, str | None]) -> list:
+        result, reason = problem
+        replies = [self._ack(up.peer, result, up.mission_type)]
+        return replies + ([] if reason is None else [_status(reason)])
 
     def _request(self, up: _Upload, now_us: int):
         up.requested_us = now_us
         kind = mavlink.MAVLink_mission_request_message if up.legacy else mavlink.MAVLink_mission_request_int_message
-        return kind(up.peer.sysid, up.peer.compid, len(up.items), MavMissionType.MISSION)
+        return kind(up.peer.sysid, up.peer.compid, len(up.items), up.mission_type)
 
     # -- download -----------------------------------------------------------------------------
 
     def _on_request_list(self, msg, peer: Peer, now_us: int) -> list:
-        if msg.mission_type != MavMissionType.MISSION:
-            return [mavlink.MAVLink_mission_count_message(peer.sysid, peer.compid, 0, msg.mission_type)]
+        kind = msg.mission_type
+        if kind not in self._capacities:
+            return [self._ack(peer, MavMissionResult.UNSUPPORTED, kind)]
         if self._upload is not None or self._other_peer_busy(peer):
-            return [self._ack(peer, MavMissionResult.DENIED)]
-        mission = self._store.mission
-        self._download = _Download(peer, mission, now_us) if mission.items else None
-        return [mavlink.MAVLink_mission_count_message(peer.sysid, peer.compid, len(mission.items), MavMissionType.MISSION)]
+            return [self._ack(peer, MavMissionResult.DENIED, kind)]
+        items = self._stored(kind)
+        self._download = _Download(peer, kind, items, now_us) if items else None
+        return [mavlink.MAVLink_mission_count_message(peer.sysid, peer.compid, len(items), kind)]
 
     def _on_request(self, msg, peer: Peer, now_us: int) -> list:
-        if msg.mission_type != MavMissionType.MISSION:
-            return [self._ack(peer, MavMissionResult.INVALID_SEQUENCE, msg.mission_type)]
+        kind = msg.mission_type
+        if kind not in self._capacities:
+            return [self._ack(peer, MavMissionResult.INVALID_SEQUENCE, kind)]
         if self._upload is not None or self._other_peer_busy(peer):
-            return [self._ack(peer, MavMissionResult.DENIED)]
+            return [self._ack(peer, MavMissionResult.DENIED, kind)]
         down = self._download
-        items = down.mission.items if down is not None else self._store.mission.items
+        items = down.items if down is not None and down.mission_type == kind else self._stored(kind)
         if not 0 <= msg.seq < len(items):
             self._download = None
-            return [self._ack(peer, MavMissionResult.INVALID_SEQUENCE)]
-        if down is not None:
+            return [self._ack(peer, MavMissionResult.INVALID_SEQUENCE, kind)]
+        if down is not None and down.mission_type == kind:
             down.heard_us = now_us
             if msg.seq == len(items) - 1:
                 self._download = None  # done; a repeated request for the last item is still served from the store
@@ -219,14 +279,16 @@ class MissionServer:
         return []
 
     def _on_clear_all(self, msg, peer: Peer, now_us: int) -> list:
-        if msg.mission_type not in (MavMissionType.MISSION, MavMissionType.ALL):
-            return [self._ack(peer, MavMissionResult.ACCEPTED, msg.mission_type)]
+        kind = msg.mission_type
+        if kind != MavMissionType.ALL and kind not in self._capacities:
+            return [self._ack(peer, MavMissionResult.UNSUPPORTED, kind)]
         if self._other_peer_busy(peer):
-            return [self._ack(peer, MavMissionResult.DENIED, msg.mission_type)]
+            return [self._ack(peer, MavMissionResult.DENIED, kind)]
         self._upload = self._download = None
         self._accepted_last = None
-        self._store.clear()
-        return [self._ack(peer, MavMissionResult.ACCEPTED, msg.mission_type)]
+        for cleared in (self._capacities if kind == MavMissionType.ALL else (kind,)):
+            self._replace(cleared, ())
+        return [self._ack(peer, MavMissionResult.ACCEPTED, kind)]
 
     def _on_set_current(self, msg, peer: Peer, now_us: int) -> list:
         """Success shows as MISSION_CURRENT with the new seq (the reporter sends it); failure as STATUSTEXT."""

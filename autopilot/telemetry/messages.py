@@ -51,6 +51,8 @@ CAPABILITIES = (
     | MavProtocolCapability.SET_POSITION_TARGET_LOCAL_NED
     | MavProtocolCapability.FLIGHT_TERMINATION
     | MavProtocolCapability.MAVLINK2
+    | MavProtocolCapability.MISSION_FENCE
+    | MavProtocolCapability.MISSION_RALLY
 )
 # Reported as PX4 v1.15.0 release ((major << 24) | (minor << 16) | (patch << 8) | 255 = official).
 FLIGHT_SW_VERSION = (1 << 24) | (15 << 16) | (0 << 8) | 255

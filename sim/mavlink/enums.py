@@ -71,6 +71,7 @@ class MavCmd(enum.IntEnum):
     NAV_LAND = 21
     NAV_TAKEOFF = 22
     NAV_DELAY = 93
+    DO_ORBIT = 34
     DO_SET_MODE = 176
     DO_CHANGE_SPEED = 178
     DO_SET_HOME = 179
@@ -79,6 +80,7 @@ class MavCmd(enum.IntEnum):
     MISSION_START = 300
     DO_SET_MISSION_CURRENT = 224
     COMPONENT_ARM_DISARM = 400
+    INJECT_FAILURE = 420
     GET_HOME_POSITION = 410
     GET_MESSAGE_INTERVAL = 510
     SET_MESSAGE_INTERVAL = 511
@@ -208,6 +210,8 @@ class MavProtocolCapability(enum.IntFlag):
     SET_POSITION_TARGET_LOCAL_NED = 128
     FLIGHT_TERMINATION = 2048
     MAVLINK2 = 8192
+    MISSION_FENCE = 16384
+    MISSION_RALLY = 32768
 
 
 class MavBatteryFunction(enum.IntEnum):

@@ -11,7 +11,7 @@ from autopilot.mission.protocol import MissionServer
 from autopilot.mission.store import MissionStore
 from autopilot.mission.validation import ItemValidator
 from sim.geodesy import DEFAULT_HOME, LocalProjection
-from sim.mavlink import MavFrame
+from sim.mavlink import MavCmd, MavFrame
 
 pytestmark = pytest.mark.protocol
 
@@ -160,15 +160,92 @@ def test_do_set_mission_current_command_accepts_a_seq_and_denies_one_out_of_rang
     assert v.server.set_current_command(4.0) == mavlink.MAV_RESULT_DENIED and v.store.current_seq == 3
 
 
-@pytest.mark.parametrize("mission_type", [mavlink.MAV_MISSION_TYPE_FENCE, mavlink.MAV_MISSION_TYPE_RALLY])
-def test_fence_and_rally_are_empty_and_refuse_uploads(mission_type):
+def fence_item(seq, command=MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION, param1=4.0, north=0, east=0,
+               mission_type=mavlink.MAV_MISSION_TYPE_FENCE):
+    """One fence (or rally) item as QGC uploads it: global frame, degrees * 1e7, param1 the vertex count or radius."""
+    return mavlink.MAVLink_mission_item_int_message(*VEHICLE, seq, MavFrame.GLOBAL, command, 0, 1, param1, 0.0, 0.0,
+                                                    0.0, LAT0 + north, LON0 + east, 0.0, mission_type)
+
+
+def square(first_seq=0, inclusion=True):
+    command = MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION if inclusion else MavCmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION
+    corners = ((-1000, -1000), (1000, -1000), (1000, 1000), (-1000, 1000))
+    return [fence_item(first_seq + i, command, 4.0, n, e) for i, (n, e) in enumerate(corners)]
+
+
+def upload_typed(v, items, mission_type):
+    replies = v.send(count(len(items), mission_type))
+    for it in items:
+        expected = [("MISSION_REQUEST_INT", it.seq, mission_type)]
+        assert [(m.get_type(), m.seq, m.mission_type) for m in replies] == expected
+        replies = v.send(it)
+    return replies
+
+
+def test_a_fence_upload_is_stored_typed_downloaded_and_cleared():
     v = Vehicle()
-    (reply,) = v.send(mavlink.MAVLink_mission_request_list_message(*VEHICLE, mission_type))
-    assert (reply.get_type(), reply.count, reply.mission_type) == ("MISSION_COUNT", 0, mission_type)
-    (reply,) = v.send(count(3, mission_type))
-    assert (reply.type, reply.mission_type) == (mavlink.MAV_MISSION_UNSUPPORTED, mission_type)
-    (reply,) = v.send(mavlink.MAVLink_mission_clear_all_message(*VEHICLE, mission_type))
-    assert reply.type == mavlink.MAV_MISSION_ACCEPTED and not v.server.busy
+    v.upload(mission(2))
+    items = square() + square(4, inclusion=False) + [fence_item(8, MavCmd.NAV_FENCE_CIRCLE_EXCLUSION, 15.0, 300, 300)]
+    (ack,) = upload_typed(v, items, mavlink.MAV_MISSION_TYPE_FENCE)
+    assert (ack.type, ack.mission_type) == (mavlink.MAV_MISSION_ACCEPTED, mavlink.MAV_MISSION_TYPE_FENCE)
+    fence = v.server.fence.fence
+    assert [(p.inclusion, len(p.vertices)) for p in fence.polygons] == [(True, 4), (False, 4)]
+    assert fence.polygons[0].vertices[1].lat_deg == pytest.approx(DEFAULT_HOME[0] + 1e-4, abs=1e-7)
+    assert [(c.inclusion, c.radius_m) for c in fence.circles] == [(False, 15.0)]
+    assert v.store.count == 2  # the mission is untouched
+    (reply,) = v.send(mavlink.MAVLink_mission_request_list_message(*VEHICLE, mavlink.MAV_MISSION_TYPE_FENCE))
+    assert (reply.get_type(), reply.count) == ("MISSION_COUNT", 9)
+    got = [v.send(mavlink.MAVLink_mission_request_int_message(*VEHICLE, i, mavlink.MAV_MISSION_TYPE_FENCE))[0]
+           for i in range(9)]
+    fields = ("command", "x", "y", "mission_type")
+    assert [[getattr(g, f) for f in fields] for g in got] == [[getattr(i, f) for f in fields] for i in items]
+    (reply,) = v.send(mavlink.MAVLink_mission_clear_all_message(*VEHICLE, mavlink.MAV_MISSION_TYPE_FENCE))
+    assert reply.type == mavlink.MAV_MISSION_ACCEPTED and v.server.fence.fence.polygons == ()
+    assert v.store.count == 2 and not v.server.busy
+
+
+def test_a_polygon_of_two_vertices_is_refused_with_px4s_error_and_leaves_the_fence():
+    v = Vehicle()
+    upload_typed(v, square(), mavlink.MAV_MISSION_TYPE_FENCE)
+    v.send(count(2, mavlink.MAV_MISSION_TYPE_FENCE))
+    ack, status = v.send(fence_item(0, param1=2.0))
+    assert (ack.type, ack.mission_type) == (mavlink.MAV_MISSION_ERROR, mavlink.MAV_MISSION_TYPE_FENCE)
+    assert status.get_type() == "STATUSTEXT" and "too few vertices" in status.text
+    assert len(v.server.fence.fence.polygons) == 1 and not v.server.busy
+
+
+def test_a_polygon_missing_vertices_is_refused_whole():
+    v = Vehicle()
+    items = square()[:3] + [fence_item(3, MavCmd.NAV_FENCE_CIRCLE_INCLUSION, 10.0)]
+    ack, status = upload_typed(v, items, mavlink.MAV_MISSION_TYPE_FENCE)
+    assert ack.type == mavlink.MAV_MISSION_ERROR and "needs 4 vertices" in status.text
+    assert v.server.fence.items == ()
+
+
+def test_a_mission_item_in_a_fence_upload_is_unsupported():
+    v = Vehicle()
+    v.send(count(1, mavlink.MAV_MISSION_TYPE_FENCE))
+    ack, status = v.send(fence_item(0, command=MavCmd.NAV_WAYPOINT))
+    assert ack.type == mavlink.MAV_MISSION_UNSUPPORTED and "not a fence item" in status.text
+
+
+def test_rally_points_are_stored_and_clear_all_clears_every_type():
+    v = Vehicle()
+    v.upload(mission(2))
+    upload_typed(v, square(), mavlink.MAV_MISSION_TYPE_FENCE)
+    rally = [fence_item(i, MavCmd.NAV_RALLY_POINT, 0.0, 500 * i, 0, mavlink.MAV_MISSION_TYPE_RALLY) for i in range(2)]
+    (ack,) = upload_typed(v, rally, mavlink.MAV_MISSION_TYPE_RALLY)
+    assert (ack.type, ack.mission_type) == (mavlink.MAV_MISSION_ACCEPTED, mavlink.MAV_MISSION_TYPE_RALLY)
+    assert [p.lat_deg for p in v.server.rally.points] == pytest.approx([DEFAULT_HOME[0], DEFAULT_HOME[0] + 5e-5])
+    (reply,) = v.send(mavlink.MAVLink_mission_clear_all_message(*VEHICLE, mavlink.MAV_MISSION_TYPE_ALL))
+    assert reply.type == mavlink.MAV_MISSION_ACCEPTED
+    assert (v.store.count, v.server.fence.items, v.server.rally.points) == (0, (), ())
+
+
+def test_a_rally_upload_over_capacity_is_no_space():
+    v = Vehicle()
+    (reply,) = v.send(count(9, mavlink.MAV_MISSION_TYPE_RALLY))
+    assert (reply.type, reply.mission_type) == (mavlink.MAV_MISSION_NO_SPACE, mavlink.MAV_MISSION_TYPE_RALLY)
 
 
 def test_an_invalid_item_ends_the_upload_and_leaves_the_flying_mission_untouched():
