@@ -9,7 +9,7 @@ from autopilot.control.position import PositionControl
 from autopilot.control.rate import RateControl
 from autopilot.control.thrust_attitude import ThrustAttitude
 from autopilot.control.velocity import VelocityControl
-from sim.frames import quat_from_euler, quat_rotate, quat_to_euler
+from sim.frames import quat_from_euler, quat_multiply, quat_rotate, quat_to_euler
 from sim.quadrotor import load_vehicle
 
 pytestmark = pytest.mark.unit
@@ -137,8 +137,22 @@ def test_quaternion_error_takes_the_short_way_round():
     q_sp = quat_from_euler(0.0, 0.0, math.radians(-170.0))
     yaw_rate = control.update(q, q_sp)[2]
     assert yaw_rate > 0.0  # +20 degrees through 180, not -340
-    assert yaw_rate == pytest.approx(2.0 * 0.5 * math.sin(math.radians(10.0)))
+    # PX4: the roll/pitch gain on yaw_w (0.5 / 1.25) of the half angle; about MC_YAW_P times the angle
+    assert yaw_rate == pytest.approx(2.0 * 1.25 * math.sin(0.4 * math.radians(10.0)))
     assert control.update(q, tuple(-c for c in q_sp))[2] == pytest.approx(yaw_rate)  # -q is the same attitude
+
+
+@pytest.mark.parametrize("heading_error_deg", [30.0, 90.0, 179.0])
+def test_a_heading_change_leaves_the_tilt_correction_as_it_is(heading_error_deg):
+    """The thrust axis first: the roll and pitch rates that correct a tilt error do not turn with the heading error."""
+    control = attitude_control()
+    q = quat_from_euler(math.radians(20.0), math.radians(-10.0), math.radians(90.0))
+    q_sp = quat_from_euler(math.radians(-15.0), math.radians(5.0), math.radians(90.0))
+    tilt_only = control.update(q, q_sp)
+    # the same thrust axis, the heading turned about it
+    turned = control.update(q, quat_multiply(q_sp, quat_from_euler(0.0, 0.0, math.radians(heading_error_deg))))
+    assert turned[:2] == pytest.approx(tilt_only[:2], abs=0.02 * math.hypot(*tilt_only[:2]))
+    assert turned[2] > tilt_only[2]  # and it turns towards the new heading
 
 
 def test_attitude_rates_are_limited():
