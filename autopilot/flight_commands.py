@@ -1,5 +1,6 @@
-"""The flight commands PX4's Commander handles: arm, takeoff, land, return, modes, reposition, speed, home,
-termination, and the mission commands (pure). Each takes a Command and returns a Decision."""
+"""The flight commands PX4's Commander handles: arm, takeoff, land, return, modes, reposition, orbit, speed,
+home, termination, failure injection, and the mission commands (pure). Each takes a Command and returns a
+Decision. A position target outside the world (`FlightArea`) is DENIED with the wall it would hit."""
 
 import math
 from collections.abc import Callable
@@ -7,8 +8,10 @@ from typing import Protocol
 
 from autopilot.commander import Commander
 from autopilot.commands import Command, Handler
+from autopilot.flight_area import FlightArea
 from autopilot.navigator.mode import yaw_of
 from autopilot.navigator.navigator import Navigator
+from autopilot.navigator.orbit import OrbitRequest
 from autopilot.params import ParamStore
 from autopilot.types import Decision, Home
 from sim.geodesy import LocalProjection
@@ -40,11 +43,14 @@ class FlightCommands:
     """Handlers for arming, takeoff, land, return, modes, reposition, speed, home and termination.
 
     `sensed()` gives the vehicle's state and landed flag now; `home_changed(home)` is told when
-    DO_SET_HOME moves the home (the commander keeps it, telemetry announces it).
+    DO_SET_HOME moves the home (the commander keeps it, telemetry announces it). `area` (None: no
+    check) is where position targets may lie.
     """
 
     def __init__(self, commander: Commander, navigator: Navigator, params: ParamStore, origin: LocalProjection,
-                 sensed: Callable[[], tuple[QuadState, bool]], home_changed: Callable[[Home], None]) -> None:
+                 sensed: Callable[[], tuple[QuadState, bool]], home_changed: Callable[[Home], None],
+                 area: FlightArea | None = None) -> None:
+        self._area = area
         self._commander = commander
         self._navigator = navigator
         self._params = params
@@ -64,6 +70,8 @@ class FlightCommands:
             MavCmd.NAV_RETURN_TO_LAUNCH: self.return_to_launch,
             MavCmd.DO_SET_MODE: self.set_mode,
             MavCmd.DO_REPOSITION: self.reposition,
+            MavCmd.DO_ORBIT: self.orbit,
+            MavCmd.INJECT_FAILURE: self.inject_failure,
             MavCmd.DO_CHANGE_SPEED: self.change_speed,
             MavCmd.DO_SET_HOME: self.set_home,
             MavCmd.DO_FLIGHTTERMINATION: self.terminate,
@@ -119,31 +127,74 @@ class FlightCommands:
     def reposition(self, cmd: Command, now_us: int) -> Decision:
         """DO_REPOSITION: p4 yaw (rad, NaN = keep), lat/lon/alt in p5-p7 (or x/y/z of COMMAND_INT)."""
         state, landed = self._sensed()
-        target = self._global_target(cmd)
-        if target is None:
-            return Decision(MavResult.COMMAND_UNSUPPORTED_MAV_FRAME,
-                            f"DO_REPOSITION: frame {cmd.frame} is not a global frame")
-        problem = _global_position_problem(cmd)
-        if problem is not None:
-            return Decision(MavResult.DENIED, f"DO_REPOSITION: {problem}")
+        target = self._global_target(cmd, "DO_REPOSITION")
+        if isinstance(target, Decision):
+            return target
+        outside = self._area.point_problem(target) if self._area is not None else None
+        if outside is not None:
+            return self._commander.deny(f"Reposition denied: the target is {outside}", now_us)
         speed = cmd.param(1, -1.0)
         if speed > 0.0:
             self._navigator.set_cruise_speed(speed)
         return self._commander.reposition(target, cmd.param(4), state, landed, now_us)
 
-    def _global_target(self, cmd: Command) -> tuple[float, float, float] | None:
+    def orbit(self, cmd: Command, now_us: int) -> Decision:
+        """MAV_CMD_DO_ORBIT: p1 radius m (signed: positive clockwise), p2 speed m/s, p3 ORBIT_YAW_BEHAVIOUR,
+        p5-p7 the centre. The altitude is AMSL in every global frame: PX4's FlightTaskOrbit reads p7 so, and
+        MAVSDK's do_orbit relies on it (COMMAND_INT in MAV_FRAME_GLOBAL_RELATIVE_ALT with its absolute
+        altitude). NaN keeps the orbit's value; the circle must lie inside the world."""
+        state, landed = self._sensed()
+        centre = self._global_point(cmd, "DO_ORBIT", altitude_amsl=True)
+        if isinstance(centre, Decision):
+            return centre
+        radius_m = cmd.param(1)
+        if self._area is not None:
+            # the radius the orbit will fly (PX4's clip to [1 m, MC_ORBIT_RAD_MAX]; NaN: its 1 m on entry)
+            reach_m = 1.0
+            if math.isfinite(radius_m):
+                reach_m = min(max(abs(radius_m), 1.0), self._params.get("MC_ORBIT_RAD_MAX"))
+            here = state.pos_ned_m
+            n, e, d = (here[i] if math.isnan(centre[i]) else centre[i] for i in range(3))
+            outside = self._area.circle_problem((n, e, d), reach_m)
+            if outside is not None:
+                return self._commander.deny(f"Orbit denied: the {reach_m:g} m circle is {outside}", now_us)
+        request = OrbitRequest(radius_m, cmd.param(2), cmd.param(3), centre)
+        return self._commander.orbit(request, state, landed, now_us)
+
+    def inject_failure(self, cmd: Command, now_us: int) -> Decision:
+        """MAV_CMD_INJECT_FAILURE: DENIED unless SYS_FAILURE_EN is 1, as PX4; enabled, PX4 answers a failure unit
+        and type its simulator does not produce with UNSUPPORTED, and treehop simulates none yet."""
+        if self._params.get("SYS_FAILURE_EN") != 1:
+            return self._commander.deny("Failure injection disabled: set SYS_FAILURE_EN to 1", now_us)
+        unit, kind = int(cmd.param(1, 0.0)), int(cmd.param(2, 0.0))
+        return Decision(MavResult.UNSUPPORTED, f"Failure injection: unit {unit}, type {kind} is not simulated")
+
+    def _global_target(self, cmd: Command, name: str) -> tuple[float, float, float] | Decision:
         """The NED target (m from the map origin) of a global-position command; unset fields keep the current value."""
-        state, _ = self._sensed()
+        point = self._global_point(cmd, name)
+        if isinstance(point, Decision):
+            return point
+        here = self._sensed()[0].pos_ned_m
+        n, e, d = (here[i] if math.isnan(point[i]) else point[i] for i in range(3))
+        return (n, e, d)
+
+    def _global_point(self, cmd: Command, name: str,
+                      altitude_amsl: bool = False) -> tuple[float, float, float] | Decision:
+        """The NED point (m from the map origin) p5-p7 give, NaN where unset, or the refusal of command `name`
+        (a frame that is not global, a position not on Earth). `altitude_amsl`: p7 is AMSL whatever the frame."""
         frame = MavFrame.GLOBAL if cmd.frame is None else cmd.frame
         if frame not in _GLOBAL_AMSL_FRAMES and frame not in _GLOBAL_RELATIVE_FRAMES:
-            return None
+            return Decision(MavResult.COMMAND_UNSUPPORTED_MAV_FRAME, f"{name}: frame {cmd.frame} is not a global frame")
+        problem = _global_position_problem(cmd)
+        if problem is not None:
+            return Decision(MavResult.DENIED, f"{name}: {problem}")
         scale = 1e-7 if cmd.is_int else 1.0
         lat, lon, alt = cmd.param(5) * scale, cmd.param(6) * scale, cmd.param(7)
-        n, e, d = state.pos_ned_m
+        n = e = d = math.nan
         if not (math.isnan(lat) or math.isnan(lon)) and (lat, lon) != (0.0, 0.0):
             n, e, _ = self._origin.to_local(lat, lon, 0.0)
         if not math.isnan(alt):
-            relative = frame in _GLOBAL_RELATIVE_FRAMES
+            relative = frame in _GLOBAL_RELATIVE_FRAMES and not altitude_amsl
             d = self._commander.home.pos_ned_m[2] - alt if relative else self._origin.ref_alt_m - alt
         return (n, e, d)
 

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from autopilot.flight_area import FlightArea
 from autopilot.link import UdpLink
 from autopilot.mission.component import MissionService
 from autopilot.mission.geometry import MissionFrames, NedBox
@@ -143,12 +144,13 @@ def build(args: argparse.Namespace) -> Autopilot:
     rates = [GCS_RATES_HZ, ONBOARD_RATES_HZ] + [GCS_RATES_HZ] * len(args.out)
     ceiling_down = -(float(world_map.boundary.max_m[2]) - hz - _CEILING_CLEARANCE_M)
     origin = _placed(args, enu_to_ned((x, y, ground_m)))
+    area = FlightArea(NedBox.from_enu(world.free_min_m, world.free_max_m))
     vehicle = Vehicle(sim, store, origin, system_id, rates, ceiling_down,
-                      retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * args.speedup * 1e6))
+                      retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * args.speedup * 1e6), flight_area=area)
     frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2],
                            NedBox.from_enu(world_map.boundary.min_m, world_map.boundary.max_m))
     vehicle.attach_mission(MissionService(frames, store, system_id))
-    vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store))
+    vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store, area))
     tlog = rerun = None
     if args.run_dir is not None:
         try:

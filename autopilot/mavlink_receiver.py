@@ -5,8 +5,8 @@ before its ACK); SET_MODE is decoded into PX4's main and sub mode; a GCS HEARTBE
 commander's data-link monitor; PING is answered; FILE_TRANSFER_PROTOCOL gets a NAK (there are
 no files); PARAM_* go to the parameter protocol (a PARAM_SET's echo to every link, as PX4);
 MISSION_* to the mission component (MISSION_ACK UNSUPPORTED without one); SET_POSITION_TARGET_*
-to the offboard input. `handle` returns the replies as (link, message) pairs, link None meaning
-every link; anything else is counted in `unhandled`.
+to the offboard input (a refusal's STATUSTEXT to every link). `handle` returns the replies as
+(link, message) pairs, link None meaning every link; anything else is counted in `unhandled`.
 """
 
 from typing import Protocol
@@ -40,7 +40,7 @@ class MissionMessages(Protocol):
 
 
 class OffboardMessages(Protocol):
-    def on_message(self, msg: MAVLinkMessage, now_us: int) -> None: ...
+    def on_message(self, msg: MAVLinkMessage, now_us: int) -> list[MAVLinkMessage]: ...
 
 
 class MavlinkReceiver:
@@ -76,8 +76,7 @@ class MavlinkReceiver:
         if msg_id in _MISSION_MESSAGES:
             return self._on_mission_message(link, msg, now_us)
         if msg_id in _OFFBOARD_MESSAGES and self._offboard is not None:
-            self._offboard.on_message(msg, now_us)
-            return []
+            return [(None, reply) for reply in self._offboard.on_message(msg, now_us)]  # STATUSTEXT: every link
         self.unhandled += 1
         return []
 

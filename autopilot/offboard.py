@@ -7,6 +7,10 @@ MAV_FRAME_BODY_NED for velocity and acceleration (rotated by the vehicle's yaw w
 position there is ignored, as PX4 does); SET_POSITION_TARGET_GLOBAL_INT in the global frames,
 AMSL or relative to home. A setpoint with the FORCE bit and an acceleration is refused.
 
+A position outside the world (`FlightArea`) is refused and counted like any unusable setpoint,
+and said once (a STATUSTEXT naming the wall) for each run of such setpoints; the vehicle keeps
+flying the last usable one, so a stream that strays beyond a wall never flies into it.
+
 The commander may engage OFFBOARD only while the stream is faster than 2 Hz (the newest
 setpoint is younger than 0.5 s); once the newest is older than COM_OF_LOSS_T, `setpoint`
 returns None and the commander runs its failsafe.
@@ -16,10 +20,12 @@ import math
 from dataclasses import dataclass
 
 from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.flight_area import FlightArea
 from autopilot.mission.geometry import MissionFrames
+from autopilot.telemetry.messages import statustext
 from autopilot.types import ParamReader
 from sim.frames import quat_to_euler
-from sim.mavlink import GLOBAL_FRAMES, MavFrame, PositionTargetTypemask
+from sim.mavlink import GLOBAL_FRAMES, MavFrame, MAVLinkMessage, MavSeverity, PositionTargetTypemask
 from sim.quadrotor import QuadState
 
 NAN = math.nan
@@ -45,23 +51,34 @@ class _Target:
 
 
 class OffboardInput:
-    """Holds the newest valid offboard setpoint addressed to (sysid, compid); `rejected` counts refused ones."""
+    """Holds the newest valid offboard setpoint addressed to (sysid, compid); `rejected` counts refused ones.
+    `area` (None: anywhere) is where a position setpoint may lie."""
 
-    def __init__(self, sysid: int, compid: int, frames: MissionFrames, params: ParamReader) -> None:
+    def __init__(self, sysid: int, compid: int, frames: MissionFrames, params: ParamReader,
+                 area: FlightArea | None = None) -> None:
         self._sysid, self._compid = sysid, compid
-        self._frames, self._params = frames, params
+        self._frames, self._params, self._area = frames, params, area
         self._target: _Target | None = None
+        self._refusing = False
         self.rejected = 0
 
-    def on_message(self, msg, now_us: int) -> None:
-        """Take a SET_POSITION_TARGET_LOCAL_NED or _GLOBAL_INT; anything unusable is counted and dropped."""
+    def on_message(self, msg, now_us: int) -> list[MAVLinkMessage]:
+        """Take a SET_POSITION_TARGET_LOCAL_NED or _GLOBAL_INT; anything unusable is counted and dropped.
+        Returns the STATUSTEXT that explains the first of a run of out-of-world setpoints."""
         if msg.target_system != self._sysid or msg.target_component not in (self._compid, 0):
-            return
+            return []
         target = self._parse(msg, now_us)
-        if target is None:
+        outside = None
+        if target is not None and self._area is not None:
+            outside = self._area.point_problem(target.pos_ned_m)
+        if target is None or outside is not None:
             self.rejected += 1
-        else:
-            self._target = target
+            if outside is None or self._refusing:
+                return []
+            self._refusing = True
+            return statustext(MavSeverity.WARNING, f"Offboard setpoint rejected: {outside}")
+        self._target, self._refusing = target, False
+        return []
 
     def engage_refusal(self, now_us: int) -> str | None:
         if self._target is None:

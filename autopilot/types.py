@@ -1,4 +1,5 @@
-"""Types the autopilot's parts exchange: a request's Decision, an operator Event, the Home position."""
+"""Types the autopilot's parts exchange: a request's Decision, an operator Event, the Home position, and
+what an orbit reports."""
 
 from dataclasses import dataclass
 from typing import Protocol
@@ -42,3 +43,12 @@ class Home:
 
     pos_ned_m: Vec3
     yaw_rad: float
+
+
+@dataclass(frozen=True, slots=True)
+class OrbitStatus:
+    """The orbit being flown, as ORBIT_EXECUTION_STATUS reports it: the signed radius (positive clockwise
+    seen from above) and the centre in NED metres from the map origin."""
+
+    radius_m: float
+    centre_ned_m: Vec3

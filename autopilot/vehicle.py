@@ -21,6 +21,7 @@ from typing import Protocol
 from autopilot.commander import Commander
 from autopilot.commands import Command, CommandDispatcher, Handler
 from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.flight_area import FlightArea
 from autopilot.flight_commands import FlightCommands
 from autopilot.flight_control import FlightControl
 from autopilot.land_detector import LandDetector
@@ -86,15 +87,17 @@ class MissionComponent(MissionSource, Protocol):
 
 
 class OffboardComponent(OffboardSource, Protocol):
-    def on_message(self, msg: MAVLinkMessage, now_us: int) -> None:
-        """A SET_POSITION_TARGET_* message."""
+    def on_message(self, msg: MAVLinkMessage, now_us: int) -> list[MAVLinkMessage]:
+        """A SET_POSITION_TARGET_* message; what it returns (a refusal's STATUSTEXT) goes to every link."""
 
 
 class Vehicle:
     """One simulated PX4-style vehicle behind MAVLink; see the module docstring."""
 
     def __init__(self, sim: QuadrotorSim, store: ParamStore, origin: LocalProjection, system_id: int,
-                 link_rates_hz: list[Mapping[int, float]], ceiling_down_m: float, retransmit_window_us: int) -> None:
+                 link_rates_hz: list[Mapping[int, float]], ceiling_down_m: float, retransmit_window_us: int,
+                 flight_area: FlightArea | None = None) -> None:
+        """`flight_area`: where position targets may lie (None: anywhere)."""
         self.sim = sim
         self.store = store
         self.origin = origin
@@ -108,7 +111,7 @@ class Vehicle:
         self.telemetry = TelemetryService(link_rates_hz, self._snapshot, state.time_us)
         self.param_protocol = ParamProtocol(store, system_id, on_refusal=self._param_refused)
         self._flight_commands = FlightCommands(self.commander, self.navigator, store, origin, self._sensed,
-                                               self.set_home)
+                                               self.set_home, flight_area)
         self.commands = CommandDispatcher(system_id, 1, self._command_handlers(), self._state_token,
                                           retransmit_window_us, _REQUEST_COMMANDS)
         self.receiver = MavlinkReceiver(system_id, self.commander, self.commands, self._flight_commands,
@@ -241,7 +244,7 @@ class Vehicle:
             time_us=self.sim.time_us, system_id=self.system_id, state=self.sim.state, armed=c.armed, mode=c.mode,
             landed=landed, failsafe=c.link_lost, crashed=self.sim.crash is not None,
             prearm_ok=c.prearm_failure(landed, self.sim.time_us) is None, home=c.home, origin=self.origin,
-            battery=self.battery.state, comm_errors=self.comm_errors,
+            battery=self.battery.state, comm_errors=self.comm_errors, orbit=self.navigator.orbit_status,
         )
 
     def log_sample(self) -> LogSample:

@@ -168,11 +168,12 @@ def enlarge_receive_buffer(sock: socket.socket) -> None:
 
 
 def in_process_vehicle(instance: int = 0, spawn_ned_m: tuple[float, float, float] = (0.0, 0.0, -0.1),
-                       retransmit_window_us: int = 3_000_000, world=None):
+                       retransmit_window_us: int = 3_000_000, world=None, flight_area=None):
     """The same Vehicle the process runs, for protocol tests driven by a fake clock.
 
     `world` is a sim.world World or WorldMap (None: an open floor); the vehicle settles on the
-    surface below `spawn_ned_m`.
+    surface below `spawn_ned_m`. `flight_area` (an autopilot.flight_area.FlightArea, None: no
+    check) is where position targets may lie.
     """
     from autopilot.params import ParamStore
     from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ
@@ -183,7 +184,7 @@ def in_process_vehicle(instance: int = 0, spawn_ned_m: tuple[float, float, float
     store = ParamStore.default()
     sim = QuadrotorSim(load_vehicle(), world, spawn_ned_m)
     return Vehicle(sim, store, LocalProjection(*DEFAULT_HOME), instance + 1, [GCS_RATES_HZ, ONBOARD_RATES_HZ],
-                   ceiling_down_m=-50.0, retransmit_window_us=retransmit_window_us)
+                   ceiling_down_m=-50.0, retransmit_window_us=retransmit_window_us, flight_area=flight_area)
 
 
 def over_the_wire(msg, source_system: int = 245, source_component: int = 190):

@@ -12,6 +12,7 @@ import math
 
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.navigator.navigator import Navigator, NavigatorOutput
+from autopilot.navigator.orbit import OrbitRequest
 from autopilot.types import ACCEPT, Decision, Event, Home, ParamReader, Vec3
 from sim.mavlink import FlightMode, MavResult, MavSeverity
 from sim.quadrotor import CrashEvent, QuadState
@@ -22,7 +23,8 @@ from .failsafe import DataLinkMonitor
 _MANUAL_INPUT_MODES = (FlightMode.MANUAL, FlightMode.ALTCTL, FlightMode.ACRO, FlightMode.STABILIZED,
                        FlightMode.READY)
 _SOURCE_MODES = (FlightMode.MISSION, FlightMode.OFFBOARD)
-_RETURNING_MODES = (FlightMode.TAKEOFF, FlightMode.LAND, FlightMode.RTL)
+_RETURNING_MODES = (FlightMode.TAKEOFF, FlightMode.LAND, FlightMode.RTL, FlightMode.ORBIT)
+"""Modes that end with a disarm: the next arming starts in AUTO.LOITER."""
 
 
 class Commander:
@@ -95,6 +97,8 @@ class Commander:
             return self.takeoff(None, state, landed, now_us)
         if mode is FlightMode.RTL:
             return self.return_home(state, landed, now_us)
+        if mode is FlightMode.ORBIT:
+            return self.orbit(OrbitRequest(), state, landed, now_us)
         self._enter(mode, state, now_us)
         return ACCEPT
 
@@ -129,6 +133,21 @@ class Commander:
         self._navigator.reposition(target_ned_m, yaw_rad, state, now_us)
         self.mode = FlightMode.LOITER
         return ACCEPT
+
+    def orbit(self, request: OrbitRequest, state: QuadState, landed: bool, now_us: int) -> Decision:
+        """MAV_CMD_DO_ORBIT (or selecting ORBIT): PX4's commander switches to NAVIGATION_STATE_ORBIT, which
+        needs the vehicle in the air; refused, it is TEMPORARILY_REJECTED with "Orbit command rejected"."""
+        if not self.armed or landed:
+            return self._refuse("Orbit command rejected: take off first", now_us)
+        self._navigator.orbit(request, state, now_us)
+        if self.mode is not FlightMode.ORBIT:
+            self._event(now_us, MavSeverity.INFO, f"Mode {FlightMode.ORBIT.name}")
+        self.mode = FlightMode.ORBIT
+        return ACCEPT
+
+    def deny(self, reason: str, now_us: int) -> Decision:
+        """A request refused before it reached a decision here (a target outside the world): DENIED, and said."""
+        return self._refuse(reason, now_us, MavResult.DENIED)
 
     def on_gcs_heartbeat(self, now_us: int) -> None:
         if self._link.on_heartbeat(now_us):

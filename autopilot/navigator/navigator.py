@@ -8,7 +8,7 @@ it and hands back, with each setpoint, what the mode asks for: a follow-up mode 
 from dataclasses import dataclass
 
 from autopilot.control.setpoint import TrajectorySetpoint
-from autopilot.types import Event, Home, ParamReader, Vec3
+from autopilot.types import Event, Home, OrbitStatus, ParamReader, Vec3
 from sim.mavlink import FlightMode
 from sim.quadrotor import QuadState
 
@@ -16,6 +16,7 @@ from .breadcrumbs import BreadcrumbTrail
 from .land import Land
 from .loiter import Loiter
 from .mode import FollowUp, NavigatorMode
+from .orbit import Orbit, OrbitRequest
 from .reposition import Reposition
 from .rtl import ReturnToLaunch
 from .sources import Mission, MissionSource, Offboard, OffboardSource
@@ -57,12 +58,14 @@ class Navigator:
     # ----- starting a mode (the commander's choice) ------------------------------------------
 
     def start(self, mode: FlightMode, state: QuadState, now_us: int, home: Home) -> Event | None:
-        """Enter `mode` from the present motion: LOITER/POSCTL, LAND, RTL, MISSION or OFFBOARD."""
+        """Enter `mode` from the present motion: LOITER/POSCTL, LAND, RTL, ORBIT, MISSION or OFFBOARD."""
         if mode is FlightMode.RTL:
             return self._run(ReturnToLaunch(self._params, home, self._trail, self.cruise_mps, self._ceiling_down_m),
                              state, now_us)
         if mode is FlightMode.LAND:
             return self._run(Land(self._params), state, now_us)
+        if mode is FlightMode.ORBIT:
+            return self._run(Orbit(self._params, OrbitRequest()), state, now_us)
         if mode is FlightMode.MISSION and self._mission is not None:
             return self._run(Mission(self._mission), state, now_us)
         if mode is FlightMode.OFFBOARD and self._offboard is not None:
@@ -80,6 +83,18 @@ class Navigator:
 
     def reposition(self, target_ned_m: Vec3, yaw_rad: float, state: QuadState, now_us: int) -> None:
         self._run(Reposition(self._params, target_ned_m, yaw_rad, self.cruise_mps), state, now_us)
+
+    def orbit(self, request: OrbitRequest, state: QuadState, now_us: int) -> None:
+        """MAV_CMD_DO_ORBIT: a new orbit, or new values for the one under way."""
+        if isinstance(self._mode, Orbit):
+            self._mode.command(request)
+        else:
+            self._run(Orbit(self._params, request), state, now_us)
+
+    @property
+    def orbit_status(self) -> OrbitStatus | None:
+        """The orbit being flown (ORBIT_EXECUTION_STATUS), or None."""
+        return self._mode.status if isinstance(self._mode, Orbit) else None
 
     def clear_trail(self) -> None:
         """Armed: the breadcrumb trail starts again."""

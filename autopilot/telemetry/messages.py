@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from autopilot.telemetry.battery import BatteryState
 from autopilot.telemetry.health import sensor_bits
-from autopilot.types import Home
+from autopilot.types import Home, OrbitStatus
 from sim.frames import quat_conjugate, quat_rotate, quat_to_euler
 from sim.geodesy import LocalProjection
 from sim.mavlink import (
@@ -21,6 +21,7 @@ from sim.mavlink import (
     MavAutopilot,
     MavBatteryFunction,
     MavBatteryType,
+    MavFrame,
     MavLandedState,
     MavModeFlag,
     MavProtocolCapability,
@@ -77,6 +78,8 @@ class VehicleSnapshot:
     battery: BatteryState
     comm_errors: int = 0
     """Bad datagrams received on all links, reported as SYS_STATUS.errors_comm."""
+    orbit: OrbitStatus | None = None
+    """The orbit being flown, if any."""
 
 
 def _time_ms(s: VehicleSnapshot) -> int:
@@ -93,7 +96,7 @@ def heartbeat(s: VehicleSnapshot) -> mavlink.MAVLink_message:
         base |= MavModeFlag.SAFETY_ARMED
     if s.mode.is_auto:
         base |= _AUTO_FLAGS
-    elif s.mode is FlightMode.POSCTL:
+    elif s.mode in (FlightMode.POSCTL, FlightMode.ORBIT):
         base |= MavModeFlag.STABILIZE_ENABLED | MavModeFlag.GUIDED_ENABLED
     if s.crashed:
         status = MavState.EMERGENCY
@@ -163,6 +166,15 @@ def home_position(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     return mavlink.MAVLink_home_position_message(
         _deg_e7(lat), _deg_e7(lon), int(alt * 1000), n, e, d, q, 0.0, 0.0, 0.0, s.time_us
     )
+
+
+def orbit_execution_status(s: VehicleSnapshot) -> mavlink.MAVLink_message | None:
+    """Only while orbiting, as PX4 sends it from each orbit_status: the centre in MAV_FRAME_GLOBAL, AMSL."""
+    if s.orbit is None:
+        return None
+    lat, lon, alt = s.origin.to_global(*s.orbit.centre_ned_m)
+    return mavlink.MAVLink_orbit_execution_status_message(s.time_us, s.orbit.radius_m, MavFrame.GLOBAL,
+                                                          _deg_e7(lat), _deg_e7(lon), alt)
 
 
 def landed_state(s: VehicleSnapshot) -> int:
@@ -244,7 +256,8 @@ def statustext(severity: int, text: str) -> list[mavlink.MAVLink_message]:
     return [mavlink.MAVLink_statustext_message(severity, chunk, text_id, seq) for seq, chunk in enumerate(chunks)]
 
 
-Builder = Callable[[VehicleSnapshot], mavlink.MAVLink_message]
+Builder = Callable[[VehicleSnapshot], mavlink.MAVLink_message | None]
+"""None: nothing to send now (ORBIT_EXECUTION_STATUS while not orbiting)."""
 BUILDERS: dict[int, Builder] = {
     mavlink.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
     mavlink.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
@@ -261,5 +274,6 @@ BUILDERS: dict[int, Builder] = {
     mavlink.MAVLINK_MSG_ID_HIGHRES_IMU: highres_imu,
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: servo_output_raw,
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: mission_current_none,
+    mavlink.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS: orbit_execution_status,
     mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
 }

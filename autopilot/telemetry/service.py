@@ -46,11 +46,15 @@ class TelemetryService:
         for link, schedule in enumerate(self._schedules):
             for msg_id in schedule.due(now_us):
                 snap = snap or self._snapshot()
-                self.outbox.append((link, self._builders[msg_id](snap)))
+                msg = self._builders[msg_id](snap)
+                if msg is not None:
+                    self.outbox.append((link, msg))
 
     def send_now(self, msg_id: int, link: int | None = None) -> None:
         """Queue one message at once (e.g. HOME_POSITION after the home moved), on one or all links."""
         msg = self._builders[msg_id](self._snapshot())
+        if msg is None:
+            return
         for target in range(len(self._schedules)) if link is None else (link,):
             self.outbox.append((target, msg))
 
@@ -92,7 +96,10 @@ class TelemetryService:
         builder = self._builders.get(msg_id)
         if builder is None:
             return Decision(MavResult.DENIED, f"message {msg_id} cannot be requested")
-        self.outbox.append((cmd.link, builder(self._snapshot())))
+        msg = builder(self._snapshot())
+        if msg is None:
+            return Decision(MavResult.DENIED, f"message {msg_id} has nothing to report now")
+        self.outbox.append((cmd.link, msg))
         return ACCEPT
 
     def drain(self) -> list[tuple[int, mavlink.MAVLink_message]]:

@@ -38,7 +38,7 @@ from .enums import (
 )
 from .mission_item import DEG_E7, GLOBAL_FRAMES, LOCAL_E4, MissionItem
 from .ports import Px4Ports, px4_ports
-from .px4_mode import FlightMode, Px4AutoSubMode, Px4MainMode, decode_custom_mode, encode_custom_mode
+from .px4_mode import FlightMode, Px4AutoSubMode, Px4MainMode, Px4PosctlSubMode, decode_custom_mode, encode_custom_mode
 
 __all__ = [
     "AMSL_FRAMES", "DEG_E7", "FENCE_RALLY_COMMANDS", "GLOBAL_FRAMES", "LOCAL_E4", "RELATIVE_ALT_FRAMES",
@@ -47,5 +47,5 @@ __all__ = [
     "MavMissionResult", "MavMissionType", "MavModeFlag", "MavParamError", "MavParamType",
     "MavProtocolCapability", "MavResult", "MavSeverity", "MavState", "MavSysStatusSensor", "MavType",
     "MavVtolState", "MissionItem", "MissionMode", "MissionState", "PositionTargetTypemask", "Px4AutoSubMode",
-    "Px4MainMode", "Px4Ports", "decode_custom_mode", "encode_custom_mode", "mavlink", "px4_ports",
+    "Px4MainMode", "Px4Ports", "Px4PosctlSubMode", "decode_custom_mode", "encode_custom_mode", "mavlink", "px4_ports",
 ]

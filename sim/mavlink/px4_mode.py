@@ -16,6 +16,11 @@ class Px4MainMode(enum.IntEnum):
     STABILIZED = 7
 
 
+class Px4PosctlSubMode(enum.IntEnum):
+    POSCTL = 0
+    ORBIT = 1
+
+
 class Px4AutoSubMode(enum.IntEnum):
     READY = 1
     TAKEOFF = 2
@@ -40,7 +45,9 @@ class FlightMode(enum.Enum):
 
     MANUAL = (Px4MainMode.MANUAL, 0)
     ALTCTL = (Px4MainMode.ALTCTL, 0)
-    POSCTL = (Px4MainMode.POSCTL, 0)
+    POSCTL = (Px4MainMode.POSCTL, Px4PosctlSubMode.POSCTL)
+    ORBIT = (Px4MainMode.POSCTL, Px4PosctlSubMode.ORBIT)
+    """PX4's NAVIGATION_STATE_ORBIT, which its commander reports as POSCTL's ORBIT sub mode."""
     READY = (Px4MainMode.AUTO, Px4AutoSubMode.READY)
     TAKEOFF = (Px4MainMode.AUTO, Px4AutoSubMode.TAKEOFF)
     LOITER = (Px4MainMode.AUTO, Px4AutoSubMode.LOITER)
@@ -62,9 +69,9 @@ class FlightMode(enum.Enum):
 
     @classmethod
     def from_px4(cls, main: int, sub: int) -> "FlightMode | None":
-        """The mode for a main/sub pair; POSCTL's sub modes count as POSCTL, AUTO needs a sub mode."""
+        """The mode for a main/sub pair; POSCTL's other sub modes count as POSCTL, AUTO needs a sub mode."""
         if main == Px4MainMode.POSCTL:
-            return cls.POSCTL
+            return cls.ORBIT if sub == Px4PosctlSubMode.ORBIT else cls.POSCTL
         key = (main, sub if main == Px4MainMode.AUTO else 0)
         return next((mode for mode in cls if mode.value == key), None)
 

@@ -68,7 +68,9 @@ def test_px4_custom_modes():
     assert FlightMode.LOITER.custom_mode == 50593792
     assert FlightMode.OFFBOARD.custom_mode == 393216
     assert FlightMode.from_px4(4, 5) is FlightMode.RTL
-    assert FlightMode.from_px4(3, 1) is FlightMode.POSCTL
+    assert FlightMode.from_px4(3, 1) is FlightMode.ORBIT  # PX4_CUSTOM_SUB_MODE_POSCTL_ORBIT
+    assert FlightMode.from_px4(3, 2) is FlightMode.POSCTL
+    assert FlightMode.ORBIT.custom_mode == (3 << 16) | (1 << 24)
     assert FlightMode.from_px4(4, 17) is None
 
 

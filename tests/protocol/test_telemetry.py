@@ -130,5 +130,8 @@ def test_the_vehicle_sends_each_stream_on_its_link_at_its_rate(vehicle):
             counts[link][msg.get_msgId()] = counts[link].get(msg.get_msgId(), 0) + 1
     for link, rates in enumerate((GCS_RATES_HZ, ONBOARD_RATES_HZ)):
         for msg_id, hz in rates.items():
+            if msg_id == mavlink.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS:  # only while orbiting, as PX4
+                assert msg_id not in counts[link]
+                continue
             assert counts[link][msg_id] == pytest.approx(10 * hz, abs=1)
     assert math.isfinite(vehicle.sim.state.pos_ned_m[2])

@@ -111,3 +111,20 @@ def test_a_stream_silent_for_com_of_loss_t_is_lost():
     offboard.on_message(local(2552), 0)
     assert offboard.setpoint(state(), 1_000_000) is not None
     assert offboard.setpoint(state(), 1_000_001) is None
+
+
+def test_a_position_outside_the_world_is_rejected_counted_and_said_once_per_run():
+    from autopilot.flight_area import FlightArea
+    from autopilot.mission.geometry import NedBox
+
+    area = FlightArea(NedBox((-5.0, -5.0, -10.0), (5.0, 5.0, 0.0)))
+    offboard = OffboardInput(1, 1, FRAMES, ParamStore.default(), area)
+    assert offboard.on_message(local(2552), 0) == []
+    said = offboard.on_message(local(2552, pos=(1.0, 8.0, -3.0)), 10)
+    assert {m.get_type() for m in said} == {"STATUSTEXT"}
+    assert "3.0 m beyond the world's east edge" in "".join(m.text for m in said)
+    assert offboard.on_message(local(2552, pos=(1.0, 9.0, -3.0)), 20) == []  # once per run of refusals
+    assert offboard.rejected == 2
+    assert offboard.setpoint(state(), 30).pos_ned_m == pytest.approx((1.0, 2.0, -3.0))  # still the last usable one
+    offboard.on_message(local(2552), 40)
+    assert offboard.on_message(local(2552, pos=(1.0, 2.0, -12.0)), 50)  # a new run is said again
