@@ -3,7 +3,9 @@
 Every commanded position (DO_REPOSITION, goto, an orbit's circle, an offboard position setpoint)
 is checked against it before anything flies there, so a target beyond a wall is refused with the
 wall it would hit instead of being flown into it. The box is the map boundary shrunk by the
-vehicle's half extents: the vehicle's centre anywhere inside keeps its body off the walls.
+vehicle's half extents at the walls and the ceiling, so the vehicle's centre anywhere inside keeps
+its body off them, and reaches down to the floor itself: a setpoint on the ground is where a landed
+vehicle is (MAVSDK's offboard examples send (0, 0, 0) before starting), and the ground holds it.
 """
 
 import math

@@ -144,7 +144,10 @@ def build(args: argparse.Namespace) -> Autopilot:
     rates = [GCS_RATES_HZ, ONBOARD_RATES_HZ] + [GCS_RATES_HZ] * len(args.out)
     ceiling_down = -(float(world_map.boundary.max_m[2]) - hz - _CEILING_CLEARANCE_M)
     origin = _placed(args, enu_to_ned((x, y, ground_m)))
-    area = FlightArea(NedBox.from_enu(world.free_min_m, world.free_max_m))
+    # the walls and ceiling less the vehicle's half extents; the floor itself, where a landed vehicle's
+    # setpoint is (MAVSDK's offboard examples start from the setpoint (0, 0, 0))
+    floor_enu_m = (float(world.free_min_m[0]), float(world.free_min_m[1]), float(world_map.boundary.min_m[2]))
+    area = FlightArea(NedBox.from_enu(floor_enu_m, world.free_max_m))
     vehicle = Vehicle(sim, store, origin, system_id, rates, ceiling_down,
                       retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * args.speedup * 1e6), flight_area=area)
     frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2],
