@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from autopilot.estimator import EstimatorFlags, EstimatorStatus
 from autopilot.telemetry.battery import BatteryState
 from autopilot.telemetry.health import sensor_bits
-from autopilot.types import Home
+from autopilot.types import Home, OrbitStatus
 from sim.frames import quat_conjugate, quat_rotate, quat_to_euler
 from sim.geodesy import LocalProjection
 from sim.mavlink import (
@@ -22,6 +22,7 @@ from sim.mavlink import (
     MavAutopilot,
     MavBatteryFunction,
     MavBatteryType,
+    MavFrame,
     MavLandedState,
     MavModeFlag,
     MavProtocolCapability,
@@ -58,6 +59,8 @@ CAPABILITIES = (
     | MavProtocolCapability.SET_POSITION_TARGET_LOCAL_NED
     | MavProtocolCapability.FLIGHT_TERMINATION
     | MavProtocolCapability.MAVLINK2
+    | MavProtocolCapability.MISSION_FENCE
+    | MavProtocolCapability.MISSION_RALLY
 )
 # Reported as PX4 v1.15.0 release ((major << 24) | (minor << 16) | (patch << 8) | 255 = official).
 FLIGHT_SW_VERSION = (1 << 24) | (15 << 16) | (0 << 8) | 255
@@ -86,6 +89,8 @@ class VehicleSnapshot:
     """The estimator's health (ESTIMATOR_STATUS, SYS_STATUS's AHRS and position bits); None: not running."""
     gps: GpsSample | None = None
     """The latest GPS sample received (GPS_RAW_INT), None before the first."""
+    orbit: OrbitStatus | None = None
+    """The orbit being flown, if any."""
 
 
 def _gps_ok(s: VehicleSnapshot) -> bool:
@@ -111,7 +116,7 @@ def heartbeat(s: VehicleSnapshot) -> mavlink.MAVLink_message:
         base |= MavModeFlag.SAFETY_ARMED
     if s.mode.is_auto:
         base |= _AUTO_FLAGS
-    elif s.mode is FlightMode.POSCTL:
+    elif s.mode in (FlightMode.POSCTL, FlightMode.ORBIT):
         base |= MavModeFlag.STABILIZE_ENABLED | MavModeFlag.GUIDED_ENABLED
     if s.crashed:
         status = MavState.EMERGENCY
@@ -200,6 +205,15 @@ def home_position(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     )
 
 
+def orbit_execution_status(s: VehicleSnapshot) -> mavlink.MAVLink_message | None:
+    """Only while orbiting, as PX4 sends it from each orbit_status: the centre in MAV_FRAME_GLOBAL, AMSL."""
+    if s.orbit is None:
+        return None
+    lat, lon, alt = s.origin.to_global(*s.orbit.centre_ned_m)
+    return mavlink.MAVLink_orbit_execution_status_message(s.time_us, s.orbit.radius_m, MavFrame.GLOBAL,
+                                                          _deg_e7(lat), _deg_e7(lon), alt)
+
+
 def landed_state(s: VehicleSnapshot) -> int:
     """MAV_LANDED_STATE the way PX4's land detector and navigator report it."""
     if s.landed:
@@ -279,7 +293,8 @@ def statustext(severity: int, text: str) -> list[mavlink.MAVLink_message]:
     return [mavlink.MAVLink_statustext_message(severity, chunk, text_id, seq) for seq, chunk in enumerate(chunks)]
 
 
-Builder = Callable[[VehicleSnapshot], mavlink.MAVLink_message]
+Builder = Callable[[VehicleSnapshot], mavlink.MAVLink_message | None]
+"""None: nothing to send now (ORBIT_EXECUTION_STATUS while not orbiting)."""
 BUILDERS: dict[int, Builder] = {
     mavlink.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
     mavlink.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
@@ -297,5 +312,6 @@ BUILDERS: dict[int, Builder] = {
     mavlink.MAVLINK_MSG_ID_HIGHRES_IMU: highres_imu,
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: servo_output_raw,
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: mission_current_none,
+    mavlink.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS: orbit_execution_status,
     mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
 }
