@@ -27,14 +27,15 @@ from autopilot.control.thrust_attitude import ThrustAttitude
 from autopilot.control.velocity import VelocityControl
 from autopilot.params import ParamStore
 from autopilot.params.tables.control import GAIN_PRESET_PAPER, PAPER_GAINS
+from sim import vec3
 from sim.frames import quat_to_euler
 from sim.quadrotor import PHYSICS_RATE_HZ, VehicleParams
+from sim.vec3 import Vec3
 
 RATE_LOOP_HZ = PHYSICS_RATE_HZ
 ATTITUDE_LOOP_HZ = 250
 POSITION_LOOP_HZ = 100
 
-Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 Rotors = tuple[float, float, float, float]
 
@@ -163,8 +164,7 @@ class FlightControl:
         self._attitude.set_rate_limits(math.radians(get("MC_ROLLRATE_MAX")), math.radians(get("MC_PITCHRATE_MAX")),
                                        math.radians(get("MC_YAWRATE_MAX")))
         axes = ("ROLLRATE", "PITCHRATE", "YAWRATE")
-        self._rate.set_gains(tuple(gain(f"MC_{a}_P") for a in axes), tuple(gain(f"MC_{a}_I") for a in axes),
-                             tuple(gain(f"MC_{a}_D") for a in axes))  # type: ignore[arg-type]
+        self._rate.set_gains(*(vec3.as_vec3(gain(f"MC_{a}_{term}") for a in axes) for term in "PID"))
         self._rate.set_integrator_limits((get("MC_RR_INT_LIM"), get("MC_PR_INT_LIM"), get("MC_YR_INT_LIM")))
         self._rate.set_derivative_cutoff(get("IMU_DGYRO_CUTOFF"))
 

@@ -45,10 +45,17 @@ from autopilot.run_report import RunReport
 from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ
 from autopilot.tlog import TlogWriter
 from autopilot.vehicle import Vehicle
-from sim.clock import (SPEEDUP_MAX, FreeRunningDriver, RealTimeDriver, SimClock, format_speedup, make_driver,
-                       parse_speedup)
-from sim.errors import AUTOPILOT_READY_PREFIX, UserError
+from sim.clock import (
+    SPEEDUP_MAX,
+    FreeRunningDriver,
+    RealTimeDriver,
+    SimClock,
+    format_speedup,
+    make_driver,
+    parse_speedup,
+)
 from sim.environment import parse_wind
+from sim.errors import AUTOPILOT_READY_PREFIX, UserError
 from sim.frames import enu_to_ned
 from sim.geodesy import DEFAULT_HOME, LocalProjection, projection_placing
 from sim.mavlink import px4_ports

@@ -24,9 +24,11 @@ from autopilot.flight_area import FlightArea
 from autopilot.mission.geometry import MissionFrames
 from autopilot.telemetry.messages import statustext
 from autopilot.types import ParamReader
+from sim import vec3
 from sim.frames import quat_to_euler
 from sim.mavlink import GLOBAL_FRAMES, MavFrame, MAVLinkMessage, MavSeverity, PositionTargetTypemask
 from sim.quadrotor import QuadState
+from sim.vec3 import Vec3
 
 NAN = math.nan
 ENGAGE_MAX_AGE_US = 500_000
@@ -34,7 +36,6 @@ ENGAGE_MAX_AGE_US = 500_000
 
 _MASK = PositionTargetTypemask
 IGNORE_ALL_POSITION = _MASK.X_IGNORE | _MASK.Y_IGNORE | _MASK.Z_IGNORE
-Vec3 = tuple[float, float, float]
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,7 +132,7 @@ class OffboardInput:
 
 def _masked(values: Vec3, mask: int, first_bit: int) -> Vec3:
     """values with NaN where type_mask ignores them (bits first_bit, 2*first_bit, 4*first_bit)."""
-    return tuple(NAN if mask & (first_bit << i) else float(v) for i, v in enumerate(values))
+    return vec3.as_vec3(NAN if mask & (first_bit << i) else float(v) for i, v in enumerate(values))
 
 
 def _yaw_rotated(v: Vec3, yaw_rad: float) -> Vec3:

@@ -38,6 +38,7 @@ from autopilot.telemetry.battery import BatteryModel
 from autopilot.telemetry.messages import VehicleSnapshot, statustext
 from autopilot.telemetry.service import TelemetryService
 from autopilot.types import Decision, Event, Home
+from sim import vec3
 from sim.frames import quat_to_euler
 from sim.geodesy import LocalProjection
 from sim.mavlink import FlightMode, MavCmd, MAVLinkMessage, MavSeverity, mavlink
@@ -216,9 +217,9 @@ class Vehicle:
             self.outbox.extend((None, msg) for msg in self._mission.tick(now_us))
 
     def _sense(self, state: QuadState, now_us: int) -> None:
-        flying = self.commander.armed and self.setpoint is not None
-        thrust = self.flight_control.snapshot.thrust_norm if flying else 0.0
-        descent_sp_mps = self.setpoint.vel_ned_mps[2] if flying else 0.0
+        setpoint = self.setpoint if self.commander.armed else None
+        thrust = self.flight_control.snapshot.thrust_norm if setpoint is not None else 0.0
+        descent_sp_mps = setpoint.vel_ned_mps[2] if setpoint is not None else 0.0
         self.land_detector.update(state, thrust, descent_sp_mps, now_us)
         self.battery.update(state.rotor_cmd, self.commander.armed, _COMMANDER_PERIOD_US * 1e-6)
 
@@ -266,7 +267,7 @@ class Vehicle:
         return LogSample(
             time_us=s.time_us, pos_ned_m=s.pos_ned_m, pos_sp_ned_m=sp.pos_ned_m if sp else _NAN3,
             vel_ned_mps=s.vel_ned_mps, vel_sp_ned_mps=control.vel_sp_ned_mps if sp else _NAN3,
-            q_wxyz=s.q_wxyz, euler_deg=tuple(math.degrees(a) for a in quat_to_euler(s.q_wxyz)),
+            q_wxyz=s.q_wxyz, euler_deg=vec3.as_vec3(math.degrees(a) for a in quat_to_euler(s.q_wxyz)),
             rate_frd_radps=s.rate_frd_radps, rate_sp_frd_radps=control.rate_sp_frd_radps if sp else _NAN3,
             rotor_cmd=s.rotor_cmd, armed=self.commander.armed,
             est_pos_ned_m=self.estimation.estimate.pos_ned_m, est_vel_ned_mps=self.estimation.estimate.vel_ned_mps,

@@ -25,8 +25,8 @@ import math
 
 from autopilot.control.pid import clamp
 from sim.frames import quat_conjugate, quat_multiply
+from sim.vec3 import Vec3
 
-Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 
 _ANTIPARALLEL = 1.0 - 1e-5

@@ -17,7 +17,9 @@ continuous, as the plan's is.
 import math
 from dataclasses import dataclass
 
-Vec3 = tuple[float, float, float]
+from sim import vec3
+from sim.vec3 import Vec3
+
 _EPS_M = 1e-9
 SPREAD_TOLERANCE = 0.15
 
@@ -45,10 +47,10 @@ class Leg:
     _spread: bool | None = None
 
     def __post_init__(self) -> None:
-        delta = tuple(b - a for a, b in zip(self.start_ned_m, self.end_ned_m, strict=True))
+        delta = vec3.sub(self.end_ned_m, self.start_ned_m)
         self.length_m = math.sqrt(sum(d * d for d in delta))
         if self.length_m > _EPS_M:
-            self.dir_ned = tuple(d / self.length_m for d in delta)
+            self.dir_ned = vec3.as_vec3(d / self.length_m for d in delta)
 
     @property
     def stop(self) -> bool:
@@ -90,19 +92,20 @@ class Leg:
     def sample(self) -> tuple[Vec3, Vec3, Vec3]:
         """Reference (position, velocity, acceleration) in NED, including the centripetal feed-forward."""
         s, v = self.s_m, self.speed_mps
-        pos = tuple(p + d * s for p, d in zip(self.start_ned_m, self.dir_ned, strict=True))
+        pos = vec3.as_vec3(p + d * s for p, d in zip(self.start_ned_m, self.dir_ned, strict=True))
         frac = s / self.length_m if self.length_m > _EPS_M else 1.0
         heading = self.dir_ned
-        if self._spread and self.tangent_start is not None:
-            blended = tuple(a + (b - a) * frac for a, b in zip(self.tangent_start, self.tangent_end, strict=True))
-            heading = _unit(blended, heading)
-        vel = tuple(d * v for d in heading)
-        curv = tuple(a + (b - a) * frac
-                     for a, b in zip(self.curvature_start_per_m, self.curvature_end_per_m, strict=True))
+        if self._spread and self.tangent_start is not None and self.tangent_end is not None:
+            blended = vec3.as_vec3(a + (b - a) * frac
+                                   for a, b in zip(self.tangent_start, self.tangent_end, strict=True))
+            heading = vec3.unit(blended, heading)
+        vel = vec3.scale(heading, v)
+        curv = vec3.as_vec3(a + (b - a) * frac
+                            for a, b in zip(self.curvature_start_per_m, self.curvature_end_per_m, strict=True))
         tangential = self.accel_now_mps2
-        if self._spread and self.ff_start_mps2 is not None:
+        if self._spread and self.ff_start_mps2 is not None and self.ff_end_mps2 is not None:
             tangential = self.ff_start_mps2 + (self.ff_end_mps2 - self.ff_start_mps2) * frac
-        acc = tuple(d * tangential + c * v * v for d, c in zip(heading, curv, strict=True))
+        acc = vec3.as_vec3(d * tangential + c * v * v for d, c in zip(heading, curv, strict=True))
         return pos, vel, acc
 
     def _finish(self) -> None:
@@ -125,11 +128,6 @@ class Leg:
         if abs(v - self.cruise_mps) < 1e-9:
             return 0.0, False
         return (a_max if v < self.cruise_mps else -a_max), True
-
-
-def _unit(v: Vec3, fallback: Vec3) -> Vec3:
-    norm = math.sqrt(sum(x * x for x in v))
-    return tuple(x / norm for x in v) if norm > 1e-9 else fallback
 
 
 def _time_to_cover(distance_m: float, speed_mps: float, accel_mps2: float, limit_s: float) -> float:

@@ -28,6 +28,7 @@ from autopilot.mission.geometry import MissionFrames
 from autopilot.mission.plan import Kind, PlanSettings, Step, compile_plan
 from autopilot.mission.store import MissionStore
 from autopilot.types import ParamReader, Vec3
+from sim import vec3
 from sim.frames import quat_to_euler
 from sim.mavlink import MissionState
 from sim.quadrotor import QuadState
@@ -87,7 +88,7 @@ class MissionExecutive:
             self._load(state, now_us)
         elif self._last_us is None or now_us - self._last_us > RESUME_GAP_US:
             self._resume(state, now_us)
-        dt_s = max(now_us - self._last_us, 0) * 1e-6
+        dt_s = 0.0 if self._last_us is None else max(now_us - self._last_us, 0) * 1e-6
         self._last_us = now_us
         if self._phase is Phase.FLY:
             self._advance(state, now_us, dt_s)
@@ -175,7 +176,7 @@ class MissionExecutive:
 
     def _leg_to(self, step: Step, speed_mps: float) -> None:
         here = self._hold_ned_m
-        target = tuple(here[i] if math.isnan(step.pos_ned_m[i]) else step.pos_ned_m[i] for i in range(3))
+        target = vec3.as_vec3(here[i] if math.isnan(step.pos_ned_m[i]) else step.pos_ned_m[i] for i in range(3))
         if step.kind is Kind.TAKEOFF:
             self._path.clear()
             self._path.start_leg(*takeoff_climb(here, target[2], self._params))
@@ -196,17 +197,18 @@ class MissionExecutive:
         """Move the reference on, through as many leg ends as dt_s covers."""
         time_left_s = self._path.lag_time_s(state.pos_ned_m, dt_s)
         while self._phase is Phase.FLY:
-            leg = self._path.leg
+            leg = self._path.current
             time_left_s = leg.advance(time_left_s)
             if not leg.done or not self._arrive(state, now_us) or time_left_s <= 0.0:
                 return
 
     def _arrive(self, state: QuadState, now_us: int) -> bool:
         """The reference is at the end of its leg: move on if the item allows it now; False to wait."""
-        step, leg = self._steps[self._idx], self._path.leg
+        step, leg = self._steps[self._idx], self._path.current
         self._hold_ned_m = leg.end_ned_m
         if not step.stop:
-            self._passed.append(_Passed(step, unit_to(leg.end_ned_m, step.next_ned_m, leg.dir_ned)))
+            after = step.next_ned_m if step.next_ned_m is not None else leg.end_ned_m
+            self._passed.append(_Passed(step, unit_to(leg.end_ned_m, after, leg.dir_ned)))
             self._begin(self._idx + 1, now_us, leg.speed_mps)
             return True
         if not self._vehicle_at(step, leg.end_ned_m, state):

@@ -21,10 +21,10 @@ from dataclasses import dataclass
 
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.types import ParamReader, Vec3
+from sim import vec3
 
 from .leg import Leg
 
-ZERO3: Vec3 = (0.0, 0.0, 0.0)
 ACC_FF_SMOOTHING_S = 0.1
 """Time constant of the acceleration feed-forward: cruise-and-brake legs step their acceleration,
 and a stepped feed-forward kicks the velocity loop's derivative term into oscillation."""
@@ -68,7 +68,7 @@ class PathReference:
         self._feed_forward = acceleration_feed_forward
         self.leg: Leg | None = None
         self._scale = 1.0
-        self._acc_ff: Vec3 = ZERO3
+        self._acc_ff: Vec3 = vec3.ZERO
 
     @property
     def current(self) -> Leg:
@@ -82,14 +82,14 @@ class PathReference:
         return self._params.get("MPC_ACC_HOR")
 
     def start_leg(self, start_ned_m: Vec3, end_ned_m: Vec3, cruise_mps: float, end_mps: float,
-                  speed_mps: float = 0.0, next_ned_m: Vec3 | None = None, curvature_end_per_m: Vec3 = ZERO3,
+                  speed_mps: float = 0.0, next_ned_m: Vec3 | None = None, curvature_end_per_m: Vec3 = vec3.ZERO,
                   following: Following | None = None) -> Leg:
         """The leg from start to end; `next_ned_m` is where the path goes after end when it is flown through."""
         accel = self.accel_mps2
         if next_ned_m is not None:
             end_mps = min(end_mps, corner_speed_limit(start_ned_m, end_ned_m, next_ned_m, accel))
         previous = self.leg if self.leg is not None and not self.leg.stop else None
-        leg = Leg(start_ned_m, end_ned_m, 0.0, end_mps, accel, previous.curvature_end_per_m if previous else ZERO3,
+        leg = Leg(start_ned_m, end_ned_m, 0.0, end_mps, accel, previous.curvature_end_per_m if previous else vec3.ZERO,
                   curvature_end_per_m)
         leg.cruise_mps = self._vertical_cap_mps(cruise_mps, leg.dir_ned[2])
         leg.speed_mps = speed_mps
@@ -102,7 +102,7 @@ class PathReference:
             after = unit_to(end_ned_m, next_ned_m, leg.dir_ned)
             d = leg.dir_ned
             mean = (d[0] + after[0], d[1] + after[1], d[2] + after[2])
-            leg.tangent_end = unit_to(ZERO3, mean, leg.dir_ned)
+            leg.tangent_end = unit_to(vec3.ZERO, mean, leg.dir_ned)
         else:
             leg.tangent_end = leg.dir_ned
         self.leg = leg
@@ -139,7 +139,7 @@ class PathReference:
     def clear(self) -> None:
         """No path (a hold, a wait, a descent): the next leg starts from rest, without feed-forward."""
         self.leg = None
-        self._acc_ff = ZERO3
+        self._acc_ff = vec3.ZERO
 
     def _nominal_accel_mps2(self, start_ned_m: Vec3, following: Following, speed_mps: float) -> float:
         """The nominal path acceleration of the following leg when entered at speed_mps."""

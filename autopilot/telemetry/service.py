@@ -66,7 +66,8 @@ class TelemetryService:
         if not (math.isfinite(msg_id) and math.isfinite(interval)):
             return Decision(MavResult.FAILED, "SET_MESSAGE_INTERVAL: p1 (message id) and p2 (interval) must be set")
         if any(cmd.param(i, 0.0) != 0.0 for i in (3, 4, 7)):
-            return Decision(MavResult.FAILED, "SET_MESSAGE_INTERVAL: p3, p4 and the response target p7 must be unset or 0")
+            return Decision(MavResult.FAILED,
+                            "SET_MESSAGE_INTERVAL: p3, p4 and the response target p7 must be unset or 0")
         if int(msg_id) == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
             return Decision(MavResult.FAILED, "the HEARTBEAT rate is fixed at 1 Hz")
         if not self._schedules[cmd.link].set_interval(int(msg_id), int(interval), now_us):
@@ -80,7 +81,8 @@ class TelemetryService:
     def _answer_interval(self, link: int, msg_id: float) -> Decision:
         # MESSAGE_INTERVAL's message_id is a uint16, so larger ids (MAVLink 2 allows 2^24) cannot be answered.
         if not math.isfinite(msg_id) or not 0 <= msg_id < 2**16:
-            return Decision(MavResult.DENIED, "the message id must be a number in [0, 65535]: MESSAGE_INTERVAL carries no larger one")
+            return Decision(MavResult.DENIED,
+                            "the message id must be a number in [0, 65535]: MESSAGE_INTERVAL carries no larger one")
         interval = self._schedules[link].interval_us(int(msg_id))
         self.outbox.append((link, mavlink.MAVLink_message_interval_message(int(msg_id), interval)))
         return ACCEPT

@@ -36,7 +36,7 @@ PARAMS = (
     ),
     float_param("MPC_JERK_AUTO", 8.0, 1.0, 80.0, "m/s^3", "Jerk limit of that stop"),
     float_param("MC_ORBIT_RAD_MAX", 1000.0, 1.0, 10_000.0, "m", "Largest radius of an Orbit (MAV_CMD_DO_ORBIT)"),
-    float_param("MPC_YAWRAUTO_MAX", 45.0, 0.0, 360.0, "deg/s", "Yaw rate limit of the automatic modes' heading (Orbit)"),
+    float_param("MPC_YAWRAUTO_MAX", 45.0, 0.0, 360.0, "deg/s", "Yaw rate limit of the automatic heading (Orbit)"),
     int_param("SYS_FAILURE_EN", 0, 0, 1, "", "Enable failure injection (MAV_CMD_INJECT_FAILURE): 0 off, 1 on"),
     float_param("RTL_RETURN_ALT", 60.0, 0.0, 500.0, "m", "Return height above home when there is no breadcrumb trail"),
     int_param("MAV_SYS_ID", 1, 1, 250, "", "MAVLink system id (set from --instance at start)"),
