@@ -40,15 +40,16 @@ def test_a_bad_wind_is_one_line_and_exit_status_2(wind):
 def test_gps_raw_int_shows_a_noisy_3d_fix():
     with running_autopilot(INSTANCE, None, None, speedup=5.0) as ap:
         mav = mavlink_client(ap)
-        fixes = []
-        while len(fixes) < 20:
+        samples = {}
+        while len(samples) < 20:  # 20 receiver samples (the stream may repeat one: it reports the latest)
             msg = mav.recv_match(type="GPS_RAW_INT", blocking=True, timeout=5)
             assert msg is not None
-            fixes.append(msg)
+            samples[msg.time_usec] = msg
+        fixes = list(samples.values())
     assert all(m.fix_type == M.GPS_FIX_TYPE_3D_FIX and m.satellites_visible >= 8 for m in fixes)
     assert all(m.h_acc > 0 and m.v_acc > 0 for m in fixes)
     # Standing still on the ground, the reported position still wanders: the receiver's noise.
-    assert len({(m.lat, m.lon) for m in fixes}) > 10
+    assert len({(m.lat, m.lon) for m in fixes}) >= 18
     spread_m = np.std([m.lat for m in fixes]) * 1e-7 * 111_320.0
     assert 0.02 < spread_m < 1.0
 
