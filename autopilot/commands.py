@@ -68,8 +68,10 @@ class CommandDispatcher:
 
     `state_token()` returns something that changes whenever the vehicle's arming state or mode
     changes; `retransmit_window_us` is how long (simulated time) a duplicate is recognised.
-    Commands in `always_run` (requests for messages) are never treated as duplicates: a client
-    repeats them because the answer was lost, so the answer must go out again.
+    Commands in `always_run` (requests for messages) are not treated as duplicates when repeated
+    as new commands (confirmation 0): a client asks again because the answer was lost, so the
+    answer must go out again. A COMMAND_LONG whose confirmation is above 0 declares itself a
+    retransmission, so one matching the previous command is only re-ACKed, whatever its kind.
     """
 
     def __init__(
@@ -102,12 +104,13 @@ class CommandDispatcher:
         sender = (command.source_system, command.source_component)
         key = (command.command, _nan_safe(command.params), command.frame, link)
         previous = self._last_by_sender.get(sender)
+        retransmission = getattr(msg, "confirmation", 0) > 0  # COMMAND_INT has no confirmation field
         if (
-            command.command not in self._always_run
-            and previous is not None
+            previous is not None
             and previous.key == key
             and now_us - previous.time_us <= self._window_us
-            and previous.state_after == self._state_token()
+            and (retransmission or (command.command not in self._always_run
+                                    and previous.state_after == self._state_token()))
         ):
             self.duplicates += 1
             return self._ack(command, previous.decision)

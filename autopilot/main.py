@@ -153,6 +153,7 @@ def build(args: argparse.Namespace) -> Autopilot:
                            NedBox.from_enu(world_map.boundary.min_m, world_map.boundary.max_m))
     vehicle.attach_mission(MissionService(frames, store, system_id))
     vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store))
+    vehicle.epoch_unix_us = int(time.time() * 1e6) - vehicle.sim.time_us
     tlog = rerun = None
     if args.run_dir is not None:
         try:

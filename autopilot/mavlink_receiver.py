@@ -2,7 +2,8 @@
 
 COMMAND_LONG / COMMAND_INT go to the command dispatcher (a message a command requests goes out
 before its ACK); SET_MODE is decoded into PX4's main and sub mode; a GCS HEARTBEAT feeds the
-commander's data-link monitor; PING is answered; FILE_TRANSFER_PROTOCOL gets a NAK (there are
+commander's data-link monitor; PING is answered; a TIMESYNC request is answered with our time
+(PX4's timesync.cpp); FILE_TRANSFER_PROTOCOL gets a NAK (there are
 no files); PARAM_* go to the parameter protocol (a PARAM_SET's echo to every link, as PX4);
 MISSION_* to the mission component (MISSION_ACK UNSUPPORTED without one); SET_POSITION_TARGET_*
 to the offboard input. `handle` returns the replies as (link, message) pairs, link None meaning
@@ -59,6 +60,7 @@ class MavlinkReceiver:
             mavlink.MAVLINK_MSG_ID_COMMAND_LONG: self._on_command, mavlink.MAVLINK_MSG_ID_COMMAND_INT: self._on_command,
             mavlink.MAVLINK_MSG_ID_SET_MODE: self._on_set_mode, mavlink.MAVLINK_MSG_ID_HEARTBEAT: self._on_heartbeat,
             mavlink.MAVLINK_MSG_ID_PING: self._on_ping, mavlink.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL: self._on_ftp,
+            mavlink.MAVLINK_MSG_ID_TIMESYNC: self._on_timesync,
         }
 
     def handled_ids(self) -> frozenset[int]:
@@ -106,6 +108,13 @@ class MavlinkReceiver:
         if msg.target_system != 0:
             return []
         reply = mavlink.MAVLink_ping_message(msg.time_usec, msg.seq, msg.get_srcSystem(), msg.get_srcComponent())
+        return [(link, reply)]
+
+    def _on_timesync(self, link: int, msg: MAVLinkMessage, now_us: int) -> list[Outbound]:
+        """tc1 = 0 is a request: PX4 answers tc1 = its time in ns, ts1 echoed; tc1 != 0 answers a request of ours."""
+        if msg.tc1 != 0:
+            return []
+        reply = mavlink.MAVLink_timesync_message(now_us * 1000, msg.ts1)
         return [(link, reply)]
 
     def _on_ftp(self, link: int, msg: MAVLinkMessage, now_us: int) -> list[Outbound]:

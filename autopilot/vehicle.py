@@ -120,6 +120,8 @@ class Vehicle:
         self.events: list[Event] = []
         self.comm_errors = 0
         """Bad datagrams on all links (set by the process shell); SYS_STATUS.errors_comm reports it."""
+        self.epoch_unix_us = 0
+        """Unix time at simulated time 0 (set by the process shell); SYSTEM_TIME reports it."""
         self._next_commander_us = state.time_us
 
     # ----- wiring seams -----------------------------------------------------------------------
@@ -241,7 +243,7 @@ class Vehicle:
             time_us=self.sim.time_us, system_id=self.system_id, state=self.sim.state, armed=c.armed, mode=c.mode,
             landed=landed, failsafe=c.link_lost, crashed=self.sim.crash is not None,
             prearm_ok=c.prearm_failure(landed, self.sim.time_us) is None, home=c.home, origin=self.origin,
-            battery=self.battery.state, comm_errors=self.comm_errors,
+            battery=self.battery.state, comm_errors=self.comm_errors, epoch_unix_us=self.epoch_unix_us,
         )
 
     def log_sample(self) -> LogSample:

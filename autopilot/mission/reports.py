@@ -2,9 +2,10 @@
 
 MISSION_CURRENT is built on request (the telemetry stream sends it at 1 Hz) and also sent at
 once whenever the current item, the mission or its state changes (MAVSDK's
-set_current_mission_item waits for it). Each MISSION_ITEM_REACHED is sent when it happens, and
-the latest one is repeated at 1 Hz up to REACHED_REPEATS times, as PX4 does, so a lossy link
-still learns the mission's progress.
+set_current_mission_item waits for it). Each MISSION_ITEM_REACHED is sent when it happens and
+re-sent at 1 Hz up to REACHED_REPEATS times, as PX4 re-sends reached items for lossy links;
+every recently reached item is repeated, not only the latest, because items of a short mission
+are reached less than a second apart and the loss of the one sent before the next would be final.
 """
 
 from autopilot.navigator.mission import MissionExecutive
@@ -23,18 +24,21 @@ class MissionReporter:
     def __init__(self, store: MissionStore, executive: MissionExecutive) -> None:
         self._store, self._executive = store, executive
         self._current_key: tuple[int, int, int, bool] | None = None
-        self._last_reached = 0
         self._reached_sent_us = 0
-        self._repeats_left = 0
+        self._repeats_left: dict[int, int] = {}
+        """Recently reached items (in the order reached) and how many repeats each has left."""
 
     def tick(self, now_us: int, in_mission_mode: bool) -> list[mavlink.MAVLink_message]:
         out = []
         for seq in self._executive.pop_reached():
             out.append(mavlink.MAVLink_mission_item_reached_message(seq))
-            self._last_reached, self._reached_sent_us, self._repeats_left = seq, now_us, REACHED_REPEATS
+            self._repeats_left.pop(seq, None)
+            self._repeats_left[seq] = REACHED_REPEATS
+            self._reached_sent_us = now_us
         if self._repeats_left and now_us - self._reached_sent_us >= REPEAT_PERIOD_US:
-            out.append(mavlink.MAVLink_mission_item_reached_message(self._last_reached))
-            self._reached_sent_us, self._repeats_left = now_us, self._repeats_left - 1
+            out.extend(mavlink.MAVLink_mission_item_reached_message(seq) for seq in self._repeats_left)
+            self._repeats_left = {seq: n - 1 for seq, n in self._repeats_left.items() if n > 1}
+            self._reached_sent_us = now_us
         if self._key(in_mission_mode) != self._current_key:
             out.append(self.current(in_mission_mode))
         return out

@@ -76,7 +76,8 @@ def _check_params(item: MissionItem) -> MavMissionResult:
         if p2 < 0 or math.isinf(p2):
             return MavMissionResult.INVALID_PARAM2
     elif item.command in (MavCmd.NAV_LOITER_TIME, MavCmd.NAV_DELAY):
-        if not (math.isfinite(p1) and p1 >= 0):
+        unset = item.command == MavCmd.NAV_LOITER_TIME and math.isnan(p1)  # no hold time: flown as 0 s
+        if not unset and not (math.isfinite(p1) and p1 >= 0):
             return MavMissionResult.INVALID_PARAM1
     elif item.command == MavCmd.DO_CHANGE_SPEED:
         speed_ok = math.isfinite(p2) and (p2 > 0 or p2 in (SPEED_UNCHANGED, SPEED_DEFAULT))

@@ -75,6 +75,8 @@ class VehicleSnapshot:
     battery: BatteryState
     comm_errors: int = 0
     """Bad datagrams received on all links, reported as SYS_STATUS.errors_comm."""
+    epoch_unix_us: int = 0
+    """Unix time at simulated time 0 (0: unknown); the vehicle's wall clock runs on simulated time, as in lockstep."""
 
 
 def _time_ms(s: VehicleSnapshot) -> int:
@@ -226,6 +228,11 @@ def mission_current_none(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     return mavlink.MAVLink_mission_current_message(0, UINT16_MAX, MissionState.NO_MISSION, 0)
 
 
+def system_time(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    unix_us = s.epoch_unix_us + s.time_us if s.epoch_unix_us else 0
+    return mavlink.MAVLink_system_time_message(unix_us, _time_ms(s) & 0xFFFFFFFF)
+
+
 def autopilot_version(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     return mavlink.MAVLink_autopilot_version_message(
         CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, _UID_BASE + s.system_id
@@ -259,5 +266,6 @@ BUILDERS: dict[int, Builder] = {
     mavlink.MAVLINK_MSG_ID_HIGHRES_IMU: highres_imu,
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: servo_output_raw,
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: mission_current_none,
+    mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: system_time,
     mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: autopilot_version,
 }

@@ -26,6 +26,7 @@ GCS_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: 0.5,
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 1.0,
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
+    mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
 }
 # PX4's ONBOARD mode, used on the API link (14580+i -> 14540+i); "unlimited" GPS is the 10 Hz GPS rate.
 ONBOARD_RATES_HZ: Mapping[int, float] = {
@@ -44,6 +45,7 @@ ONBOARD_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_HIGHRES_IMU: 50.0,
     mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: 10.0,
     mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
+    mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
 }
 
 STOPPED = -1

@@ -47,11 +47,10 @@ SCENARIOS: dict[str, Scenario] = {
     "parameters": Scenario(params_commands.lossy_parameters, "set_retries"),
     "commands": Scenario(params_commands.lossy_commands, "commands_received", link_args=("--drop-down", "0"),
                          wants_stop=True),
-    "reached": Scenario(defects.reached_under_loss, "reached", fails_today=True),
-    "request_retransmit": Scenario(defects.request_message_retransmit, "versions", link_args=("--drop", "0"),
-                                   fails_today=True),
-    "loiter_nan": Scenario(defects.loiter_time_nan, "result", fails_today=True),
-    "timesync": Scenario(defects.timesync, "tc1", fails_today=True),
+    "reached": Scenario(defects.reached_under_loss, "reached"),
+    "request_retransmit": Scenario(defects.request_message_retransmit, "versions", link_args=("--drop", "0")),
+    "loiter_nan": Scenario(defects.loiter_time_nan, "result"),
+    "timesync": Scenario(defects.timesync, "tc1"),
 }
 
 

@@ -1,7 +1,6 @@
-"""Scenarios the autopilot fails today (issue 15's findings); tools/soak_link.py runs them, the suite does not yet.
+"""Scenarios from issue 15's findings (each a defect the autopilot once had), in the suite and the soak.
 
-Each states the requirement as the issue does and fails with the measured figure until the
-autopilot is fixed; then it joins the suite (tests/sitl/test_link_scenarios.py).
+Each states the requirement as the issue does and fails with the measured figure if the defect returns.
 """
 
 import math

@@ -154,6 +154,17 @@ def test_a_retransmitted_command_runs_once_and_is_acknowledged_again(vehicle):
     assert started == ["Takeoff to 2.50 m above home"]  # the ground station prints heights as 2.50 m too
 
 
+def test_a_request_retransmitted_with_confirmation_1_is_acknowledged_again_not_run_again(vehicle):
+    request = (M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    first = send(vehicle, command_long(*request))
+    again = send(vehicle, over_the_wire(M.MAVLink_command_long_message(SYS, 1, *request[:1], 1, request[1],
+                                                                       *[NAN] * 6)), now_us=500_000)
+    versions = [m for _, m in first + again if m.get_msgId() == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION]
+    assert len(versions) == 1 and the_ack(again).result == M.MAV_RESULT_ACCEPTED
+    asked_anew = send(vehicle, command_long(*request), now_us=1_000_000)  # confirmation 0: the answer was lost
+    assert [m.get_msgId() for _, m in asked_anew] == [M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, M.MAVLINK_MSG_ID_COMMAND_ACK]
+
+
 def test_the_same_command_after_the_state_changed_runs_again(vehicle):
     send(vehicle, command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1))
     now = run(vehicle, 0, 10.5)  # COM_DISARM_PRFLT: auto-disarm after 10 s on the ground
@@ -186,6 +197,13 @@ def test_mission_messages_get_mission_ack_unsupported_without_a_mission_componen
     (ack,) = [m for _, m in out]
     assert ack.get_msgId() == M.MAVLINK_MSG_ID_MISSION_ACK and ack.type == M.MAV_MISSION_UNSUPPORTED
     assert (ack.target_system, ack.target_component) == (245, 190)
+
+
+def test_timesync_request_is_answered_with_our_time_in_ns_and_its_ts1_echoed(vehicle):
+    out = send(vehicle, over_the_wire(M.MAVLink_timesync_message(0, 987_654_321)), now_us=2_500_000)
+    (reply,) = [m for _, m in out]
+    assert (reply.get_msgId(), reply.tc1, reply.ts1) == (M.MAVLINK_MSG_ID_TIMESYNC, 2_500_000_000, 987_654_321)
+    assert send(vehicle, over_the_wire(M.MAVLink_timesync_message(5, 987_654_321))) == []  # a reply, not a request
 
 
 def test_ping_is_answered_to_its_sender(vehicle):

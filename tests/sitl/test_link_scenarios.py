@@ -10,7 +10,8 @@ pytestmark = pytest.mark.sitl
 SEEDS = (1, 2, 3)
 # One instance per scenario (60-79 are the bad-link tests'), so a leftover of one never meets another.
 INSTANCES = {"mission_500": 60, "abort_silent": 61, "abort_cancel": 62, "abort_bad_item": 63,
-             "competing_count": 64, "parameters": 65, "commands": 66}
+             "competing_count": 64, "parameters": 65, "commands": 66, "reached": 67,
+             "request_retransmit": 68, "loiter_nan": 69, "timesync": 70}
 
 
 def test_every_scenario_that_passes_today_is_in_the_suite():

@@ -149,7 +149,7 @@ def test_mission_state_follows_the_flight():
     assert ex.mission_state(True) == 1 and ex.engage_refusal(0) == "no mission uploaded"
 
 
-def test_reports_send_mission_current_on_change_and_repeat_the_last_reached():
+def test_reports_send_mission_current_on_change_and_repeat_every_reached_item():
     f = Follower([local(0, 16), local(1, 16, n=2.0)])
     out = f.reporter.tick(0, False)
     assert [m.get_type() for m in out] == ["MISSION_CURRENT"] and (out[0].total, out[0].mission_state) == (2, 2)
@@ -159,8 +159,8 @@ def test_reports_send_mission_current_on_change_and_repeat_the_last_reached():
     assert list(dict.fromkeys(reached)) == [0, 1] and reached.count(0) >= 2  # 0 repeated until 1 came
     current = [m for m in msgs if m.get_type() == "MISSION_CURRENT"]
     assert [(m.seq, m.mission_state, m.mission_mode) for m in current] == [(1, 3, 1), (1, 5, 1)]
-    repeats = [m for t in range(1, 15) for m in f.reporter.tick(f.now_us + t * 1_000_000, True)
+    repeats = [m.seq for t in range(1, 15) for m in f.reporter.tick(f.now_us + t * 1_000_000, True)
                if m.get_type() == "MISSION_ITEM_REACHED"]
-    assert set(m.seq for m in repeats) == {1} and reached.count(1) + len(repeats) == 1 + REACHED_REPEATS
+    assert [(reached + repeats).count(seq) for seq in (0, 1)] == [1 + REACHED_REPEATS] * 2  # each, not the last only
     f.store.clear()
     assert f.reporter.current(False).total == 65535
