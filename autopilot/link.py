@@ -17,6 +17,12 @@ Address = tuple[str, int]
 _MAX_PEERS = 8
 _MAX_DATAGRAM_BYTES = 65535
 _BAD_MESSAGE_TYPES = (mavlink.MAVLink_bad_data, mavlink.MAVLink_unknown)
+_MAGICS = (mavlink.PROTOCOL_MARKER_V2, mavlink.PROTOCOL_MARKER_V1)
+_V1_OVERHEAD = 8  # magic, len, seq, sys, comp, msgid, 2 CRC bytes
+_V2_OVERHEAD = 12  # magic, len, incompat, compat, seq, sys, comp, 3 msgid bytes, 2 CRC bytes
+_SIGNATURE_BYTES = 13
+_RECEIVE_BUFFER_BYTES = 1 << 21
+"""Asked of the kernel (which caps it at net.core.rmem_max): a burst of a flood waits here instead of being dropped."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -30,10 +36,17 @@ class LinkStats:
     send_errors: int
 
 
-def parse_datagram(data: bytes) -> tuple[list[mavlink.MAVLink_message], bool]:
-    """Decode one UDP datagram on its own. Returns (the valid messages, whether any part was bad)."""
-    parser = mavlink.MAVLink(None)
-    parser.robust_parsing = True
+def parse_datagram(data: bytes, parser: mavlink.MAVLink | None = None) -> tuple[list[mavlink.MAVLink_message], bool]:
+    """Decode one UDP datagram on its own. Returns (the valid messages, whether any part was bad).
+
+    `parser` (one of `new_parser()`) saves building one per datagram; it must be replaced when
+    `parser.buf_len()` is not 0 afterwards, since it then holds a partial frame. Cheap checks come
+    first so that a flood of junk costs little: a peer's datagram starts with a frame, and one
+    shorter than its first frame's length is truncated.
+    """
+    if data and (data[0] not in _MAGICS or len(data) < _frame_length(data)):
+        return [], True
+    parser = parser or new_parser()
     try:
         decoded = parser.parse_buffer(data) or []
     except Exception:  # third-party decoding of untrusted bytes: a failure costs this datagram only
@@ -41,6 +54,22 @@ def parse_datagram(data: bytes) -> tuple[list[mavlink.MAVLink_message], bool]:
     good = [msg for msg in decoded if not isinstance(msg, _BAD_MESSAGE_TYPES)]
     leftover = parser.buf_len() > 0
     return good, leftover or len(good) != len(decoded)
+
+
+def new_parser() -> mavlink.MAVLink:
+    parser = mavlink.MAVLink(None)
+    parser.robust_parsing = True
+    return parser
+
+
+def _frame_length(data: bytes) -> int:
+    """The length the frame starting `data` announces (header, payload, CRC, signature); 0 if too short to say."""
+    if len(data) < 3:
+        return 0
+    if data[0] == mavlink.PROTOCOL_MARKER_V1:
+        return _V1_OVERHEAD + data[1]
+    signed = data[2] & mavlink.MAVLINK_IFLAG_SIGNED
+    return _V2_OVERHEAD + data[1] + (_SIGNATURE_BYTES if signed else 0)
 
 
 class UdpLink:
@@ -70,7 +99,9 @@ class UdpLink:
                 "stop the process using it or choose another --instance"
             ) from None
         self._sock.setblocking(False)
+        self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, _RECEIVE_BUFFER_BYTES)
         self._encoder = mavlink.MAVLink(None, srcSystem=source_system, srcComponent=source_component)
+        self._parser = new_parser()
         self._peers: list[Address] = [remote]
         self._tlog = tlog
         self._datagrams_in = 0
@@ -105,7 +136,9 @@ class UdpLink:
                 continue
             self._datagrams_in += 1
             self._learn_peer(sender)
-            messages, bad = parse_datagram(data)
+            messages, bad = parse_datagram(data, self._parser)
+            if self._parser.buf_len():
+                self._parser = new_parser()
             self._bad_datagrams += bad
             self._messages_in += len(messages)
             if self._tlog is not None:

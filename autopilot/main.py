@@ -58,6 +58,9 @@ TLOG_NAME, RRD_NAME = "flight.tlog", "autopilot.rrd"
 RETRANSMIT_WINDOW_WALL_S = 3.0
 MAX_SPEEDUP_WINDOW_FACTOR = 100.0  # at --speedup max, the window as if the machine reached 100x
 _CEILING_CLEARANCE_M = 0.5
+# Bounded receive work: at most this many reads (of up to 64 datagrams) per link per physics step,
+# so a flood delays the physics by a bounded amount; the kernel's buffer holds the rest until the next step.
+_READS_PER_LINK_PER_STEP = 2
 
 
 def _numbers(text: str, count: int, what: str) -> tuple[float, ...]:
@@ -217,11 +220,15 @@ def run(ap: Autopilot, stop: list[bool]) -> None:
         _log(ap, now_us)
         _send(ap, now_us)
         next_us = ap.clock.advance_us(PHYSICS_DT_US)
+        reads_left = dict.fromkeys(sockets, _READS_PER_LINK_PER_STEP)
         while True:
             remaining_s = ap.driver.seconds_until(next_us)
-            ready = select.select(sockets, [], [], max(0.0, remaining_s))[0]
+            waiting = [sock for sock, left in reads_left.items() if left]
+            ready = select.select(waiting, [], [], max(0.0, remaining_s))[0]
             if ready:
                 _serve(ap, ready, next_us)
+                for sock in ready:
+                    reads_left[sock] -= 1
             if not ready or remaining_s <= 0.0 or stop:
                 break
 

@@ -34,11 +34,17 @@ def test_two_frames_in_one_datagram_both_decode():
     heartbeat_bytes()[:-1] + bytes([heartbeat_bytes()[-1] ^ 0xFF]),  # wrong CRC
     b"\xfd\xff" + bytes(30),                                 # a length byte that promises 255 bytes
     b"junk that is not mavlink",
+    b"\x00" + heartbeat_bytes(),                              # a datagram starts with its first frame
 ])
 def test_a_broken_datagram_is_bad_and_the_next_one_still_parses(broken):
     assert parse_datagram(broken) == ([], True)
     (msg,), bad = parse_datagram(heartbeat_bytes())
     assert msg.get_type() == "HEARTBEAT" and not bad
+
+
+def test_a_whole_frame_before_a_truncated_one_decodes_and_the_datagram_is_bad():
+    (msg,), bad = parse_datagram(heartbeat_bytes() + heartbeat_bytes()[:10])
+    assert msg.get_type() == "HEARTBEAT" and bad
 
 
 def test_an_unknown_message_id_is_counted_as_bad():
