@@ -165,6 +165,20 @@ def test_a_request_retransmitted_with_confirmation_1_is_acknowledged_again_not_r
     assert [m.get_msgId() for _, m in asked_anew] == [M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, M.MAVLINK_MSG_ID_COMMAND_ACK]
 
 
+def test_takeoff_is_answered_once_accepted_at_once_as_px4_does_with_no_in_progress(vehicle):
+    """PX4 has no long-running flight command: commander ACKs NAV_TAKEOFF (and DO_REPOSITION) ACCEPTED as it
+    switches mode, and the mode tells the progress; so there is no IN_PROGRESS and nothing to COMMAND_CANCEL."""
+    send(vehicle, command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1))
+    out = send(vehicle, command_long(M.MAV_CMD_NAV_TAKEOFF), now_us=100_000)
+    assert vehicle.commander.mode == FlightMode.TAKEOFF
+    now = 100_000
+    for _ in range(1500):  # the 3 s of the climb: every message it sends
+        vehicle.step(now := now + 2000)
+        out += vehicle.drain_outbox()
+    assert [(a.result, a.progress) for a in acks(out)] == [(M.MAV_RESULT_ACCEPTED, 0)]
+    assert not hasattr(M, "MAVLINK_MSG_ID_COMMAND_CANCEL")  # not in this common dialect: an unknown id, refused
+
+
 def test_the_same_command_after_the_state_changed_runs_again(vehicle):
     send(vehicle, command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1))
     now = run(vehicle, 0, 10.5)  # COM_DISARM_PRFLT: auto-disarm after 10 s on the ground
