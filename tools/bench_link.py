@@ -10,7 +10,8 @@ Runs the real `treehop-autopilot` process and measures, with pymavlink clients o
   speed-up 1, 10 and 20 while hovering, with two clients (GCS link and API link) reading all telemetry;
 - the in-process cost of one vehicle step (physics + control + telemetry) while hovering;
 - mission upload and download of 100 and 1000 items, and mission versus offboard tracking of a
-  planner trajectory (tools/bench_mission_link.py, which also runs alone).
+  planner trajectory (tools/bench_mission_link.py, which also runs alone);
+- over LP(20, 25): 1000-item upload, parameter download, command ACK p99 (tools/bench_lossy_link.py).
 Prints a table, then one JSON line. Targets: ACK median <= 5 ms, download <= 1 s, streams
 within 5 %, loop rate 1.00 at speed-up 1 and 10; 1000 items <= 2 s each way; mission tracking
 within 1.5x of offboard.
@@ -40,7 +41,7 @@ sys.path.insert(0, str(ROOT))
 
 from autopilot.telemetry.streams import ONBOARD_RATES_HZ  # noqa: E402
 from sim.mavlink import px4_ports  # noqa: E402
-from tools import bench_mission_link  # noqa: E402
+from tools import bench_lossy_link, bench_mission_link  # noqa: E402
 
 M = mavlink
 NAN = math.nan
@@ -228,6 +229,7 @@ def main() -> int:
     loop = {speedup: measure_loop(args.instance, args.map, speedup, 6.0) for speedup in (1, 10, 20)}
     step_us = step_cost_us()
     mission_rows, mission_fields = bench_mission_link.results(args.instance, ROOT / "maps" / "forest.txt", 1, args.map)
+    lossy_rows, lossy_fields = bench_lossy_link.results(args.instance, seed=1)
 
     latencies.sort()
     median_ms = statistics.median(latencies)
@@ -244,7 +246,7 @@ def main() -> int:
     rows += [(f"loop rate hovering at speed-up {s}, two clients", f"{ratio:.3f}", "1.00" if s <= 10 else "tests run here")
              for s, (ratio, _) in loop.items()]
     rows.append(("vehicle step while hovering, in process", f"{step_us:.1f} us", "<= 100 us at x20"))
-    rows += mission_rows
+    rows += mission_rows + lossy_rows
     width = max(len(r[0]) for r in rows)
     print(f"{'measure':<{width}}  {'value':>12}  target")
     for name, value, target in rows:
@@ -260,6 +262,7 @@ def main() -> int:
         "loop_rate": {str(s): round(r, 4) for s, (r, _) in loop.items()},
         "step_us": round(step_us, 1),
         "mission": mission_fields,
+        "lossy": lossy_fields,
     }))
     return 0
 

@@ -27,7 +27,7 @@ def _name(msg) -> str:
     return (raw.decode("ascii", "replace") if isinstance(raw, bytes) else raw).split("\x00", 1)[0]
 
 
-def _param_table(client: LinkClient, target) -> dict[int, M.MAVLink_param_value_message]:
+def param_table(client: LinkClient, target) -> dict[int, M.MAVLink_param_value_message]:
     """The whole list: PARAM_REQUEST_LIST (again each second until it starts), then each missing index by
     PARAM_REQUEST_READ, as QGC recovers."""
     values: dict[int, M.MAVLink_param_value_message] = {}
@@ -64,7 +64,7 @@ def _param_table(client: LinkClient, target) -> dict[int, M.MAVLink_param_value_
 def lossy_parameters(client: LinkClient, target, seed: int) -> dict:
     """Scenario 7: 200 PARAM_SETs under LP(20, 25), each retried until its PARAM_VALUE echo; refused ones echo
     the old value; the full list recovers by index with a stable count and the values set, bit for bit."""
-    table = _param_table(client, target)
+    table = param_table(client, target)
     floats = [table[i] for i in sorted(table) if table[i].param_type == M.MAV_PARAM_TYPE_REAL32]
     rng = np.random.default_rng(seed)
     specs = ParamStore.default()
@@ -98,7 +98,7 @@ def lossy_parameters(client: LinkClient, target, seed: int) -> dict:
         what = "refused: the old value" if refused else "accepted"
         assert echo is not None, f"PARAM_SET {name} = {value} echoed {echoes} ({what} {want} expected)"
         expected[name] = want
-    after = _param_table(client, target)
+    after = param_table(client, target)
     assert len(after) == len(table)
     for msg in after.values():
         if _name(msg) in expected:
