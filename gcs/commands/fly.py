@@ -13,6 +13,7 @@ import numpy as np
 from gcs.commands.plan import add_plan_arguments, endpoints_from_args, plan_options_from_args
 from gcs.flight.flight_link import FlightError, FlightLink
 from gcs.flight.landing_guard import FlightInterrupted, InterruptLanding, land_on_interrupt
+from gcs.flight.lossy_link import LossyLink
 from gcs.flight.procedure import FlightInputs, FlightProcedure, wait_until_ready
 from gcs.flight.recorder import FlightRecord
 from gcs.flight.rerun_recording import open_recording
@@ -56,6 +57,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--mode", choices=("mission", "offboard"), default="mission")
     parser.add_argument("--run-dir", type=pathlib.Path, help="run folder (default runs/<map>-<time>)")
     parser.add_argument("--viewer", action="store_true", help="also stream to a live Rerun viewer")
+    parser.add_argument("--link-drop", type=float, metavar="PCT",
+                        help="with --spawn-autopilot: a treehop-link relay losing PCT %% of datagrams each way")
+    parser.add_argument("--link-jitter", type=float, metavar="MS", help="the relay's latency: 50 ms +- MS (default 0)")
+    parser.add_argument("--link-seed", type=int, default=0, help="the relay's seed (default 0)")
     parser.set_defaults(run=run)
 
 
@@ -75,12 +80,13 @@ def run(args: argparse.Namespace) -> int:
     recording_id = str(uuid.uuid4())
     with contextlib.ExitStack() as cleanup:
         autopilot = None
+        relay = _lossy_link(args, cleanup) if args.link_drop is not None or args.link_jitter is not None else None
         if args.spawn_autopilot:
             autopilot = SpawnedAutopilot(AutopilotLaunch(args.map, tuple(float(v) for v in start_enu_m), args.instance,
                                                          args.speedup, run_dir, recording_id))
             cleanup.callback(autopilot.stop)
         api_url = f"udpin:127.0.0.1:{px4_ports(args.instance).api_remote}"
-        url = args.connect or (api_url if autopilot else QGC_LISTEN_URL)
+        url = args.connect or (relay.url if relay else api_url if autopilot else QGC_LISTEN_URL)
         # A spawned autopilot writes flight.tlog itself; for any other vehicle the ground station does.
         tlog = None if autopilot else cleanup.enter_context((run_dir / "flight.tlog").open("wb"))
         connection = GcsConnection(url, tlog, peer_system=system_id)
@@ -129,6 +135,16 @@ def _fly(link: FlightLink, inputs: FlightInputs, record: FlightRecord,
         status.event(f"flight failed: {error}")
         return str(error), isinstance(error, FlightInterrupted)
     return None, False
+
+
+def _lossy_link(args: argparse.Namespace, cleanup: contextlib.ExitStack) -> LossyLink:
+    if not args.spawn_autopilot or args.connect:
+        raise UserError("--link-drop/--link-jitter put a relay before a spawned autopilot: use --spawn-autopilot "
+                        "without --connect (or run treehop-link yourself)")
+    relay = LossyLink(args.instance, args.link_drop or 0.0, args.link_jitter or 0.0, args.link_seed, args.speedup)
+    print(f"link: {relay.describe} between the ground station and the autopilot", flush=True)
+    cleanup.callback(lambda: print(f"link {relay.describe}: {relay.close()}", flush=True))
+    return relay
 
 
 def _connect(link: FlightLink, url: str, start_enu_m: np.ndarray, autopilot: SpawnedAutopilot | None) -> None:
