@@ -99,6 +99,15 @@ def test_gps_has_a_3d_fix_and_enough_satellites(vehicle):
     assert gps.fix_type >= 3 and gps.satellites_visible >= 8
 
 
+def test_system_time_is_unix_time_on_the_simulated_clock_and_zero_while_unknown(vehicle):
+    assert build(vehicle, M.MAVLINK_MSG_ID_SYSTEM_TIME).time_unix_usec == 0  # nobody set the epoch: unknown
+    vehicle.epoch_unix_us = 1_765_000_000_000_000
+    st = build(vehicle, M.MAVLINK_MSG_ID_SYSTEM_TIME)
+    assert st.time_unix_usec == vehicle.epoch_unix_us + vehicle.sim.time_us
+    assert st.time_boot_ms == vehicle.sim.time_us // 1000
+    assert GCS_RATES_HZ[M.MAVLINK_MSG_ID_SYSTEM_TIME] == ONBOARD_RATES_HZ[M.MAVLINK_MSG_ID_SYSTEM_TIME] == 1.0
+
+
 def test_landed_state_and_imu_at_rest(vehicle):
     assert build(vehicle, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE).landed_state == M.MAV_LANDED_STATE_ON_GROUND
     imu = build(vehicle, M.MAVLINK_MSG_ID_HIGHRES_IMU)
