@@ -61,6 +61,7 @@ class _Executed:
     decision: Decision
     time_us: int
     state_after: Hashable
+    confirmation: int
 
 
 class CommandDispatcher:
@@ -71,7 +72,8 @@ class CommandDispatcher:
     Commands in `always_run` (requests for messages) are not treated as duplicates when repeated
     as new commands (confirmation 0): a client asks again because the answer was lost, so the
     answer must go out again. A COMMAND_LONG whose confirmation is above 0 declares itself a
-    retransmission, so one matching the previous command is only re-ACKed, whatever its kind.
+    retransmission, so one matching the previous command is only re-ACKed, whatever its kind; so is
+    the original arriving after its retransmission (a link that reorders).
     """
 
     def __init__(
@@ -104,19 +106,19 @@ class CommandDispatcher:
         sender = (command.source_system, command.source_component)
         key = (command.command, _nan_safe(command.params), command.frame, link)
         previous = self._last_by_sender.get(sender)
-        retransmission = getattr(msg, "confirmation", 0) > 0  # COMMAND_INT has no confirmation field
+        confirmation = getattr(msg, "confirmation", 0)  # COMMAND_INT has no confirmation field
         if (
             previous is not None
             and previous.key == key
             and now_us - previous.time_us <= self._window_us
-            and (retransmission or (command.command not in self._always_run
-                                    and previous.state_after == self._state_token()))
+            and (confirmation > 0 or previous.confirmation > 0 or (
+                command.command not in self._always_run and previous.state_after == self._state_token()))
         ):
             self.duplicates += 1
             return self._ack(command, previous.decision)
         decision = self._run(command, now_us)
         if decision.accepted:
-            self._last_by_sender[sender] = _Executed(key, decision, now_us, self._state_token())
+            self._last_by_sender[sender] = _Executed(key, decision, now_us, self._state_token(), confirmation)
         else:
             # A refused command changed nothing; sent again it is a retry after fixing the cause
             # (TEMPORARILY_REJECTED invites exactly that), so it must run again.

@@ -165,6 +165,14 @@ def test_a_request_retransmitted_with_confirmation_1_is_acknowledged_again_not_r
     assert [m.get_msgId() for _, m in asked_anew] == [M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, M.MAVLINK_MSG_ID_COMMAND_ACK]
 
 
+def test_a_request_overtaken_by_its_retransmission_runs_once(vehicle):
+    request = (M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    retransmitted = over_the_wire(M.MAVLink_command_long_message(SYS, 1, request[0], 1, request[1], *[NAN] * 6))
+    out = send(vehicle, retransmitted) + send(vehicle, command_long(*request), now_us=30_000)  # the link reordered
+    assert len([m for _, m in out if m.get_msgId() == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION]) == 1
+    assert [a.result for a in acks(out)] == [M.MAV_RESULT_ACCEPTED] * 2
+
+
 def test_takeoff_is_answered_once_accepted_at_once_as_px4_does_with_no_in_progress(vehicle):
     """PX4 has no long-running flight command: commander ACKs NAV_TAKEOFF (and DO_REPOSITION) ACCEPTED as it
     switches mode, and the mode tells the progress; so there is no IN_PROGRESS and nothing to COMMAND_CANCEL."""
