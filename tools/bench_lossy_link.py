@@ -34,6 +34,7 @@ from tests.link_scenarios.params_commands import param_table  # noqa: E402
 
 M = mavlink
 UPLOAD_ITEMS = 1000
+UPLOAD_DEADLINE_S = 900.0  # one item at a time over a 100 ms round trip that fails 36 % of the time
 COMMANDS = 50
 COMMAND_RETRY_S = 0.5
 
@@ -59,7 +60,8 @@ def results(instance: int, seed: int) -> tuple[list[tuple[str, str, str]], dict]
         client = LinkClient(link)
         try:
             target = (ap.system_id, 1)
-            result, requests, upload_s = upload(client, target, mission_items(target, UPLOAD_ITEMS))
+            result, requests, upload_s = upload(client, target, mission_items(target, UPLOAD_ITEMS),
+                                              deadline_s=UPLOAD_DEADLINE_S)
             assert result == M.MAV_MISSION_ACCEPTED, f"the lossy upload was answered {result}"
             started_s = client.sim_time_s
             params = len(param_table(client, target))

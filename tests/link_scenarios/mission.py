@@ -50,12 +50,13 @@ def addressed_to_me(client: LinkClient, kinds: tuple[str, ...]):
 
 
 def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: int | None = None,
-           replace: dict | None = None, resume: bool = False) -> tuple[int | None, Counter, float]:
+           replace: dict | None = None, resume: bool = False,
+           deadline_s: float = TRANSFER_DEADLINE_S) -> tuple[int | None, Counter, float]:
     """Upload as a ground station does over a lossy link: resend MISSION_COUNT until the first request, answer
     every request, resend the last item if the final ACK seems lost. Returns (the MISSION_ACK result, how often
     the client was asked for each seq, simulated seconds taken). `stop_at`: return (None, ...) when that seq is
     first requested, sending nothing for it; `replace`: {seq: item} sent in place of the planned item;
-    `resume`: the upload is under way already (no MISSION_COUNT)."""
+    `resume`: the upload is under way already (no MISSION_COUNT); `deadline_s`: simulated seconds allowed."""
     requests: Counter = Counter()
     started = heard_s = client.sim_time_s
     count = M.MAVLink_mission_count_message(*target, len(items), MISSION)
@@ -63,7 +64,7 @@ def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: in
         client.send(count)
     last_sent = None
     is_reply = addressed_to_me(client, ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"))
-    while client.sim_time_s - started < TRANSFER_DEADLINE_S:
+    while client.sim_time_s - started < deadline_s:
         msg = client.wait_for(is_reply, sim_timeout_s=COUNT_RETRY_S)
         if msg is None:
             if client.sim_time_s - heard_s > SERVER_TIMEOUT_S + COUNT_RETRY_S:
@@ -83,7 +84,7 @@ def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: in
             raise AssertionError(f"the vehicle requested seq {msg.seq} of a {len(items)}-item upload")
         last_sent = (replace or {}).get(msg.seq, items[msg.seq])
         client.send(last_sent)
-    raise AssertionError(f"no MISSION_ACK within {TRANSFER_DEADLINE_S} s of simulated time")
+    raise AssertionError(f"no MISSION_ACK within {deadline_s} s of simulated time")
 
 
 def download(client: LinkClient, target: tuple[int, int]) -> tuple[list, float]:
