@@ -17,11 +17,12 @@ _PROJECTION = LocalProjection(*DEFAULT_HOME)
 
 
 def _flight_mission(target) -> list:
-    """Takeoff where it stands, eight waypoints 1.5 m apart at 2 m along the open map's south side, land there."""
+    """Takeoff where it stands, eight waypoints 1.5 m apart at 2 m east, 1 m south of it (clear of the cube), land."""
     items = [M.MAVLink_mission_item_int_message(*target, 0, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, M.MAV_CMD_NAV_TAKEOFF,
                                                 1, 1, 0, 0, 0, math.nan, 0, 0, 2.0, MISSION)]
     for k in range(1, FLIGHT_ITEMS - 1):
-        lat, lon, _ = _PROJECTION.to_global(4.0, 5.0 + 1.5 * k, 0.0)  # north = ENU y, east = ENU x
+        # home is the start (ENU 5, 5): 1 m south of it, clear of the cube at ENU [8, 8]-[10, 10]
+        lat, lon, _ = _PROJECTION.to_global(-1.0, 1.5 * k, 0.0)
         items.append(M.MAVLink_mission_item_int_message(
             *target, k, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, M.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0.5, 0, math.nan,
             round(lat * 1e7), round(lon * 1e7), 2.0, MISSION))
