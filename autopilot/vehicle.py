@@ -132,6 +132,8 @@ class Vehicle:
         self.events: list[Event] = []
         self.comm_errors = 0
         """Bad datagrams on all links (set by the process shell); SYS_STATUS.errors_comm reports it."""
+        self.epoch_unix_us = 0
+        """Unix time at simulated time 0 (set by the process shell); SYSTEM_TIME reports it."""
         self._next_commander_us = state.time_us
 
     # ----- wiring seams -----------------------------------------------------------------------
@@ -257,6 +259,7 @@ class Vehicle:
             prearm_ok=c.prearm_failure(landed, self.sim.time_us) is None, home=c.home, origin=self.origin,
             battery=self.battery.state, comm_errors=self.comm_errors, orbit=self.navigator.orbit_status,
             estimator=self.estimation.status(), gps=self.estimation.gps,
+            epoch_unix_us=self.epoch_unix_us,
         )
 
     def log_sample(self) -> LogSample:

@@ -156,6 +156,39 @@ def test_a_retransmitted_command_runs_once_and_is_acknowledged_again(vehicle):
     assert started == ["Takeoff to 2.50 m above home"]  # the ground station prints heights as 2.50 m too
 
 
+def test_a_request_retransmitted_with_confirmation_1_is_acknowledged_again_not_run_again(vehicle):
+    request = (M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    first = send(vehicle, command_long(*request))
+    again = send(vehicle, over_the_wire(M.MAVLink_command_long_message(SYS, 1, *request[:1], 1, request[1],
+                                                                       *[NAN] * 6)), now_us=500_000)
+    versions = [m for _, m in first + again if m.get_msgId() == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION]
+    assert len(versions) == 1 and the_ack(again).result == M.MAV_RESULT_ACCEPTED
+    asked_anew = send(vehicle, command_long(*request), now_us=1_000_000)  # confirmation 0: the answer was lost
+    assert [m.get_msgId() for _, m in asked_anew] == [M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, M.MAVLINK_MSG_ID_COMMAND_ACK]
+
+
+def test_a_request_overtaken_by_its_retransmission_runs_once(vehicle):
+    request = (M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    retransmitted = over_the_wire(M.MAVLink_command_long_message(SYS, 1, request[0], 1, request[1], *[NAN] * 6))
+    out = send(vehicle, retransmitted) + send(vehicle, command_long(*request), now_us=30_000)  # the link reordered
+    assert len([m for _, m in out if m.get_msgId() == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION]) == 1
+    assert [a.result for a in acks(out)] == [M.MAV_RESULT_ACCEPTED] * 2
+
+
+def test_takeoff_is_answered_once_accepted_at_once_as_px4_does_with_no_in_progress(vehicle):
+    """PX4 has no long-running flight command: commander ACKs NAV_TAKEOFF (and DO_REPOSITION) ACCEPTED as it
+    switches mode, and the mode tells the progress; so there is no IN_PROGRESS and nothing to COMMAND_CANCEL."""
+    send(vehicle, command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1))
+    out = send(vehicle, command_long(M.MAV_CMD_NAV_TAKEOFF), now_us=100_000)
+    assert vehicle.commander.mode == FlightMode.TAKEOFF
+    now = 100_000
+    for _ in range(1500):  # the 3 s of the climb: every message it sends
+        vehicle.step(now := now + 2000)
+        out += vehicle.drain_outbox()
+    assert [(a.result, a.progress) for a in acks(out)] == [(M.MAV_RESULT_ACCEPTED, 0)]
+    assert not hasattr(M, "MAVLINK_MSG_ID_COMMAND_CANCEL")  # not in this common dialect: an unknown id, refused
+
+
 def test_the_same_command_after_the_state_changed_runs_again(vehicle):
     send(vehicle, command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1))
     now = run(vehicle, 0, 10.5)  # COM_DISARM_PRFLT: auto-disarm after 10 s on the ground
@@ -190,6 +223,13 @@ def test_mission_messages_get_mission_ack_unsupported_without_a_mission_componen
     (ack,) = [m for _, m in out]
     assert ack.get_msgId() == M.MAVLINK_MSG_ID_MISSION_ACK and ack.type == M.MAV_MISSION_UNSUPPORTED
     assert (ack.target_system, ack.target_component) == (245, 190)
+
+
+def test_timesync_request_is_answered_with_our_time_in_ns_and_its_ts1_echoed(vehicle):
+    out = send(vehicle, over_the_wire(M.MAVLink_timesync_message(0, 987_654_321)), now_us=2_500_000)
+    (reply,) = [m for _, m in out]
+    assert (reply.get_msgId(), reply.tc1, reply.ts1) == (M.MAVLINK_MSG_ID_TIMESYNC, 2_500_000_000, 987_654_321)
+    assert send(vehicle, over_the_wire(M.MAVLink_timesync_message(5, 987_654_321))) == []  # a reply, not a request
 
 
 def test_ping_is_answered_to_its_sender(vehicle):
