@@ -3,14 +3,20 @@
 A fresh pymavlink parser per datagram means a truncated or corrupt frame can never swallow the
 bytes of the next datagram (pymavlink keeps partial frames across calls). A link sends to its
 default remote and to every address that has talked to it, as PX4 SITL's links answer their partner.
+With a signing policy attached, every received message passes it before anything else sees it
+(rejected ones are not logged either; SETUP_SIGNING is consumed by it, so its key never reaches
+the .tlog), and every message sent is signed while a key is set.
 """
 
+import ipaddress
 import socket
 from dataclasses import dataclass
+from typing import Protocol
 
 from autopilot.tlog import TlogWriter
 from sim.errors import UserError
-from sim.mavlink import mavlink
+from sim.mavlink import MAVLinkMessage, mavlink
+from sim.mavlink.signing import FrameSigner, SigningClock
 
 Address = tuple[str, int]
 
@@ -43,6 +49,17 @@ def parse_datagram(data: bytes) -> tuple[list[mavlink.MAVLink_message], bool]:
     return good, leftover or len(good) != len(decoded)
 
 
+class ReceivePolicy(Protocol):
+    """What a link asks of the signing policy (autopilot.signing_gate.SigningGate)."""
+
+    clock: SigningClock
+
+    @property
+    def key(self) -> bytes | None: ...
+
+    def admit(self, msg: MAVLinkMessage, secure: bool, now_us: int) -> bool: ...
+
+
 class UdpLink:
     """One MAVLink endpoint: bound UDP port, default remote, learned peers, optional .tlog."""
 
@@ -69,6 +86,9 @@ class UdpLink:
             ) from None
         self._sock.setblocking(False)
         self._encoder = mavlink.MAVLink(None, srcSystem=source_system, srcComponent=source_component)
+        self._policy: ReceivePolicy | None = None
+        self._signer: FrameSigner | None = None
+        self._secure = False
         self._peers: list[Address] = [remote]
         self._tlog = tlog
         self._datagrams_in = 0
@@ -76,6 +96,13 @@ class UdpLink:
         self._bad_datagrams = 0
         self._messages_out = 0
         self._send_errors = 0
+
+    def attach_signing(self, policy: ReceivePolicy, link_id: int, secure: bool) -> None:
+        """Admit received messages through `policy` and sign what is sent with its key, as link `link_id`.
+        A `secure` link (the API link) counts as secure only for datagrams from this computer."""
+        self._policy = policy
+        self._signer = FrameSigner(self._encoder, link_id, policy.clock)
+        self._secure = secure
 
     @property
     def socket(self) -> socket.socket:
@@ -105,6 +132,9 @@ class UdpLink:
             self._learn_peer(sender)
             messages, bad = parse_datagram(data)
             self._bad_datagrams += bad
+            if self._policy is not None:
+                secure = self._secure and ipaddress.ip_address(sender[0]).is_loopback
+                messages = [msg for msg in messages if self._policy.admit(msg, secure, now_us)]
             self._messages_in += len(messages)
             if self._tlog is not None:
                 for msg in messages:
@@ -114,7 +144,11 @@ class UdpLink:
 
     def send(self, msg: mavlink.MAVLink_message, now_us: int) -> None:
         """Pack `msg` with this link's sequence number and send it to every peer."""
-        packet = msg.pack(self._encoder)
+        if self._signer is not None and self._policy is not None:
+            self._signer.key = self._policy.key
+            packet = self._signer.pack(msg)
+        else:
+            packet = msg.pack(self._encoder)
         self._encoder.seq = (self._encoder.seq + 1) % 256
         for peer in self._peers:
             try:

@@ -3,6 +3,7 @@
     treehop-autopilot [--map MAP] [--start X,Y,Z] [--yaw DEG] [--instance I] [--speedup N]
                       [--vehicle NAME] [--params FILE] [--home LAT,LON,ALT | --origin LAT,LON,ALT]
                       [--out udp:HOST:PORT ...] [--run-dir DIR] [--rerun-recording-id ID]
+                      [--signing-key FILE] [--state-dir DIR] [--reset-params]
 
 Instance I is system id I+1, component 1; the GCS link binds UDP 18570+I and sends to 14550, the
 API link binds 14580+I and sends to 14540+I; every link also answers whoever talks to it. Without
@@ -10,8 +11,11 @@ API link binds 14580+I and sends to 14540+I; every link also answers whoever tal
 landed on the surface below --start (ENU metres, map frame), and that spot is the home: --home
 (default PX4 SITL's) unless --origin puts the map's ENU origin at a geodetic point instead. With --run-dir, the
 flight is logged to DIR/flight.tlog (every MAVLink packet) and DIR/autopilot.rrd (Rerun);
-without it nothing is written. SIGINT or SIGTERM stops it cleanly; a user error prints one
-line and exits with status 2.
+without it nothing is written. Parameters, the mission and the signing timestamp live in the state
+folder (--state-dir, default RUN_DIR/../state/instance-I, none without --run-dir); --reset-params
+starts from defaults and no mission. --signing-key FILE (32 bytes, raw or hex) signs every frame sent
+and, with MAV_SIGN_CFG, requires signed frames (autopilot/signing_gate.py). SIGINT or SIGTERM
+stops it cleanly; a user error prints one line and exits with status 2.
 """
 
 import os
@@ -31,11 +35,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from autopilot.instance_state import InstanceState, restore_mission, restore_params
 from autopilot.link import UdpLink
 from autopilot.mission.component import MissionService
 from autopilot.mission.geometry import MissionFrames, NedBox
 from autopilot.offboard import OffboardInput
 from autopilot.params import ParamStore, load_params_file
+from autopilot.signing_gate import SigningGate
+from autopilot.state_dir import SigningState, StateDir
 from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ
 from autopilot.tlog import TlogWriter
 from autopilot.vehicle import Vehicle
@@ -44,14 +51,18 @@ from sim.errors import UserError
 from sim.frames import enu_to_ned
 from sim.geodesy import DEFAULT_HOME, LocalProjection, projection_placing
 from sim.mavlink import px4_ports
+from sim.mavlink.signing import SigningClock
+from sim.mavlink.signing_key import read_key_file
 from sim.quadrotor import DEFAULT_PRESET, PHYSICS_DT_US, QuadrotorSim, load_vehicle
 from sim.world import World, check_endpoint, load_map, px4_field, resolve_endpoint
 
 if TYPE_CHECKING:
+    from autopilot.mission.store import MissionStore
     from autopilot.rerun_log import AutopilotRerunLog
 
 LOCALHOST = "127.0.0.1"
 TLOG_NAME, RRD_NAME = "flight.tlog", "autopilot.rrd"
+GCS_LINK, API_LINK = 0, 1
 # MAVSDK resends an unanswered command for about 2 s of wall time; recognised duplicates within
 # this much wall time (scaled to simulated time by the speed-up) are answered, not run again.
 RETRANSMIT_WINDOW_WALL_S = 3.0
@@ -94,6 +105,13 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--out", type=_udp_target, action="append", default=[], help="extra udp:HOST:PORT to stream to")
     p.add_argument("--run-dir", type=Path, help="folder for flight.tlog and autopilot.rrd")
     p.add_argument("--rerun-recording-id", help="Rerun recording id to join (default: a fresh uuid)")
+    p.add_argument("--signing-key", type=Path, metavar="FILE",
+                   help="MAVLink 2 signing key (32 bytes, raw or 64 hex digits; `treehop-gcs keygen FILE`)")
+    p.add_argument("--state-dir", type=Path, metavar="DIR",
+                   help="where parameters, the mission and the signing state persist "
+                        "(default: RUN_DIR/../state/instance-I; none without --run-dir)")
+    p.add_argument("--reset-params", action="store_true",
+                   help="start from default parameters and no mission, ignoring the stored ones")
     args = p.parse_args(argv)
     if not 0 <= args.instance <= 99:
         p.error(f"--instance {args.instance}: must be in [0, 99]")
@@ -110,10 +128,14 @@ class Autopilot:
     driver: RealTimeDriver
     tlog: TlogWriter | None
     rerun: "AutopilotRerunLog | None"
+    signing: SigningGate
+    state: InstanceState | None
     steps: int = 0
     internal_errors: int = 0
 
     def close(self) -> None:
+        if self.state is not None:
+            self.state.save_signing()
         if self.rerun is not None:
             self.rerun.close()
         if self.tlog is not None:
@@ -133,7 +155,10 @@ def build(args: argparse.Namespace) -> Autopilot:
     x, y, z = (float(v) for v in start)
     ground_m = world_map.support_height_m(x, y, z, hx, hy)
     spawn_ned = enu_to_ned((x, y, ground_m + hz))
+    state_dir = _state_dir(args)
     store = ParamStore.default(vehicle_params)
+    if state_dir is not None and not args.reset_params:
+        restore_params(state_dir, store)
     if args.params is not None:
         load_params_file(store, args.params)
     system_id = args.instance + 1
@@ -147,8 +172,12 @@ def build(args: argparse.Namespace) -> Autopilot:
                       retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * args.speedup * 1e6))
     frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2],
                            NedBox.from_enu(world_map.boundary.min_m, world_map.boundary.max_m))
-    vehicle.attach_mission(MissionService(frames, store, system_id))
+    mission = MissionService(frames, store, system_id)
+    vehicle.attach_mission(mission)
     vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store))
+    if state_dir is not None and not args.reset_params:
+        restore_mission(state_dir, mission.store)
+    signing, state = _signing(args, state_dir, vehicle, mission.store)
     tlog = rerun = None
     if args.run_dir is not None:
         try:
@@ -157,12 +186,39 @@ def build(args: argparse.Namespace) -> Autopilot:
         except OSError as exc:
             raise UserError(f"--run-dir {args.run_dir}: {exc.strerror}: choose a folder you can write") from None
     links = open_links(args, system_id, tlog)
+    for index, link in enumerate(links):
+        link.attach_signing(signing, index, secure=index == API_LINK)
     if args.run_dir is not None:
         from autopilot.rerun_log import AutopilotRerunLog  # rerun takes ~0.4 s to import: only when logging
 
         recording_id = args.rerun_recording_id or str(uuid.uuid4())
         rerun = AutopilotRerunLog(args.run_dir / RRD_NAME, recording_id, vehicle_params.box_half_extents_m)
-    return Autopilot(vehicle, links, SimClock(), driver, tlog, rerun)
+    return Autopilot(vehicle, links, SimClock(), driver, tlog, rerun, signing, state)
+
+
+def _state_dir(args: argparse.Namespace) -> StateDir | None:
+    """--state-dir, else a folder per instance beside the run folder (as PX4 SITL's per-instance rootfs)."""
+    path = args.state_dir
+    if path is None and args.run_dir is not None:
+        path = args.run_dir.resolve().parent / "state" / f"instance-{args.instance}"
+    return None if path is None else StateDir(path)
+
+
+def _signing(args: argparse.Namespace, state_dir: StateDir | None, vehicle: Vehicle,
+             mission: "MissionStore") -> tuple[SigningGate, InstanceState | None]:
+    """The signing policy with its key (--signing-key, else one provisioned earlier) and the state keeper."""
+    stored = state_dir.load_signing() if state_dir is not None else SigningState(None, 0)
+    key = read_key_file(args.signing_key) if args.signing_key is not None else stored.key
+    clock = SigningClock(time.time, stored.timestamp)
+    state = None
+    if state_dir is not None:
+        state = InstanceState(state_dir, vehicle.store, mission, clock, stored.key, time.monotonic)
+        for problem in state_dir.problems:
+            print(f"treehop-autopilot: state folder {state_dir.path}: {problem}", file=sys.stderr)
+    gate = SigningGate(vehicle.store, clock, key, vehicle.system_id, armed=lambda: vehicle.commander.armed,
+                       on_key_change=state.key_changed if state is not None else lambda key: None)
+    vehicle.senders.signing_active = lambda: gate.active
+    return gate, state
 
 
 def _placed(args: argparse.Namespace, ground_ned_m: tuple[float, float, float]) -> LocalProjection:
@@ -201,6 +257,8 @@ def run(ap: Autopilot, stop: list[bool]) -> None:
         now_us = ap.clock.now_us()
         ap.vehicle.step(now_us)
         ap.steps += 1
+        if ap.state is not None:
+            ap.state.update()
         _log(ap, now_us)
         _send(ap, now_us)
         next_us = ap.clock.advance_us(PHYSICS_DT_US)
@@ -221,6 +279,8 @@ def _serve(ap: Autopilot, ready: list, now_us: int) -> None:
                     ap.vehicle.handle(index, msg, now_us)
                 except Exception:
                     _report_bug(ap, f"handling {msg.get_type()}")
+    for event in ap.signing.drain_events():
+        ap.vehicle.announce(event)
     ap.vehicle.comm_errors = sum(link.stats().bad_datagrams for link in ap.links)
     _send(ap, now_us)
 
@@ -268,7 +328,10 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         ap.close()
     bad = sum(link.stats().bad_datagrams for link in ap.links)
+    signed = ap.signing.counters
     print(f"treehop-autopilot: stopped at {ap.clock.now_us() / 1e6:.1f} s simulated after {ap.steps} steps; "
-          f"{ap.driver.late_count} late re-anchors; {bad} bad datagrams; {ap.internal_errors} internal errors",
-          file=sys.stderr)
+          f"{ap.driver.late_count} late re-anchors; {bad} bad datagrams; {ap.internal_errors} internal errors; "
+          f"signing {'on' if ap.signing.active else 'off'}: {signed.authenticated} authenticated, "
+          f"{signed.badsig} badsig, {signed.rejected} rejected; "
+          f"{ap.vehicle.senders.refused} refused from other systems", file=sys.stderr)
     return 0

@@ -6,7 +6,8 @@ commander's data-link monitor; PING is answered; FILE_TRANSFER_PROTOCOL gets a N
 no files); PARAM_* go to the parameter protocol (a PARAM_SET's echo to every link, as PX4);
 MISSION_* to the mission component (MISSION_ACK UNSUPPORTED without one); SET_POSITION_TARGET_*
 to the offboard input. `handle` returns the replies as (link, message) pairs, link None meaning
-every link; anything else is counted in `unhandled`.
+every link; anything else is counted in `unhandled`. The SenderCheck comes first: what would
+change the vehicle from a system that is not its GCS is dropped (mission messages get DENIED).
 """
 
 from typing import Protocol
@@ -15,8 +16,9 @@ from autopilot.commander import Commander
 from autopilot.commands import CommandDispatcher
 from autopilot.flight_commands import FlightCommands
 from autopilot.param_protocol import ParamProtocol, ftp_nak
+from autopilot.sender_check import CONTROL_MESSAGES, SenderCheck
 from autopilot.telemetry.service import TelemetryService
-from sim.mavlink import MAVLinkMessage, MavMissionResult, MavMissionType, MavType, decode_custom_mode, mavlink
+from sim.mavlink import MAVLinkMessage, MavMissionResult, MavMissionType, decode_custom_mode, mavlink
 
 Outbound = tuple[int | None, MAVLinkMessage]
 
@@ -45,8 +47,10 @@ class OffboardMessages(Protocol):
 
 class MavlinkReceiver:
     def __init__(self, system_id: int, commander: Commander, commands: CommandDispatcher,
-                 flight_commands: FlightCommands, params: ParamProtocol, telemetry: TelemetryService) -> None:
+                 flight_commands: FlightCommands, params: ParamProtocol, telemetry: TelemetryService,
+                 senders: SenderCheck) -> None:
         self._system_id = system_id
+        self._senders = senders
         self._commander = commander
         self._commands = commands
         self._flight_commands = flight_commands
@@ -67,6 +71,10 @@ class MavlinkReceiver:
     def handle(self, link: int, msg: MAVLinkMessage, now_us: int) -> list[Outbound]:
         """Route one received message; returns the replies."""
         msg_id = msg.get_msgId()
+        if msg_id in CONTROL_MESSAGES and not self._senders.controls(msg):
+            return []
+        if msg_id in _MISSION_MESSAGES and not self._senders.controls(msg):
+            return self._mission_refusal(link, msg, MavMissionResult.DENIED)
         handler = self._handlers.get(msg_id)
         if handler is not None:
             return handler(link, msg, now_us)
@@ -94,7 +102,7 @@ class MavlinkReceiver:
         return []
 
     def _on_heartbeat(self, link: int, msg: MAVLinkMessage, now_us: int) -> list[Outbound]:
-        if msg.type == MavType.GCS:
+        if self._senders.feeds_link_timer(msg):
             self._commander.on_gcs_heartbeat(now_us)
         return []
 
@@ -111,8 +119,11 @@ class MavlinkReceiver:
     def _on_mission_message(self, link: int, msg: MAVLinkMessage, now_us: int) -> list[Outbound]:
         if self._mission is not None:
             return [(link, reply) for reply in self._mission.on_message(msg, now_us)]
+        return self._mission_refusal(link, msg, MavMissionResult.UNSUPPORTED)
+
+    def _mission_refusal(self, link: int, msg: MAVLinkMessage, result: MavMissionResult) -> list[Outbound]:
         if msg.get_msgId() == mavlink.MAVLINK_MSG_ID_MISSION_ACK or msg.target_system != self._system_id:
             return []
         mission_type = getattr(msg, "mission_type", MavMissionType.MISSION)
         return [(link, mavlink.MAVLink_mission_ack_message(
-            msg.get_srcSystem(), msg.get_srcComponent(), MavMissionResult.UNSUPPORTED, mission_type))]
+            msg.get_srcSystem(), msg.get_srcComponent(), result, mission_type))]

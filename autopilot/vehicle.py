@@ -30,6 +30,7 @@ from autopilot.navigator.navigator import Navigator
 from autopilot.navigator.sources import MissionSource, OffboardSource
 from autopilot.param_protocol import ParamProtocol, Refusal
 from autopilot.params import ParamStore
+from autopilot.sender_check import SenderCheck
 from autopilot.telemetry.battery import BatteryModel
 from autopilot.telemetry.messages import VehicleSnapshot, statustext
 from autopilot.telemetry.service import TelemetryService
@@ -111,8 +112,9 @@ class Vehicle:
                                                self.set_home)
         self.commands = CommandDispatcher(system_id, 1, self._command_handlers(), self._state_token,
                                           retransmit_window_us, _REQUEST_COMMANDS)
+        self.senders = SenderCheck(store)
         self.receiver = MavlinkReceiver(system_id, self.commander, self.commands, self._flight_commands,
-                                        self.param_protocol, self.telemetry)
+                                        self.param_protocol, self.telemetry, self.senders)
         self._mission: MissionComponent | None = None
         self._offboard: OffboardComponent | None = None
         self.setpoint: TrajectorySetpoint | None = None
@@ -219,6 +221,10 @@ class Vehicle:
     def _flush_events(self) -> None:
         for event in self.commander.drain_events():
             self._announce(event)
+
+    def announce(self, event: Event) -> None:
+        """An event from outside the vehicle (the signing policy): a STATUSTEXT on every link."""
+        self._announce(event)
 
     def _announce(self, event: Event) -> None:
         self.events.append(event)

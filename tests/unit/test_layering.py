@@ -23,6 +23,8 @@ IO_ALLOWED = {
     "sim/world/parser.py": "load_map reads the map file the user names",
     "sim/quadrotor/params.py": "load_vehicle reads the preset file the user names",
     "autopilot/params/qgc_params_file.py": "QGC .params load and save",
+    "sim/mavlink/signing_key.py": "reads the key file the user names, writes the one keygen makes",
+    "autopilot/state_dir.py": "the instance's state folder: parameters, mission, signing state",
 }
 _IO_MODULES = {"socket", "select", "selectors", "rerun", "time", "datetime"}
 _IO_CALLS = {"open", "read_text", "write_text", "read_bytes", "write_bytes"}
