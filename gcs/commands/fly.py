@@ -27,6 +27,7 @@ from gcs.rerun_plan import log_plan
 from sim.errors import UserError
 from sim.geodesy import LocalProjection
 from sim.mavlink import px4_ports
+from sim.mavlink.signing_key import read_key_file
 from sim.world import World, load_map
 
 QGC_LISTEN_URL = "udpin:0.0.0.0:14550"
@@ -49,6 +50,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--mode", choices=("mission", "offboard"), default="mission")
     parser.add_argument("--run-dir", type=pathlib.Path, help="run folder (default runs/<map>-<time>)")
     parser.add_argument("--viewer", action="store_true", help="also stream to a live Rerun viewer")
+    parser.add_argument("--signing-key", type=pathlib.Path, metavar="FILE",
+                        help="sign every message with this key (treehop-gcs keygen); a spawned autopilot gets it too")
     parser.set_defaults(run=run)
 
 
@@ -58,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
     options = plan_options_from_args(args)
     start_enu_m, goal_enu_m = endpoints_from_args(args, world_map)
     world = World(world_map, margin_m=options.margin_m)
+    signing_key = read_key_file(args.signing_key) if args.signing_key is not None else None
     run_dir = args.run_dir or pathlib.Path("runs") / f"{args.map.stem}-{time.strftime('%Y%m%d-%H%M%S')}"
     run_dir.mkdir(parents=True, exist_ok=True)
     recording_id = str(uuid.uuid4())
@@ -65,13 +69,13 @@ def run(args: argparse.Namespace) -> int:
         autopilot = None
         if args.spawn_autopilot:
             autopilot = SpawnedAutopilot(AutopilotLaunch(args.map, tuple(float(v) for v in start_enu_m), args.instance,
-                                                         args.speedup, run_dir, recording_id))
+                                                         args.speedup, run_dir, recording_id, args.signing_key))
             cleanup.callback(autopilot.stop)
         api_url = f"udpin:127.0.0.1:{px4_ports(args.instance).api_remote}"
         url = args.connect or (api_url if autopilot else QGC_LISTEN_URL)
         # A spawned autopilot writes flight.tlog itself; for any other vehicle the ground station does.
         tlog = None if autopilot else cleanup.enter_context((run_dir / "flight.tlog").open("wb"))
-        connection = GcsConnection(url, tlog)
+        connection = GcsConnection(url, tlog, signing_key)
         cleanup.callback(connection.close)
         record = FlightRecord()
         link = FlightLink(connection, observers=(record.observe,))

@@ -26,12 +26,14 @@ class AutopilotLaunch:
     speedup: float
     run_dir: pathlib.Path
     recording_id: str
+    signing_key: pathlib.Path | None = None
 
     def argv(self) -> list[str]:
         x, y, z = self.start_enu_m
         return [sys.executable, "-m", "autopilot", "--map", str(self.map_path), "--start", f"{x!r},{y!r},{z!r}",
                 "--instance", str(self.instance), "--speedup", repr(self.speedup),
-                "--run-dir", str(self.run_dir), "--rerun-recording-id", self.recording_id]
+                "--run-dir", str(self.run_dir), "--rerun-recording-id", self.recording_id,
+                *(["--signing-key", str(self.signing_key)] if self.signing_key is not None else [])]
 
 
 class SpawnedAutopilot:

@@ -3,7 +3,8 @@
 One datagram is parsed at a time with a parser whose state is cleared after it, so a broken
 frame never costs the next datagram. URLs follow pymavlink's spelling:
 `udpin:HOST:PORT` (listen, answer whoever talks; what QGC does on 14550) and
-`udpout:HOST:PORT` (send to a known address).
+`udpout:HOST:PORT` (send to a known address). With a signing key every message sent is signed
+(MAVLink 2 signing, timestamps from the wall clock, one higher per message).
 """
 
 import os
@@ -20,6 +21,7 @@ from typing import BinaryIO
 from pymavlink.dialects.v20 import common as mavlink
 
 from sim.errors import UserError
+from sim.mavlink.signing import signing_timestamp
 
 GCS_SYSTEM_ID = 255
 GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
@@ -62,7 +64,7 @@ class GcsConnection:
     written with its 64-bit big-endian wall-clock microsecond stamp, the format pymavlink reads.
     """
 
-    def __init__(self, url: str, tlog: BinaryIO | None = None) -> None:
+    def __init__(self, url: str, tlog: BinaryIO | None = None, signing_key: bytes | None = None) -> None:
         self.url = LinkUrl.parse(url)
         self._tlog = tlog
         self._remote: tuple[str, int] | None = None
@@ -80,6 +82,10 @@ class GcsConnection:
         # At 20x a vehicle sends thousands of datagrams a second; a larger buffer rides out short pauses.
         self._socket.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
         self.mav = mavlink.MAVLink(_DatagramSink(self), srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
+        if signing_key is not None:
+            self.mav.signing.secret_key = signing_key
+            self.mav.signing.sign_outgoing = True
+            self.mav.signing.timestamp = signing_timestamp(time.time())
         self._parser = mavlink.MAVLink(None)
         self._parser.robust_parsing = True
         self.bad_datagrams = 0
