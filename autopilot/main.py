@@ -332,6 +332,6 @@ def main(argv: list[str] | None = None) -> int:
     print(f"treehop-autopilot: stopped at {ap.clock.now_us() / 1e6:.1f} s simulated after {ap.steps} steps; "
           f"{ap.driver.late_count} late re-anchors; {bad} bad datagrams; {ap.internal_errors} internal errors; "
           f"signing {'on' if ap.signing.active else 'off'}: {signed.authenticated} authenticated, "
-          f"{signed.badsig} badsig, {signed.rejected} rejected; "
+          f"{signed.unsigned_allowed} unsigned allowed, {signed.badsig} badsig, {signed.rejected} rejected; "
           f"{ap.vehicle.senders.refused} refused from other systems", file=sys.stderr)
     return 0

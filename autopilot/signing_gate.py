@@ -117,11 +117,11 @@ class SigningGate:
         new_key = bytes(msg.secret_key)
         signed = msg.get_signed()
         if self._armed():
-            refusal = "SETUP_SIGNING refused while armed"
+            refusal = "SETUP_SIGNING refused while armed"  # texts fit one STATUSTEXT
         elif new_key == DISABLED_KEY:
-            refusal = None if signed else "disabling signing needs a request signed with the current key"
+            refusal = None if signed else "disabling needs the current key"
         elif not (signed or secure):
-            refusal = "SETUP_SIGNING is taken only on the API link from this computer, or signed with the current key"
+            refusal = "SETUP_SIGNING needs the API link or the key"
         else:
             refusal = None
         if refusal is not None:
@@ -131,7 +131,7 @@ class SigningGate:
         self.clock.observe(msg.initial_timestamp)
         self._set_key(key)
         self._on_key_change(key)
-        text = "Signing: key set; unsigned commands are now refused" if key else "Signing: disabled"
+        text = "Signing: new key set" if key else "Signing: disabled"
         self.events.append(Event(now_us, MavSeverity.NOTICE, text))
 
     def _set_key(self, key: bytes | None) -> None:

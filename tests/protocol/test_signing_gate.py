@@ -90,7 +90,7 @@ def test_setup_signing_rules() -> None:
     encoder = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
     h = Harness(key=None)
     assert not h.admit(setup(NEW_KEY).pack(encoder))                # consumed, never forwarded
-    assert h.gate.key is None and "only on the API link" in h.gate.drain_events()[0].text
+    assert h.gate.key is None and "needs the API link" in h.gate.drain_events()[0].text
     h.armed = True
     h.admit(setup(NEW_KEY).pack(encoder), secure=True)
     assert h.gate.key is None and "while armed" in h.gate.drain_events()[0].text
@@ -99,7 +99,7 @@ def test_setup_signing_rules() -> None:
     assert h.gate.key == NEW_KEY and h.stored_keys == [NEW_KEY]
     h.gate.drain_events()
     h.admit(setup(DISABLED_KEY).pack(encoder), secure=True)         # unsigned: does not disable
-    assert h.gate.key == NEW_KEY and "signed with the current key" in h.gate.drain_events()[0].text
+    assert h.gate.key == NEW_KEY and "needs the current key" in h.gate.drain_events()[0].text
     assert not h.admit(packer(KEY).pack(setup(DISABLED_KEY)))        # signed with another key: dropped
     assert h.gate.key == NEW_KEY
     h.admit(packer(NEW_KEY).pack(setup(KEY)))                        # signed with the current key: any link
