@@ -32,6 +32,7 @@ from sim.environment import parse_wind
 from sim.errors import UserError
 from sim.geodesy import LocalProjection
 from sim.mavlink import px4_ports
+from sim.mavlink.signing_key import read_key_file
 from sim.world import World, load_map
 
 QGC_LISTEN_URL = "udpin:0.0.0.0:14550"
@@ -65,6 +66,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="with --spawn-autopilot: a treehop-link relay losing PCT %% of datagrams each way")
     parser.add_argument("--link-jitter", type=float, metavar="MS", help="the relay's latency: 50 ms +- MS (default 0)")
     parser.add_argument("--link-seed", type=int, default=0, help="the relay's seed (default 0)")
+    parser.add_argument("--signing-key", type=pathlib.Path, metavar="FILE",
+                        help="sign every message with this key (treehop-gcs keygen); a spawned autopilot gets it too")
     parser.set_defaults(run=run)
 
 
@@ -83,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
     options = plan_options_from_args(args)
     start_enu_m, goal_enu_m = endpoints_from_args(args, world_map)
     world = World(world_map, margin_m=options.margin_m)
+    signing_key = read_key_file(args.signing_key) if args.signing_key is not None else None
     run_dir = args.run_dir or pathlib.Path("runs") / f"{args.map.stem}-{time.strftime('%Y%m%d-%H%M%S')}"
     run_dir.mkdir(parents=True, exist_ok=True)
     recording_id = str(uuid.uuid4())
@@ -91,13 +95,14 @@ def run(args: argparse.Namespace) -> int:
         relay = _lossy_link(args, cleanup) if args.link_drop is not None or args.link_jitter is not None else None
         if args.spawn_autopilot:
             autopilot = SpawnedAutopilot(AutopilotLaunch(args.map, tuple(float(v) for v in start_enu_m), args.instance,
-                                                         args.speedup, run_dir, recording_id, wind))
+                                                         args.speedup, run_dir, recording_id, wind,
+                                                         args.signing_key))
             cleanup.callback(autopilot.stop)
         api_url = f"udpin:127.0.0.1:{px4_ports(args.instance).api_remote}"
         url = args.connect or (relay.url if relay else api_url if autopilot else QGC_LISTEN_URL)
         # A spawned autopilot writes flight.tlog itself; for any other vehicle the ground station does.
         tlog = None if autopilot else cleanup.enter_context((run_dir / "flight.tlog").open("wb"))
-        connection = GcsConnection(url, tlog, peer_system=system_id)
+        connection = GcsConnection(url, tlog, peer_system=system_id, signing_key=signing_key)
         cleanup.callback(connection.close)
         record = FlightRecord()
         link = FlightLink(connection, system_id, observers=(record.observe,))

@@ -32,13 +32,15 @@ class AutopilotLaunch:
     run_dir: pathlib.Path
     recording_id: str
     wind: WindSetting | None = None
+    signing_key: pathlib.Path | None = None
 
     def argv(self) -> list[str]:
         x, y, z = self.start_enu_m
         wind = [] if self.wind is None else ["--wind", self.wind.option()]
         return [sys.executable, "-m", "autopilot", "--map", str(self.map_path), "--start", f"{x!r},{y!r},{z!r}",
                 "--instance", str(self.instance), "--speedup", _speedup_arg(self.speedup),
-                "--run-dir", str(self.run_dir), "--rerun-recording-id", self.recording_id, *wind]
+                "--run-dir", str(self.run_dir), "--rerun-recording-id", self.recording_id, *wind,
+                *(["--signing-key", str(self.signing_key)] if self.signing_key is not None else [])]
 
 
 def _speedup_arg(speedup: float) -> str:
