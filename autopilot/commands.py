@@ -98,7 +98,8 @@ class CommandDispatcher:
         system_ok = msg.target_system == self._own_system or (msg.target_system == 0 and msg.command in _BROADCAST_OK)
         return system_ok and msg.target_component in (self._own_component, 0)
 
-    def on_message(self, msg: mavlink.MAVLink_message, link: int, now_us: int) -> mavlink.MAVLink_command_ack_message | None:
+    def on_message(self, msg: mavlink.MAVLink_message, link: int,
+                   now_us: int) -> mavlink.MAVLink_command_ack_message | None:
         """Handle a COMMAND_LONG or COMMAND_INT; returns its ACK (None when it is not for us)."""
         if not self.is_for_me(msg):
             return None

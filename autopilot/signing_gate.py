@@ -116,6 +116,7 @@ class SigningGate:
             return
         new_key = bytes(msg.secret_key)
         signed = msg.get_signed()
+        refusal: str | None
         if self._armed():
             refusal = "SETUP_SIGNING refused while armed"  # texts fit one STATUSTEXT
         elif new_key == DISABLED_KEY:

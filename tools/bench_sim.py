@@ -34,12 +34,12 @@ import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 
-from tools.closed_loop import SampledReference, climbing_helix, figure_eight, track  # noqa: E402
 from autopilot.flight_control import FlightControl  # noqa: E402
 from autopilot.params import ParamStore  # noqa: E402
 from autopilot.params.tables.control import GAIN_PRESET_PAPER, GAIN_PRESET_PARAMS  # noqa: E402
 from sim.quadrotor import PHYSICS_DT_US, PHYSICS_RATE_HZ, QuadrotorSim, load_vehicle  # noqa: E402
 from sim.world import World, load_map  # noqa: E402
+from tools.closed_loop import SampledReference, climbing_helix, figure_eight, track  # noqa: E402
 from tools.world_in_the_loop import WorldInTheLoop  # noqa: E402
 
 GAIN_PRESETS = {"tuned": GAIN_PRESET_PARAMS, "paper": GAIN_PRESET_PAPER}
@@ -101,7 +101,8 @@ def tracking_case(name: str, reference, preset: str, gains: str, world: World | 
     began = time.perf_counter()
     result = track(reference, vehicle, store, world)
     wall_s = time.perf_counter() - began
-    case = {"case": f"track/{preset}/{gains}/{name}", "real_time_factor": round(result.steps / PHYSICS_RATE_HZ / wall_s, 1),
+    case = {"case": f"track/{preset}/{gains}/{name}",
+            "real_time_factor": round(result.steps / PHYSICS_RATE_HZ / wall_s, 1),
             "tracking_rms_m": round(result.rms_error_m, 4), "tracking_max_m": round(result.max_error_m, 4),
             "crash": result.crash.what if result.crash else None}
     if world is not None:
@@ -159,7 +160,8 @@ def print_table(cases: list[dict]) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="one speed run of 5 s simulated time per preset")
-    parser.add_argument("--map", type=pathlib.Path, default=pathlib.Path(__file__).resolve().parent.parent / "maps" / "forest.txt")
+    parser.add_argument("--map", type=pathlib.Path,
+                        default=pathlib.Path(__file__).resolve().parent.parent / "maps" / "forest.txt")
     parser.add_argument("--seed", type=int, default=1, help="seed of the wind and sensor noise")
     args = parser.parse_args()
     sim_seconds, repeats = (5.0, 1) if args.quick else (20.0, 3)

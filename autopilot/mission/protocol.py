@@ -115,7 +115,8 @@ class MissionServer:
         handler = self._handlers.get(msg.get_type())
         if handler is None:
             return []
-        if msg.target_system != self._sysid or msg.target_component not in (self._compid, MavComponent.MISSIONPLANNER, 0):
+        ours = (self._compid, MavComponent.MISSIONPLANNER, 0)
+        if msg.target_system != self._sysid or msg.target_component not in ours:
             self.ignored += 1
             return []
         return handler(msg, Peer(msg.get_srcSystem(), msg.get_srcComponent()), now_us)

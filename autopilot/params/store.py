@@ -101,4 +101,4 @@ class ParamStore:
             self.set(name, value)
 
     def items(self) -> tuple[tuple[str, float | int], ...]:
-        return tuple((spec.name, value) for spec, value in zip(self._specs, self._values))
+        return tuple((spec.name, value) for spec, value in zip(self._specs, self._values, strict=True))

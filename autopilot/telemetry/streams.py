@@ -64,7 +64,7 @@ class StreamSchedule:
         self._available = frozenset(available) | frozenset(self._default_us)
         self._interval_us = dict(self._default_us)
         self._next_due_us = {msg_id: start_us for msg_id in self._default_us}
-        self._next_any_us = start_us
+        self._next_any_us: float = start_us
 
     def is_available(self, msg_id: int) -> bool:
         return msg_id in self._available

@@ -12,7 +12,7 @@ import numpy as np
 
 from gcs.commands.plan import add_plan_arguments, endpoints_from_args, plan_options_from_args
 from gcs.flight.flight_link import FlightError, FlightLink
-from gcs.flight.landing_guard import FlightInterrupted, InterruptLanding, land_on_interrupt
+from gcs.flight.landing_guard import FlightInterruptedError, InterruptLanding, land_on_interrupt
 from gcs.flight.lossy_link import LossyLink
 from gcs.flight.procedure import FlightInputs, FlightProcedure, wait_until_ready
 from gcs.flight.recorder import FlightRecord
@@ -20,13 +20,14 @@ from gcs.flight.rerun_recording import open_recording
 from gcs.flight.spawn import AutopilotLaunch, SpawnedAutopilot
 from gcs.flight.status_line import StatusLine
 from gcs.flight.summary import FlightFacts, summarize
-from gcs.flight.viewer import LiveViewer
 from gcs.flight.truth import load_truth
+from gcs.flight.viewer import LiveViewer
 from gcs.link.connection import GcsConnection
 from gcs.planning import plan_flight
 from gcs.rerun_flight import FlightLog
 from gcs.rerun_plan import log_plan
 from gcs.run_folder import write_plan_files
+from sim import vec3
 from sim.clock import parse_speedup
 from sim.environment import parse_wind
 from sim.errors import UserError
@@ -94,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         autopilot = None
         relay = _lossy_link(args, cleanup) if args.link_drop is not None or args.link_jitter is not None else None
         if args.spawn_autopilot:
-            autopilot = SpawnedAutopilot(AutopilotLaunch(args.map, tuple(float(v) for v in start_enu_m), args.instance,
+            autopilot = SpawnedAutopilot(AutopilotLaunch(args.map, vec3.as_vec3(start_enu_m), args.instance,
                                                          args.speedup, run_dir, recording_id, wind,
                                                          args.signing_key))
             cleanup.callback(autopilot.stop)
@@ -130,7 +131,8 @@ def run(args: argparse.Namespace) -> int:
         truth = load_truth(run_dir) if autopilot is not None else None
         summary = summarize(record, FlightFacts(str(args.map), start_enu_m, goal_enu_m, options.seed, args.mode,
                                                 args.speedup, plan.trajectory.pos_enu_m, len(link.view.crash_reports),
-                                                time.monotonic() - wall_start_s, interrupted, link.wall_s()), world, truth)
+                                                time.monotonic() - wall_start_s, interrupted, link.wall_s()),
+                            world, truth)
         summary.write(run_dir / "summary.json")
         print(summary.table())
         print(f"run folder: {run_dir}\nopen the recording: rerun {run_dir}/*.rrd")
@@ -147,9 +149,9 @@ def _fly(link: FlightLink, inputs: FlightInputs, record: FlightRecord,
     try:
         with land_on_interrupt(link, status, landing, record):
             FlightProcedure(link, inputs, record, status).run()
-    except (FlightError, FlightInterrupted) as error:
+    except (FlightError, FlightInterruptedError) as error:
         status.event(f"flight failed: {error}")
-        return str(error), isinstance(error, FlightInterrupted)
+        return str(error), isinstance(error, FlightInterruptedError)
     return None, False
 
 
@@ -198,5 +200,7 @@ def _no_vehicle(system_id: int, others: list[int], url: str) -> str:
 def _map_origin(link: FlightLink) -> tuple[float, float, float]:
     """The geodetic position of the map's ENU origin, from HOME_POSITION (home's geodetic and local position)."""
     home = link.view.home
+    if home is None:
+        raise FlightError("no HOME_POSITION from the vehicle: the map's origin is unknown")
     north_m, east_m, down_m = home.pos_ned_m
     return LocalProjection(home.lat_deg, home.lon_deg, home.alt_amsl_m).to_global(-north_m, -east_m, -down_m)

@@ -22,7 +22,7 @@ SPOT_REACHED_M = 0.15
 SPOT_SETTLED_MPS = 0.15
 
 
-class FlightInterrupted(Exception):
+class FlightInterruptedError(Exception):
     """The user stopped the flight; the vehicle was landed or disarmed first."""
 
 
@@ -55,8 +55,8 @@ def land_on_interrupt(link: FlightLink, status: StatusLine, landing: InterruptLa
             if view.armed:
                 link.command(MavCmd.COMPONENT_ARM_DISARM, 0, what="disarming")
         except (FlightError, KeyboardInterrupt) as error:
-            raise FlightInterrupted(f"interrupted; the vehicle may still be armed ({error})") from None
-        raise FlightInterrupted("interrupted by the user; the vehicle landed and disarmed") from None
+            raise FlightInterruptedError(f"interrupted; the vehicle may still be armed ({error})") from None
+        raise FlightInterruptedError("interrupted by the user; the vehicle landed and disarmed") from None
 
 
 def _move_over_free_ground(link: FlightLink, landing: InterruptLanding, status: StatusLine, at_enu_m: Vec3) -> None:
