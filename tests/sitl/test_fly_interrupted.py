@@ -45,7 +45,9 @@ def wait_until_simulated_ms_pass(elapsed_ms: int, timeout_s: float) -> None:
 
 
 def test_ctrl_c_lands_and_disarms_before_exiting(tmp_path) -> None:
-    argv = fly_argv(SHIPPED_MAPS_DIR / "window.txt", tmp_path, INSTANCE, speedup=10)
+    # At 2x the 17 s mission lasts about 9 s of wall time, so a busy machine still has the watcher on the
+    # vehicle's clock well before the landing; the interrupt's moment itself is measured in simulated time.
+    argv = fly_argv(SHIPPED_MAPS_DIR / "window.txt", tmp_path, INSTANCE, speedup=2)
     flight = subprocess.Popen(argv, cwd=PROJECT_ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                               env=FLIGHT_ENV)
     lines = []

@@ -40,6 +40,8 @@ def test_a_bad_wind_is_one_line_and_exit_status_2(wind):
 def test_gps_raw_int_shows_a_noisy_3d_fix():
     with running_autopilot(INSTANCE, None, None, speedup=5.0) as ap:
         mav = mavlink_client(ap)
+        # Before the receiver's first sample the stream reports NO_FIX, as PX4's does.
+        wait_for(mav, "GPS_RAW_INT", lambda m: m.fix_type == M.GPS_FIX_TYPE_3D_FIX)
         samples = {}
         while len(samples) < 20:  # 20 receiver samples (the stream may repeat one: it reports the latest)
             msg = mav.recv_match(type="GPS_RAW_INT", blocking=True, timeout=5)
