@@ -114,8 +114,6 @@ def test_course_maps_answer_queries(path, rng):
 
 
 def test_map4_endpoint_figures_match_the_reference():
-    if not (SHARED_MAPS_DIR / "map4.txt").exists():
-        pytest.skip("the course maps are not beside this checkout")
     world = World(load_map(SHARED_MAPS_DIR / "map4.txt"))
     start, goal = (np.array(p) for p in COURSE_ENDPOINTS["map4.txt"])
     np.testing.assert_allclose(world.clearance_m(np.array([start, goal])), [6.26, 25.1], atol=0.01)
