@@ -65,7 +65,7 @@ from sim.environment import parse_wind
 from sim.errors import AUTOPILOT_READY_PREFIX, UserError
 from sim.frames import enu_to_ned
 from sim.geodesy import DEFAULT_HOME, LocalProjection, projection_placing
-from sim.mavlink import px4_ports
+from sim.mavlink import INSTANCE_MAX, px4_ports
 from sim.mavlink.signing import SigningClock
 from sim.mavlink.signing_key import read_key_file
 from sim.quadrotor import DEFAULT_PRESET, PHYSICS_DT_US, QuadrotorSim, load_vehicle
@@ -136,8 +136,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--reset-params", action="store_true",
                    help="start from default parameters and no mission, ignoring the stored ones")
     args = p.parse_args(argv)
-    if not 0 <= args.instance <= 99:
-        p.error(f"--instance {args.instance}: must be in [0, 99]")
+    if not 0 <= args.instance <= INSTANCE_MAX:
+        p.error(f"--instance {args.instance}: must be in [0, {INSTANCE_MAX}]")
     return args
 
 

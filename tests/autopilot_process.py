@@ -183,9 +183,10 @@ def in_process_vehicle(instance: int = 0, spawn_ned_m: tuple[float, float, float
     from sim.geodesy import DEFAULT_HOME, LocalProjection
     from sim.quadrotor import QuadrotorSim, load_vehicle
 
-    store = ParamStore.default()
+    vehicle = load_vehicle()
+    store = ParamStore.default(vehicle)
     store.set("TH_SENS_NOISE", sensor_noise)
-    sim = QuadrotorSim(load_vehicle(), world, spawn_ned_m)
+    sim = QuadrotorSim(vehicle, world, spawn_ned_m)
     return Vehicle(sim, store, LocalProjection(*DEFAULT_HOME), instance + 1, [GCS_RATES_HZ, ONBOARD_RATES_HZ],
                    ceiling_down_m=-50.0, retransmit_window_us=retransmit_window_us, seed=seed,
                    flight_area=flight_area)

@@ -32,7 +32,7 @@ from sim.clock import parse_speedup
 from sim.environment import parse_wind
 from sim.errors import UserError
 from sim.geodesy import LocalProjection
-from sim.mavlink import px4_ports
+from sim.mavlink import INSTANCE_MAX, px4_ports
 from sim.mavlink.signing_key import read_key_file
 from sim.world import World, load_map
 
@@ -74,8 +74,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     wall_start_s = time.monotonic()
-    if not 0 <= args.instance <= 99:
-        raise UserError(f"--instance {args.instance}: must be in [0, 99]")
+    if not 0 <= args.instance <= INSTANCE_MAX:
+        raise UserError(f"--instance {args.instance}: must be in [0, {INSTANCE_MAX}]")
     system_id = args.instance + 1 if args.sysid is None else args.sysid
     if not 1 <= system_id <= 254:
         raise UserError(f"--sysid {system_id}: a vehicle's MAVLink system id is 1 to 254")

@@ -37,7 +37,7 @@ from .enums import (
     PositionTargetTypemask,
 )
 from .mission_item import DEG_E7, GLOBAL_FRAMES, LOCAL_E4, MissionItem
-from .ports import Px4Ports, px4_ports
+from .ports import INSTANCE_MAX, Px4Ports, px4_ports
 from .px4_mode import FlightMode, Px4AutoSubMode, Px4MainMode, Px4PosctlSubMode, decode_custom_mode, encode_custom_mode
 
 __all__ = [
@@ -47,5 +47,6 @@ __all__ = [
     "MavMissionResult", "MavMissionType", "MavModeFlag", "MavParamError", "MavParamType",
     "MavProtocolCapability", "MavResult", "MavSeverity", "MavState", "MavSysStatusSensor", "MavType",
     "MavVtolState", "MissionItem", "MissionMode", "MissionState", "PositionTargetTypemask", "Px4AutoSubMode",
-    "Px4MainMode", "Px4Ports", "Px4PosctlSubMode", "decode_custom_mode", "encode_custom_mode", "mavlink", "px4_ports",
+    "INSTANCE_MAX", "Px4MainMode", "Px4Ports", "Px4PosctlSubMode", "decode_custom_mode", "encode_custom_mode",
+    "mavlink", "px4_ports",
 ]

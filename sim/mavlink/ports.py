@@ -6,6 +6,8 @@ GCS_BIND_BASE = 18570
 GCS_REMOTE_PORT = 14550
 API_BIND_BASE = 14580
 API_REMOTE_BASE = 14540
+INSTANCE_MAX = 199
+"""Instances 0..INSTANCE_MAX: system ids up to 200, clear of MAVSDK's 245 and the ground station's 255."""
 
 
 @dataclass(frozen=True, slots=True)

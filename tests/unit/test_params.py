@@ -83,12 +83,16 @@ def test_duplicate_names_are_refused():
         ParamStore([spec, spec])
 
 
-def test_a_vehicle_preset_supplies_its_own_defaults():
-    x500 = load_vehicle("x500")
-    store = ParamStore.default(x500)
-    for name, value in x500.param_defaults:
+@pytest.mark.parametrize("preset", ["x500", "tello"])
+def test_a_vehicle_preset_supplies_its_own_defaults(preset):
+    vehicle = load_vehicle(preset)
+    store = ParamStore.default(vehicle)
+    assert vehicle.param_defaults
+    for name, value in vehicle.param_defaults:
         assert store.get(name) == value and store.spec(name).default == value
-    assert ParamStore.default(load_vehicle("tello")).items() == ParamStore.default().items()
+    own = {name for name, _ in vehicle.param_defaults}
+    generic = ParamStore.default()
+    assert all(value == generic.get(name) for name, value in store.items() if name not in own)
 
 
 def test_a_bad_preset_default_is_a_user_error():
