@@ -218,6 +218,17 @@ class MavBatteryFunction(enum.IntEnum):
     ALL = 1
 
 
+class MavBatteryChargeState(enum.IntEnum):
+    """BATTERY_STATUS.charge_state: PX4's battery warning levels (BAT_LOW_THR, BAT_CRIT_THR, BAT_EMERGEN_THR)."""
+
+    UNDEFINED = 0
+    OK = 1
+    LOW = 2
+    CRITICAL = 3
+    EMERGENCY = 4
+    FAILED = 5
+
+
 class MavBatteryType(enum.IntEnum):
     LIPO = 1
 
