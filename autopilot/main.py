@@ -39,12 +39,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from autopilot.flight_area import FlightArea
+from autopilot.assembly import assemble_vehicle, spawn_point
 from autopilot.instance_state import InstanceState, restore_mission, restore_params
 from autopilot.link import UdpLink
-from autopilot.mission.component import MissionService
-from autopilot.mission.geometry import MissionFrames, NedBox
-from autopilot.offboard import OffboardInput
 from autopilot.params import ParamStore, load_params_file
 from autopilot.run_report import RunReport
 from autopilot.signing_gate import SigningGate
@@ -63,13 +60,12 @@ from sim.clock import (
 )
 from sim.environment import parse_wind
 from sim.errors import AUTOPILOT_READY_PREFIX, UserError
-from sim.frames import enu_to_ned
 from sim.geodesy import DEFAULT_HOME, LocalProjection, projection_placing
 from sim.mavlink import INSTANCE_MAX, px4_ports
 from sim.mavlink.signing import SigningClock
 from sim.mavlink.signing_key import read_key_file
-from sim.quadrotor import DEFAULT_PRESET, PHYSICS_DT_US, QuadrotorSim, load_vehicle
-from sim.world import World, check_endpoint, load_map, px4_field, resolve_endpoint
+from sim.quadrotor import DEFAULT_PRESET, PHYSICS_DT_US, load_vehicle
+from sim.world import load_map, px4_field, resolve_endpoint
 
 if TYPE_CHECKING:
     from autopilot.mission.store import MissionStore
@@ -82,7 +78,6 @@ GCS_LINK, API_LINK = 0, 1
 # this much wall time (scaled to simulated time by the speed-up) are answered, not run again.
 RETRANSMIT_WINDOW_WALL_S = 3.0
 MAX_SPEEDUP_WINDOW_FACTOR = 100.0  # at --speedup max, the window as if the machine reached 100x
-_CEILING_CLEARANCE_M = 0.5
 # Bounded receive work: at most this many reads (of up to 64 datagrams) per link per physics step,
 # so a flood delays the physics by a bounded amount; the kernel's buffer holds the rest until the next step.
 _READS_PER_LINK_PER_STEP = 2
@@ -175,13 +170,9 @@ def build(args: argparse.Namespace) -> Autopilot:
     """Everything the loop needs; UserError for a bad map, start, vehicle, parameter file or port."""
     vehicle_params = load_vehicle(args.vehicle)
     world_map = px4_field() if args.map is None else load_map(args.map)
-    world = World(world_map, margin_m=0.0, vehicle_half_extents_m=vehicle_params.box_half_extents_m)
-    start = resolve_endpoint(world_map, args.start, "start")
-    check_endpoint(world, start, "start")
-    hx, hy, hz = vehicle_params.box_half_extents_m
-    x, y, z = (float(v) for v in start)
-    ground_m = world_map.support_height_m(x, y, z, hx, hy)
-    spawn_ned = enu_to_ned((x, y, ground_m + hz))
+    spawn = spawn_point(world_map, vehicle_params, resolve_endpoint(world_map, args.start, "start"))
+    x, y, _ = spawn.start_enu_m
+    hz = vehicle_params.box_half_extents_m[2]
     state_dir = _state_dir(args)
     store = ParamStore.default(vehicle_params)
     if state_dir is not None and not args.reset_params:
@@ -196,23 +187,10 @@ def build(args: argparse.Namespace) -> Autopilot:
                         "SIM_WIND_TURB": wind.turbulence_mps})
     system_id = args.instance + 1
     store.set("MAV_SYS_ID", system_id)
-    sim = QuadrotorSim(vehicle_params, world, spawn_ned, yaw_rad=math.radians(args.yaw))
-    driver = make_driver(args.speedup)
     rates = [GCS_RATES_HZ, ONBOARD_RATES_HZ] + [GCS_RATES_HZ] * len(args.out)
-    ceiling_down = -(float(world_map.boundary.max_m[2]) - hz - _CEILING_CLEARANCE_M)
-    origin = _placed(args, enu_to_ned((x, y, ground_m)))
-    # the walls and ceiling less the vehicle's half extents; the floor itself, where a landed vehicle's
-    # setpoint is (MAVSDK's offboard examples start from the setpoint (0, 0, 0))
-    floor_enu_m = (float(world.free_min_m[0]), float(world.free_min_m[1]), float(world_map.boundary.min_m[2]))
-    area = FlightArea(NedBox.from_enu(floor_enu_m, world.free_max_m))
-    vehicle = Vehicle(sim, store, origin, system_id, rates, ceiling_down,
-                      retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * _window_factor(args.speedup) * 1e6),
-                      seed=args.seed, flight_area=area)
-    frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2],
-                           NedBox.from_enu(world_map.boundary.min_m, world_map.boundary.max_m))
-    mission = MissionService(frames, store, system_id)
-    vehicle.attach_mission(mission)
-    vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store, area))
+    vehicle, mission = assemble_vehicle(
+        spawn, store, _placed(args, spawn.ground_ned_m), system_id, rates, math.radians(args.yaw),
+        int(RETRANSMIT_WINDOW_WALL_S * _window_factor(args.speedup) * 1e6), args.seed)
     vehicle.epoch_unix_us = int(time.time() * 1e6) - vehicle.sim.time_us
     if state_dir is not None and not args.reset_params:
         restore_mission(state_dir, mission.store)
@@ -235,9 +213,9 @@ def build(args: argparse.Namespace) -> Autopilot:
         rerun = AutopilotRerunLog(args.run_dir / RRD_NAME, recording_id, vehicle_params.box_half_extents_m)
     ports = ", ".join(f"{link.name} link UDP {link.bind_port} -> {link.peers[0][1]}" for link in links)
     ready = (f"{AUTOPILOT_READY_PREFIX} instance {args.instance}, system id {system_id}, {ports}, map "
-             f"{world_map.name}, spawned at ({x:.2f}, {y:.2f}, {-spawn_ned[2] - hz:.2f}) m ENU, speed-up "
+             f"{world_map.name}, spawned at ({x:.2f}, {y:.2f}, {-spawn.spawn_ned_m[2] - hz:.2f}) m ENU, speed-up "
              f"{format_speedup(args.speedup)}, run folder {args.run_dir if args.run_dir is not None else '(none)'}")
-    return Autopilot(vehicle, links, SimClock(), driver, ready, tlog, rerun, signing, state, report)
+    return Autopilot(vehicle, links, SimClock(), make_driver(args.speedup), ready, tlog, rerun, signing, state, report)
 
 
 def _window_factor(speedup: float) -> float:
