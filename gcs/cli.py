@@ -8,6 +8,8 @@ import argparse
 import importlib
 import pkgutil
 import sys
+from collections.abc import Sequence
+from types import ModuleType
 
 import gcs.commands
 from sim.errors import UserError
@@ -37,7 +39,9 @@ class CommandParser(argparse.ArgumentParser):
         return parsed, extras
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(extra_commands: Sequence[ModuleType] = ()) -> argparse.ArgumentParser:
+    """Every module of gcs.commands, then `extra_commands` (modules with the same `register(subparsers)`)
+    that a composition root outside gcs adds: `treehop-gcs sweep` (the sweep package) joins it this way."""
     parser = CommandParser(
         prog=PROG,
         description="treehop ground station: inspect maps, plan RRT* trajectories, fly them over MAVLink.",
@@ -45,11 +49,13 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=CommandParser)
     for module_info in sorted(pkgutil.iter_modules(gcs.commands.__path__), key=lambda m: m.name):
         importlib.import_module(f"gcs.commands.{module_info.name}").register(subparsers)
+    for module in extra_commands:
+        module.register(subparsers)
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+def main(argv: list[str] | None = None, extra_commands: Sequence[ModuleType] = ()) -> int:
+    args = build_parser(extra_commands).parse_args(argv)
     try:
         return int(args.run(args))
     except UserError as error:

@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
         rec = open_recording(run_dir / "gcs.rrd", recording_id, viewer=args.viewer)
         cleanup.callback(rec.disconnect)
         viewer = LiveViewer(run_dir / "viewer.log") if args.viewer else None
-        plan = plan_flight(world_map, start_enu_m, goal_enu_m, dataclasses.replace(options, home=_map_origin(link)))
+        plan = plan_flight(world_map, start_enu_m, goal_enu_m, dataclasses.replace(options, home=map_origin(link)))
         write_plan_files(plan, run_dir)
         log_plan(rec, world_map, world, plan)
         if viewer is not None:
@@ -197,7 +197,7 @@ def _no_vehicle(system_id: int, others: list[int], url: str) -> str:
             f"treehop-autopilot --instance {system_id - 1} (or use --spawn-autopilot), or point --connect at it")
 
 
-def _map_origin(link: FlightLink) -> tuple[float, float, float]:
+def map_origin(link: FlightLink) -> tuple[float, float, float]:
     """The geodetic position of the map's ENU origin, from HOME_POSITION (home's geodetic and local position)."""
     home = link.view.home
     if home is None:

@@ -14,7 +14,7 @@ from typing import Protocol
 
 from gcs.flight.vehicle_view import VehicleView
 from gcs.link.command_sender import command_int, command_long
-from gcs.link.connection import GCS_COMPONENT_ID, GCS_SYSTEM_ID, GcsConnection
+from gcs.link.connection import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from gcs.link.exchange import Message, Target
 from gcs.link.param_setter import ParamSetter
 from sim.mavlink import FlightMode, MavCmd, MavModeFlag
@@ -28,6 +28,14 @@ WAIT_PUMP_S = 0.02
 HEARTBEAT_PUMP_S = 0.1
 
 MessageObserver = Callable[[Message], None]
+
+
+class Connection(Protocol):
+    """What the flight needs of a link to the vehicle: GcsConnection over UDP, or an in-process one."""
+
+    def send(self, message: Message) -> None: ...
+
+    def recv(self, timeout_s: float) -> list[Message]: ...
 
 
 class FlightError(Exception):
@@ -47,7 +55,7 @@ class Exchange(Protocol):
 class FlightLink:
     """A connection to system `system_id` plus what it has told us of the vehicle (`view`)."""
 
-    def __init__(self, connection: GcsConnection, system_id: int, observers: tuple[MessageObserver, ...] = (),
+    def __init__(self, connection: Connection, system_id: int, observers: tuple[MessageObserver, ...] = (),
                  wall_clock_s: Callable[[], float] = time.monotonic) -> None:
         self.connection = connection
         self._wall_clock_s = wall_clock_s

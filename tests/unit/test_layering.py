@@ -11,7 +11,8 @@ from tests.conftest import PROJECT_ROOT
 
 pytestmark = pytest.mark.unit
 
-FORBIDDEN = {"sim": {"autopilot", "gcs"}, "autopilot": {"gcs"}, "gcs": {"autopilot"}}
+# sweep is the composition root that holds both sides in one process (in-process flights): nothing imports it.
+FORBIDDEN = {"sim": {"autopilot", "gcs", "sweep"}, "autopilot": {"gcs", "sweep"}, "gcs": {"autopilot", "sweep"}}
 VOCABULARY = "sim/mavlink"
 PYMAVLINK_FREE = ("sim", "autopilot", "gcs")
 """Packages that reach MAVLink only through the vocabulary (its `mavlink` is the dialect's message classes)."""
