@@ -64,7 +64,8 @@ def load_sweep(path: pathlib.Path) -> SweepConfig:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         found = _TOML_LINE.search(str(exc))
-        where = f"{path}:{found.group(1)}" if found else str(path)
+        line = found.group(1) if found else len(text.splitlines()) if "end of document" in str(exc) else None
+        where = str(path) if line is None else f"{path}:{line}"
         raise UserError(f"{where}: not valid TOML: {exc}") from None
     return _Reader(path, text, data).config()
 
@@ -103,7 +104,7 @@ class _Reader:
         return SweepConfig(self.path, jobs, {key: len(values) for key, values in axes.items()})
 
     def fail(self, table: str, key: str | None, problem: str, index: int | None = None) -> NoReturn:
-        line = self.line_of(table, key)
+        line = self.line_of(table, key) or self.line_of(table, None)  # a missing key: its table
         name = table if key is None else f"{table}.{key}" + ("" if index is None else f"[{index}]")
         raise UserError(f"{self.path}{'' if line is None else f':{line}'}: {name}: {problem}")
 

@@ -1,7 +1,7 @@
 """The sweep's Rerun recording (sweep.rrd): each flight's figures on the `flight` timeline, the success
 rates and the distributions as bar charts, and the PNG plots themselves as images.
 
-    sweep/flights/<column>       Scalars, one row per flight (sequence timeline `flight`); flights without the figure are absent
+    sweep/flights/<column>       Scalars, one row per flight (sequence timeline `flight`), where measured
     sweep/success_rate           BarChart, percent per setting, in the order of sweep/settings
     sweep/settings               TextDocument (markdown): the settings, their flights and rates
     sweep/histograms/<column>    BarChart of flight counts, abscissa the bins' centres, widths the bins'

@@ -33,5 +33,6 @@ def write_report(rows: list[Row], out_dir: pathlib.Path) -> list[str]:
     lines = [f"  {s.label}: {s.reached}/{s.flights} reached the goal ({100 * s.rate:.0f}%)" for s in settings]
     medians = ", ".join(f"{column} {hist.median:.3g}" for (_, column, _, _), hist in zip(DISTRIBUTIONS, histograms,
                                                                                           strict=True))
+    pngs = ", ".join(f"{stem}.png" for stem in plots)
     return [*lines, f"  medians: {medians}", f"results: {out_dir / RESULTS_NAME}",
-            f"plots: {', '.join(f'{stem}.png' for stem in plots)}; open the recording: rerun {out_dir / RECORDING_NAME}"]
+            f"plots: {pngs}; open the recording: rerun {out_dir / RECORDING_NAME}"]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import uuid
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -52,7 +53,9 @@ def run_cluster(address: str, jobs: Sequence[FlightJob], on_row: RowDone) -> lis
                         f"start one (dask scheduler) or give its address, e.g. tcp://host:8786") from None
     rows: list[Row] = []
     with client:
-        futures = client.map(run_flight, list(jobs), key=[f"treehop-flight-{job.index}" for job in jobs], pure=False)
+        # Keys unique to this sweep: two sweeps on one scheduler must not share (or reuse) each other's results.
+        run_id = uuid.uuid4().hex[:8]
+        futures = client.map(run_flight, list(jobs), key=[f"treehop-flight-{run_id}-{job.index}" for job in jobs])
         for future in completed(futures):
             rows.append(future.result())
             on_row(rows[-1])
