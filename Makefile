@@ -37,3 +37,4 @@ bench: $(STAMP)
 	$(BIN)/python tools/bench_link.py --commands 50
 	$(BIN)/python tools/bench_mission_link.py
 	$(BIN)/python tools/bench_flight.py --maps maps/forest.txt --modes mission
+	$(BIN)/python tools/bench_sweep.py --quick
