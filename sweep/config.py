@@ -32,7 +32,7 @@ from gcs.planner.config import PlannerName
 from sim.environment import WindSetting, parse_wind
 from sim.errors import UserError
 from sim.quadrotor import DEFAULT_PRESET, load_vehicle
-from sim.world import load_map, resolve_endpoint
+from sim.world import DEFAULT_VEHICLE_HALF_EXTENTS_M, World, check_endpoint, load_map, resolve_endpoint
 from sweep.job import FlightJob
 
 MODES = ("mission", "offboard")
@@ -96,6 +96,7 @@ class _Reader:
             "accelerations_mps2": self.values("planner", "accelerations_mps2", float, [1.0], _positive),
             "iterations": self.values("planner", "iterations", int, [None], _at_least_one),
         }
+        self.check_endpoints(axes["maps"], axes["margins_m"])
         jobs = tuple(
             FlightJob(index, str(map_path), label, seed, mode, vmax, amax, margin, planner, iterations, wind, vehicle)
             for index, ((map_path, label), seed, mode, vmax, wind, planner, margin, amax, iterations)
@@ -176,6 +177,18 @@ class _Reader:
                 self.fail("sweep", "maps", f"{name}: {exc}", i)
             out.append((path, name))
         return out
+
+    def check_endpoints(self, maps: list[tuple[pathlib.Path, str]], margins_m: list[float]) -> None:
+        """Each map's start and goal clear of its obstacles and walls under each margin (the planner's test)."""
+        for path, name in maps:
+            world_map = load_map(path)
+            for i, margin_m in enumerate(margins_m):
+                try:
+                    world = World(world_map, margin_m, DEFAULT_VEHICLE_HALF_EXTENTS_M)
+                    for role in ("start", "goal"):
+                        check_endpoint(world, resolve_endpoint(world_map, None, role), role)
+                except UserError as exc:
+                    self.fail("planner", "margins_m", f"{margin_m:g} m on {name}: {exc}", i)
 
     def winds(self) -> list[WindSetting]:
         out = []

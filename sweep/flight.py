@@ -14,6 +14,7 @@ import numpy as np
 from autopilot.assembly import assemble_vehicle, spawn_point
 from autopilot.params import ParamStore
 from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ
+from autopilot.vehicle import Vehicle
 from gcs.commands.fly import map_origin
 from gcs.flight.flight_link import FlightError, FlightLink
 from gcs.flight.procedure import FlightInputs, FlightProcedure, wait_until_ready
@@ -26,7 +27,7 @@ from sim.errors import UserError
 from sim.frames import ned_to_enu
 from sim.geodesy import DEFAULT_HOME, projection_placing
 from sim.quadrotor import load_vehicle
-from sim.world import World, load_map, resolve_endpoint
+from sim.world import World, WorldMap, load_map, resolve_endpoint
 from sweep.job import FlightJob
 from sweep.lockstep import LockstepConnection
 from sweep.table import Row, failed_row, flight_row
@@ -52,7 +53,7 @@ def run_flight(job: FlightJob) -> Row:
             raise FlightError("no heartbeat from the in-process vehicle")
         wait_until_ready(link, start)
         options = PlanOptions(margin_m=job.margin_m, vmax_mps=job.vmax_mps, amax_mps2=job.amax_mps2,
-                              planner=job.planner, seed=job.seed, max_iterations=job.iterations,  # type: ignore[arg-type]
+                              planner=job.planner, seed=job.seed, max_iterations=job.iterations,
                               home=map_origin(link))
         plan = plan_flight(world_map, start, goal, options)
         inputs = FlightInputs(plan.mission_items, plan.trajectory, plan.home_enu_m, plan.goal_enu_m, job.mode)
@@ -69,7 +70,7 @@ def run_flight(job: FlightJob) -> Row:
     return flight_row(job, dataclasses.asdict(summary), plan.stats.as_dict(), failure)
 
 
-def _vehicle(job: FlightJob, world_map, start_enu_m: np.ndarray):
+def _vehicle(job: FlightJob, world_map: WorldMap, start_enu_m: np.ndarray) -> Vehicle:
     vehicle_params = load_vehicle(job.vehicle)
     spawn = spawn_point(world_map, vehicle_params, start_enu_m)
     store = ParamStore.default(vehicle_params)

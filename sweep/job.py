@@ -2,6 +2,7 @@
 
 from dataclasses import dataclass
 
+from gcs.planner.config import PlannerName
 from sim.environment import WindSetting
 
 
@@ -18,7 +19,7 @@ class FlightJob:
     vmax_mps: float
     amax_mps2: float
     margin_m: float
-    planner: str
+    planner: PlannerName
     iterations: int | None
     wind: WindSetting
     vehicle: str

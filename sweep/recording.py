@@ -51,6 +51,11 @@ def write_recording(path: pathlib.Path, rows: list[Row], settings: list[SettingS
 
 
 def _column(rows: list[Row], column: str) -> tuple[np.ndarray, np.ndarray]:
-    pairs = [(int(row["flight"]), float(row[column])) for row in rows  # type: ignore[call-overload, arg-type]
-             if isinstance(row[column], int | float) and math.isfinite(float(row[column]))]  # type: ignore[arg-type]
-    return np.array([f for f, _ in pairs], dtype=np.int64), np.array([v for _, v in pairs], dtype=np.float64)
+    """(flight numbers, values) of the flights that measured `column` (a bool counts 0 or 1)."""
+    flights, values = [], []
+    for row in rows:
+        value, flight = row[column], row["flight"]
+        if isinstance(value, int | float) and isinstance(flight, int) and math.isfinite(value):
+            flights.append(flight)
+            values.append(float(value))
+    return np.array(flights, dtype=np.int64), np.array(values, dtype=np.float64)

@@ -63,4 +63,11 @@ def run_cluster(address: str, jobs: Sequence[FlightJob], on_row: RowDone) -> lis
 
 
 def _in_order(rows: list[Row]) -> list[Row]:
-    return sorted(rows, key=lambda row: int(row["flight"]))  # type: ignore[call-overload]
+    return sorted(rows, key=_flight_number)
+
+
+def _flight_number(row: Row) -> int:
+    flight = row["flight"]
+    if not isinstance(flight, int):
+        raise TypeError(f"a row's flight number is {flight!r}")
+    return flight

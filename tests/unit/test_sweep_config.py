@@ -63,6 +63,7 @@ def test_maps_are_found_beside_the_config(tmp_path):
     (f'[sweep]\nmaps = ["{MAPS}/window.txt", "nowhere.txt"]\nseeds = [0]\n', ":2: sweep.maps[1]: nowhere.txt: "),
     (f'[sweep]\nmaps = ["{MAPS}/course/map1.txt"]\nseeds = [0]\n', ":2: sweep.maps[0]: "),
     ("[sweep]\nmaps = [\n", ":2: not valid TOML"),
+    (good("[planner]\nmargins_m = [0.5, 3.0]\n"), ":5: planner.margins_m[1]: 3 m on "),
 ])
 def test_a_mistake_names_the_line_and_the_key(tmp_path, text, expected):
     path = write(tmp_path, text)
