@@ -4,16 +4,17 @@ the results table, the plots (PNG) and sweep.rrd in the output folder."""
 from __future__ import annotations
 
 import argparse
+import os
 import pathlib
 import sys
 import time
 
 from sim.errors import UserError
-from sweep.config import load_sweep
-from sweep.progress import Progress, clock_text
-from sweep.report import write_report
-from sweep.runner import local_workers, run_cluster, run_local
-from sweep.table import Row
+
+
+def local_workers() -> int:
+    """One worker per core this process may use."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -32,6 +33,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    # Here, not at the top: every treehop-gcs command registers this one, and only a sweep needs the vehicle.
+    from sweep.config import load_sweep
+    from sweep.progress import Progress, clock_text
+    from sweep.report import write_report
+    from sweep.runner import run_cluster, run_local
+    from sweep.table import Row
+
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers {args.workers}: must be at least 1")
     if args.workers is not None and args.cluster is not None:

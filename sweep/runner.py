@@ -8,7 +8,6 @@ wall-clock columns).
 from __future__ import annotations
 
 import multiprocessing
-import os
 import uuid
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -20,11 +19,6 @@ from sweep.table import Row
 
 CLUSTER_CONNECT_TIMEOUT_S = 10.0
 RowDone = Callable[[Row], None]
-
-
-def local_workers() -> int:
-    """One worker per core this process may use."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def run_local(jobs: Sequence[FlightJob], workers: int, on_row: RowDone) -> list[Row]:

@@ -19,8 +19,9 @@ os.environ.setdefault("MAVLINK20", "1")
 PROJECT_ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(PROJECT_ROOT))
 
+from sweep.command import local_workers  # noqa: E402
 from sweep.config import load_sweep  # noqa: E402
-from sweep.runner import local_workers, run_cluster, run_local  # noqa: E402
+from sweep.runner import run_cluster, run_local  # noqa: E402
 from sweep.table import COLUMNS, WALL_CLOCK_COLUMNS, cell  # noqa: E402
 
 QUICK_CONFIG = PROJECT_ROOT / "tests" / "fixtures" / "sweep" / "tiny.toml"

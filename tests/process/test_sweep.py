@@ -6,7 +6,6 @@ import subprocess
 import sys
 
 import distributed  # the test extra installs it (for users, --cluster is the optional extra treehop[cluster])
-import numpy as np
 import pytest
 
 from sweep.config import load_sweep
@@ -61,11 +60,10 @@ def test_the_plots_are_pngs_and_in_the_recording(local_run):
     flights, values = read_component(rrd, "/sweep/flights/tracking_rms_m", "Scalars:scalars", "flight")
     table = [float(row["tracking_rms_m"]) for row in read_csv(out / "results.csv")]
     assert flights.tolist() == [0, 1, 2, 3] and [v[0] for v in values] == table
-    (image,) = read_component(rrd, "/sweep/plots/clearance", "EncodedImage:blob")[1]
-    assert bytes(np.asarray(image[0] if isinstance(image, list) and len(image) == 1 else image, dtype=np.uint8)) == \
-        (out / "clearance.png").read_bytes()
-    (rates,) = read_component(rrd, "/sweep/success_rate", "BarChart:values")[1]
-    assert rates is not None
+    ((image,),) = read_component(rrd, "/sweep/plots/clearance", "EncodedImage:blob")[1]
+    assert bytes(image) == (out / "clearance.png").read_bytes()
+    ((rates,),) = read_component(rrd, "/sweep/success_rate", "BarChart:values")[1]
+    assert rates["buffer"] == [100.0, 100.0]  # mission and offboard, each 2 of 2
 
 
 def test_a_dask_cluster_gives_the_same_table(local_run):
