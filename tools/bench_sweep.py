@@ -4,7 +4,8 @@ agree (they must, but for the wall-clock columns). Prints a table, then one JSON
 
     .venv/bin/python tools/bench_sweep.py [--config sweeps/example.toml] [--workers N] [--no-cluster] [--quick]
 
---quick sweeps the tests' tiny config (4 short flights) instead.
+--quick sweeps the tests' tiny config (4 short flights) instead. The local pool's wall time includes
+starting its worker processes; the cluster's start-up is listed apart, and counted in the last column.
 """
 
 import argparse
@@ -62,15 +63,19 @@ def main() -> int:
             startup_s = time.monotonic() - started_s
             results.append(timed(f"dask LocalCluster ({args.workers})",
                                  lambda j: run_cluster(cluster.scheduler_address, j, lambda row: None), jobs))
-        results[-1]["cluster_startup_s"] = startup_s
+        results[-1]["startup_s"] = startup_s
     identical = all(same_table(results[0]["rows"], r["rows"]) for r in results[1:])
-    print(f"{'engine':<24} {'flights':>7} {'wall s':>8} {'flights/min':>12} {'reached':>8} {'s/flight':>9}")
     for r in results:
+        r["flights_per_min_with_startup"] = 60.0 * r["flights"] / (r["wall_s"] + r.get("startup_s", 0.0))
+    print(f"{'engine':<24} {'flights':>7} {'wall s':>8} {'flights/min':>12} {'reached':>8} {'s/flight':>9} "
+          f"{'start-up s':>10} {'with it /min':>12}")
+    for r in results:
+        startup = f"{r['startup_s']:.1f}" if "startup_s" in r else "in wall"
         print(f"{r['engine']:<24} {r['flights']:>7} {r['wall_s']:>8.1f} {r['flights_per_min']:>12.1f} "
-              f"{r['reached']:>8} {r['mean_flight_wall_s']:>9.2f}")
+              f"{r['reached']:>8} {r['mean_flight_wall_s']:>9.2f} {startup:>10} "
+              f"{r['flights_per_min_with_startup']:>12.1f}")
     if len(results) > 1:
-        print(f"cluster start-up {results[-1]['cluster_startup_s']:.1f} s (not counted); "
-              f"tables identical but for the wall clock: {identical}")
+        print(f"tables identical but for the wall clock: {identical}")
     summary = [{k: v for k, v in r.items() if k != "rows"} for r in results]
     print(json.dumps({"benchmark": "sweep", "config": str(config.path), "cores": local_workers(),
                       "identical": identical, "results": summary}))
