@@ -46,6 +46,10 @@ def run(args: argparse.Namespace) -> int:
         raise UserError("--workers sizes the local pool; a --cluster has its own workers: give one of them")
     config = load_sweep(args.config)
     out_dir = args.out or pathlib.Path("runs") / f"sweep-{args.config.stem}-{time.strftime('%Y%m%d-%H%M%S')}"
+    try:  # before any flight: a folder that cannot be written would lose the whole sweep
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"--out {out_dir}: {exc.strerror}: choose a folder you can write") from None
     where = f"on the Dask cluster at {args.cluster}" if args.cluster else \
         f"on {args.workers or local_workers()} local worker processes"
     print(f"sweep {args.config}: {config.describe()} {where}", flush=True)

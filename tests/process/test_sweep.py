@@ -8,6 +8,7 @@ import sys
 import distributed  # the test extra installs it (for users, --cluster is the optional extra treehop[cluster])
 import pytest
 
+from sim.errors import UserError
 from sweep.config import load_sweep
 from sweep.runner import run_cluster
 from sweep.table import COLUMNS, WALL_CLOCK_COLUMNS, cell, read_csv
@@ -76,3 +77,8 @@ def test_a_dask_cluster_gives_the_same_table(local_run):
     compared = [c for c in COLUMNS if c not in WALL_CLOCK_COLUMNS]
     assert [{c: cell(row[c]) for c in compared} for row in rows] == [{c: row[c] for c in compared} for row in local]
     assert all(math.isfinite(float(row["wall_time_s"])) for row in rows)
+
+
+def test_a_cluster_address_that_is_not_one_is_a_user_error():
+    with pytest.raises(UserError, match="^--cluster nonsense: cannot reach a Dask scheduler there"):
+        run_cluster("nonsense", load_sweep(TINY).jobs, lambda row: None)
