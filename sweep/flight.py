@@ -44,7 +44,7 @@ def run_flight(job: FlightJob) -> Row:
     world_map = load_map(job.map_path)
     start = resolve_endpoint(world_map, None, "start")
     goal = resolve_endpoint(world_map, None, "goal")
-    connection = LockstepConnection(_vehicle(job, world_map, start))
+    connection = LockstepConnection(build_vehicle(job, world_map, start))
     record = FlightRecord()
     link = FlightLink(connection, SYSTEM_ID, observers=(record.observe,))
     plan: FlightPlan | None = None
@@ -70,7 +70,8 @@ def run_flight(job: FlightJob) -> Row:
     return flight_row(job, dataclasses.asdict(summary), plan.stats.as_dict(), failure)
 
 
-def _vehicle(job: FlightJob, world_map: WorldMap, start_enu_m: np.ndarray) -> Vehicle:
+def build_vehicle(job: FlightJob, world_map: WorldMap, start_enu_m: np.ndarray) -> Vehicle:
+    """The job's vehicle as treehop-autopilot would spawn it at the start: instance 0, PX4's home, the job's wind."""
     vehicle_params = load_vehicle(job.vehicle)
     spawn = spawn_point(world_map, vehicle_params, start_enu_m)
     store = ParamStore.default(vehicle_params)
