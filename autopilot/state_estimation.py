@@ -64,6 +64,7 @@ class StateEstimation:
                              pos_std_m=BOOT_POS_STD_M, vel_std_mps=BOOT_VEL_STD_MPS)
         self.estimate: Estimate = self.estimator.estimate
         self.control_state: Estimate = self.estimate
+        self._gyro_bias = self.estimator.gyro_bias_frd_radps
         self.gps: GpsSample | None = None
         """The latest GPS sample that arrived (GPS_RAW_INT reports it), None before the first."""
         self._rotor_cmd = boot.rotor_cmd
@@ -104,8 +105,17 @@ class StateEstimation:
         if self._store.version != self._params_version:
             self._apply_params()
         truth = sim.state
-        sensors, estimator = self.sensors, self.estimator
+        sensors = self.sensors
         imu = sensors.update(truth)
+        if imu is not None or sensors.baro is not None or sensors.heading is not None or sensors.gps is not None:
+            self._fuse(sim, truth, imu)
+        g, b, e = sensors.imu.gyro(truth, _PHYSICS_DT_S), self._gyro_bias, self.estimate
+        self.control_state = Estimate(truth.time_us, e.pos_ned_m, e.vel_ned_mps, e.acc_ned_mps2, e.q_wxyz,
+                                      (g[0] - b[0], g[1] - b[1], g[2] - b[2]))
+
+    def _fuse(self, sim: QuadrotorSim, truth: QuadState, imu: ImuSample | None) -> None:
+        """The steps on which a sample arrived (most steps have none: the IMU samples every fifth)."""
+        sensors, estimator = self.sensors, self.estimator
         if imu is not None:
             self.wind.update(sensors.imu_dt_s)
             sim.set_wind(self.wind.velocity_ned_mps)
@@ -118,9 +128,7 @@ class StateEstimation:
             self.gps = sensors.gps
         if imu is not None:
             self._predict(imu, truth)
-        g, b, e = sensors.imu.gyro(truth, _PHYSICS_DT_S), estimator.gyro_bias_frd_radps, self.estimate
-        self.control_state = Estimate(truth.time_us, e.pos_ned_m, e.vel_ned_mps, e.acc_ned_mps2, e.q_wxyz,
-                                      (g[0] - b[0], g[1] - b[1], g[2] - b[2]))
+        self._gyro_bias = estimator.gyro_bias_frd_radps
 
     def _predict(self, imu: ImuSample, truth: QuadState) -> None:
         estimator = self.estimator

@@ -10,8 +10,9 @@
 Innovation checks are chi-square tests on the normalised innovation squared at GATE_PROBABILITY
 (GPS position and velocity 3 degrees of freedom each, baro 1); a rejected sample changes
 nothing and is counted. A GPS position rejected for longer than GPS_RESET_AFTER_S resets the
-position to the GPS (PX4 EKF2's reset after a long rejection), so a real jump is followed
-eventually while a glitch is not. Without GPS for GPS_TIMEOUT_S the filter is dead reckoning
+position and the velocity to the GPS (PX4 EKF2's reset after a long rejection: a position
+reset alone keeps the velocity that ran the estimate away, as after a crash), so a real jump
+is followed eventually while a glitch is not. Without GPS for GPS_TIMEOUT_S the filter is dead reckoning
 on the accelerometer; its horizontal position and velocity stay valid for DEAD_RECKON_LIMIT_S
 (PX4 EKF2_NOAID_TOUT, 5 s) and while their standard deviation is below
 POS_ACCURACY_LIMIT_M.
@@ -51,7 +52,7 @@ TILT_WINDOW_S = 1.0
 """The window over which the IMU's and the GPS's velocity changes are compared to correct the tilt:
 long enough that the GPS velocity noise is small against g times it."""
 
-_POS_STATES, _VEL_STATES = (0, 1, 2), (3, 4, 5)
+_POS_STATES, _VEL_STATES = slice(0, 3), slice(3, 6)
 
 
 @dataclass(frozen=True, slots=True)
@@ -109,13 +110,14 @@ class Estimator:
 
     def update(self, imu: ImuSample, dt_s: float) -> None:
         """One IMU sample, dt_s after the previous one."""
-        self._time_us = imu.time_us
-        self._attitude.update(imu.gyro_frd_radps, imu.accel_frd_mps2, dt_s, self._gps_timed_out())
-        k = self._kalman
-        k.predict(self._attitude.q_wxyz, imu.accel_frd_mps2, dt_s, imu.time_us)
+        now_us = self._time_us = imu.time_us
+        accel = imu.accel_frd_mps2
+        attitude, k = self._attitude, self._kalman
+        attitude.update(imu.gyro_frd_radps, accel, dt_s, self._gps_timed_out())
+        k.predict(attitude.q_wxyz, accel, dt_s, now_us)
         a, s, g = k.acc_ned_mps2, self._dv_sum, self._g
-        self._dv_sum = (s[0] + a[0] * dt_s, s[1] + a[1] * dt_s, s[2] + (a[2] - g) * dt_s)
-        self._dv_history.append((imu.time_us, self._dv_sum))
+        dv = self._dv_sum = (s[0] + a[0] * dt_s, s[1] + a[1] * dt_s, s[2] + (a[2] - g) * dt_s)
+        self._dv_history.append((now_us, dv))
 
     def fuse_gps(self, sample: GpsSample) -> None:
         if sample.fix_type < FIX_TYPE_3D:
@@ -124,11 +126,11 @@ class Estimator:
         p_past, v_past = self._kalman.past_state(sample.time_us)
         h_var = max(sample.eph_m, c.gps_pos_noise_min_m) ** 2
         v_var = max(sample.epv_m, c.gps_pos_noise_min_m) ** 2
-        pos = self._kalman.fuse_states(_POS_STATES, np.array(sample.pos_ned_m) - p_past,
-                                       np.array([h_var, h_var, v_var]), CHI2_GATE_3DOF)
+        pos = self._kalman.fuse_states(_POS_STATES, _difference(sample.pos_ned_m, p_past), (h_var, h_var, v_var),
+                                       CHI2_GATE_3DOF)
         s_var = max(sample.speed_accuracy_mps, c.gps_vel_noise_min_mps) ** 2
-        vel_var = np.array([s_var, s_var, s_var * GPS_VERTICAL_VEL_VAR_RATIO])
-        vel = self._kalman.fuse_states(_VEL_STATES, np.array(sample.vel_ned_mps) - v_past, vel_var, CHI2_GATE_3DOF)
+        vel_var = (s_var, s_var, s_var * GPS_VERTICAL_VEL_VAR_RATIO)
+        vel = self._kalman.fuse_states(_VEL_STATES, _difference(sample.vel_ned_mps, v_past), vel_var, CHI2_GATE_3DOF)
         if vel.accepted:
             self._correct_tilt(sample)
         self._ratios["pos"], self._ratios["vel"] = pos.test_ratio, vel.test_ratio
@@ -142,7 +144,9 @@ class Estimator:
         elif self._pos_failing_since_us is None:
             self._pos_failing_since_us = self._time_us
         elif self._time_us - self._pos_failing_since_us > GPS_RESET_AFTER_S * 1e6:
-            self._kalman.reset_position(sample.pos_ned_m, (math.sqrt(h_var), math.sqrt(h_var), math.sqrt(v_var)))
+            h_std, s_std = math.sqrt(h_var), math.sqrt(s_var)
+            self._kalman.reset_position_velocity(sample.pos_ned_m, (h_std, h_std, math.sqrt(v_var)),
+                                                 sample.vel_ned_mps, (s_std, s_std, math.sqrt(vel_var[2])))
             self._counts["resets"] += 1
             self._pos_failing_since_us = None
 
@@ -215,3 +219,7 @@ class Estimator:
             if t <= time_us:
                 return dv
         return None
+
+
+def _difference(a: Vec3, b: Vec3) -> Vec3:
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])

@@ -3,12 +3,13 @@
 State (10): position NED (m), velocity NED (m/s), accelerometer bias FRD (m/s^2), baro bias (m).
 Prediction uses the accelerometer rotated to NED by the attitude filter's estimate, less its
 bias, plus gravity: v' = R (f - b_a) + g. The mean moves at every IMU sample (plain floats);
-the covariance moves every `predict_period_s` (10 ms, EKF2's filter rate) with numpy, whose
-calls cost microseconds each, since it changes slowly. Measurements are fused with an innovation check: the
-normalised innovation squared y^T S^-1 y against a chi-square gate; a rejected measurement
-changes nothing and is counted by the caller. Every measurement here observes states directly
-(GPS) or as a difference of two (baro), so the fusions use slices of the covariance, not
-products with a measurement matrix.
+the covariance moves every `predict_period_s` (10 ms, EKF2's filter rate) with numpy, whose calls
+cost microseconds each, since it changes slowly: the transition matrix's 21 changing entries are
+written with one indexed store and the first product goes into a preallocated array. Measurements
+are fused with an innovation check: the normalised innovation squared y^T S^-1 y against a
+chi-square gate; a rejected measurement changes nothing and is counted by the caller. Every measurement
+here observes states directly (GPS) or as a difference of two (baro), so the fusions use slices of
+the covariance, not products with a measurement matrix.
 
 GPS samples arrive late (their time_us is when they were measured), so they are compared with
 the state of that time, kept in a short history, and the correction is applied to the present
@@ -67,8 +68,9 @@ class PositionKalman:
         self._noise = noise
         self._period_s = predict_period_s
         self._f = np.eye(STATE_SIZE)
-        self._eye3 = np.eye(3)
-        self._diag = np.diag_indices(STATE_SIZE)
+        self._f_t = self._f.T
+        self._f_flat = self._f.reshape(-1)
+        self._f_product = np.empty((STATE_SIZE, STATE_SIZE))
         q_rate = np.zeros(STATE_SIZE)
         q_rate[V] = noise.accel_mps2_rthz ** 2
         q_rate[BA] = noise.accel_bias_walk_mps2_rts ** 2
@@ -118,19 +120,24 @@ class PositionKalman:
         self._cov = np.diag([pos_std ** 2] * 3 + [vel_std ** 2] * 3
                             + [n.initial_accel_bias_mps2 ** 2] * 3 + [n.initial_baro_bias_m ** 2])
         self._pending_s = 0.0
-        self._offset_p, self._offset_v = np.zeros(3), np.zeros(3)
-        self._history: collections.deque[tuple[int, Vec3, Vec3, np.ndarray, np.ndarray]] = collections.deque(
+        self._offset_p: Vec3 = (0.0, 0.0, 0.0)
+        self._offset_v: Vec3 = (0.0, 0.0, 0.0)
+        self._history: collections.deque[tuple[int, Vec3, Vec3, Vec3, Vec3]] = collections.deque(
             maxlen=HISTORY_LENGTH)
         self._time_us = time_us
 
-    def reset_position(self, pos_ned_m: Vec3, std_m: Vec3) -> None:
-        """Jump the position (and forget its correlations), as EKF2 does after a long GPS rejection."""
-        delta = np.array(pos_ned_m) - np.array(self._p)
-        self._p = _vec3(pos_ned_m)
-        self._offset_p = self._offset_p + delta
-        self._cov[P, :] = 0.0
-        self._cov[:, P] = 0.0
-        self._cov[P, P] = np.diag(np.square(std_m))
+    def reset_position_velocity(self, pos_ned_m: Vec3, pos_std_m: Vec3, vel_ned_mps: Vec3, vel_std_mps: Vec3) -> None:
+        """Jump the position and the velocity (and forget their correlations), as EKF2 does after a long GPS
+        rejection: a position reset alone would keep the velocity that ran it away."""
+        p, v, op, ov = self._p, self._v, self._offset_p, self._offset_v
+        self._p, self._v = _vec3(pos_ned_m), _vec3(vel_ned_mps)
+        self._offset_p = _shifted(op, pos_ned_m, p)
+        self._offset_v = _shifted(ov, vel_ned_mps, v)
+        cov = self._cov
+        cov[0:6, :] = 0.0
+        cov[:, 0:6] = 0.0
+        cov[P, P] = np.diag(np.square(pos_std_m))
+        cov[V, V] = np.diag(np.square(vel_std_mps))
 
     def predict(self, q_wxyz: Quat, accel_frd_mps2: Vec3, dt_s: float, time_us: int) -> None:
         """Move the mean by one IMU sample; q_wxyz is the attitude estimate (body FRD into NED)."""
@@ -145,20 +152,22 @@ class PositionKalman:
         self._history.append((time_us, self._p, self._v, self._offset_p, self._offset_v))
         self._pending_s += dt_s
         if self._pending_s >= self._period_s:
-            self._propagate_covariance(rotation_matrix(q_wxyz), self._pending_s)
+            self._propagate_covariance(q_wxyz, self._pending_s)
             self._pending_s = 0.0
 
-    def _propagate_covariance(self, rot: np.ndarray, t: float) -> None:
-        f = self._f
-        f[P, V] = self._eye3 * t
-        f[V, BA] = -t * rot
-        f[P, BA] = -0.5 * t * t * rot
+    def _propagate_covariance(self, q_wxyz: Quat, t: float) -> None:
+        r0, r1, r2, r3, r4, r5, r6, r7, r8 = rotation_entries(q_wxyz)
+        v, p = -t, -0.5 * t * t
+        self._f_flat[_F_CHANGING] = (t, t, t, v * r0, v * r1, v * r2, v * r3, v * r4, v * r5, v * r6, v * r7, v * r8,
+                                     p * r0, p * r1, p * r2, p * r3, p * r4, p * r5, p * r6, p * r7, p * r8)
         if t != self._q_time_s:
             self._q_time_s, self._q_step = t, self._q_rate * t + self._q_pos_cubic * (t * t * t)
         # Symmetrised at each fusion, not here: one product's rounding is far below the noise added.
-        self._cov = f @ self._cov @ f.T + self._q_step
+        cov = np.matmul(np.matmul(self._f, self._cov, out=self._f_product), self._f_t)
+        cov += self._q_step
+        self._cov = cov
 
-    def past_state(self, time_us: int) -> tuple[np.ndarray, np.ndarray]:
+    def past_state(self, time_us: int) -> tuple[Vec3, Vec3]:
         """Position and velocity at time_us (the newest history entry not after it), with every correction
         made since then added, so a late measurement is compared with the state it measured."""
         entry = None
@@ -167,67 +176,88 @@ class PositionKalman:
             if item[0] <= time_us:
                 break
         if entry is None:
-            return np.array(self._p), np.array(self._v)
-        _, p, v, off_p, off_v = entry
-        return np.array(p) + (self._offset_p - off_p), np.array(v) + (self._offset_v - off_v)
+            return self._p, self._v
+        _, p, v, then_p, then_v = entry
+        op, ov = self._offset_p, self._offset_v
+        return ((p[0] + (op[0] - then_p[0]), p[1] + (op[1] - then_p[1]), p[2] + (op[2] - then_p[2])),
+                (v[0] + (ov[0] - then_v[0]), v[1] + (ov[1] - then_v[1]), v[2] + (ov[2] - then_v[2])))
 
-    def fuse_states(self, index: tuple[int, int, int], innovation: np.ndarray, variance: np.ndarray,
-                    gate: float) -> Fusion:
+    def fuse_states(self, index: slice, innovation: Vec3, variance: Vec3, gate: float) -> Fusion:
         """Fuse a direct measurement of three states (z = x[index] + noise of these variances), innovation
-        z - x[index], when y^T S^-1 y <= gate. Slices instead of products with a selection matrix."""
-        pht = self._cov[:, index]
-        s = pht[index, :] + np.diag(variance)
-        s_inv = _inverse_3x3(s)
-        s_inv_y = s_inv @ innovation
-        ratio = float(innovation @ s_inv_y) / gate
+        z - x[index], when y^T S^-1 y <= gate. Slices instead of products with a selection matrix; the
+        3 x 3 inverse on plain floats. The products stay numpy's (BLAS rounds its own way), so the
+        filter's results stay what they were bit for bit."""
+        pht = self._cov[:, index].copy(order="F")  # the layout BLAS had before: the same rounding
+        (a, b, c), (_, d, e), (_, _, f) = pht[index, :].tolist()
+        s_inv = np.array(_inverse_3x3(a + variance[0], b, c, d + variance[1], e, f + variance[2]))
+        y = np.array(innovation)
+        s_inv_y = s_inv @ y
+        ratio = float(y @ s_inv_y) / gate
         if not ratio <= 1.0:
-            return Fusion(tuple(innovation.tolist()), ratio, False)
+            return Fusion(innovation, ratio, False)
         cov = self._cov - (pht @ s_inv) @ pht.T
-        self._cov = 0.5 * (cov + cov.T)
-        self._apply(pht @ s_inv_y)
-        return Fusion(tuple(innovation.tolist()), ratio, True)
+        cov += cov.T
+        cov *= 0.5
+        self._cov = cov
+        self._apply((pht @ s_inv_y).tolist())
+        return Fusion(innovation, ratio, True)
 
     def fuse_baro(self, height_m: float, variance_m2: float, gate: float) -> Fusion:
         """Fuse a barometric height (-down + baro bias)."""
         innovation = height_m - (-self._p[2] + self._bb)
         cov = self._cov
         pht = cov[:, BB] - cov[:, 2]
-        s = pht[BB] - pht[2] + variance_m2
+        s = float(pht[BB] - pht[2]) + variance_m2
         ratio = innovation * innovation / s / gate
         if not ratio <= 1.0:
             return Fusion((innovation,), ratio, False)
-        self._cov = cov - np.outer(pht, pht) / s
-        self._apply(pht * (innovation / s))
+        outer = np.multiply.outer(pht, pht)
+        outer /= s
+        self._cov = cov - outer
+        self._apply((pht * (innovation / s)).tolist())
         return Fusion((innovation,), ratio, True)
 
-    def _apply(self, dx: np.ndarray) -> None:
-        d = dx.tolist()
-        p, v, b = self._p, self._v, self._ba
+    def _apply(self, d: list[float]) -> None:
+        p, v, b, op, ov = self._p, self._v, self._ba, self._offset_p, self._offset_v
         self._p = (p[0] + d[0], p[1] + d[1], p[2] + d[2])
         self._v = (v[0] + d[3], v[1] + d[4], v[2] + d[5])
         self._ba = (b[0] + d[6], b[1] + d[7], b[2] + d[8])
         self._bb += d[9]
-        self._offset_p = self._offset_p + dx[P]
-        self._offset_v = self._offset_v + dx[V]
+        self._offset_p = (op[0] + d[0], op[1] + d[1], op[2] + d[2])
+        self._offset_v = (ov[0] + d[3], ov[1] + d[4], ov[2] + d[5])
+
+
+def _shifted(offset: Vec3, new: Vec3, old: Vec3) -> Vec3:
+    """The correction offset after a jump from old to new."""
+    return (offset[0] + (new[0] - old[0]), offset[1] + (new[1] - old[1]), offset[2] + (new[2] - old[2]))
 
 
 def _vec3(v: Sequence[float] | np.ndarray) -> Vec3:
     return (float(v[0]), float(v[1]), float(v[2]))
 
 
-def rotation_matrix(q: Quat) -> np.ndarray:
-    """The rotation matrix taking body FRD vectors into NED."""
+def rotation_entries(q: Quat) -> tuple[float, ...]:
+    """The rotation matrix taking body FRD vectors into NED, row by row (9 floats)."""
     w, x, y, z = q
-    return np.array(((1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)),
-                     (2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)),
-                     (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))))
+    return (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y),
+            2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x),
+            2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
 
 
-def _inverse_3x3(s: np.ndarray) -> np.ndarray:
-    """The inverse of a symmetric positive 3 x 3 matrix in closed form (numpy's inv costs more than the
-    arithmetic on a matrix this small)."""
-    (a, b, c), (_, d, e), (_, _, f) = s.tolist()
+def _flat_indices(rows: range, cols: range) -> list[int]:
+    return [r * STATE_SIZE + c for r in rows for c in cols]
+
+
+_F_CHANGING = np.array([r * STATE_SIZE + r + 3 for r in range(3)]
+                       + _flat_indices(range(3, 6), range(6, 9)) + _flat_indices(range(0, 3), range(6, 9)))
+"""The transition matrix's entries that change with the step and the attitude, in row-major order:
+d(position)/d(velocity) (the step), d(velocity)/d(accel bias) and d(position)/d(accel bias) (the rotation)."""
+
+
+def _inverse_3x3(a: float, b: float, c: float, d: float, e: float, f: float) -> tuple[Vec3, Vec3, Vec3]:
+    """The inverse of the symmetric positive 3 x 3 matrix ((a, b, c), (b, d, e), (c, e, f)) in closed
+    form (numpy's inv costs more than the arithmetic on a matrix this small)."""
     co_a, co_b, co_c = d * f - e * e, c * e - b * f, b * e - c * d
-    inv_det = 1.0 / (a * co_a + b * co_b + c * co_c)
-    return np.array(((co_a, co_b, co_c), (co_b, a * f - c * c, b * c - a * e),
-                     (co_c, b * c - a * e, a * d - b * b))) * inv_det
+    k = 1.0 / (a * co_a + b * co_b + c * co_c)
+    m = (b * c - a * e) * k
+    return ((co_a * k, co_b * k, co_c * k), (co_b * k, (a * f - c * c) * k, m), (co_c * k, m, (a * d - b * b) * k))

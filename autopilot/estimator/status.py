@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntFlag
+from typing import NamedTuple
 
 from sim.vec3 import Vec3
 
@@ -27,9 +28,9 @@ class EstimatorFlags(IntFlag):
     ACCEL_ERROR = 2048
 
 
-@dataclass(frozen=True, slots=True)
-class Estimate:
-    """The vehicle's state as the estimator knows it, with QuadState's field names (NED, FRD body, SI)."""
+class Estimate(NamedTuple):
+    """The vehicle's state as the estimator knows it, with QuadState's field names (NED, FRD body, SI).
+    A NamedTuple as QuadState: one is built every physics step."""
 
     time_us: int
     pos_ned_m: Vec3

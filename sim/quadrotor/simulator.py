@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from sim.errors import UserError
 from sim.frames import quat_to_euler
@@ -40,13 +41,14 @@ _SPAWN_TOLERANCE_M = 1e-3
 """A spawn this close above a support surface starts landed on it."""
 
 
-@dataclass(frozen=True, slots=True)
-class QuadState:
+class QuadState(NamedTuple):
     """The vehicle's true state at time_us (simulated microseconds since boot).
 
     pos_ned_m is the centre of the collision box; acc_ned_mps2 is the mean kinematic
     acceleration over the last step; q_wxyz rotates body FRD into NED; rotor_cmd is the
-    last command applied, each in [0, 1].
+    last command applied, each in [0, 1]. A NamedTuple, not a frozen dataclass: as immutable,
+    and a quarter of the cost to build (a frozen dataclass's __init__ sets each field through
+    object.__setattr__), which counts at 500 states a simulated second.
     """
 
     time_us: int

@@ -10,6 +10,7 @@ nothing, and what was in flight still arrives.
 from __future__ import annotations
 
 import collections
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -74,6 +75,11 @@ class Gps:
         sample = GpsSample(truth.time_us, p, v, k * s.horizontal_noise_m, k * s.vertical_noise_m,
                            k * s.horizontal_vel_noise_mps, FIX_TYPE_3D, s.satellites)
         self._in_flight.append((truth.time_us + self._delay_us, sample))
+
+    @property
+    def next_arrival_us(self) -> float:
+        """When the oldest sample in flight arrives (infinity when none is)."""
+        return self._in_flight[0][0] if self._in_flight else math.inf
 
     def arrived(self, now_us: int) -> GpsSample | None:
         """The newest sample that has arrived by now_us (older arrivals in between are dropped), or None."""

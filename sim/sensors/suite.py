@@ -56,13 +56,17 @@ class SensorSuite:
         for sensor in (self.imu, self.barometer, self.heading_source, self.receiver):
             sensor.reset()
         self._next_imu_us = self._next_baro_us = self._next_heading_us = self._next_gps_us = -1
+        self._next_event_us: float = -1
+        """The earliest of the next samples and the next GPS arrival: the steps before it return at once."""
         self.baro: BaroSample | None = None
         self.heading: HeadingSample | None = None
         self.gps: GpsSample | None = None
 
     def update(self, truth: QuadState) -> ImuSample | None:
         now = truth.time_us
-        self.baro = self.heading = None
+        self.baro = self.heading = self.gps = None
+        if now < self._next_event_us:
+            return None
         if now >= self._next_baro_us:
             self.baro = self.barometer.sample(truth)
             self._next_baro_us = _next_due(self._next_baro_us, now, self.barometer.period_us)
@@ -73,10 +77,13 @@ class SensorSuite:
             self.receiver.measure(truth)
             self._next_gps_us = _next_due(self._next_gps_us, now, self.receiver.period_us)
         self.gps = self.receiver.arrived(now)
-        if now < self._next_imu_us:
-            return None
-        self._next_imu_us = _next_due(self._next_imu_us, now, self.imu_period_us)
-        return self.imu.sample(truth, self.imu_dt_s)
+        imu = None
+        if now >= self._next_imu_us:
+            self._next_imu_us = _next_due(self._next_imu_us, now, self.imu_period_us)
+            imu = self.imu.sample(truth, self.imu_dt_s)
+        self._next_event_us = min(self._next_imu_us, self._next_baro_us, self._next_heading_us, self._next_gps_us,
+                                  self.receiver.next_arrival_us)
+        return imu
 
 
 def _check_noise_scale(noise_scale: float) -> None:

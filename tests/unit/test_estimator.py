@@ -9,7 +9,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.estimator import Estimator, EstimatorFlags
 from sim.frames import quat_conjugate, quat_from_euler, quat_multiply, quat_to_euler
-from sim.quadrotor import PHYSICS_RATE_HZ, load_vehicle
+from sim.quadrotor import PHYSICS_DT_US, PHYSICS_RATE_HZ, QuadState, load_vehicle
 from sim.sensors import SensorSuite
 from tests.unit.estimator_truth import G_MPS2, truth_at
 
@@ -145,3 +145,34 @@ def test_noise_off_estimates_the_truth_closely():
 def test_flags_are_mavlinks():
     for flag in EstimatorFlags:
         assert flag.value == getattr(mavlink, f"ESTIMATOR_{flag.name}")
+
+
+def test_a_long_gps_rejection_resets_the_velocity_with_the_position():
+    """A crashed vehicle at rest on its side, its estimate still moving at 20 m/s (the impact's speed):
+    GPS is rejected until the 5 s reset, which must take the velocity too (EKF2 resets both), or
+    the estimate runs away again and jumps back every 5 s."""
+    vehicle = load_vehicle("tello")
+    sensors = SensorSuite(vehicle.sensors, G_MPS2, np.random.default_rng(2))
+    on_its_side = quat_from_euler(math.pi / 2, 0.0, 0.3)
+    estimator = Estimator(G_MPS2)
+    estimator.reset((0.0, 0.0, -0.1), (20.0, 0.0, 0.0), on_its_side, 0, 0.05, 0.05)
+    errors, speeds = [], []
+    for step in range(round(20.0 / DT_S)):
+        truth = QuadState(step * PHYSICS_DT_US, (0.0, 0.0, -0.1), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), on_its_side,
+                          (0.0, 0.0, 0.0), (0.0,) * 4)
+        imu = sensors.update(truth)
+        if imu is not None:
+            estimator.update(imu, sensors.imu_dt_s)
+        if sensors.baro is not None:
+            estimator.fuse_baro(sensors.baro)
+        if sensors.heading is not None:
+            estimator.fuse_heading(sensors.heading)
+        if sensors.gps is not None:
+            estimator.fuse_gps(sensors.gps)
+        if step * DT_S > 7.0:  # after the reset (the first rejection, then 5 s)
+            errors.append(math.dist(estimator.estimate.pos_ned_m, truth.pos_ned_m))
+            speeds.append(math.hypot(*estimator.estimate.vel_ned_mps))
+    status = estimator.status()
+    assert status.gps_position_resets == 1  # once, not every 5 s
+    assert status.gps_pos_rejected > 0
+    assert max(errors) < 1.0 and max(speeds) < 0.5
