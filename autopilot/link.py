@@ -5,7 +5,8 @@ bytes of the next datagram (pymavlink keeps partial frames across calls). A link
 default remote and to every address that has talked to it, as PX4 SITL's links answer their partner.
 With a signing policy attached, every received message passes it before anything else sees it
 (rejected ones are not logged either; SETUP_SIGNING is consumed by it, so its key never reaches
-the .tlog), and every message sent is signed while a key is set.
+the .tlog), and every message sent is signed while a key is set. Unsigned frames are packed by
+sim.mavlink.frame_pack (pymavlink's bytes, at a third of its cost).
 """
 
 import ipaddress
@@ -16,6 +17,7 @@ from typing import Protocol
 from autopilot.tlog import TlogWriter
 from sim.errors import UserError
 from sim.mavlink import MAVLinkMessage, mavlink
+from sim.mavlink.frame_pack import pack_frame
 from sim.mavlink.signing import FrameSigner, SigningClock
 
 Address = tuple[str, int]
@@ -183,7 +185,7 @@ class UdpLink:
             self._signer.key = self._policy.key
             packet = self._signer.pack(msg)
         else:
-            packet = msg.pack(self._encoder)
+            packet = pack_frame(msg, self._encoder)
         self._encoder.seq = (self._encoder.seq + 1) % 256
         for peer in self._peers:
             try:

@@ -229,10 +229,11 @@ def build(args: argparse.Namespace) -> Autopilot:
     for index, link in enumerate(links):
         link.attach_signing(signing, index, secure=index == API_LINK)
     if args.run_dir is not None:
-        from autopilot.rerun_log import AutopilotRerunLog  # rerun takes ~0.4 s to import: only when logging
+        from autopilot.rerun_log import AutopilotRerunLog, flush_interval_for  # rerun takes ~0.4 s to import
 
         recording_id = args.rerun_recording_id or str(uuid.uuid4())
-        rerun = AutopilotRerunLog(args.run_dir / RRD_NAME, recording_id, vehicle_params.box_half_extents_m)
+        rerun = AutopilotRerunLog(args.run_dir / RRD_NAME, recording_id, vehicle_params.box_half_extents_m,
+                                  flush_interval_for(args.speedup))
     ports = ", ".join(f"{link.name} link UDP {link.bind_port} -> {link.peers[0][1]}" for link in links)
     ready = (f"{AUTOPILOT_READY_PREFIX} instance {args.instance}, system id {system_id}, {ports}, map "
              f"{world_map.name}, spawned at ({x:.2f}, {y:.2f}, {-spawn_ned[2] - hz:.2f}) m ENU, speed-up "

@@ -2,7 +2,10 @@
 
 High-rate samples go into Python lists (one tuple per sample, about a microsecond) and leave in
 columns with `send_columns` every `flush_interval_us` of simulated time; only events, mode
-changes and the static vehicle box use `log`. Sim time is written as integer nanoseconds so
+changes and the static vehicle box use `log`. A flush costs milliseconds (some twenty
+send_columns calls) whatever it carries, so `flush_interval_for(speedup)` keeps it to one every
+FLUSH_PERIOD_WALL_S of wall time: a live viewer sees the same latency at every speed-up, and a
+fast run flushes as rarely as a real-time one. Sim time is written as integer nanoseconds so
 rows of both processes line up (float seconds truncate in columns but round in set_time).
 
 Entities (3D in the map's ENU frame, z up; series in the autopilot's NED/FRD frames):
@@ -37,6 +40,9 @@ APPLICATION_ID = "treehop"
 TIMELINE = "sim_time"
 SAMPLE_INTERVAL_US = 20_000
 TRAIL_INTERVAL_US = 100_000
+FLUSH_PERIOD_WALL_S = 0.5
+MAX_FLUSH_INTERVAL_US = 10_000_000
+"""At --speedup max (or above 20x), a flush every 10 s of simulated time."""
 _AXES_NED = ("north", "east", "down")
 _AXES_FRD = ("roll", "pitch", "yaw")
 _LEVELS = {2: rr.TextLogLevel.CRITICAL, 4: rr.TextLogLevel.WARN, 5: rr.TextLogLevel.INFO, 6: rr.TextLogLevel.INFO}
@@ -51,11 +57,16 @@ _ACTUAL_RGB = (255, 140, 0)
 _ESTIMATE_RGB = (40, 150, 255)
 
 
+def flush_interval_for(speedup: float) -> int:
+    """The simulated time between flushes at this speed-up (inf for max): FLUSH_PERIOD_WALL_S of wall time."""
+    return int(min(FLUSH_PERIOD_WALL_S * speedup * 1e6, MAX_FLUSH_INTERVAL_US))
+
+
 class AutopilotRerunLog:
     """Buffers LogSamples and sends them in columns; writes one .rrd file."""
 
     def __init__(self, path: Path, recording_id: str, vehicle_half_extents_m: tuple[float, float, float],
-                 flush_interval_us: int = 500_000) -> None:
+                 flush_interval_us: int = flush_interval_for(1.0)) -> None:
         self._rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
         self._rec.set_log_time_enabled(False)  # sim_time is the clock; a wall-clock timeline would be a stray one
         self._rec.save(str(path))

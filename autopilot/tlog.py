@@ -30,8 +30,7 @@ class TlogWriter:
         if stamp_us < self._last_stamp_us:  # same microsecond, lower link id: keep the file in time order
             stamp_us = ((self._last_stamp_us & ~_LINK_BITS) + _LINK_BITS + 1) | (link_id & _LINK_BITS)
         self._last_stamp_us = stamp_us
-        self._file.write(_STAMP.pack(stamp_us))
-        self._file.write(packet)
+        self._file.write(_STAMP.pack(stamp_us) + packet)
         self.records += 1
 
     def close(self) -> None:

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from sim.mavlink.dialect import MAVLinkMessage, mavlink
+from sim.mavlink.frame_pack import pack_frame
 
 KEY_BYTES = 32
 SIGNATURE_BLOCK_BYTES = 13
@@ -157,6 +158,7 @@ class FrameSigner:
         self._encoder.signing.sign_outgoing = key is not None
 
     def pack(self, msg: MAVLinkMessage) -> bytes:
-        if self.key is not None:
-            self._encoder.signing.timestamp = self._clock.next_outgoing()
+        if self.key is None:
+            return pack_frame(msg, self._encoder)
+        self._encoder.signing.timestamp = self._clock.next_outgoing()
         return msg.pack(self._encoder)
