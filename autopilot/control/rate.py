@@ -46,18 +46,26 @@ class RateControl:
 
     def update(self, rate_frd_radps: Vec3, rate_sp_frd_radps: Vec3, dt_s: float,
                saturation: Vec3 = (0.0, 0.0, 0.0)) -> Vec3:
-        """Normalised torque FRD. saturation per axis: +1 the mixer cut the torque, -1 raised it, 0 neither."""
+        """Normalised torque FRD. saturation per axis: +1 the mixer cut the torque, -1 raised it, 0 neither.
+        Written out per axis (no loop, no list): this runs at the physics rate."""
         self._update_rate_dot(rate_frd_radps, dt_s)
-        out = []
-        for axis in range(3):
-            error = rate_sp_frd_radps[axis] - rate_frd_radps[axis]
-            ki = self._i[axis]
-            if ki > 0.0:
-                bound = self._int_lim[axis] / ki
-                grown = integrate_unless_saturated(self._integral[axis], error, dt_s, saturation[axis])
-                self._integral[axis] = clamp(grown, -bound, bound)
-            out.append(self._p[axis] * error + ki * self._integral[axis] - self._d[axis] * self._rate_dot[axis])
-        return (out[0], out[1], out[2])
+        e0 = rate_sp_frd_radps[0] - rate_frd_radps[0]
+        e1 = rate_sp_frd_radps[1] - rate_frd_radps[1]
+        e2 = rate_sp_frd_radps[2] - rate_frd_radps[2]
+        p, i, d, integral, rate_dot = self._p, self._i, self._d, self._integral, self._rate_dot
+        if i[0] > 0.0:
+            integral[0] = self._integrated(0, e0, dt_s, saturation[0])
+        if i[1] > 0.0:
+            integral[1] = self._integrated(1, e1, dt_s, saturation[1])
+        if i[2] > 0.0:
+            integral[2] = self._integrated(2, e2, dt_s, saturation[2])
+        return (p[0] * e0 + i[0] * integral[0] - d[0] * rate_dot[0],
+                p[1] * e1 + i[1] * integral[1] - d[1] * rate_dot[1],
+                p[2] * e2 + i[2] * integral[2] - d[2] * rate_dot[2])
+
+    def _integrated(self, axis: int, error: float, dt_s: float, saturated_sign: float) -> float:
+        bound = self._int_lim[axis] / self._i[axis]
+        return clamp(integrate_unless_saturated(self._integral[axis], error, dt_s, saturated_sign), -bound, bound)
 
     def _update_rate_dot(self, rate: Vec3, dt_s: float) -> None:
         last = self._last_rate
@@ -67,7 +75,7 @@ class RateControl:
         if dt_s != self._alpha_dt_s:
             self._alpha_dt_s = dt_s
             self._alpha = 1.0 - math.exp(-2.0 * math.pi * self._cutoff_hz * dt_s)
-        alpha = self._alpha
-        for axis in range(3):
-            raw = (rate[axis] - last[axis]) / dt_s
-            self._rate_dot[axis] += alpha * (raw - self._rate_dot[axis])
+        alpha, rate_dot = self._alpha, self._rate_dot
+        rate_dot[0] += alpha * ((rate[0] - last[0]) / dt_s - rate_dot[0])
+        rate_dot[1] += alpha * ((rate[1] - last[1]) / dt_s - rate_dot[1])
+        rate_dot[2] += alpha * ((rate[2] - last[2]) / dt_s - rate_dot[2])

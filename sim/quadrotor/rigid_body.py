@@ -66,27 +66,36 @@ def _derivative(vn: float, ve: float, vd: float, qw: float, qx: float, qy: float
     )
 
 
-def _stage(s: State, h: float, k: State, thrust_n: float, tx: float, ty: float, tz: float, c: BodyConstants,
-           wind: Vec3) -> State:
-    """The derivative at s + h * k."""
-    return _derivative(s[3] + h * k[3], s[4] + h * k[4], s[5] + h * k[5], s[6] + h * k[6], s[7] + h * k[7],
-                       s[8] + h * k[8], s[9] + h * k[9], s[10] + h * k[10], s[11] + h * k[11], s[12] + h * k[12],
-                       thrust_n, tx, ty, tz, c, wind)
-
-
 def rk4_step(s: State, thrust_n: float, torque_frd_nm: Vec3, dt_s: float,
              c: BodyConstants, wind_ned_mps: Vec3 = STILL_AIR) -> State:
-    """One classical RK4 step of length dt_s with the inputs (and the wind) held; the quaternion is renormalised."""
+    """One classical RK4 step of length dt_s with the inputs (and the wind) held; the quaternion is renormalised.
+
+    The stages and the final sum are written out per state (no loops, slices or intermediate state
+    tuples): this runs 500 times a simulated second. Each term is the same expression, in the same
+    order, as the textbook form x + dt/6 (k1 + 2 (k2 + k3) + k4)."""
     tx, ty, tz = torque_frd_nm
     h2 = 0.5 * dt_s
     w = wind_ned_mps
-    k1 = derivative(s, thrust_n, tx, ty, tz, c, w)
-    k2 = _stage(s, h2, k1, thrust_n, tx, ty, tz, c, w)
-    k3 = _stage(s, h2, k2, thrust_n, tx, ty, tz, c, w)
-    k4 = _stage(s, dt_s, k3, thrust_n, tx, ty, tz, c, w)
+    d = _derivative
+    _, _, _, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
+    a = d(vn, ve, vd, qw, qx, qy, qz, p, q, r, thrust_n, tx, ty, tz, c, w)
+    b = d(vn + h2 * a[3], ve + h2 * a[4], vd + h2 * a[5], qw + h2 * a[6], qx + h2 * a[7], qy + h2 * a[8],
+          qz + h2 * a[9], p + h2 * a[10], q + h2 * a[11], r + h2 * a[12], thrust_n, tx, ty, tz, c, w)
+    e = d(vn + h2 * b[3], ve + h2 * b[4], vd + h2 * b[5], qw + h2 * b[6], qx + h2 * b[7], qy + h2 * b[8],
+          qz + h2 * b[9], p + h2 * b[10], q + h2 * b[11], r + h2 * b[12], thrust_n, tx, ty, tz, c, w)
+    f = d(vn + dt_s * e[3], ve + dt_s * e[4], vd + dt_s * e[5], qw + dt_s * e[6], qx + dt_s * e[7],
+          qy + dt_s * e[8], qz + dt_s * e[9], p + dt_s * e[10], q + dt_s * e[11], r + dt_s * e[12],
+          thrust_n, tx, ty, tz, c, w)
     h6 = dt_s / 6.0
-    out = [x + h6 * (a + 2.0 * (b + e) + f) for x, a, b, e, f in zip(s, k1, k2, k3, k4, strict=True)]
-    qw, qx, qy, qz = out[6:10]
-    inv_norm = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    out[6:10] = (qw * inv_norm, qx * inv_norm, qy * inv_norm, qz * inv_norm)
-    return tuple(out)  # type: ignore[return-value]
+    nw = qw + h6 * (a[6] + 2.0 * (b[6] + e[6]) + f[6])
+    nx = qx + h6 * (a[7] + 2.0 * (b[7] + e[7]) + f[7])
+    ny = qy + h6 * (a[8] + 2.0 * (b[8] + e[8]) + f[8])
+    nz = qz + h6 * (a[9] + 2.0 * (b[9] + e[9]) + f[9])
+    inv_norm = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+    return (s[0] + h6 * (a[0] + 2.0 * (b[0] + e[0]) + f[0]), s[1] + h6 * (a[1] + 2.0 * (b[1] + e[1]) + f[1]),
+            s[2] + h6 * (a[2] + 2.0 * (b[2] + e[2]) + f[2]),
+            vn + h6 * (a[3] + 2.0 * (b[3] + e[3]) + f[3]), ve + h6 * (a[4] + 2.0 * (b[4] + e[4]) + f[4]),
+            vd + h6 * (a[5] + 2.0 * (b[5] + e[5]) + f[5]),
+            nw * inv_norm, nx * inv_norm, ny * inv_norm, nz * inv_norm,
+            p + h6 * (a[10] + 2.0 * (b[10] + e[10]) + f[10]), q + h6 * (a[11] + 2.0 * (b[11] + e[11]) + f[11]),
+            r + h6 * (a[12] + 2.0 * (b[12] + e[12]) + f[12]))

@@ -120,8 +120,12 @@ class QuadrotorSim:
         if self.crash is not None:
             return
         c0, c1, c2, c3 = rotor_cmd
-        # max(0.0, nan) is 0.0: a NaN command counts as zero.
-        self._cmd = (min(1.0, max(0.0, c0)), min(1.0, max(0.0, c1)), min(1.0, max(0.0, c2)), min(1.0, max(0.0, c3)))
+        # Comparisons, not min/max calls (this runs 500 times a simulated second): a NaN fails both tests
+        # and counts as zero, and so does -0.0.
+        self._cmd = (c0 if 0.0 < c0 <= 1.0 else 1.0 if c0 > 1.0 else 0.0,
+                     c1 if 0.0 < c1 <= 1.0 else 1.0 if c1 > 1.0 else 0.0,
+                     c2 if 0.0 < c2 <= 1.0 else 1.0 if c2 > 1.0 else 0.0,
+                     c3 if 0.0 < c3 <= 1.0 else 1.0 if c3 > 1.0 else 0.0)
         u = self._motors.step(self._cmd, dt_s)
         (kf, kx, ky, kz) = self._mix
         thrust_n = kf * (u[0] + u[1] + u[2] + u[3])
