@@ -36,6 +36,9 @@ limit: a command that exactly reaches a rotor's limit (thrust 0.3 with roll, pit
 frame puts one rotor at exactly 0) is reachable, not saturated; the final clamp absorbs the rounding."""
 
 
+_UNSATURATED: Vec3 = (0.0, 0.0, 0.0)
+
+
 class ControlAllocator:
     def __init__(self, vehicle: VehicleParams) -> None:
         lever_roll = np.array([-y for _, y in vehicle.rotor_pos_frd_m])
@@ -79,11 +82,16 @@ class ControlAllocator:
         y = self._yaw_col
         extra = (yaw * y[0], yaw * y[1], yaw * y[2], yaw * y[3])
         k = _fit_scale(base, extra)
-        rp_saturated = k_rp < 1.0
-        self.saturation = (_sign(roll) if rp_saturated else 0.0, _sign(pitch) if rp_saturated else 0.0,
-                           _sign(yaw) if k < 1.0 else 0.0)
-        return (_unit(base[0] + k * extra[0]), _unit(base[1] + k * extra[1]),
-                _unit(base[2] + k * extra[2]), _unit(base[3] + k * extra[3]))
+        if k_rp < 1.0 or k < 1.0:
+            rp_saturated = k_rp < 1.0
+            self.saturation = (_sign(roll) if rp_saturated else 0.0, _sign(pitch) if rp_saturated else 0.0,
+                               _sign(yaw) if k < 1.0 else 0.0)
+        else:
+            self.saturation = _UNSATURATED
+        u0, u1, u2, u3 = base[0] + k * extra[0], base[1] + k * extra[1], base[2] + k * extra[2], base[3] + k * extra[3]
+        # Clamped to [0, 1] against rounding at the limits; comparisons, not calls (this runs at the physics rate).
+        return (0.0 if u0 < 0.0 else 1.0 if u0 > 1.0 else u0, 0.0 if u1 < 0.0 else 1.0 if u1 > 1.0 else u1,
+                0.0 if u2 < 0.0 else 1.0 if u2 > 1.0 else u2, 0.0 if u3 < 0.0 else 1.0 if u3 > 1.0 else u3)
 
 
 def _fit_scale(base: Rotors, extra: Rotors) -> float:
@@ -95,11 +103,6 @@ def _fit_scale(base: Rotors, extra: Rotors) -> float:
         elif e < 0.0 and b + k * e < -LIMIT_ROUNDING:
             k = max(0.0, -b / e)
     return k
-
-
-def _unit(value: float) -> float:
-    """Clamp to [0, 1] against rounding at the limits."""
-    return 0.0 if value < 0.0 else 1.0 if value > 1.0 else value
 
 
 def _sign(value: float) -> float:

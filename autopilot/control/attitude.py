@@ -56,7 +56,8 @@ class AttitudeControl:
         reduced = _reduced(q_wxyz, q_sp_wxyz)
         ew, ex, ey, ez = quat_multiply(quat_conjugate(q_wxyz), reduced)  # the tilt error, body frame
         sign = 2.0 if ew >= 0.0 else -2.0
-        rates = [sign * p * e for p, e in zip(self._p, (ex, ey, ez), strict=True)]
+        p = self._p
+        rates = [sign * p[0] * ex, sign * p[1] * ey, sign * p[2] * ez]
         mw, _, _, mz = quat_multiply(quat_conjugate(reduced), q_sp_wxyz)  # the heading error about the thrust axis
         if mw < 0.0:  # the short way round
             mw, mz = -mw, -mz
