@@ -41,12 +41,17 @@ class TelemetryService:
         return self._schedules[link]
 
     def update(self, now_us: int) -> None:
-        """Queue every stream message that is due on any link."""
+        """Queue every stream message that is due on any link. A message due on several links at once is
+        built once (from the same snapshot it would carry the same fields) and packed on each."""
         snap: VehicleSnapshot | None = None
+        built: dict[int, mavlink.MAVLink_message | None] = {}
         for link, schedule in enumerate(self._schedules):
             for msg_id in schedule.due(now_us):
-                snap = snap or self._snapshot()
-                msg = self._builders[msg_id](snap)
+                if msg_id in built:
+                    msg = built[msg_id]
+                else:
+                    snap = snap or self._snapshot()
+                    msg = built[msg_id] = self._builders[msg_id](snap)
                 if msg is not None:
                     self.outbox.append((link, msg))
 
