@@ -311,15 +311,16 @@ def run(ap: Autopilot, stop: list[bool]) -> None:
         _log(ap, now_us)
         _send(ap, now_us)
         next_us = ap.clock.advance_us(PHYSICS_DT_US)
-        reads_left = dict.fromkeys(sockets, _READS_PER_LINK_PER_STEP)
+        waiting, reads_left = sockets, None  # the counts are made only on a step that reads something
         while True:
             remaining_s = ap.driver.seconds_until(next_us)
-            waiting = [sock for sock, left in reads_left.items() if left]
             ready = select.select(waiting, [], [], max(0.0, remaining_s))[0]
             if ready:
                 _serve(ap, ready, next_us)
+                reads_left = reads_left or dict.fromkeys(sockets, _READS_PER_LINK_PER_STEP)
                 for sock in ready:
                     reads_left[sock] -= 1
+                waiting = [sock for sock, left in reads_left.items() if left]
             if not ready or remaining_s <= 0.0 or stop:
                 break
 
