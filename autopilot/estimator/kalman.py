@@ -21,6 +21,7 @@ from __future__ import annotations
 import collections
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -53,8 +54,7 @@ class KalmanNoise:
     initial_baro_bias_m: float = 1.0
 
 
-@dataclass(frozen=True, slots=True)
-class Fusion:
+class Fusion(NamedTuple):
     """A measurement's innovation, its test ratio (NIS / gate: 1 is at the gate) and whether it was fused."""
 
     innovation: tuple[float, ...]
