@@ -185,9 +185,10 @@ class PositionKalman:
     def fuse_states(self, index: slice, innovation: Vec3, variance: Vec3, gate: float) -> Fusion:
         """Fuse a direct measurement of three states (z = x[index] + noise of these variances), innovation
         z - x[index], when y^T S^-1 y <= gate. Slices instead of products with a selection matrix; the
-        3 x 3 inverse on plain floats. The products stay numpy's (BLAS rounds its own way), so the
-        filter's results stay what they were bit for bit."""
-        pht = self._cov[:, index].copy(order="F")  # the layout BLAS had before: the same rounding
+        3 x 3 inverse on plain floats. The products stay numpy's: BLAS rounds them its own way, and
+        plain-float sums would change the filter's results in the last bit."""
+        # Column-major, as fancy indexing (cov[:, (0, 1, 2)]) lays it out: BLAS's rounding depends on the layout.
+        pht = self._cov[:, index].copy(order="F")
         (a, b, c), (_, d, e), (_, _, f) = pht[index, :].tolist()
         s_inv = np.array(_inverse_3x3(a + variance[0], b, c, d + variance[1], e, f + variance[2]))
         y = np.array(innovation)
