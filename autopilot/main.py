@@ -207,10 +207,11 @@ def build(args: argparse.Namespace) -> Autopilot:
     for index, link in enumerate(links):
         link.attach_signing(signing, index, secure=index == API_LINK)
     if args.run_dir is not None:
-        from autopilot.rerun_log import AutopilotRerunLog  # rerun takes ~0.4 s to import: only when logging
+        from autopilot.rerun_log import AutopilotRerunLog, flush_interval_for  # rerun takes ~0.4 s to import
 
         recording_id = args.rerun_recording_id or str(uuid.uuid4())
-        rerun = AutopilotRerunLog(args.run_dir / RRD_NAME, recording_id, vehicle_params.box_half_extents_m)
+        rerun = AutopilotRerunLog(args.run_dir / RRD_NAME, recording_id, vehicle_params.box_half_extents_m,
+                                  flush_interval_for(args.speedup))
     ports = ", ".join(f"{link.name} link UDP {link.bind_port} -> {link.peers[0][1]}" for link in links)
     ready = (f"{AUTOPILOT_READY_PREFIX} instance {args.instance}, system id {system_id}, {ports}, map "
              f"{world_map.name}, spawned at ({x:.2f}, {y:.2f}, {-spawn.spawn_ned_m[2] - hz:.2f}) m ENU, speed-up "
@@ -288,15 +289,16 @@ def run(ap: Autopilot, stop: list[bool]) -> None:
         _log(ap, now_us)
         _send(ap, now_us)
         next_us = ap.clock.advance_us(PHYSICS_DT_US)
-        reads_left = dict.fromkeys(sockets, _READS_PER_LINK_PER_STEP)
+        waiting, reads_left = sockets, None  # the counts are made only on a step that reads something
         while True:
             remaining_s = ap.driver.seconds_until(next_us)
-            waiting = [sock for sock, left in reads_left.items() if left]
             ready = select.select(waiting, [], [], max(0.0, remaining_s))[0]
             if ready:
                 _serve(ap, ready, next_us)
+                reads_left = reads_left or dict.fromkeys(sockets, _READS_PER_LINK_PER_STEP)
                 for sock in ready:
                     reads_left[sock] -= 1
+                waiting = [sock for sock, left in reads_left.items() if left]
             if not ready or remaining_s <= 0.0 or stop:
                 break
 

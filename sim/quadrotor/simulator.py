@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from sim.errors import UserError
 from sim.frames import quat_to_euler
@@ -40,13 +41,14 @@ _SPAWN_TOLERANCE_M = 1e-3
 """A spawn this close above a support surface starts landed on it."""
 
 
-@dataclass(frozen=True, slots=True)
-class QuadState:
+class QuadState(NamedTuple):
     """The vehicle's true state at time_us (simulated microseconds since boot).
 
     pos_ned_m is the centre of the collision box; acc_ned_mps2 is the mean kinematic
     acceleration over the last step; q_wxyz rotates body FRD into NED; rotor_cmd is the
-    last command applied, each in [0, 1].
+    last command applied, each in [0, 1]. A NamedTuple, not a frozen dataclass: as immutable,
+    and a quarter of the cost to build (a frozen dataclass's __init__ sets each field through
+    object.__setattr__), which counts at 500 states a simulated second.
     """
 
     time_us: int
@@ -118,8 +120,12 @@ class QuadrotorSim:
         if self.crash is not None:
             return
         c0, c1, c2, c3 = rotor_cmd
-        # max(0.0, nan) is 0.0: a NaN command counts as zero.
-        self._cmd = (min(1.0, max(0.0, c0)), min(1.0, max(0.0, c1)), min(1.0, max(0.0, c2)), min(1.0, max(0.0, c3)))
+        # Comparisons, not min/max calls (this runs 500 times a simulated second): a NaN fails both tests
+        # and counts as zero, and so does -0.0.
+        self._cmd = (c0 if 0.0 < c0 <= 1.0 else 1.0 if c0 > 1.0 else 0.0,
+                     c1 if 0.0 < c1 <= 1.0 else 1.0 if c1 > 1.0 else 0.0,
+                     c2 if 0.0 < c2 <= 1.0 else 1.0 if c2 > 1.0 else 0.0,
+                     c3 if 0.0 < c3 <= 1.0 else 1.0 if c3 > 1.0 else 0.0)
         u = self._motors.step(self._cmd, dt_s)
         (kf, kx, ky, kz) = self._mix
         thrust_n = kf * (u[0] + u[1] + u[2] + u[3])
