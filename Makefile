@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.treehop-installed
 RUN_DIR ?= runs/demo
 
-.PHONY: demo test bench install
+.PHONY: demo test lint types pytest bench install
 
 install: $(STAMP)
 
@@ -23,10 +23,23 @@ demo: $(STAMP)
 	$(BIN)/treehop-gcs fly maps/forest.txt --spawn-autopilot --speedup 20 --instance 0 --run-dir $(RUN_DIR)
 
 # Lint and type-check first: a style or type error fails the run before the slow tiers start.
-test: $(STAMP)
+# The tests run on TEST_WORKERS pytest-xdist workers (the sitl and compat tests mostly wait on sockets
+# and simulated time, so more workers than cores); tests that share a UDP port share a group and one
+# worker (tests/udp_ports.py). TEST_WORKERS=0 runs them in one process; TESTS picks a tier or a file:
+# `make pytest TESTS="-m unit"`.
+TEST_WORKERS ?= 4
+TESTS ?=
+
+test: lint types pytest
+
+lint: $(STAMP)
 	$(BIN)/ruff check .
+
+types: $(STAMP)
 	$(BIN)/mypy
-	CI=true $(BIN)/python -m pytest
+
+pytest: $(STAMP)
+	CI=true $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup $(TESTS)
 
 # Short settings: each benchmark once, small; the README lists the full runs. The link and flight
 # benchmarks start real processes on their own instances (19, 39, 60+).

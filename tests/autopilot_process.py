@@ -29,6 +29,7 @@ from pathlib import Path
 from pymavlink.dialects.v20 import common as mavlink
 
 from sim.mavlink import px4_ports
+from tests.udp_ports import claim_instance
 
 ORIGIN_AT_DEFAULT_HOME = ("--origin", "47.397742,8.545594,488")
 """Extra autopilot arguments for a test that encodes positions with the map's ENU origin at PX4's default home
@@ -86,6 +87,7 @@ class AutopilotProcess:
 def autopilot_command(instance: int, map_path: Path | None, start_enu_m: Sequence[float] | None, speedup: float,
                       run_dir: Path | None = None, extra_args: Sequence[str] = ()) -> list[str]:
     """The command line; map_path None flies the default world (no --map), start_enu_m None the map's start."""
+    claim_instance(instance)
     cmd = [sys.executable, "-m", "autopilot", "--instance", str(instance), "--speedup", f"{speedup:g}"]
     if map_path is not None:
         cmd += ["--map", str(map_path)]

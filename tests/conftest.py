@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
+pytest_plugins = ["tests.udp_ports"]  # which tests may run side by side: by the UDP ports they declare
+
 # CI replays the same examples on every run and keeps no example database: a failure there is
 # reproducible from the log alone, and no earlier run's failure is replayed in a later one.
 settings.register_profile("ci", derandomize=True, database=None, max_examples=100, deadline=None, print_blob=True)

@@ -14,11 +14,11 @@ import pytest
 from tests.autopilot_process import running_autopilot
 from tests.conftest import SHIPPED_MAPS_DIR
 
-pytestmark = pytest.mark.compat
-
 INSTANCE = 17
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
 MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
+
+pytestmark = [pytest.mark.compat, pytest.mark.instances(INSTANCE)]
 
 
 class Console:

@@ -12,8 +12,6 @@ from gcs.mission.wpl_file import read_wpl
 from tests.autopilot_process import running_autopilot
 from tests.conftest import SHIPPED_MAPS_DIR
 
-pytestmark = pytest.mark.compat
-
 INSTANCE = 26
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
 START = (5.0, 5.0, 1.5)
@@ -26,6 +24,8 @@ WAYPOINTS = """QGC WPL 110
 4\t0\t3\t16\t2.000000\t0.500000\t0.000000\t90.000000\t47.397850\t8.545600\t3.500000\t1
 5\t0\t3\t21\t0.000000\t0.000000\t0.000000\t0.000000\t47.397850\t8.545600\t0.000000\t1
 """
+
+pytestmark = [pytest.mark.compat, pytest.mark.instances(INSTANCE)]
 
 
 class MavProxy:

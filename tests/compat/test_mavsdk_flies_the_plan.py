@@ -17,12 +17,12 @@ from sim.world import load_map
 from tests.autopilot_process import running_autopilot
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
 
-pytestmark = pytest.mark.compat
-
 INSTANCE = 50
 MAP = SHIPPED_MAPS_DIR / "forest.txt"
 FLIGHT_TIMEOUT_S = 120.0
 GOAL_TOLERANCE_M = 0.8
+
+pytestmark = [pytest.mark.compat, pytest.mark.instances(INSTANCE)]
 
 
 async def fly_plan(plan_path, api_port: int) -> tuple[float, float]:

@@ -15,11 +15,11 @@ from mavsdk.plugins.telemetry import FlightMode
 from tests.autopilot_process import running_autopilot
 from tests.conftest import SHIPPED_MAPS_DIR
 
-pytestmark = pytest.mark.compat
-
 INSTANCE = 16
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
 TAKEOFF_M = 3.0
+
+pytestmark = [pytest.mark.compat, pytest.mark.instances(INSTANCE)]
 
 
 async def until(read, accept, timeout_s, what):

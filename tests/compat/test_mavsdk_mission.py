@@ -19,14 +19,14 @@ from sim.geodesy import DEFAULT_HOME, LocalProjection
 from tests.autopilot_process import ORIGIN_AT_DEFAULT_HOME, running_autopilot
 from tests.conftest import SHIPPED_MAPS_DIR
 
-pytestmark = pytest.mark.compat
-
 INSTANCE = 27
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
 START = (5.0, 5.0, 1.5)
 ALT_M = 2.5
 WAYPOINTS_NE_M = [(9.0, 5.0), (13.0, 5.5), (16.0, 7.0)]  # NED from the map origin, clear of the map's blocks
 FLIGHT_TIMEOUT_S = 90.0
+
+pytestmark = [pytest.mark.compat, pytest.mark.instances(INSTANCE)]
 
 
 def mission_plan(projection: LocalProjection, home_ne_m: tuple[float, float]) -> MissionPlan:

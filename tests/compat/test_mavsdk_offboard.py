@@ -16,8 +16,6 @@ from tests.autopilot_process import running_autopilot
 from tests.compat.test_mavsdk_mission import connected
 from tests.conftest import SHIPPED_MAPS_DIR
 
-pytestmark = pytest.mark.compat
-
 INSTANCE = 29
 SPEEDUP = 4
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
@@ -25,6 +23,8 @@ START = (5.0, 5.0, 1.5)
 OFFSET_NED_M = (3.0, 2.0, -2.0)
 TOLERANCE_M = 0.3
 REACH_WITHIN_SIM_S = 10.0
+
+pytestmark = [pytest.mark.compat, pytest.mark.instances(INSTANCE)]
 
 
 async def fly(port: int) -> tuple[float, float]:

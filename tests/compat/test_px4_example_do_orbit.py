@@ -18,10 +18,10 @@ from tests.compat.px4_example_flow import (
     until,
 )
 
-pytestmark = pytest.mark.compat
-
 CENTRE_LAT_DEG, CENTRE_LON_DEG = 47.398036222362471, 8.5450146439425509
 RADIUS_M, SPEED_MPS = 10.0, 2.0
+
+pytestmark = [pytest.mark.compat, pytest.mark.instances(92)]
 
 
 def from_centre(position) -> tuple[float, float]:

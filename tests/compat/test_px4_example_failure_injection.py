@@ -11,7 +11,7 @@ from mavsdk_grpc.failure import FailureError, FailureResult, FailureType, Failur
 
 from tests.compat.px4_example_flow import land, latest, px4_drone, run_flow, step, takeoff, until
 
-pytestmark = pytest.mark.compat
+pytestmark = [pytest.mark.compat, pytest.mark.instances(94)]
 
 
 def test_failure_injection() -> None:

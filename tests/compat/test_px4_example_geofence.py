@@ -9,7 +9,7 @@ from mavsdk_grpc.geofence import FenceType, GeofenceData, Point, Polygon
 
 from tests.compat.px4_example_flow import land, latest, px4_drone, run_flow, step, takeoff
 
-pytestmark = pytest.mark.compat
+pytestmark = [pytest.mark.compat, pytest.mark.instances(93)]
 
 
 def test_geofence() -> None:

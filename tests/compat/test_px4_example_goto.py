@@ -5,11 +5,11 @@ import pytest
 
 from tests.compat.px4_example_flow import horizontal_distance_m, land, latest, px4_drone, run_flow, step, takeoff, until
 
-pytestmark = pytest.mark.compat
-
 TARGET_LAT_DEG, TARGET_LON_DEG = 47.397606, 8.543060
 ABOVE_HOME_M = 20.0
 ARRIVED_M = 1.0
+
+pytestmark = [pytest.mark.compat, pytest.mark.instances(91)]
 
 
 def test_goto() -> None:

@@ -7,6 +7,7 @@ from tests.compat.px4_example_flow import px4_drone, run_flow, step
 pytestmark = pytest.mark.compat
 
 
+@pytest.mark.instances(82)
 def test_firmware_version() -> None:
     async def flow():
         async with px4_drone(82) as drone:
@@ -17,6 +18,7 @@ def test_firmware_version() -> None:
     assert (version.flight_sw_major, version.flight_sw_minor, version.flight_sw_patch) == (1, 15, 0)
 
 
+@pytest.mark.instances(83)
 def test_all_params() -> None:
     async def flow():
         async with px4_drone(83) as drone:

@@ -38,6 +38,7 @@ def mission_item(lat_deg: float, lon_deg: float) -> MissionItem:
                        NAN, NAN, NAN, NAN, NAN, MissionItem.VehicleAction.NONE)
 
 
+@pytest.mark.instances(88)
 def test_mission() -> None:
     async def flow():
         async with px4_drone(88) as drone:
@@ -73,6 +74,7 @@ def raw_item(seq: int, lat_deg: float, lon_deg: float) -> mission_raw.MissionIte
                                    int(lat_deg * 10**7), int(lon_deg * 10**7), 30.0, 0)
 
 
+@pytest.mark.instances(89)
 def test_mission_raw() -> None:
     # the example uploads two waypoints about 550 m north and 150-200 m west of home; this flies them too
     async def flow():

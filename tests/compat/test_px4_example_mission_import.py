@@ -8,8 +8,6 @@ import pytest
 
 from tests.compat.px4_example_flow import horizontal_distance_m, landed, latest, px4_drone, run_flow, step
 
-pytestmark = pytest.mark.compat
-
 PLANNED_HOME = (47.397763168426465, 8.545600849401296)
 WAYPOINTS = [(47.39871817095695, 8.545497855290222), (47.398700886684885, 8.544924200005596),
              (47.39774277601443, 8.544925937372682)]
@@ -17,6 +15,8 @@ RALLY_POINTS = [(47.3975777095593, 8.545262530782963), (47.39882862292046, 8.545
 ALT_M = 50.0
 NAV_TAKEOFF, NAV_WAYPOINT, NAV_RETURN_TO_LAUNCH = 22, 16, 20
 FRAME_MISSION, FRAME_GLOBAL_RELATIVE_ALT = 2, 3
+
+pytestmark = [pytest.mark.compat, pytest.mark.instances(90)]
 
 
 def plan_json() -> dict:

@@ -58,6 +58,7 @@ async def stop_and_land(drone) -> None:
     await landed(drone)
 
 
+@pytest.mark.instances(84)
 def test_offboard_position_ned() -> None:
     async def flow():
         async with in_offboard(84, lambda o: o.set_position_ned(PositionNedYaw(0.0, 0.0, 0.0, 0.0))) as drone:
@@ -78,6 +79,7 @@ def test_offboard_position_ned() -> None:
     run_flow(flow)
 
 
+@pytest.mark.instances(86)
 def test_offboard_position_velocity_ned() -> None:
     async def flow():
         async with in_offboard(86, lambda o: o.set_position_ned(PositionNedYaw(0.0, 0.0, 0.0, 0.0))) as drone:
@@ -96,6 +98,7 @@ def test_offboard_position_velocity_ned() -> None:
     run_flow(flow)
 
 
+@pytest.mark.instances(87)
 def test_offboard_velocity_body() -> None:
     async def flow():
         async with in_offboard(87, lambda o: o.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0))) as drone:

@@ -7,7 +7,7 @@ from mavsdk_grpc.offboard import VelocityNedYaw
 from tests.compat.px4_example_flow import run_flow, step, until
 from tests.compat.test_px4_example_offboard import heading, in_offboard, stop_and_land
 
-pytestmark = pytest.mark.compat
+pytestmark = [pytest.mark.compat, pytest.mark.instances(85)]
 
 
 def test_offboard_velocity_ned() -> None:

@@ -9,6 +9,7 @@ from tests.compat.px4_example_flow import Recorder, land, latest, px4_drone, run
 pytestmark = pytest.mark.compat
 
 
+@pytest.mark.instances(80)
 def test_takeoff_and_land() -> None:
     async def flow() -> list[str]:
         async with px4_drone(80) as drone:
@@ -22,6 +23,7 @@ def test_takeoff_and_land() -> None:
     assert not any("denied" in t.lower() or "rejected" in t.lower() for t in texts), texts
 
 
+@pytest.mark.instances(81)
 def test_telemetry_takeoff_and_land() -> None:
     async def flow():
         async with px4_drone(81) as drone:

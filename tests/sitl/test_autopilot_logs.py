@@ -16,12 +16,12 @@ from rerun.chunk import RrdReader
 from tests.autopilot_process import mavlink_client, running_autopilot, send_command
 from tests.conftest import SHIPPED_MAPS_DIR
 
-pytestmark = pytest.mark.sitl
-
 M = mavlink
 INSTANCE = 12
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
 RECORDING_ID = "treehop-test-recording"
+
+pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,6 @@
 import os
 import socket
 import subprocess
-import sys
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
@@ -28,6 +27,7 @@ def garbage_datagrams():
     return [frame[:12], frame[:-3], wrong_crc, oversized_length, *randoms]
 
 
+@pytest.mark.instances(13)
 def test_garbage_datagrams_are_counted_and_the_next_command_is_answered():
     with running_autopilot(13, OPEN_MAP, START, speedup=20) as ap:
         mav = mavlink_client(ap)
@@ -48,11 +48,12 @@ def test_garbage_datagrams_are_counted_and_the_next_command_is_answered():
         mav.close()
 
 
-def run_to_exit(args, timeout_s=20):
-    return subprocess.run([sys.executable, "-m", "autopilot", *args], capture_output=True, text=True, timeout=timeout_s,
-                          env={**os.environ, "CI": "true"})
+def run_to_exit(instance, args, timeout_s=20):
+    return subprocess.run(autopilot_command(instance, None, None, 20, extra_args=args), capture_output=True, text=True,
+                          timeout=timeout_s, env={**os.environ, "CI": "true"})
 
 
+@pytest.mark.instances(14)
 def test_a_port_in_use_is_one_line_and_exit_status_2():
     blocker = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     blocker.bind(("0.0.0.0", px4_ports(14).api_bind))
@@ -71,15 +72,17 @@ def test_a_port_in_use_is_one_line_and_exit_status_2():
     (["--home", "100,8,400"], "--home 100,8,400"),
     (["--origin", "100,8,400"], "--origin 100,8,400"),
 ])
+@pytest.mark.instances(15)
 def test_user_mistakes_are_one_line_and_exit_status_2(args, expected):
-    done = run_to_exit(["--map", str(OPEN_MAP), "--instance", "15", *args])
+    done = run_to_exit(15, ["--map", str(OPEN_MAP), *args])
     assert done.returncode == 2
     (line,) = done.stderr.strip().splitlines()
     assert expected in line and "Traceback" not in done.stderr
 
 
+@pytest.mark.instances(15)
 def test_without_a_map_a_start_outside_the_default_world_is_one_line_and_exit_status_2():
-    done = run_to_exit(["--instance", "15", "--start", "700,0,1"])
+    done = run_to_exit(15, ["--start", "700,0,1"])
     assert done.returncode == 2
     (line,) = done.stderr.strip().splitlines()
     assert "outside the map boundary [-600, -600, 0]-[600, 600, 120]" in line and "Traceback" not in done.stderr

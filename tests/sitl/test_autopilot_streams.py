@@ -11,8 +11,6 @@ from autopilot.telemetry.streams import ONBOARD_RATES_HZ
 from tests.autopilot_process import mavlink_client, running_autopilot, send_command
 from tests.conftest import SHIPPED_MAPS_DIR
 
-pytestmark = pytest.mark.sitl
-
 M = mavlink
 INSTANCE = 11
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
@@ -22,6 +20,8 @@ ONLY_WHILE_ORBITING = {M.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS}  # its builder s
 
 
 OUT_PORT = 24511
+
+pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE, ports=(OUT_PORT,))]
 
 
 @pytest.fixture(scope="module")

@@ -61,13 +61,15 @@ def tlog_path_length_m(tlog: pathlib.Path) -> tuple[int, float]:
 
 
 CASES = [(path, extra, mode) for path, extra in flight_cases() for mode in ("mission", "offboard")]
+FIRST_INSTANCE = 40
 
 
-@pytest.mark.parametrize(("map_path", "extra", "mode"), CASES,
-                         ids=[f"{path.parent.name}-{path.stem}-{mode}" for path, _, mode in CASES])
-def test_fly_reaches_the_goal_without_collision(map_path: pathlib.Path, extra: list[str], mode: str,
+@pytest.mark.parametrize(("map_path", "extra", "mode", "instance"),
+                         [pytest.param(*case, FIRST_INSTANCE + i, marks=pytest.mark.instances(FIRST_INSTANCE + i),
+                                       id=f"{case[0].parent.name}-{case[0].stem}-{case[2]}")
+                          for i, case in enumerate(CASES)])
+def test_fly_reaches_the_goal_without_collision(map_path: pathlib.Path, extra: list[str], mode: str, instance: int,
                                                 tmp_path: pathlib.Path) -> None:
-    instance = 40 + CASES.index((map_path, extra, mode))
     result = fly(map_path, mode, instance, tmp_path, *extra)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     summary = json.loads((tmp_path / "summary.json").read_text())

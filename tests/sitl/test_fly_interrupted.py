@@ -12,11 +12,11 @@ from sim.mavlink import px4_ports
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
 from tests.flight_process import FLIGHT_ENV, fly_argv
 
-pytestmark = pytest.mark.sitl
-
 INSTANCE = 56
 INTO_THE_MISSION_MS = 2000
 """How far into the mission, in the vehicle's simulated time, the user presses Ctrl-C."""
+
+pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
 
 
 def wait_until_simulated_ms_pass(elapsed_ms: int, timeout_s: float) -> None:

@@ -31,6 +31,7 @@ def fly(mode: str, run_dir: pathlib.Path, seed: int) -> subprocess.CompletedProc
                           env=FLIGHT_ENV)
 
 
+@pytest.mark.instances(INSTANCE["mission"])
 @pytest.mark.parametrize("seed", (1, 2, 3))
 @pytest.mark.parametrize("mode", ("mission",))
 def test_fly_over_lp_20_25_reaches_the_goal(mode: str, seed: int, tmp_path: pathlib.Path) -> None:
@@ -43,6 +44,7 @@ def test_fly_over_lp_20_25_reaches_the_goal(mode: str, seed: int, tmp_path: path
     assert " drop 0" not in relay_line, f"the relay lost nothing: {relay_line}"
 
 
+@pytest.mark.instances(INSTANCE["mission"])
 def test_a_relay_without_a_spawned_autopilot_is_refused_in_one_line(tmp_path: pathlib.Path) -> None:
     argv = [a for a in fly_argv(OPEN_MAP, tmp_path, INSTANCE["mission"], *LP_20_25) if a != "--spawn-autopilot"]
     result = subprocess.run(argv, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=60, env=FLIGHT_ENV)

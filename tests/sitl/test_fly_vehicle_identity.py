@@ -8,11 +8,11 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
+from sim.mavlink.ports import GCS_REMOTE_PORT
 from tests.autopilot_process import mavlink_client, running_autopilot
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
 from tests.flight_process import FLIGHT_ENV, fly_argv
-
-pytestmark = pytest.mark.sitl
+from tests.udp_ports import claim_port
 
 FOREST = SHIPPED_MAPS_DIR / "forest.txt"
 FOREST_START_ENU_M = (2.0, 8.0, 1.5)
@@ -21,8 +21,12 @@ NEIGHBOURS = (76, 77)
 ABSENT_INSTANCE = 79
 TIMEOUT_S = 240
 
+pytestmark = [pytest.mark.sitl,
+              pytest.mark.instances(CLASH_INSTANCE, *NEIGHBOURS, ABSENT_INSTANCE, ports=(GCS_REMOTE_PORT,))]
+
 
 def run_gcs(*args: str) -> subprocess.CompletedProcess:
+    claim_port(GCS_REMOTE_PORT)  # a plain `fly` listens on 14550, as QGC does
     return subprocess.run([sys.executable, "-m", "gcs", *args], cwd=PROJECT_ROOT, capture_output=True, text=True,
                           timeout=TIMEOUT_S, env=FLIGHT_ENV)
 

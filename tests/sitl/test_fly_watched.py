@@ -10,11 +10,11 @@ from sim.mavlink import px4_ports
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
 from tests.flight_process import FLIGHT_ENV, fly_argv
 
-pytestmark = pytest.mark.sitl
-
 INSTANCE = 55
 GCS_LINK_PORT = px4_ports(INSTANCE).gcs_bind
 WATCH_TIMEOUT_S = 180
+
+pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
 
 
 def test_a_pymavlink_client_sees_the_flight_from_its_own_port(tmp_path) -> None:

@@ -4,9 +4,9 @@ import pytest
 
 from tests.link_scenarios import flood
 
-pytestmark = pytest.mark.sitl
-
 INSTANCE = 71
+
+pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
 
 
 @pytest.mark.parametrize("seed", (1, 2, 3))

@@ -4,9 +4,9 @@ import pytest
 
 from tools.fuzz_link import fuzz
 
-pytestmark = pytest.mark.sitl
-
 INSTANCE = 67
+
+pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
 
 
 @pytest.mark.parametrize("seed", (1, 2, 3))

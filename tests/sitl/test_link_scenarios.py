@@ -19,7 +19,8 @@ def test_every_scenario_that_passes_today_is_in_the_suite():
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-@pytest.mark.parametrize("name", list(INSTANCES))
+@pytest.mark.parametrize("name", [pytest.param(name, marks=pytest.mark.instances(instance))
+                                  for name, instance in INSTANCES.items()])
 def test_scenario_under_lp_20_25(name, seed):
     figures = run_scenario(name, seed, INSTANCES[name])
     assert figures

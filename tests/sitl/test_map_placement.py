@@ -27,6 +27,7 @@ def home_position(ap):
         mav.close()
 
 
+@pytest.mark.instances(95)
 def test_without_a_map_the_vehicle_is_at_px4s_default_home_at_the_field_centre():
     with running_autopilot(95, None, None, speedup=5) as ap:
         home = home_position(ap)
@@ -35,6 +36,7 @@ def test_without_a_map_the_vehicle_is_at_px4s_default_home_at_the_field_centre()
     assert (home.x, home.y) == (0.0, 0.0)
 
 
+@pytest.mark.instances(96)
 def test_a_maps_start_is_placed_at_home_by_default_and_anywhere_with_home():
     with running_autopilot(96, OPEN_MAP, None, speedup=5) as ap:
         home = home_position(ap)
@@ -45,6 +47,7 @@ def test_a_maps_start_is_placed_at_home_by_default_and_anywhere_with_home():
     assert (home.latitude, home.longitude) == (-338568000, 1512153000) and home.altitude == 10250
 
 
+@pytest.mark.instances(97)
 def test_origin_puts_the_maps_enu_origin_at_a_geodetic_point():
     with running_autopilot(97, OPEN_MAP, None, speedup=5, extra_args=ORIGIN_AT_DEFAULT_HOME) as ap:
         home = home_position(ap)

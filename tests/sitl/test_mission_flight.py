@@ -19,11 +19,11 @@ from sim.world import load_map
 from tests.autopilot_process import ORIGIN_AT_DEFAULT_HOME, mavlink_client, running_autopilot
 from tests.conftest import SHIPPED_MAPS_DIR
 
-pytestmark = pytest.mark.sitl
-
 INSTANCE = 21
 FOREST = SHIPPED_MAPS_DIR / "forest.txt"
 SPEEDUP = 10
+
+pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
 
 
 def wall_us() -> int:

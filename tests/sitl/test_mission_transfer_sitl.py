@@ -11,13 +11,13 @@ from sim.geodesy import DEFAULT_HOME
 from tests.autopilot_process import mavlink_client, running_autopilot
 from tests.conftest import SHIPPED_MAPS_DIR
 
-pytestmark = pytest.mark.sitl
-
 INSTANCE = 20
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
 START = (5.0, 5.0, 1.5)
 COUNT = 500
 LAT0, LON0 = round(DEFAULT_HOME[0] * 1e7), round(DEFAULT_HOME[1] * 1e7)
+
+pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
 
 
 def items(target: tuple[int, int]) -> list[mavlink.MAVLink_mission_item_int_message]:

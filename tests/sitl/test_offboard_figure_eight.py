@@ -16,8 +16,6 @@ from pymavlink.dialects.v20 import common as mavlink
 from tests.autopilot_process import mavlink_client, running_autopilot
 from tests.conftest import SHIPPED_MAPS_DIR
 
-pytestmark = pytest.mark.sitl
-
 INSTANCE = 23
 SPEEDUP = 10
 LOSS_TIMEOUT_S = 3.0
@@ -29,6 +27,8 @@ PERIOD_S = 16.0
 CLIMB_S = 6.0
 RAMP_S = 4.0
 POS_VEL_ACC = 2048 | 1024  # use position, velocity and acceleration; ignore yaw and yaw rate
+
+pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
 
 
 def figure_eight(t_s: float, centre_ned_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

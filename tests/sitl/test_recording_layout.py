@@ -17,14 +17,14 @@ from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
 from tests.flight_process import FLIGHT_ENV, fly_argv
 from tests.rrd_reader import active_blueprint, read_component, rows_on_timeline, timelines
 
-pytestmark = pytest.mark.sitl
-
 INSTANCE = 58
 FLIGHT_TIMEOUT_S = 240
 # The ground station marks take-off at the arm command's acknowledgement and landed when a heartbeat (1 Hz)
 # says disarmed; the autopilot logs its armed state every 20 ms.
 FLIGHT_EDGE_TOLERANCE_NS = 1_100_000_000
 MARGIN_M = 0.5
+
+pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
 
 
 @pytest.fixture(scope="module")

@@ -30,6 +30,7 @@ def exit_counters(stderr: str) -> dict[str, int]:
     return dict(zip(("authenticated", "unsigned_allowed", "badsig", "rejected"), map(int, found.groups()), strict=True))
 
 
+@pytest.mark.instances(MATRIX_INSTANCE)
 def test_acceptance_matrix(tmp_path) -> None:
     """Scenario 20: with a key and MAV_SIGN_CFG 2 only validly signed frames and the allowlist pass."""
     key_file = tmp_path / "key"
@@ -68,6 +69,7 @@ def test_acceptance_matrix(tmp_path) -> None:
     assert counters["rejected"] == 6  # those four, the unsigned and the MAVLink 1 ARM
 
 
+@pytest.mark.instances(POISON_INSTANCE)
 def test_timestamp_poisoning_and_the_timestamp_across_kill_9(tmp_path) -> None:
     """Scenario 21."""
     key_file = tmp_path / "key"
@@ -103,6 +105,7 @@ def test_timestamp_poisoning_and_the_timestamp_across_kill_9(tmp_path) -> None:
     assert StateDir(state_dir).load_signing().timestamp >= max(stamps)  # written on a clean exit too
 
 
+@pytest.mark.instances(SETUP_INSTANCE)
 def test_setup_signing_hygiene(tmp_path) -> None:
     """Scenario 22: fail closed without a key; provisioning only on the secure link or signed; never while
     armed; an all-zero key disables only when signed; never forwarded; the key in no file of the run."""

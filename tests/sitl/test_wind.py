@@ -9,14 +9,13 @@ summary.json carries the wind, the estimator's error and the truth-based trackin
 import json
 import math
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from sim.mavlink import FlightMode
-from tests.autopilot_process import mavlink_client, running_autopilot, send_command
+from tests.autopilot_process import autopilot_command, mavlink_client, running_autopilot, send_command
 from tests.conftest import PROJECT_ROOT, shipped_maps
 from tests.flight_process import FLIGHT_ENV, fly_argv
 
@@ -28,15 +27,17 @@ FLIGHT_INSTANCE = 59
 LOITER_CUSTOM_MODE = FlightMode.LOITER.custom_mode
 
 
+@pytest.mark.instances(INSTANCE)
 @pytest.mark.parametrize("wind", ["-1,90", "nan,90", "3,400", "3,90,11", "3", "fast,90"])
 def test_a_bad_wind_is_one_line_and_exit_status_2(wind):
-    done = subprocess.run([sys.executable, "-m", "autopilot", f"--wind={wind}", "--instance", str(INSTANCE)],
+    done = subprocess.run(autopilot_command(INSTANCE, None, None, 5.0, extra_args=[f"--wind={wind}"]),
                           cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=30)
     assert done.returncode == 2
     (line,) = done.stderr.strip().splitlines()
     assert "--wind" in line
 
 
+@pytest.mark.instances(INSTANCE)
 def test_gps_raw_int_shows_a_noisy_3d_fix():
     with running_autopilot(INSTANCE, None, None, speedup=5.0) as ap:
         mav = mavlink_client(ap)
@@ -75,6 +76,7 @@ def positions_for(mav, seconds, start_ms):
     return np.array(rows)
 
 
+@pytest.mark.instances(INSTANCE)
 def test_param_set_wind_during_a_hover_moves_the_vehicle_and_it_recovers():
     with running_autopilot(INSTANCE, None, None, speedup=5.0) as ap:
         mav = mavlink_client(ap)
@@ -98,6 +100,7 @@ def test_param_set_wind_during_a_hover_moves_the_vehicle_and_it_recovers():
     assert np.linalg.norm(after[last_s, 1:].mean(axis=0) - hold) < 0.15  # back on its setpoint
 
 
+@pytest.mark.instances(FLIGHT_INSTANCE)
 def test_a_mission_in_5_mps_wind_reaches_the_goal(tmp_path):
     map_path = shipped_maps()[0]
     run_dir = tmp_path / "run"
