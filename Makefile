@@ -25,10 +25,11 @@ demo: $(STAMP)
 # Lint and type-check first: a style or type error fails the run before the slow tiers start.
 # The tests run on TEST_WORKERS pytest-xdist workers (the sitl and compat tests mostly wait on sockets
 # and simulated time, so more workers than cores); tests that share a UDP port share a group and one
-# worker (tests/udp_ports.py). TEST_WORKERS=0 runs them in one process; TESTS picks a tier or a file:
-# `make pytest TESTS="-m unit"`.
+# worker (tests/udp_ports.py). Then the few marked `alone` (wall-clock throughput) run by themselves.
+# TEST_WORKERS=0 runs the first part in one process too; TESTS picks folders or files: `make pytest TESTS=tests/unit`.
 TEST_WORKERS ?= 4
-TESTS ?=
+TESTS ?= tests
+NO_TESTS_SELECTED := 5
 
 test: lint types pytest
 
@@ -39,7 +40,8 @@ types: $(STAMP)
 	$(BIN)/mypy
 
 pytest: $(STAMP)
-	CI=true $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup $(TESTS)
+	CI=true $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup -m "not alone" $(TESTS) || test $$? -eq $(NO_TESTS_SELECTED)
+	CI=true $(BIN)/python -m pytest -m alone $(TESTS) || test $$? -eq $(NO_TESTS_SELECTED)
 
 # Short settings: each benchmark once, small; the README lists the full runs. The link and flight
 # benchmarks start real processes on their own instances (19, 39, 60+).

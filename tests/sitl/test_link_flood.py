@@ -6,7 +6,9 @@ from tests.link_scenarios import flood
 
 INSTANCE = 71
 
-pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
+# The loop's rate, the heartbeat's gap and the ACKs' p99 are wall-clock figures: beside other tests on two
+# cores the flood's own sender would share its cores, and the figures would measure the crowd.
+pytestmark = [pytest.mark.sitl, pytest.mark.alone, pytest.mark.instances(INSTANCE)]
 
 
 @pytest.mark.parametrize("seed", (1, 2, 3))
