@@ -5,7 +5,6 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.linalg import solve_banded
 
 from sim import vec3
 from sim.mavlink import GLOBAL_FRAMES, MavCmd, MissionItem
@@ -163,6 +162,9 @@ def _pass_speeds(leg_speeds_mps: list[float]) -> list[float]:
     u[k] - u[k-1] that damps the alternating solution and an END_TIE of the last joint to the
     last leg's speed. The normal equations are tridiagonal: one banded solve, O(n).
     """
+    # Imported here: scipy.linalg is half of the autopilot's start-up (0.4 s), and only a mission needs it.
+    from scipy.linalg import solve_banded
+
     v = np.asarray(leg_speeds_mps, dtype=float)
     n = len(v) - 1
     if n == 0:
