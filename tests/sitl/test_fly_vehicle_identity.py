@@ -20,6 +20,9 @@ CLASH_INSTANCE = 75
 NEIGHBOURS = (76, 77)
 ABSENT_INSTANCE = 79
 TIMEOUT_S = 240
+NEIGHBOUR_SPEEDUP = 5.0
+"""The neighbours mostly wait on the ground station's wall-clock heartbeat timeout (15 s) and start-up;
+at 5x they keep a tenth of a core each instead of most of one, and the flown one still lands in seconds."""
 
 pytestmark = [pytest.mark.sitl,
               pytest.mark.instances(CLASH_INSTANCE, *NEIGHBOURS, ABSENT_INSTANCE, ports=(GCS_REMOTE_PORT,))]
@@ -40,7 +43,8 @@ def armed_heartbeats(tlog) -> int:
 
 
 def test_a_spawned_autopilot_that_cannot_have_its_ports_is_reported_and_nothing_is_armed(tmp_path) -> None:
-    with running_autopilot(CLASH_INSTANCE, FOREST, FOREST_START_ENU_M, run_dir=tmp_path / "other") as other:
+    with running_autopilot(CLASH_INSTANCE, FOREST, FOREST_START_ENU_M, speedup=NEIGHBOUR_SPEEDUP,
+                           run_dir=tmp_path / "other") as other:
         result = subprocess.run(fly_argv(FOREST, tmp_path / "run", CLASH_INSTANCE), cwd=PROJECT_ROOT,
                                 capture_output=True, text=True, timeout=TIMEOUT_S, env=FLIGHT_ENV)
         mav = mavlink_client(other)
@@ -59,8 +63,9 @@ def test_a_spawned_autopilot_that_cannot_have_its_ports_is_reported_and_nothing_
 def neighbours(tmp_path_factory):
     """Two autopilots on one machine, both sending to 14550, each with its own run folder."""
     root = tmp_path_factory.mktemp("neighbours")
-    with running_autopilot(NEIGHBOURS[0], FOREST, FOREST_START_ENU_M, run_dir=root / "a") as first, \
-            running_autopilot(NEIGHBOURS[1], FOREST, FOREST_START_ENU_M, run_dir=root / "b") as second:
+    at = (FOREST, FOREST_START_ENU_M, NEIGHBOUR_SPEEDUP)
+    with running_autopilot(NEIGHBOURS[0], *at, run_dir=root / "a") as first, \
+            running_autopilot(NEIGHBOURS[1], *at, run_dir=root / "b") as second:
         yield root, first, second
 
 
