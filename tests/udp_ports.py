@@ -12,6 +12,7 @@ Three checks keep that true. The test helpers that start an autopilot or a groun
 `claim_instance` / `claim_port`, which fail a test that uses an instance or port it did not declare (also in
 a serial run). Running the suite in parallel with any other `--dist` mode is a usage error. And while a test
 runs, its worker holds a lock on each declared port, so a test that meets a held port fails, naming the port.
+A parallel run that selects a test marked `alone` (wall-clock throughput) is a usage error too.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import pytest
 from sim.mavlink import px4_ports
 
 GRPC_PORT_BASE = 50000
-"""mavsdk_server's gRPC port is this plus the instance (tests/compat/px4_example_flow.py)."""
+"""mavsdk_server's gRPC port is this plus the instance (tests/compat/px4_example_flow.py), so no two tests share one."""
 PARALLEL_DIST = "loadgroup"
 
 _running: list[tuple[str, frozenset[int]]] = []

@@ -26,14 +26,13 @@ from mavsdk_grpc.telemetry import FlightMode
 
 from sim.geodesy import DEFAULT_HOME, LocalProjection
 from tests.autopilot_process import running_autopilot
+from tests.udp_ports import GRPC_PORT_BASE
 
 SPEEDUP = 20.0
 OFFBOARD_SPEEDUP = 4.0
 """MAVSDK resends the offboard setpoint at 20 Hz of wall time. PX4 (and treehop) need a stream faster than
 2 Hz of simulated time to enter OFFBOARD and a setpoint younger than COM_OF_LOSS_T (1 s) to stay in it: at a
 speed-up of 4 that stream is 5 Hz of simulated time. Faster runs lose offboard, as PX4 SITL at that speed would."""
-GRPC_PORT_BASE = 50000
-"""mavsdk_server's gRPC port is this plus the instance, so no two tests share one."""
 STEP_TIMEOUT_S = 20.0
 TAKEOFF_ALT_M = 2.5
 """PX4's MIS_TAKEOFF_ALT default, which action.takeoff() climbs to."""
