@@ -52,3 +52,4 @@ def test_an_undeclared_instance_or_port_fails_the_test(monkeypatch) -> None:
 def test_outside_a_test_nothing_is_checked(monkeypatch) -> None:
     monkeypatch.setattr(udp_ports, "_running", [])
     udp_ports.claim_instance(13)  # tools/ start autopilots through the same helpers
+
