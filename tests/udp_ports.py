@@ -105,12 +105,16 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if item.nodeid in groups:
             item.add_marker(pytest.mark.xdist_group(groups[item.nodeid]))
     if os.environ.get("PYTEST_XDIST_WORKER"):
-        crowded = [item.nodeid for item in items if item.get_closest_marker("alone")]
-        if crowded:
-            raise pytest.UsageError(f"{crowded[0]} (marked alone) must not run beside other tests: run the "
-                                    "parallel tests with -m 'not alone' and the alone tests in one process")
         # The tiers with processes first, so their long tests start at once and the unit tests fill the end.
         items.sort(key=lambda item: not any(item.iter_markers(name) for name in ("sitl", "compat", "process")))
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    """After -m and -k have deselected what they do."""
+    crowded = [item.nodeid for item in session.items if item.get_closest_marker("alone")]
+    if crowded and os.environ.get("PYTEST_XDIST_WORKER"):
+        raise pytest.UsageError(f"{crowded[0]} (marked alone) must not run beside other tests: run the "
+                                "parallel tests with -m 'not alone' and the alone tests in one process")
 
 
 @pytest.hookimpl(hookwrapper=True)
