@@ -6,7 +6,9 @@ from tools.fuzz_link import fuzz
 
 INSTANCE = 67
 
-pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
+# At speed-up 1 the heartbeat's gap (at most 1.5 s) is a wall-clock figure: beside other tests on two cores
+# the fuzzer's own sender would share the autopilot's cores, and the figure would measure the crowd.
+pytestmark = [pytest.mark.sitl, pytest.mark.alone, pytest.mark.instances(INSTANCE)]
 
 
 @pytest.mark.parametrize("seed", (1, 2, 3))
