@@ -4,9 +4,11 @@ import pytest
 
 from tests.link_scenarios import flood
 
-pytestmark = pytest.mark.sitl
-
 INSTANCE = 71
+
+# The loop's rate, the heartbeat's gap and the ACKs' p99 are wall-clock figures: beside other tests on two
+# cores the flood's own sender would share its cores, and the figures would measure the crowd.
+pytestmark = [pytest.mark.sitl, pytest.mark.alone, pytest.mark.instances(INSTANCE)]
 
 
 @pytest.mark.parametrize("seed", (1, 2, 3))
