@@ -24,10 +24,10 @@ demo: $(STAMP)
 
 # Lint and type-check first: a style or type error fails the run before the slow tiers start.
 # The tests run on TEST_WORKERS pytest-xdist workers (the sitl and compat tests mostly wait on sockets
-# and simulated time, so more workers than cores); tests that share a UDP port share a group and one
+# and simulated time, so one more worker than cores); tests that share a UDP port share a group and one
 # worker (tests/udp_ports.py). Then the few marked `alone` (wall-clock throughput) run by themselves.
 # TEST_WORKERS=0 runs the first part in one process too; TESTS picks folders or files: `make pytest TESTS=tests/unit`.
-TEST_WORKERS ?= 4
+TEST_WORKERS ?= 3
 TESTS ?= tests
 NO_TESTS_SELECTED := 5
 
