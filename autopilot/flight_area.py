@@ -10,12 +10,21 @@ vehicle is (MAVSDK's offboard examples send (0, 0, 0) before starting), and the 
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 from autopilot.mission.geometry import NedBox
 from autopilot.types import Vec3
 
 _SIDES = (("south", "north"), ("west", "east"), ("ceiling", "floor"))
 """The wall beyond each end of each NED axis (low end first)."""
+
+
+class TargetArea(Protocol):
+    """Where a commanded position may lie: the FlightArea, or the geofence that contains it."""
+
+    def point_problem(self, pos_ned_m: Vec3) -> str | None: ...
+
+    def circle_problem(self, centre_ned_m: Vec3, radius_m: float) -> str | None: ...
 
 
 @dataclass(frozen=True, slots=True)

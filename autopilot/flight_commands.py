@@ -1,6 +1,7 @@
 """The flight commands PX4's Commander handles: arm, takeoff, land, return, modes, reposition, orbit, speed,
 home, termination, failure injection, and the mission commands (pure). Each takes a Command and returns a
-Decision. A position target outside the world (`FlightArea`) is DENIED with the wall it would hit."""
+Decision. A position target outside the geofence (the world's walls, GF_MAX_*, the uploaded fence) is DENIED
+with the limit it would cross."""
 
 import math
 from collections.abc import Callable
@@ -8,7 +9,7 @@ from typing import Protocol
 
 from autopilot.commander import Commander
 from autopilot.commands import Command, Handler
-from autopilot.flight_area import FlightArea
+from autopilot.flight_area import TargetArea
 from autopilot.navigator.mode import yaw_of
 from autopilot.navigator.navigator import Navigator
 from autopilot.navigator.orbit import OrbitRequest
@@ -49,7 +50,7 @@ class FlightCommands:
 
     def __init__(self, commander: Commander, navigator: Navigator, params: ParamStore, origin: LocalProjection,
                  sensed: Callable[[], tuple[QuadState, bool]], home_changed: Callable[[Home], None],
-                 area: FlightArea | None = None) -> None:
+                 area: TargetArea | None = None) -> None:
         self._area = area
         self._commander = commander
         self._navigator = navigator

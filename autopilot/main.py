@@ -210,9 +210,10 @@ def build(args: argparse.Namespace) -> Autopilot:
                       seed=args.seed, flight_area=area)
     frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2],
                            NedBox.from_enu(world_map.boundary.min_m, world_map.boundary.max_m))
-    mission = MissionService(frames, store, system_id)
+    mission = MissionService(frames, store, system_id, fence=vehicle.fence_store)
     vehicle.attach_mission(mission)
-    vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store, area))
+    vehicle.commander.preflight.mission_positions = mission.positions
+    vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store, vehicle.geofence))
     vehicle.epoch_unix_us = int(time.time() * 1e6) - vehicle.sim.time_us
     if state_dir is not None and not args.reset_params:
         restore_mission(state_dir, mission.store)

@@ -109,7 +109,7 @@ class MavlinkReceiver:
 
     def _on_heartbeat(self, link: int, msg: MAVLinkMessage, now_us: int) -> list[Outbound]:
         if self._senders.feeds_link_timer(msg):
-            self._commander.on_gcs_heartbeat(now_us)
+            self._commander.on_gcs_heartbeat(msg.get_srcSystem(), now_us)
         return []
 
     def _on_ping(self, link: int, msg: MAVLinkMessage, now_us: int) -> list[Outbound]:

@@ -7,9 +7,9 @@ MAV_FRAME_BODY_NED for velocity and acceleration (rotated by the vehicle's yaw w
 position there is ignored, as PX4 does); SET_POSITION_TARGET_GLOBAL_INT in the global frames,
 AMSL or relative to home. A setpoint with the FORCE bit and an acceleration is refused.
 
-A position outside the world (`FlightArea`) is refused and counted like any unusable setpoint,
-and said once (a STATUSTEXT naming the wall) for each run of such setpoints; the vehicle keeps
-flying the last usable one, so a stream that strays beyond a wall never flies into it.
+A position outside the geofence (the world's walls, GF_MAX_*, the uploaded fence) is refused and
+counted like any unusable setpoint, and said once (a STATUSTEXT naming the wall) for each run of
+such setpoints; the vehicle keeps flying the last usable one, so a stream that strays beyond a wall never flies into it.
 
 The commander may engage OFFBOARD only while the stream is faster than 2 Hz (the newest
 setpoint is younger than 0.5 s); once the newest is older than COM_OF_LOSS_T, `setpoint`
@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 
 from autopilot.control.setpoint import TrajectorySetpoint
-from autopilot.flight_area import FlightArea
+from autopilot.flight_area import TargetArea
 from autopilot.mission.geometry import MissionFrames
 from autopilot.telemetry.messages import statustext
 from autopilot.types import ParamReader
@@ -56,7 +56,7 @@ class OffboardInput:
     `area` (None: anywhere) is where a position setpoint may lie."""
 
     def __init__(self, sysid: int, compid: int, frames: MissionFrames, params: ParamReader,
-                 area: FlightArea | None = None) -> None:
+                 area: TargetArea | None = None) -> None:
         self._sysid, self._compid = sysid, compid
         self._frames, self._params, self._area = frames, params, area
         self._target: _Target | None = None

@@ -26,8 +26,11 @@ from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.flight_area import FlightArea
 from autopilot.flight_commands import FlightCommands
 from autopilot.flight_control import FlightControl
+from autopilot.health_inputs import HEALTHY, HealthInputs
 from autopilot.land_detector import LandDetector
 from autopilot.mavlink_receiver import MavlinkReceiver, Outbound
+from autopilot.mission.fence import FenceStore
+from autopilot.navigator.geofence import Geofence
 from autopilot.navigator.mode import yaw_of
 from autopilot.navigator.navigator import Navigator
 from autopilot.navigator.sources import MissionSource, OffboardSource
@@ -106,7 +109,7 @@ class Vehicle:
     def __init__(self, sim: QuadrotorSim, store: ParamStore, origin: LocalProjection, system_id: int,
                  link_rates_hz: list[Mapping[int, float]], ceiling_down_m: float, retransmit_window_us: int,
                  seed: int = 0, flight_area: FlightArea | None = None) -> None:
-        """`flight_area`: where position targets may lie (None: anywhere)."""
+        """`flight_area`: the map's free space, always part of the geofence (None: no walls)."""
         self.sim = sim
         self.store = store
         self.origin = origin
@@ -116,12 +119,18 @@ class Vehicle:
         self.estimation = StateEstimation(sim.params, store, sim.state, seed)
         state = sim.state
         self.navigator = Navigator(store, ceiling_down_m)
-        self.commander = Commander(store, Home(state.pos_ned_m, yaw_of(state)), self.navigator, state.time_us)
+        self.fence_store = FenceStore()
+        """The uploaded fence (mission type FENCE): the mission component stores into it, the geofence reads it."""
+        self.geofence = Geofence(store, flight_area, self.fence_store, origin, state.pos_ned_m)
+        self.commander = Commander(store, Home(state.pos_ned_m, yaw_of(state)), self.navigator, state.time_us,
+                                   self.geofence)
+        self.health: HealthInputs = HEALTHY
+        """What the commander's failsafes and pre-arm checks read of the vehicle's health, set each step."""
         self.battery = BatteryModel(hover_cmd=sim.params.hover_cmd)
         self.telemetry = TelemetryService(link_rates_hz, self._snapshot, state.time_us)
         self.param_protocol = ParamProtocol(store, system_id, on_refusal=self._param_refused)
         self._flight_commands = FlightCommands(self.commander, self.navigator, store, origin, self._sensed,
-                                               self.set_home, flight_area)
+                                               self.set_home, self.geofence)
         self.commands = CommandDispatcher(system_id, 1, self._command_handlers(), self._state_token,
                                           retransmit_window_us, _REQUEST_COMMANDS)
         self.senders = SenderCheck(store)
@@ -168,6 +177,7 @@ class Vehicle:
 
     def set_home(self, home: Home) -> None:
         self.commander.set_home(home)
+        self.geofence.home_ned_m = home.pos_ned_m
         self.telemetry.send_now(mavlink.MAVLINK_MSG_ID_HOME_POSITION)
 
     def _sensed(self) -> tuple[QuadState, bool]:
@@ -229,7 +239,7 @@ class Vehicle:
 
     def _run_commander(self, state: QuadState, now_us: int) -> None:
         previous = self.setpoint
-        self.setpoint = self.commander.update(state, self.landed, self.sim.crash, now_us)
+        self.setpoint = self.commander.update(state, self.landed, self.sim.crash, now_us, self.health)
         if previous is None and self.setpoint is not None:
             self.flight_control.reset()
         self._flush_events()
@@ -261,7 +271,7 @@ class Vehicle:
         landed = self.landed
         return VehicleSnapshot(
             time_us=self.sim.time_us, system_id=self.system_id, state=self.state, armed=c.armed, mode=c.mode,
-            landed=landed, failsafe=c.link_lost, crashed=self.sim.crash is not None,
+            landed=landed, failsafe=c.failsafe, crashed=self.sim.crash is not None,
             prearm_ok=c.prearm_failure(landed, self.sim.time_us) is None, home=c.home, origin=self.origin,
             battery=self.battery.state, comm_errors=self.comm_errors, orbit=self.navigator.orbit_status,
             estimator=self.estimation.status(), gps=self.estimation.gps,

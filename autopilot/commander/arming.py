@@ -3,6 +3,8 @@
 from autopilot.types import ACCEPT, Decision, ParamReader
 from sim.mavlink import FlightMode, MavResult
 
+from .prearm_checks import PREFLIGHT_FAIL
+
 ARMABLE_MODES = (FlightMode.LOITER, FlightMode.POSCTL, FlightMode.TAKEOFF, FlightMode.MISSION, FlightMode.OFFBOARD)
 
 
@@ -13,6 +15,8 @@ class Arming:
         self._params = params
         self.armed = False
         self.crashed = False
+        self.terminated = False
+        """Latched by a flight termination: arming is refused until the autopilot restarts, as PX4."""
         self._landed_since_us: int | None = boot_us
         self._flew_since_arming = False
 
@@ -20,6 +24,8 @@ class Arming:
         """Why arming would be refused now, or None; `mode_refusal` is the mode's own (a source not ready)."""
         if self.crashed:
             return "vehicle crashed: restart the autopilot"
+        if self.terminated:
+            return "flight terminated: restart the autopilot"
         if not landed:
             return "vehicle is not landed"
         if mode not in ARMABLE_MODES:
@@ -31,7 +37,8 @@ class Arming:
         if self.armed:
             return ACCEPT
         if failure is not None:
-            return Decision(MavResult.TEMPORARILY_REJECTED, f"Arming denied: {failure}")
+            text = failure if failure.startswith(PREFLIGHT_FAIL) else f"Arming denied: {failure}"
+            return Decision(MavResult.TEMPORARILY_REJECTED, text)
         self.armed = True
         self._flew_since_arming = False
         self._landed_since_us = now_us if landed else None

@@ -3,14 +3,19 @@
 Like PX4's Commander it decides whether a request (arm, a mode, take-off, land, return,
 reposition) is allowed and which mode runs; the navigator flies the mode and returns, with each
 setpoint, what the mode asks for next (a follow-up mode, or that its setpoint source is lost).
-Failsafes: a lost MISSION or OFFBOARD source holds (LOITER); data-link loss runs NAV_DLL_ACT; a
-crash disarms. It takes time (`now_us`, simulated microseconds) and vehicle state as inputs and
-touches no I/O; its events become STATUSTEXT messages and Rerun text logs in the vehicle.
+Failsafes: a lost MISSION source holds (LOITER); a crash disarms; data-link loss, offboard loss,
+the battery, position loss, an attitude failure and the geofence go through the failsafe arbiter
+(failsafe_causes.py says what each asks for, failsafe_arbiter.py which one is flown). Arming also
+runs the health checks of prearm_checks.py. It takes time (`now_us`, simulated microseconds), vehicle
+state and HealthInputs as inputs and touches no I/O; its events become STATUSTEXT messages and Rerun
+text logs in the vehicle.
 """
 
 import math
 
 from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.health_inputs import HEALTHY, HealthInputs
+from autopilot.navigator.geofence import Geofence
 from autopilot.navigator.navigator import Navigator, NavigatorOutput
 from autopilot.navigator.orbit import OrbitRequest
 from autopilot.types import ACCEPT, Decision, Event, Home, ParamReader, Vec3
@@ -19,6 +24,9 @@ from sim.quadrotor import CrashEvent, QuadState
 
 from .arming import Arming
 from .failsafe import DataLinkMonitor
+from .failsafe_arbiter import Action, FailsafeArbiter
+from .failsafe_causes import FailsafeCauses, FailsafeInputs
+from .prearm_checks import PreflightChecks
 
 _MANUAL_INPUT_MODES = (FlightMode.MANUAL, FlightMode.ALTCTL, FlightMode.ACRO, FlightMode.STABILIZED,
                        FlightMode.READY)
@@ -30,8 +38,9 @@ _RETURNING_MODES = (FlightMode.TAKEOFF, FlightMode.LAND, FlightMode.RTL, FlightM
 class Commander:
     """Boots disarmed in AUTO.LOITER; `mode` is the PX4 mode the vehicle is in."""
 
-    def __init__(self, params: ParamReader, home: Home, navigator: Navigator, boot_us: int = 0) -> None:
-        """`navigator` flies the modes this commander chooses."""
+    def __init__(self, params: ParamReader, home: Home, navigator: Navigator, boot_us: int = 0,
+                 geofence: Geofence | None = None) -> None:
+        """`navigator` flies the modes this commander chooses; `geofence` (None: none) is enforced in flight."""
         self._params = params
         self._home = home
         self.mode = FlightMode.LOITER
@@ -39,6 +48,16 @@ class Commander:
         self._link = DataLinkMonitor(params)
         self._navigator = navigator
         self._events: list[Event] = []
+        self._geofence = geofence
+        self.preflight = PreflightChecks(params, geofence)
+        self._causes = FailsafeCauses(params)
+        self._failsafe = FailsafeArbiter()
+        self._flown_action = Action.NONE
+        self._offboard_lost = False
+        self.link_lost = False
+        """The GCS link was lost at the last check (while armed)."""
+        self._health = HEALTHY
+        self._pos_ned_m: Vec3 | None = None
 
     @property
     def home(self) -> Home:
@@ -53,22 +72,28 @@ class Commander:
         return self._arming.armed
 
     @property
-    def link_lost(self) -> bool:
-        return self._link.lost
+    def failsafe(self) -> bool:
+        """A failsafe action (above a warning) is being flown: HEARTBEAT's and SYS_STATUS's failsafe flag."""
+        return self._flown_action > Action.WARN
 
     # ----- requests (one Decision each) -------------------------------------------------------
 
-    def prearm_failure(self, landed: bool, now_us: int) -> str | None:
-        """Why arming would be refused now, or None (also drives SYS_STATUS's PREARM_CHECK bit)."""
+    def prearm_failure(self, landed: bool, now_us: int, health: HealthInputs | None = None) -> str | None:
+        """Why arming would be refused now, or None (also drives SYS_STATUS's PREARM_CHECK bit). `health`
+        None: the one the last update had; the position checked is the last update's too."""
         mode_refusal = self._navigator.engage_refusal(self.mode, now_us, without_source="no setpoint source")
-        return self._arming.prearm_failure(landed, self.mode, mode_refusal)
+        refusal = self._arming.prearm_failure(landed, self.mode, mode_refusal)
+        if refusal is not None or self._pos_ned_m is None:
+            return refusal
+        return self.preflight.failure(self._health if health is None else health, self._pos_ned_m)
 
-    def arm(self, landed: bool, now_us: int, force: bool = False) -> Decision:
+    def arm(self, landed: bool, now_us: int, force: bool = False, health: HealthInputs | None = None) -> Decision:
         if self.armed:
             return ACCEPT
-        decision = self._arming.arm(None if force else self.prearm_failure(landed, now_us), landed, now_us)
+        decision = self._arming.arm(None if force else self.prearm_failure(landed, now_us, health), landed, now_us)
         if decision.accepted:
             self._navigator.clear_trail()
+            self._causes.armed(self._health if health is None else health, now_us)
             self._event(now_us, MavSeverity.INFO, "Armed" + (" (forced)" if force else ""))
         return self._announced(decision, now_us)
 
@@ -78,6 +103,8 @@ class Commander:
         decision = self._arming.disarm(landed, force)
         if decision.accepted:
             self._navigator.stop()
+            self._failsafe.reset()
+            self._flown_action = Action.NONE
             if self.mode in _RETURNING_MODES:
                 self.mode = FlightMode.LOITER
             self._event(now_us, MavSeverity.INFO, f"Disarmed {why}")
@@ -90,9 +117,12 @@ class Commander:
         if mode in _MANUAL_INPUT_MODES:
             return self._refuse(f"{mode.name} needs manual control input, which treehop has none of", now_us)
         if mode in _SOURCE_MODES:
-            refusal = self._navigator.engage_refusal(mode, now_us, without_source="not available in this autopilot yet")
-            if refusal is not None:
-                return self._refuse(f"{mode.name} denied: {refusal}", now_us)
+            why = self._navigator.engage_refusal(mode, now_us, without_source="not available in this autopilot yet")
+            if why is not None:
+                return self._refuse(f"{mode.name} denied: {why}", now_us)
+        refusal = self._failsafe_refusal(now_us)
+        if refusal is not None:
+            return refusal
         if mode is FlightMode.TAKEOFF:
             return self.takeoff(None, state, landed, now_us)
         if mode is FlightMode.RTL:
@@ -106,6 +136,9 @@ class Commander:
         """Climb vertically to `height_m` above home (MIS_TAKEOFF_ALT when None), then LOITER."""
         if not self.armed:
             return self._refuse("Takeoff denied: arm first", now_us)
+        refusal = self._failsafe_refusal(now_us)
+        if refusal is not None:
+            return refusal
         height = self._params.get("MIS_TAKEOFF_ALT") if height_m is None else height_m
         if not math.isfinite(height) or height <= 0.0:
             return self._refuse(f"Takeoff denied: height {height} m must be positive", now_us, MavResult.DENIED)
@@ -115,21 +148,35 @@ class Commander:
         return ACCEPT
 
     def land(self, state: QuadState, now_us: int) -> Decision:
-        """AUTO.LAND is always allowed, as in PX4."""
+        """AUTO.LAND is always allowed, as in PX4 (but a descend without position goes on)."""
+        refusal = self._failsafe_refusal(now_us)
+        if refusal is not None:
+            return refusal
         self._enter(FlightMode.LAND, state, now_us)
         return ACCEPT
 
     def return_home(self, state: QuadState, landed: bool, now_us: int) -> Decision:
         """AUTO.RTL: back along the breadcrumb trail, or climb-and-return without one, then land."""
+        refusal = self._failsafe_refusal(now_us)
+        if refusal is not None:
+            return refusal
+        self._return(state, landed, now_us)
+        return ACCEPT
+
+    def _return(self, state: QuadState, landed: bool, now_us: int) -> None:
         if self.armed and not landed:
             self._add(self._navigator.start(FlightMode.RTL, state, now_us, self._home))
+        if self.mode is not FlightMode.RTL:
+            self._event(now_us, MavSeverity.INFO, f"Mode {FlightMode.RTL.name}")
         self.mode = FlightMode.RTL
-        return ACCEPT
 
     def reposition(self, target_ned_m: Vec3, yaw_rad: float, state: QuadState, landed: bool, now_us: int) -> Decision:
         """DO_REPOSITION: fly straight to the target and hold there (in LOITER, as PX4)."""
         if not self.armed or landed:
             return self._refuse("Reposition denied: take off first", now_us)
+        refusal = self._failsafe_refusal(now_us)
+        if refusal is not None:
+            return refusal
         self._navigator.reposition(target_ned_m, yaw_rad, state, now_us)
         self.mode = FlightMode.LOITER
         return ACCEPT
@@ -139,6 +186,9 @@ class Commander:
         needs the vehicle in the air; refused, it is TEMPORARILY_REJECTED with "Orbit command rejected"."""
         if not self.armed or landed:
             return self._refuse("Orbit command rejected: take off first", now_us)
+        refusal = self._failsafe_refusal(now_us)
+        if refusal is not None:
+            return refusal
         self._navigator.orbit(request, state, now_us)
         if self.mode is not FlightMode.ORBIT:
             self._event(now_us, MavSeverity.INFO, f"Mode {FlightMode.ORBIT.name}")
@@ -149,20 +199,21 @@ class Commander:
         """A request refused before it reached a decision here (a target outside the world): DENIED, and said."""
         return self._refuse(reason, now_us, MavResult.DENIED)
 
-    def on_gcs_heartbeat(self, now_us: int) -> None:
-        if self._link.on_heartbeat(now_us):
-            self._event(now_us, MavSeverity.NOTICE, "Data link regained")
+    def on_gcs_heartbeat(self, sysid: int, now_us: int) -> None:
+        self._link.on_heartbeat(sysid, now_us)
 
     # ----- the control tick -------------------------------------------------------------------
 
     def update(self, state: QuadState, landed: bool, crash: CrashEvent | None,
-               now_us: int) -> TrajectorySetpoint | None:
+               now_us: int, health: HealthInputs = HEALTHY) -> TrajectorySetpoint | None:
         """The setpoint to fly now, or None for motors idle (disarmed, or armed on the ground)."""
+        self._health, self._pos_ned_m = health, state.pos_ned_m
         if crash is not None and not self._arming.crashed:
             self._arming.crashed = True
             self._event(now_us, MavSeverity.CRITICAL, f"Crash: the vehicle hit {crash.what}")
             self.disarm(landed, now_us, force=True, why="after a crash")
-        self._check_link(state, landed, now_us)
+        if self.armed:
+            self._run_failsafes(state, landed, now_us, health)
         why = self._arming.auto_disarm_due(landed, self.mode, now_us)
         if why is not None:
             self.disarm(True, now_us, why=why)
@@ -182,33 +233,70 @@ class Commander:
     def _react(self, output: NavigatorOutput, state: QuadState, landed: bool, now_us: int) -> NavigatorOutput:
         """The navigator's request: the failsafe for a lost source, or the finished mode's follow-up."""
         follow_up = output.follow_up
-        if output.source_lost or follow_up is None:
+        if output.source_lost and self.mode is FlightMode.OFFBOARD:
+            self._offboard_lost = True  # COM_OBL_RC_ACT, at once
+            self._run_failsafes(state, landed, now_us, self._health)
+        elif output.source_lost or follow_up is None:
             self._event(now_us, MavSeverity.CRITICAL, f"Failsafe: {self.mode.name} setpoints lost, holding position")
             self._enter(FlightMode.LOITER, state, now_us)
         elif follow_up.mode is FlightMode.RTL:
-            self.return_home(state, landed, now_us)
+            self._return(state, landed, now_us)
         else:
             if self.mode is FlightMode.TAKEOFF:
                 self._event(now_us, MavSeverity.INFO, "Takeoff complete, holding")
-            self.mode = follow_up.mode
+            if not (self.mode is FlightMode.RTL and follow_up.mode is FlightMode.LAND):
+                self.mode = follow_up.mode  # PX4's RTL lands as part of RTL: the mode stays RTL
             self._navigator.continue_with(follow_up, state, now_us)
         return self._navigator.update(state, landed, now_us)
 
-    def _check_link(self, state: QuadState, landed: bool, now_us: int) -> None:
-        failsafe_mode = self._link.check(self.armed, landed, now_us)
-        if failsafe_mode is None:
+    def _run_failsafes(self, state: QuadState, landed: bool, now_us: int, health: HealthInputs) -> None:
+        """The causes that hold now, the arbiter's choice, and the switch to it when it changes."""
+        breach = self._geofence.breach(state) if self._geofence is not None and not landed else None
+        user_landing = self.mode is FlightMode.LAND and not self.failsafe
+        self.link_lost = self._link.lost(now_us)
+        inputs = FailsafeInputs(health, user_landing, self.link_lost, self._offboard_lost, breach)
+        action = self._failsafe.update(self._causes.now(inputs, now_us), now_us, self._params.get("COM_FAIL_ACT_T"))
+        self._events.extend(self._failsafe.drain_events())
+        previous, self._flown_action = self._flown_action, action
+        if action is previous:
             return
-        self._event(now_us, MavSeverity.CRITICAL, "Failsafe: data link lost")
-        if failsafe_mode is FlightMode.LAND:
-            self.land(state, now_us)
-        else:
-            self.set_mode(failsafe_mode, state, False, now_us)
+        if action <= Action.WARN:
+            if previous > Action.WARN and not landed:  # ended with its condition: hold where it is
+                self._enter(FlightMode.LOITER, state, now_us)
+        elif action is Action.HOLD:
+            self._enter(FlightMode.LOITER, state, now_us)
+        elif action is Action.RTL:
+            self._return(state, landed, now_us)
+        elif action is Action.LAND:
+            self._enter(FlightMode.LAND, state, now_us)
+        elif action is Action.DESCEND:
+            self._navigator.descend(state, now_us)
+            self._enter_reported(FlightMode.LAND, now_us)
+        elif action >= Action.DISARM:
+            if action is Action.TERMINATE:
+                self._arming.terminated = True
+            self.disarm(landed, now_us, force=True,
+                        why="by flight termination" if action is Action.TERMINATE else "by failsafe")
 
-    def _enter(self, mode: FlightMode, state: QuadState, now_us: int) -> None:
-        self._add(self._navigator.start(mode, state, now_us, self._home))
+    def _failsafe_refusal(self, now_us: int) -> Decision | None:
+        """A user's mode request: refused while a failsafe that a mode change cannot end is flown, else it
+        ends the failsafes that a mode change ends (PX4's user takeover)."""
+        blocking = self._failsafe.blocking()
+        if blocking is not None:
+            return self._refuse(f"Mode change denied: failsafe {blocking.action.label} ({blocking.text})", now_us)
+        self._failsafe.took_over()
+        self._flown_action = self._failsafe.selected
+        self._offboard_lost = False
+        return None
+
+    def _enter_reported(self, mode: FlightMode, now_us: int) -> None:
         if mode is not self.mode:
             self._event(now_us, MavSeverity.INFO, f"Mode {mode.name}")
         self.mode = mode
+
+    def _enter(self, mode: FlightMode, state: QuadState, now_us: int) -> None:
+        self._add(self._navigator.start(mode, state, now_us, self._home))
+        self._enter_reported(mode, now_us)
 
     def _refuse(self, reason: str, now_us: int, result: MavResult = MavResult.TEMPORARILY_REJECTED) -> Decision:
         return self._announced(Decision(result, reason), now_us)

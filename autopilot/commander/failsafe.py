@@ -1,33 +1,29 @@
-"""Failsafe decisions (pure): data-link loss (NAV_DLL_ACT after COM_DL_LOSS_T without a GCS heartbeat)."""
+"""The data link to the ground station (pure): lost after COM_DL_LOSS_T without its heartbeat.
 
-from autopilot.params.tables.commander import DLL_ACTION_HOLD, DLL_ACTION_LAND, DLL_ACTION_RETURN
+Only the vehicle's GCS feeds the timer: the system MAV_GCS_SYSID names (the sender check drops the
+others before they get here) or, with MAV_GCS_SYSID 0, the first GCS heard, so a second system
+sending GCS heartbeats (a spoofer, a stray script) cannot keep the link-loss failsafe from firing.
+The loss is a condition (the failsafe arbiter acts on its start and announces its end).
+"""
+
 from autopilot.types import ParamReader
-from sim.mavlink import FlightMode
-
-_DLL_MODES = {DLL_ACTION_HOLD: FlightMode.LOITER, DLL_ACTION_RETURN: FlightMode.RTL, DLL_ACTION_LAND: FlightMode.LAND}
 
 
 class DataLinkMonitor:
-    """Counts GCS heartbeats; `check` gives the NAV_DLL_ACT mode once per loss, only in flight."""
+    """`on_heartbeat` for each GCS heartbeat; `lost(now_us)`: the link is lost now."""
 
     def __init__(self, params: ParamReader) -> None:
         self._params = params
         self._last_heartbeat_us: int | None = None
-        self.lost = False
+        self._gcs_sysid: int | None = None
 
-    def on_heartbeat(self, now_us: int) -> bool:
-        """A GCS heartbeat; True when it ends a loss (the link is regained)."""
-        self._last_heartbeat_us = now_us
-        regained, self.lost = self.lost, False
-        return regained
+    def on_heartbeat(self, sysid: int, now_us: int) -> None:
+        if self._gcs_sysid is None:
+            self._gcs_sysid = sysid
+        if sysid == self._gcs_sysid:
+            self._last_heartbeat_us = now_us
 
-    def check(self, armed: bool, landed: bool, now_us: int) -> FlightMode | None:
-        """The failsafe mode when the link has just been declared lost, else None (also for NAV_DLL_ACT 0)."""
-        action = int(self._params.get("NAV_DLL_ACT"))
+    def lost(self, now_us: int) -> bool:
+        """False before the first heartbeat (there is no link to lose yet), as PX4."""
         last = self._last_heartbeat_us
-        if action not in _DLL_MODES or last is None or self.lost or not armed or landed:
-            return None
-        if now_us - last < self._params.get("COM_DL_LOSS_T") * 1e6:
-            return None
-        self.lost = True
-        return _DLL_MODES[action]
+        return last is not None and now_us - last >= self._params.get("COM_DL_LOSS_T") * 1e6

@@ -10,21 +10,25 @@ for setpoints, which is how the reports tell an active mission from a paused one
 from autopilot.commands import Command
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.navigator.mission import MissionExecutive
-from autopilot.types import Decision, ParamReader
+from autopilot.types import Decision, ParamReader, Vec3
 from sim.mavlink import MavCmd, MavResult, mavlink
 from sim.quadrotor import QuadState
 
+from .fence import FenceStore
 from .geometry import MissionFrames
 from .protocol import MissionServer
 from .reports import MissionReporter
 from .store import MissionStore
-from .validation import ItemValidator
+from .validation import POSITION_COMMANDS, ItemValidator
 
 
 class MissionService:
-    def __init__(self, frames: MissionFrames, params: ParamReader, sysid: int, compid: int = 1) -> None:
+    def __init__(self, frames: MissionFrames, params: ParamReader, sysid: int, compid: int = 1,
+                 fence: FenceStore | None = None) -> None:
+        """`fence`: where accepted fence uploads go (the vehicle's geofence reads it); None: a store of its own."""
         self.store = MissionStore()
-        self.server = MissionServer(self.store, ItemValidator(frames), sysid, compid)
+        self._frames = frames
+        self.server = MissionServer(self.store, ItemValidator(frames), sysid, compid, fence=fence)
         self.executive = MissionExecutive(self.store, frames, params)
         self.reporter = MissionReporter(self.store, self.executive)
 
@@ -55,6 +59,12 @@ class MissionService:
 
     def mission_current(self, now_us: int) -> mavlink.MAVLink_message:
         return self.reporter.current(self.executive.engaged(now_us))
+
+    def positions(self) -> list[tuple[int, Vec3]]:
+        """(seq, NED m) of every mission item with a horizontal position (the pre-arm fence check)."""
+        return [(item.seq, self._frames.position_ned_m(item.frame, item.x, item.y, item.z))
+                for item in self.store.mission.items
+                if item.command in POSITION_COMMANDS and (item.x, item.y) != (0, 0)]
 
     def engage_refusal(self, now_us: int) -> str | None:
         return self.executive.engage_refusal(now_us)

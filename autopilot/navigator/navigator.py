@@ -13,6 +13,7 @@ from sim.mavlink import FlightMode
 from sim.quadrotor import QuadState
 
 from .breadcrumbs import BreadcrumbTrail
+from .descend import Descend
 from .land import Land
 from .loiter import Loiter
 from .mode import FollowUp, NavigatorMode
@@ -77,6 +78,10 @@ class Navigator:
         at = None if follow_up.hold_ned_m is None else (follow_up.hold_ned_m, follow_up.yaw_rad)
         mode = Land(self._params, at) if follow_up.mode is FlightMode.LAND else Loiter(self._params, at)
         self._run(mode, state, now_us)
+
+    def descend(self, state: QuadState, now_us: int) -> None:
+        """The landing without a horizontal position (the position-loss failsafe)."""
+        self._run(Descend(self._params), state, now_us)
 
     def takeoff(self, target_down_m: float, state: QuadState, now_us: int) -> None:
         self._run(Takeoff(self._params, target_down_m), state, now_us)

@@ -190,7 +190,7 @@ def test_a_lost_source_fails_safe_to_loiter(vehicle, clock):
     source.sp = None
     fly(vehicle, clock, 0.1)
     assert vehicle.commander.mode is FlightMode.LOITER
-    assert "Failsafe: OFFBOARD setpoints lost, holding position" in texts(vehicle)
+    assert "Failsafe activated: offboard setpoints lost (Hold)" in texts(vehicle)  # COM_OBL_RC_ACT 0
 
 
 def test_arm_command_through_mavlink_names_the_prearm_failure(vehicle, clock):
@@ -213,13 +213,15 @@ def gcs_heartbeat():
 def test_data_link_loss_runs_nav_dll_act_once_after_com_dl_loss_t(vehicle, clock):
     vehicle.store.set("NAV_DLL_ACT", 3)  # land
     vehicle.store.set("COM_DL_LOSS_T", 5.0)
+    vehicle.store.set("COM_FAIL_ACT_T", 0.0)
     arm_and_take_off(vehicle, clock)
     vehicle.handle(0, gcs_heartbeat(), clock.now_us)
     fly(vehicle, clock, 4.5)
     assert vehicle.commander.mode is FlightMode.LOITER
     assert fly(vehicle, clock, 1.0, until=lambda v: v.commander.mode is FlightMode.LAND)
-    assert "Failsafe: data link lost" in texts(vehicle)
+    assert "Failsafe activated: data link lost (Land)" in texts(vehicle)
     vehicle.handle(0, gcs_heartbeat(), clock.now_us)
+    fly(vehicle, clock, 0.1)
     assert "Data link regained" in texts(vehicle)
 
 

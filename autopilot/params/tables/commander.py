@@ -10,18 +10,12 @@ and 2 m from 3 m/s with the defaults, a stop the tello tracks within a quarter o
 
 from autopilot.params.spec import float_param, int_param
 
-DLL_ACTION_NONE, DLL_ACTION_HOLD, DLL_ACTION_RETURN, DLL_ACTION_LAND = 0, 1, 2, 3
-
 PARAMS = (
     float_param("COM_DISARM_LAND", 2.0, 0.0, 20.0, "s", "Auto-disarm this long after landing (0 = never)"),
     float_param(
         "COM_DISARM_PRFLT", 10.0, 0.0, 60.0, "s", "Auto-disarm this long after arming without takeoff (0 = never)"
     ),
     float_param("COM_OF_LOSS_T", 1.0, 0.0, 60.0, "s", "Offboard setpoint stream loss timeout"),
-    float_param(
-        "COM_DL_LOSS_T", 10.0, 5.0, 300.0, "s", "Data link loss: time without a GCS heartbeat before NAV_DLL_ACT"
-    ),
-    int_param("NAV_DLL_ACT", DLL_ACTION_NONE, 0, 3, "", "Data link loss action: 0 none, 1 hold, 2 return, 3 land"),
     float_param("MIS_TAKEOFF_ALT", 2.5, 0.3, 100.0, "m", "Takeoff height above home"),
     float_param("MPC_TKO_SPEED", 1.5, 0.2, 5.0, "m/s", "Takeoff climb speed"),
     float_param("MPC_LAND_SPEED", 0.7, 0.2, 3.0, "m/s", "Landing descent speed"),

@@ -1,0 +1,68 @@
+"""The health pre-arm checks (pure), as PX4's HealthAndArmingChecks: each failure refuses arming with a
+CRITICAL "Preflight Fail: <reason>" and a TEMPORARILY_REJECTED ack.
+
+- a failed sensor (HealthInputs.failed_sensors);
+- no horizontal position estimate (every treehop mode needs one);
+- the battery: below COM_ARM_BAT_MIN when it is set (0 or more), else at a critical warning or worse
+  (PX4's default COM_ARM_BAT_MIN -1 means "the critical threshold", BAT_CRIT_THR);
+- the vehicle outside its geofence (the map, GF_MAX_HOR_DIST / GF_MAX_VER_DIST, the uploaded fence);
+- a mission item outside the geofence (a mission that leaves the map is refused at upload already,
+  but a fence uploaded after the mission, or a smaller GF_MAX_HOR_DIST, can leave it outside).
+"""
+
+import math
+from collections.abc import Callable, Iterable
+
+from autopilot.health_inputs import HealthInputs
+from autopilot.navigator.geofence import Geofence
+from autopilot.types import ParamReader, Vec3
+from sim.mavlink import MavBatteryChargeState
+
+PREFLIGHT_FAIL = "Preflight Fail: "
+
+MissionPositions = Callable[[], Iterable[tuple[int, Vec3]]]
+"""The stored mission's positions: (item seq, NED metres from the map origin)."""
+
+
+class PreflightChecks:
+    """`mission_positions` is wired once a mission component exists."""
+
+    def __init__(self, params: ParamReader, geofence: Geofence | None = None) -> None:
+        self._params = params
+        self._geofence = geofence
+        self.mission_positions: MissionPositions | None = None
+
+    def failure(self, health: HealthInputs, pos_ned_m: Vec3) -> str | None:
+        """The first failed check as its STATUSTEXT, or None."""
+        reason = self._reason(health, pos_ned_m)
+        return None if reason is None else PREFLIGHT_FAIL + reason
+
+    def _reason(self, health: HealthInputs, pos_ned_m: Vec3) -> str | None:
+        if health.failed_sensors:
+            return f"{', '.join(health.failed_sensors)} failed"
+        if not health.horizontal_position_valid:
+            return "No valid position estimate"
+        battery = self._battery(health)
+        if battery is not None:
+            return battery
+        if self._geofence is None:
+            return None
+        outside = self._geofence.point_problem(pos_ned_m)
+        if outside is not None:
+            return f"Vehicle outside geofence: {outside}"
+        for seq, position in self.mission_positions() if self.mission_positions is not None else ():
+            outside = self._geofence.point_problem(position)
+            if outside is not None:
+                return f"Mission item {seq} outside geofence: {outside}"
+        return None
+
+    def _battery(self, health: HealthInputs) -> str | None:
+        minimum = self._params.get("COM_ARM_BAT_MIN")
+        if minimum >= 0.0:
+            if math.isfinite(health.battery_remaining_frac) and health.battery_remaining_frac < minimum:
+                return (f"Battery {health.battery_remaining_frac:.0%} is below COM_ARM_BAT_MIN "
+                        f"({minimum:.0%})")
+            return None
+        if MavBatteryChargeState.CRITICAL <= health.battery_warning <= MavBatteryChargeState.EMERGENCY:
+            return f"Battery level {health.battery_warning.name.lower()}: charge it before flight"
+        return None
