@@ -5,7 +5,7 @@ on the tick its condition starts (or worsens, as a battery going from low to cri
 severe of the triggered actions is the one flown, so a weaker one never replaces a stronger one (a
 link-loss return does not cancel a battery emergency land). An action ends as its clear condition
 says: when its condition ends (a warning, a descend without position), on the user's mode change or
-disarm (hold, return, land), or never (termination). A return, land or descend that takes over from
+disarm (hold, return, land), or never (termination). A return or land that takes over from
 flight without a failsafe first holds for COM_FAIL_ACT_T, PX4's hold delay. Each start and each end
 of a cause is one Event (a STATUSTEXT).
 """
@@ -37,8 +37,9 @@ class Action(IntEnum):
 
 _LABELS = {Action.NONE: "no action", Action.WARN: "warning", Action.HOLD: "Hold", Action.RTL: "Return",
            Action.LAND: "Land", Action.DESCEND: "Descend", Action.DISARM: "Disarm", Action.TERMINATE: "Terminate"}
-_DELAYED = (Action.RTL, Action.LAND, Action.DESCEND)
-"""What PX4's hold delay applies to (a warning, hold, disarm or termination acts at once)."""
+_DELAYED = (Action.RTL, Action.LAND)
+"""What PX4's hold delay applies to: a warning, hold, disarm or termination acts at once, and so does a
+descend (there is no position to hold)."""
 _MIN_HOLD_DELAY_S = 0.1
 
 
