@@ -8,8 +8,8 @@ PX4, which re-reads its fence when it changes): a vehicle outside the new fence 
 
 `target_problem` checks a commanded position (reposition, goto, orbit, offboard) before it is
 flown; `breach` checks the flight each tick: with GF_PREDICT the point where the vehicle would stop
-if it braked now (the stop a hold flies, one tick later), so the breach triggers before the fence and
-the hold stops short of it.
+if it braked now (the stop a hold flies, one tick later, plus half a metre for how closely a stop is
+tracked), so the breach triggers before the fence and the hold stops short of it.
 """
 
 import math
@@ -25,6 +25,8 @@ _CIRCLE_SAMPLES = 16
 """Points around an orbit's circle checked against the uploaded fence."""
 _TICK_S = 0.02
 """The commander's period: the stop a breach starts begins one tick later."""
+_TRACKING_MARGIN_M = 0.5
+"""How far past its stopping point a braking vehicle may still go (the stop is tracked within about 0.3 m)."""
 
 _Polygon = tuple[bool, tuple[tuple[float, float], ...]]
 _Circle = tuple[bool, tuple[float, float], float]
@@ -87,7 +89,9 @@ class Geofence:
         stop = Braking(state.pos_ned_m, state.vel_ned_mps, state.acc_ned_mps2, acc,
                        self._params.get("MPC_JERK_AUTO"), state.time_us).stop_ned_m
         v = state.vel_ned_mps
-        return (stop[0] + v[0] * _TICK_S, stop[1] + v[1] * _TICK_S, stop[2] + v[2] * _TICK_S)
+        speed = math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2)
+        ahead_s = _TICK_S + (_TRACKING_MARGIN_M / speed if speed > 0.1 else 0.0)
+        return (stop[0] + v[0] * ahead_s, stop[1] + v[1] * ahead_s, stop[2] + v[2] * ahead_s)
 
     def _flight_problem(self, pos_ned_m: Vec3) -> str | None:
         """The fence at a flown position: the ground is not a fence (a landing sinks onto it)."""
