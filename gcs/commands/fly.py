@@ -131,7 +131,8 @@ def run(args: argparse.Namespace) -> int:
         truth = load_truth(run_dir) if autopilot is not None else None
         summary = summarize(record, FlightFacts(str(args.map), start_enu_m, goal_enu_m, options.seed, args.mode,
                                                 args.speedup, plan.trajectory.pos_enu_m, len(link.view.crash_reports),
-                                                time.monotonic() - wall_start_s, interrupted, link.wall_s()),
+                                                time.monotonic() - wall_start_s, interrupted, link.wall_s(),
+                                                tuple(link.view.events)),
                             world, truth)
         summary.write(run_dir / "summary.json")
         print(summary.table())

@@ -4,7 +4,8 @@ Ready (heartbeat, health, home) -> upload the mission and read it back (mission 
 take off to the start -> fly (AUTO.MISSION, or OFFBOARD streaming the trajectory) -> land at the
 goal -> disarmed.
 Every wait is bounded in the vehicle's simulated time (FlightLink's clock); a failure raises
-FlightError with the reason.
+FlightError with the reason. Each warning the vehicle sends is shown as it arrives; a failsafe
+("Failsafe activated: ...") ends the flight there, with the failsafe as the reason.
 """
 
 import math
@@ -18,7 +19,7 @@ from gcs.flight.offboard_stream import OffboardStream
 from gcs.flight.recorder import FlightRecord
 from gcs.flight.status_line import StatusLine
 from gcs.trajectory.types import Trajectory
-from sim.mavlink import FlightMode, MavCmd, MavLandedState, MissionItem, mavlink
+from sim.mavlink import FlightMode, MavCmd, MavLandedState, MavSeverity, MissionItem, mavlink
 
 READY_TIMEOUT_S = 20.0
 TAKEOFF_TOLERANCE_M = 0.15
@@ -87,6 +88,7 @@ class FlightProcedure:
         self.inputs = inputs
         self.record = record
         self.status = status
+        self._events_shown = 0
 
     def run(self) -> None:
         offboard = self.inputs.mode == "offboard"
@@ -104,8 +106,15 @@ class FlightProcedure:
         self.status.event(text)
 
     def _check_crash(self) -> None:
+        """Show the vehicle's new warnings; a collision or a failsafe ends the flight."""
+        for event in self.view.events[self._events_shown:]:
+            if event.severity <= MavSeverity.WARNING:
+                self.status.event(f"vehicle: {event.text}")
+        self._events_shown = len(self.view.events)
         if self.view.crash_reports:
             raise FlightError(f"the autopilot reported a collision: {self.view.crash_reports[0]}")
+        if self.view.failsafe_reports:
+            raise FlightError(f"the vehicle failed safe: {self.view.failsafe_reports[0]}")
 
     def sync_mission(self) -> None:
         items = self.inputs.mission_items

@@ -13,6 +13,8 @@
 - wind, estimator_error_rms_m / _max_m: the wind as flown and the estimator's position error
   against the truth, from the autopilot's report (null without one).
 - achieved_speedup: simulated time from take-off to landed over the wall time it took.
+- events: every STATUSTEXT the vehicle sent (time_s on its clock, severity, text): failsafes,
+  warnings, mode changes.
 - interrupted: the user stopped the flight (Ctrl-C). Its figures then cover what was flown: tracking
   up to the interruption, time and length up to the last position heard (the landing that followed);
   a figure of something that never happened (no take-off yet) is null.
@@ -28,6 +30,8 @@ from scipy.spatial import cKDTree
 
 from gcs.flight.recorder import FlightRecord
 from gcs.flight.truth import VehicleTruth
+from gcs.flight.vehicle_view import VehicleEvent
+from sim.mavlink import MavSeverity
 from sim.world import World
 
 GOAL_TOLERANCE_M = 0.8
@@ -57,6 +61,7 @@ class FlightSummary:
     estimator_error_max_m: float
     wall_time_s: float
     achieved_speedup: float  # simulated flight time over the wall time it took
+    events: list[dict[str, object]]
 
     def write(self, path: pathlib.Path) -> None:
         """JSON, with a figure that could not be measured (no flight, no landing) as null."""
@@ -70,9 +75,16 @@ class FlightSummary:
         return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
 
 
+def _severity_name(severity: int) -> str:
+    """MAV_SEVERITY's name, or the number a vehicle sent outside it."""
+    return MavSeverity(severity).name if severity in MavSeverity._value2member_map_ else str(severity)
+
+
 def _format(value: object) -> str:
     if isinstance(value, float):
         return f"{value:.3f}" if math.isfinite(value) else "-"  # not measured: it did not happen
+    if isinstance(value, list) and all(isinstance(v, dict) for v in value):
+        return f"{len(value)} (in summary.json)"
     if isinstance(value, list):
         return "(" + ", ".join(f"{v:.3f}" for v in value) + ")"
     if isinstance(value, dict):
@@ -131,6 +143,7 @@ class FlightFacts:
     wall_time_s: float
     interrupted: bool = False
     end_wall_s: float | None = None  # monotonic wall clock when the flight ended, if it never landed
+    events: tuple[VehicleEvent, ...] = ()
 
 
 def summarize(record: FlightRecord, facts: FlightFacts, world: World,
@@ -177,6 +190,8 @@ def summarize(record: FlightRecord, facts: FlightFacts, world: World,
         estimator_error_max_m=truth.estimator_error_max_m if truth is not None else float("nan"),
         wall_time_s=facts.wall_time_s,
         achieved_speedup=_achieved_speedup(record, flight_us, facts.end_wall_s),
+        events=[{"time_s": e.time_us * 1e-6, "severity": _severity_name(e.severity), "text": e.text}
+                for e in facts.events],
     )
 
 

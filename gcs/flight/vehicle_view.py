@@ -7,6 +7,18 @@ from sim.mavlink import FlightMode, MavComponent, MavLandedState, MavModeFlag, M
 from sim.vec3 import Vec3
 
 _CRASH_WORDS = ("crash", "collision", "collided")
+_FAILSAFE_PREFIX = "Failsafe activated"
+_CHUNK_LENGTH = 50
+"""STATUSTEXT's text field: a chunked text (id != 0) ends with a chunk shorter than this."""
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleEvent:
+    """One STATUSTEXT (its chunks joined), on the autopilot's clock."""
+
+    time_us: int
+    severity: int
+    text: str
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,6 +66,9 @@ class VehicleView:
     reached_items: set[int] = field(default_factory=set)
     crash_reports: list[str] = field(default_factory=list)
     status_texts: list[str] = field(default_factory=list)
+    events: list[VehicleEvent] = field(default_factory=list)
+    failsafe_reports: list[str] = field(default_factory=list)
+    _chunks: dict[int, str] = field(default_factory=dict)
     heartbeats: int = 0
 
     @property
@@ -111,9 +126,18 @@ class VehicleView:
     def _statustext(self, msg: mavlink.MAVLink_message) -> None:
         text = msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace")
         text = text.rstrip("\x00")
+        chunk_id = getattr(msg, "id", 0)
+        if chunk_id:
+            text = self._chunks.pop(chunk_id, "") + text
+            if len(text) % _CHUNK_LENGTH == 0 and len(text) > 0:
+                self._chunks[chunk_id] = text  # more to come
+                return
         self.status_texts.append(text)
+        self.events.append(VehicleEvent(self.time_us, msg.severity, text))
         if msg.severity <= MavSeverity.CRITICAL and any(word in text.lower() for word in _CRASH_WORDS):
             self.crash_reports.append(text)
+        if msg.severity <= MavSeverity.CRITICAL and text.startswith(_FAILSAFE_PREFIX):
+            self.failsafe_reports.append(text)
 
 
 _HANDLERS = {
