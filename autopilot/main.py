@@ -213,6 +213,8 @@ def build(args: argparse.Namespace) -> Autopilot:
     mission = MissionService(frames, store, system_id, fence=vehicle.fence_store)
     vehicle.attach_mission(mission)
     vehicle.commander.preflight.mission_positions = mission.positions
+    vehicle.commander.mission_takes_off = mission.takes_off
+    vehicle.home_listeners.append(lambda home: frames.move_home(origin.ref_alt_m - home.pos_ned_m[2]))
     vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store, vehicle.geofence))
     vehicle.epoch_unix_us = int(time.time() * 1e6) - vehicle.sim.time_us
     if state_dir is not None and not args.reset_params:

@@ -16,7 +16,7 @@ refuses AUTO.MISSION and OFFBOARD with a reason.
 """
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -124,6 +124,8 @@ class Vehicle:
         self.geofence = Geofence(store, flight_area, self.fence_store, origin, state.pos_ned_m)
         self.commander = Commander(store, Home(state.pos_ned_m, yaw_of(state)), self.navigator, state.time_us,
                                    self.geofence)
+        self.home_listeners: list[Callable[[Home], None]] = []
+        """Told when DO_SET_HOME moves the home (the mission frames' relative-altitude reference)."""
         self.health: HealthInputs = HEALTHY
         """What the commander's failsafes and pre-arm checks read of the vehicle's health, set each step."""
         self.battery = BatteryModel(hover_cmd=sim.params.hover_cmd)
@@ -178,6 +180,8 @@ class Vehicle:
     def set_home(self, home: Home) -> None:
         self.commander.set_home(home)
         self.geofence.home_ned_m = home.pos_ned_m
+        for listener in self.home_listeners:
+            listener(home)
         self.telemetry.send_now(mavlink.MAVLINK_MSG_ID_HOME_POSITION)
 
     def _sensed(self) -> tuple[QuadState, bool]:

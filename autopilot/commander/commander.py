@@ -12,6 +12,7 @@ text logs in the vehicle.
 """
 
 import math
+from collections.abc import Callable
 
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.health_inputs import HEALTHY, HealthInputs
@@ -57,7 +58,12 @@ class Commander:
         self.link_lost = False
         """The GCS link was lost at the last check (while armed)."""
         self._health = HEALTHY
-        self._pos_ned_m: Vec3 | None = None
+        self.mission_takes_off: Callable[[], bool] = lambda: True
+        """Whether the mission flies its own take-off (wired to the mission component); else MISSION
+        from the ground takes off to MIS_TAKEOFF_ALT first, as PX4."""
+        self._mission_after_takeoff = False
+        self._state: QuadState | None = None
+        """The state the last update had (the pre-arm position check, a take-off begun by arming)."""
 
     @property
     def home(self) -> Home:
@@ -83,9 +89,9 @@ class Commander:
         None: the one the last update had; the position checked is the last update's too."""
         mode_refusal = self._navigator.engage_refusal(self.mode, now_us, without_source="no setpoint source")
         refusal = self._arming.prearm_failure(landed, self.mode, mode_refusal)
-        if refusal is not None or self._pos_ned_m is None:
+        if refusal is not None or self._state is None:
             return refusal
-        return self.preflight.failure(self._health if health is None else health, self._pos_ned_m)
+        return self.preflight.failure(self._health if health is None else health, self._state.pos_ned_m)
 
     def arm(self, landed: bool, now_us: int, force: bool = False, health: HealthInputs | None = None) -> Decision:
         if self.armed:
@@ -94,6 +100,8 @@ class Commander:
         if decision.accepted:
             self._navigator.clear_trail()
             self._causes.armed(self._health if health is None else health, now_us)
+            if self.mode is FlightMode.MISSION and self._state is not None and not self.mission_takes_off():
+                self._take_off_for_mission(self._state, now_us)
             self._event(now_us, MavSeverity.INFO, "Armed" + (" (forced)" if force else ""))
         return self._announced(decision, now_us)
 
@@ -129,6 +137,8 @@ class Commander:
             return self.return_home(state, landed, now_us)
         if mode is FlightMode.ORBIT:
             return self.orbit(OrbitRequest(), state, landed, now_us)
+        if mode is FlightMode.MISSION and self.armed and landed and not self.mission_takes_off():
+            return self._take_off_for_mission(state, now_us)
         self._enter(mode, state, now_us)
         return ACCEPT
 
@@ -207,7 +217,7 @@ class Commander:
     def update(self, state: QuadState, landed: bool, crash: CrashEvent | None,
                now_us: int, health: HealthInputs = HEALTHY) -> TrajectorySetpoint | None:
         """The setpoint to fly now, or None for motors idle (disarmed, or armed on the ground)."""
-        self._health, self._pos_ned_m = health, state.pos_ned_m
+        self._health, self._state = health, state
         if crash is not None and not self._arming.crashed:
             self._arming.crashed = True
             self._event(now_us, MavSeverity.CRITICAL, f"Crash: the vehicle hit {crash.what}")
@@ -242,6 +252,10 @@ class Commander:
         elif follow_up.mode is FlightMode.RTL:
             self._return(state, landed, now_us)
         else:
+            if self.mode is FlightMode.TAKEOFF and self._mission_after_takeoff:
+                self._mission_after_takeoff = False
+                self._enter(FlightMode.MISSION, state, now_us)
+                return self._navigator.update(state, landed, now_us)
             if self.mode is FlightMode.TAKEOFF:
                 self._event(now_us, MavSeverity.INFO, "Takeoff complete, holding")
             if not (self.mode is FlightMode.RTL and follow_up.mode is FlightMode.LAND):
@@ -278,6 +292,15 @@ class Commander:
             self.disarm(landed, now_us, force=True,
                         why="by flight termination" if action is Action.TERMINATE else "by failsafe")
 
+    def _take_off_for_mission(self, state: QuadState, now_us: int) -> Decision:
+        """A mission without a take-off item, started on the ground: climb to MIS_TAKEOFF_ALT, then fly it."""
+        height = self._params.get("MIS_TAKEOFF_ALT")
+        self._navigator.takeoff(self._home.pos_ned_m[2] - height, state, now_us)
+        self.mode = FlightMode.TAKEOFF
+        self._mission_after_takeoff = True
+        self._event(now_us, MavSeverity.INFO, f"Mission has no takeoff item: taking off to {height:.2f} m first")
+        return ACCEPT
+
     def _failsafe_refusal(self, now_us: int) -> Decision | None:
         """A user's mode request: refused while a failsafe that a mode change cannot end is flown, else it
         ends the failsafes that a mode change ends (PX4's user takeover)."""
@@ -286,7 +309,7 @@ class Commander:
             return self._refuse(f"Mode change denied: failsafe {blocking.action.label} ({blocking.text})", now_us)
         self._failsafe.took_over()
         self._flown_action = self._failsafe.selected
-        self._offboard_lost = False
+        self._offboard_lost = self._mission_after_takeoff = False
         return None
 
     def _enter_reported(self, mode: FlightMode, now_us: int) -> None:

@@ -66,6 +66,12 @@ class MissionService:
                 for item in self.store.mission.items
                 if item.command in POSITION_COMMANDS and (item.x, item.y) != (0, 0)]
 
+    def takes_off(self) -> bool:
+        """The mission flies its own take-off: the first position item from the current one is NAV_TAKEOFF."""
+        items = self.store.mission.items[self.store.current_seq:]
+        first = next((item for item in items if item.command in POSITION_COMMANDS), None)
+        return first is not None and first.command == MavCmd.NAV_TAKEOFF
+
     def engage_refusal(self, now_us: int) -> str | None:
         return self.executive.engage_refusal(now_us)
 

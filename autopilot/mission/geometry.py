@@ -31,18 +31,22 @@ class NedBox:
         return None
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class MissionFrames:
     """Converts item coordinates to local NED about the map origin.
 
     `projection` is centred on the map origin (its reference altitude is the origin's AMSL
-    altitude); relative-altitude frames are relative to `home_alt_amsl_m`, where the vehicle
-    spawned. `bounds` is the map boundary in NED, or None for no boundary check.
+    altitude); relative-altitude frames are relative to `home_alt_amsl_m`, the home's altitude:
+    where the vehicle spawned until DO_SET_HOME moves it (`move_home`), as PX4's relative altitudes.
+    `bounds` is the map boundary in NED, or None for no boundary check.
     """
 
     projection: LocalProjection
     home_alt_amsl_m: float
     bounds: NedBox | None = None
+
+    def move_home(self, home_alt_amsl_m: float) -> None:
+        self.home_alt_amsl_m = home_alt_amsl_m
 
     def position_ned_m(self, frame: int, x: int, y: int, z: float) -> tuple[float, float, float]:
         """The NED position in metres of an item's (x, y, z) in `frame` (one of POSITION_FRAMES)."""

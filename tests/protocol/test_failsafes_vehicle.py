@@ -168,3 +168,40 @@ def test_an_attitude_failure_terminates_with_the_breaker_off_and_arming_stays_re
     vehicle.health = HealthInputs()
     assert fly(vehicle, clock, 10.0, until=lambda v: v.landed)  # it falls (and crashes: motors off from 2.5 m)
     assert vehicle.commander.arm(True, clock.now_us).reason.endswith("restart the autopilot")
+
+
+def test_a_mission_without_a_takeoff_item_takes_off_to_mis_takeoff_alt_first():
+    from tests.protocol.test_mission_vehicle import Wired, local
+
+    w = Wired()
+    w.vehicle.commander.mission_takes_off = w.vehicle._mission.takes_off  # as main.py wires it
+    w.upload([local(0, M.MAV_CMD_NAV_WAYPOINT, n=3.0, d=-4.0), local(1, M.MAV_CMD_NAV_WAYPOINT, n=3.0, e=3.0, d=-4.0)])
+    assert w.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == M.MAV_RESULT_ACCEPTED
+    assert w.command(M.MAV_CMD_MISSION_START, 0.0, 0.0) == M.MAV_RESULT_ACCEPTED
+    commander = w.vehicle.commander
+    assert commander.mode is FlightMode.TAKEOFF
+    home_down_m = commander.home.pos_ned_m[2]
+    climbed = []
+    while commander.mode is FlightMode.TAKEOFF and w.now_us < 20_000_000:
+        w.run(0.1)
+        climbed.append((home_down_m - w.vehicle.state.pos_ned_m[2], math.hypot(*w.vehicle.state.pos_ned_m[:2])))
+    assert commander.mode is FlightMode.MISSION
+    assert climbed[-1][0] == pytest.approx(w.vehicle.store.get("MIS_TAKEOFF_ALT"), abs=0.2)
+    assert max(offset for _, offset in climbed) < 0.3  # straight up, not along the first leg from the ground
+    w.run(20.0)
+    assert {m.seq for m in w.sent if m.get_type() == "MISSION_ITEM_REACHED"} == {0, 1}
+    assert any(m.get_type() == "STATUSTEXT" and m.text.startswith("Mission has no takeoff item") for m in w.sent)
+
+
+def test_do_set_home_moves_the_reference_of_relative_altitudes():
+    from autopilot.mission.geometry import MissionFrames
+
+    vehicle = in_process_vehicle()
+    frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2])
+    vehicle.home_listeners.append(lambda home: frames.move_home(vehicle.origin.ref_alt_m - home.pos_ned_m[2]))
+    before = frames.down_m(M.MAV_FRAME_GLOBAL_RELATIVE_ALT, 10.0)
+    lat, lon, alt = vehicle.origin.to_global(0.0, 0.0, vehicle.commander.home.pos_ned_m[2] - 5.0)
+    from tests.protocol.test_commands import command_long, send, the_ack
+
+    assert the_ack(send(vehicle, command_long(M.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, lat, lon, alt))).result == 0
+    assert frames.down_m(M.MAV_FRAME_GLOBAL_RELATIVE_ALT, 10.0) == pytest.approx(before - 5.0, abs=1e-6)
