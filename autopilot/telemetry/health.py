@@ -4,8 +4,9 @@ MAVSDK reports every health item true only when the gyro, accelerometer and magn
 present and healthy, GPS is present and healthy, and the PREARM_CHECK health bit says arming
 would be accepted (mavlink-interface section 2). GPS is healthy with a recent 3D fix; AHRS and
 the position-control bits with the estimator's absolute position valid (PX4 clears them as
-its EKF2 loses the position). GEOFENCE is not present: treehop enforces no fence, and MAVProxy
-announces "fence present, enabled" from that bit. RC_RECEIVER stays clear because there is no RC.
+its EKF2 loses the position). GEOFENCE is not reported yet (the geofence is enforced, by
+navigator/geofence.py; MAVProxy would announce "fence present, enabled" from that bit). RC_RECEIVER
+stays clear because there is no RC. PREARM_CHECK includes the health pre-arm checks.
 """
 
 from sim.mavlink import MavSysStatusSensor
