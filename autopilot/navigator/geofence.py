@@ -9,7 +9,9 @@ PX4, which re-reads its fence when it changes): a vehicle outside the new fence 
 `target_problem` checks a commanded position (reposition, goto, orbit, offboard) before it is
 flown; `breach` checks the flight each tick: with GF_PREDICT the point where the vehicle would stop
 if it braked now (the stop a hold flies, one tick later, plus half a metre for how closely a stop is
-tracked), so the breach triggers before the fence and the hold stops short of it.
+tracked), so the breach triggers before the fence and the hold stops short of it. The map's walls are
+checked at the position itself (their box already keeps the vehicle's half extents off them): no
+target beyond them is ever accepted, and a predicted stop would stop planned paths that turn near a wall.
 """
 
 import math
@@ -78,10 +80,10 @@ class Geofence:
 
     def breach(self, state: QuadState) -> str | None:
         """Why the vehicle is (or, with GF_PREDICT, is about to be) outside the fence, or None."""
-        at = state.pos_ned_m
-        if int(self._params.get("GF_PREDICT")) == 1:
-            at = self._stopping_point(state)
-        problem = self._flight_problem(at)
+        problem = self._walls_problem(state.pos_ned_m)
+        if problem is None:
+            at = self._stopping_point(state) if int(self._params.get("GF_PREDICT")) == 1 else state.pos_ned_m
+            problem = self._limits_problem(at, 0.0) or self._uploaded_problem((at[0], at[1]))
         return None if problem is None else f"Geofence breached: {problem}"
 
     def _stopping_point(self, state: QuadState) -> Vec3:
@@ -93,14 +95,12 @@ class Geofence:
         ahead_s = _TICK_S + (_TRACKING_MARGIN_M / speed if speed > 0.1 else 0.0)
         return (stop[0] + v[0] * ahead_s, stop[1] + v[1] * ahead_s, stop[2] + v[2] * ahead_s)
 
-    def _flight_problem(self, pos_ned_m: Vec3) -> str | None:
-        """The fence at a flown position: the ground is not a fence (a landing sinks onto it)."""
-        if self._area is not None:
-            n, e, d = pos_ned_m
-            outside = self._area.point_problem((n, e, min(d, self._area.box.max_ned_m[2])))
-            if outside is not None:
-                return outside
-        return self._limits_problem(pos_ned_m, 0.0) or self._uploaded_problem((pos_ned_m[0], pos_ned_m[1]))
+    def _walls_problem(self, pos_ned_m: Vec3) -> str | None:
+        """The map's walls and ceiling at the flown position (the ground is no fence: a landing sinks onto it)."""
+        if self._area is None:
+            return None
+        n, e, d = pos_ned_m
+        return self._area.point_problem((n, e, min(d, self._area.box.max_ned_m[2])))
 
     # ----- the parts of the fence -----------------------------------------------------------
 
