@@ -246,6 +246,8 @@ class Commander:
         if output.source_lost and self.mode is FlightMode.OFFBOARD:
             self._offboard_lost = True  # COM_OBL_RC_ACT, at once
             self._run_failsafes(state, landed, now_us, self._health)
+            if self.armed and self.mode is FlightMode.OFFBOARD:  # a stronger failsafe already flown: hold
+                self._enter(FlightMode.LOITER, state, now_us)
         elif output.source_lost or follow_up is None:
             self._event(now_us, MavSeverity.CRITICAL, f"Failsafe: {self.mode.name} setpoints lost, holding position")
             self._enter(FlightMode.LOITER, state, now_us)
