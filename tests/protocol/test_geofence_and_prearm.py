@@ -203,3 +203,29 @@ def _param_value(msg):
     if msg.param_type == M.MAV_PARAM_TYPE_INT32:
         return struct.unpack("<i", struct.pack("<f", msg.param_value))[0]
     return msg.param_value
+
+
+def test_offboard_setpoints_and_orbits_beyond_the_fence_are_refused():
+    from autopilot.mission.geometry import MissionFrames
+    from autopilot.offboard import OffboardInput
+
+    vehicle, clock = in_process_vehicle(), Clock()
+    frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2])
+    offboard = OffboardInput(1, 1, frames, vehicle.store, vehicle.geofence)
+    vehicle.attach_offboard(offboard)
+    vehicle.store.set("GF_MAX_HOR_DIST", 10.0)
+    arm_and_take_off(vehicle, clock)
+    texts(vehicle)
+    target = M.MAVLink_set_position_target_local_ned_message(0, 1, 1, M.MAV_FRAME_LOCAL_NED, 0b110111111000,
+                                                             20.0, 0.0, -3.0, 0, 0, 0, 0, 0, 0, 0, 0)
+    from tests.autopilot_process import over_the_wire
+
+    out = send(vehicle, over_the_wire(target), clock.now_us)
+    assert offboard.rejected == 1
+    assert any(m.get_msgId() == M.MAVLINK_MSG_ID_STATUSTEXT and m.text.startswith("Offboard setpoint rejected")
+               for _, m in out)
+    lat, lon, _ = vehicle.origin.to_global(5.0, 0.0, 0.0)
+    orbit = command_int(M.MAV_CMD_DO_ORBIT, M.MAV_FRAME_GLOBAL, 8.0, 1.0, 0.0, math.nan,
+                        round(lat * DEG_E7), round(lon * DEG_E7), math.nan)
+    assert the_ack(send(vehicle, orbit, clock.now_us)).result == M.MAV_RESULT_DENIED
+    assert any(t.startswith("Orbit denied: the 8 m circle is 3.0 m beyond GF_MAX_HOR_DIST") for t in texts(vehicle))
