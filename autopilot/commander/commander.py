@@ -89,9 +89,11 @@ class Commander:
         None: the one the last update had; the position checked is the last update's too."""
         mode_refusal = self._navigator.engage_refusal(self.mode, now_us, without_source="no setpoint source")
         refusal = self._arming.prearm_failure(landed, self.mode, mode_refusal)
-        if refusal is not None or self._state is None:
+        if refusal is not None:
             return refusal
-        return self.preflight.failure(self._health if health is None else health, self._state.pos_ned_m)
+        return self.preflight.failure(self._health if health is None else health,
+                                      None if self._state is None else self._state.pos_ned_m,
+                                      self._link.connected(now_us))
 
     def arm(self, landed: bool, now_us: int, force: bool = False, health: HealthInputs | None = None) -> Decision:
         if self.armed:

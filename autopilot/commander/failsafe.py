@@ -23,6 +23,10 @@ class DataLinkMonitor:
         if sysid == self._gcs_sysid:
             self._last_heartbeat_us = now_us
 
+    def connected(self, now_us: int) -> bool:
+        """A GCS has been heard within COM_DL_LOSS_T."""
+        return self._last_heartbeat_us is not None and not self.lost(now_us)
+
     def lost(self, now_us: int) -> bool:
         """False before the first heartbeat (there is no link to lose yet), as PX4."""
         last = self._last_heartbeat_us

@@ -2,6 +2,8 @@
 CRITICAL "Preflight Fail: <reason>" and a TEMPORARILY_REJECTED ack.
 
 - a failed sensor (HealthInputs.failed_sensors);
+- no ground station heard within COM_DL_LOSS_T while NAV_DLL_ACT is set (PX4's rcAndDataLinkCheck:
+  a link-loss failsafe needs a link);
 - no horizontal position estimate (every treehop mode needs one);
 - the battery: below COM_ARM_BAT_MIN when it is set (0 or more), else at a critical warning or worse
   (PX4's default COM_ARM_BAT_MIN -1 means "the critical threshold", BAT_CRIT_THR);
@@ -32,20 +34,22 @@ class PreflightChecks:
         self._geofence = geofence
         self.mission_positions: MissionPositions | None = None
 
-    def failure(self, health: HealthInputs, pos_ned_m: Vec3) -> str | None:
-        """The first failed check as its STATUSTEXT, or None."""
-        reason = self._reason(health, pos_ned_m)
+    def failure(self, health: HealthInputs, pos_ned_m: Vec3 | None, gcs_connected: bool = True) -> str | None:
+        """The first failed check as its STATUSTEXT, or None (`pos_ned_m` None: before the first estimate)."""
+        reason = self._reason(health, pos_ned_m, gcs_connected)
         return None if reason is None else PREFLIGHT_FAIL + reason
 
-    def _reason(self, health: HealthInputs, pos_ned_m: Vec3) -> str | None:
+    def _reason(self, health: HealthInputs, pos_ned_m: Vec3 | None, gcs_connected: bool) -> str | None:
         if health.failed_sensors:
             return f"{', '.join(health.failed_sensors)} failed"
+        if not gcs_connected and int(self._params.get("NAV_DLL_ACT")) != 0:
+            return "No connection to the ground control station"
         if not health.horizontal_position_valid:
             return "No valid position estimate"
         battery = self._battery(health)
         if battery is not None:
             return battery
-        if self._geofence is None:
+        if self._geofence is None or pos_ned_m is None:
             return None
         outside = self._geofence.point_problem(pos_ned_m)
         if outside is not None:

@@ -214,6 +214,7 @@ def test_data_link_loss_runs_nav_dll_act_once_after_com_dl_loss_t(vehicle, clock
     vehicle.store.set("NAV_DLL_ACT", 3)  # land
     vehicle.store.set("COM_DL_LOSS_T", 5.0)
     vehicle.store.set("COM_FAIL_ACT_T", 0.0)
+    vehicle.handle(0, gcs_heartbeat(), clock.now_us)  # NAV_DLL_ACT set: arming needs a GCS link
     arm_and_take_off(vehicle, clock)
     vehicle.handle(0, gcs_heartbeat(), clock.now_us)
     fly(vehicle, clock, 4.5)

@@ -25,6 +25,7 @@ def flying(**params):
     vehicle, clock = in_process_vehicle(), Clock()
     for name, value in params.items():
         vehicle.store.set(name, value)
+    vehicle.handle(0, heartbeat(), clock.now_us)  # a link-loss failsafe needs a link to arm
     arm_and_take_off(vehicle, clock)
     texts(vehicle)
     return vehicle, clock

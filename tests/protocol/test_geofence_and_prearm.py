@@ -150,6 +150,7 @@ def arm_refusal(vehicle, clock):
      "Battery level critical: charge it before flight"),
     (HealthInputs(battery_remaining_frac=0.3), {"COM_ARM_BAT_MIN": 0.5}, "Battery 30% is below COM_ARM_BAT_MIN (50%)"),
     (HealthInputs(failed_sensors=("GPS",)), {}, "GPS failed"),
+    (HealthInputs(), {"NAV_DLL_ACT": 2}, "No connection to the ground control station"),
 ])
 def test_arming_is_refused_for_each_failed_health_check(health, params, reason):
     vehicle, clock = in_process_vehicle(), Clock()
