@@ -256,7 +256,7 @@ class Commander:
         elif follow_up.mode is FlightMode.RTL:
             self._return(state, landed, now_us)
         else:
-            if self.mode is FlightMode.TAKEOFF and self._mission_after_takeoff:
+            if self._mission_after_takeoff:
                 self._mission_after_takeoff = False
                 self._enter(FlightMode.MISSION, state, now_us)
                 return self._navigator.update(state, landed, now_us)
@@ -297,10 +297,11 @@ class Commander:
                         why="by flight termination" if action is Action.TERMINATE else "by failsafe")
 
     def _take_off_for_mission(self, state: QuadState, now_us: int) -> Decision:
-        """A mission without a take-off item, started on the ground: climb to MIS_TAKEOFF_ALT, then fly it."""
+        """A mission without a take-off item, started on the ground: climb to MIS_TAKEOFF_ALT, then fly it.
+        PX4's mission flies that climb itself, so the mode reported is MISSION throughout."""
         height = self._params.get("MIS_TAKEOFF_ALT")
         self._navigator.takeoff(self._home.pos_ned_m[2] - height, state, now_us)
-        self.mode = FlightMode.TAKEOFF
+        self._enter_reported(FlightMode.MISSION, now_us)
         self._mission_after_takeoff = True
         self._event(now_us, MavSeverity.INFO, f"Mission has no takeoff item: taking off to {height:.2f} m first")
         return ACCEPT

@@ -180,13 +180,13 @@ def test_a_mission_without_a_takeoff_item_takes_off_to_mis_takeoff_alt_first():
     assert w.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == M.MAV_RESULT_ACCEPTED
     assert w.command(M.MAV_CMD_MISSION_START, 0.0, 0.0) == M.MAV_RESULT_ACCEPTED
     commander = w.vehicle.commander
-    assert commander.mode is FlightMode.TAKEOFF
+    assert commander.mode is FlightMode.MISSION  # PX4's mission flies the climb itself: MISSION throughout
     home_down_m = commander.home.pos_ned_m[2]
     climbed = []
-    while commander.mode is FlightMode.TAKEOFF and w.now_us < 20_000_000:
+    while commander._mission_after_takeoff and w.now_us < 20_000_000:
         w.run(0.1)
+        assert commander.mode is FlightMode.MISSION
         climbed.append((home_down_m - w.vehicle.state.pos_ned_m[2], math.hypot(*w.vehicle.state.pos_ned_m[:2])))
-    assert commander.mode is FlightMode.MISSION
     assert climbed[-1][0] == pytest.approx(w.vehicle.store.get("MIS_TAKEOFF_ALT"), abs=0.2)
     assert max(offset for _, offset in climbed) < 0.3  # straight up, not along the first leg from the ground
     w.run(20.0)
