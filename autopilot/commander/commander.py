@@ -128,6 +128,8 @@ class Commander:
             return self._refuse(f"{mode.name} needs manual control input, which treehop has none of", now_us)
         if mode in _SOURCE_MODES:
             why = self._navigator.engage_refusal(mode, now_us, without_source="not available in this autopilot yet")
+            if why is None and mode is FlightMode.MISSION:
+                why = self.preflight.mission_problem()
             if why is not None:
                 return self._refuse(f"{mode.name} denied: {why}", now_us)
         refusal = self._failsafe_refusal(now_us)

@@ -54,7 +54,13 @@ class PreflightChecks:
         outside = self._geofence.point_problem(pos_ned_m)
         if outside is not None:
             return f"Vehicle outside geofence: {outside}"
-        for seq, position in self.mission_positions() if self.mission_positions is not None else ():
+        return self.mission_problem()
+
+    def mission_problem(self) -> str | None:
+        """The first mission item outside the geofence (PX4's mission feasibility check), or None."""
+        if self._geofence is None or self.mission_positions is None:
+            return None
+        for seq, position in self.mission_positions():
             outside = self._geofence.point_problem(position)
             if outside is not None:
                 return f"Mission item {seq} outside geofence: {outside}"

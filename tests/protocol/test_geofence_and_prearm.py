@@ -177,6 +177,22 @@ def test_arming_is_refused_outside_the_fence_and_for_a_mission_that_leaves_it():
     assert vehicle.commander.arm(vehicle.landed, clock.now_us).accepted
 
 
+def test_a_mission_leaving_the_fence_is_not_started_in_flight():
+    from tests.protocol.test_mission_vehicle import Wired, local
+
+    w = Wired()
+    w.vehicle.commander.preflight.mission_positions = w.vehicle._mission.positions  # as main.py wires it
+    assert w.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == M.MAV_RESULT_ACCEPTED
+    assert w.command(M.MAV_CMD_NAV_TAKEOFF, *[math.nan] * 7) == M.MAV_RESULT_ACCEPTED
+    w.run(6.0)
+    w.vehicle.store.set("GF_MAX_HOR_DIST", 10.0)
+    w.upload([local(0, M.MAV_CMD_NAV_WAYPOINT, n=3.0, d=-3.0), local(1, M.MAV_CMD_NAV_WAYPOINT, n=15.0, d=-3.0)])
+    assert w.command(M.MAV_CMD_MISSION_START, 0.0, 0.0) != M.MAV_RESULT_ACCEPTED
+    assert w.vehicle.commander.mode is FlightMode.LOITER
+    assert any(m.get_type() == "STATUSTEXT" and m.text.startswith("MISSION denied: Mission item 1 outside ge")
+               for m in w.sent)
+
+
 def test_out_of_range_failsafe_parameters_are_refused_with_the_old_value_echoed():
     vehicle = in_process_vehicle()
     for name, bad in (("NAV_DLL_ACT", 7), ("COM_DL_LOSS_T", 2.0), ("GF_ACTION", 6), ("COM_LOW_BAT_ACT", 4),
