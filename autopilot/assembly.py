@@ -68,7 +68,10 @@ def assemble_vehicle(spawn: Spawn, store: ParamStore, origin: LocalProjection, s
                       retransmit_window_us=retransmit_window_us, seed=seed, flight_area=area)
     frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2],
                            NedBox.from_enu(world_map.boundary.min_m, world_map.boundary.max_m))
-    mission = MissionService(frames, store, system_id)
+    mission = MissionService(frames, store, system_id, fence=vehicle.fence_store)
     vehicle.attach_mission(mission)
-    vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store, area))
+    vehicle.commander.preflight.mission_positions = mission.positions
+    vehicle.commander.mission_takes_off = mission.takes_off
+    vehicle.home_listeners.append(lambda home: frames.move_home(origin.ref_alt_m - home.pos_ned_m[2]))
+    vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store, vehicle.geofence))
     return vehicle, mission
