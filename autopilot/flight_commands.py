@@ -1,5 +1,5 @@
 """The flight commands PX4's Commander handles: arm, takeoff, land, return, modes, reposition, orbit, speed,
-home, termination, failure injection, and the mission commands (pure). Each takes a Command and returns a
+home, termination and the mission commands (pure). Each takes a Command and returns a
 Decision. A position target outside the world (`FlightArea`) is DENIED with the wall it would hit."""
 
 import math
@@ -71,7 +71,6 @@ class FlightCommands:
             MavCmd.DO_SET_MODE: self.set_mode,
             MavCmd.DO_REPOSITION: self.reposition,
             MavCmd.DO_ORBIT: self.orbit,
-            MavCmd.INJECT_FAILURE: self.inject_failure,
             MavCmd.DO_CHANGE_SPEED: self.change_speed,
             MavCmd.DO_SET_HOME: self.set_home,
             MavCmd.DO_FLIGHTTERMINATION: self.terminate,
@@ -160,14 +159,6 @@ class FlightCommands:
                 return self._commander.deny(f"Orbit denied: the {reach_m:g} m circle is {outside}", now_us)
         request = OrbitRequest(radius_m, cmd.param(2), cmd.param(3), centre)
         return self._commander.orbit(request, state, landed, now_us)
-
-    def inject_failure(self, cmd: Command, now_us: int) -> Decision:
-        """MAV_CMD_INJECT_FAILURE: DENIED unless SYS_FAILURE_EN is 1, as PX4; enabled, PX4 answers a failure unit
-        and type its simulator does not produce with UNSUPPORTED, and treehop simulates none yet."""
-        if self._params.get("SYS_FAILURE_EN") != 1:
-            return self._commander.deny("Failure injection disabled: set SYS_FAILURE_EN to 1", now_us)
-        unit, kind = int(cmd.param(1, 0.0)), int(cmd.param(2, 0.0))
-        return Decision(MavResult.UNSUPPORTED, f"Failure injection: unit {unit}, type {kind} is not simulated")
 
     def _global_target(self, cmd: Command, name: str) -> tuple[float, float, float] | Decision:
         """The NED target (m from the map origin) of a global-position command; unset fields keep the current value."""

@@ -3,23 +3,22 @@
     treehop-autopilot [--map MAP] [--start X,Y,Z] [--yaw DEG] [--instance I] [--speedup N]
                       [--vehicle NAME] [--params FILE] [--home LAT,LON,ALT | --origin LAT,LON,ALT]
                       [--out udp:HOST:PORT ...] [--run-dir DIR] [--rerun-recording-id ID]
-                      [--wind SPEED,DIR[,TURB]] [--seed N]
-                      [--signing-key FILE] [--state-dir DIR] [--reset-params]
+                      [--wind SPEED,DIR[,TURB]] [--seed N] [--signing-key FILE] [--state-dir DIR]
+                      [--reset-params] [--fail UNIT:TYPE[:N]@S ...]
 
-Instance I is system id I+1, component 1; the GCS link binds UDP 18570+I and sends to 14550, the
-API link binds 14580+I and sends to 14540+I; every link also answers whoever talks to it. Without
---map the world is PX4 SITL's open field around its home (sim.world.px4_field). The vehicle spawns
-landed on the surface below --start (ENU metres, map frame), and that spot is the home: --home
-(default PX4 SITL's) unless --origin puts the map's ENU origin at a geodetic point instead. With --run-dir, the
-flight is logged to DIR/flight.tlog (every MAVLink packet) and DIR/autopilot.rrd (Rerun);
-without it nothing is written. --wind sets SIM_WIND_SPD, SIM_WIND_DIR and SIM_WIND_TURB (m/s, degrees
-the wind comes from, m/s; PARAM_SET changes them in flight); --seed seeds the gusts and the sensor noise
-(the same seed, the same run). At exit the run folder also gets truth.csv and estimator.json
-(autopilot/run_report.py). Parameters, the mission and the signing timestamp live in the state
-folder (--state-dir, default RUN_DIR/../state/instance-I, none without --run-dir); --reset-params
-starts from defaults and no mission. --signing-key FILE (32 bytes, raw or hex) signs every frame sent
-and, with MAV_SIGN_CFG, requires signed frames (autopilot/signing_gate.py). SIGINT or SIGTERM
-stops it cleanly; a user error prints one line and exits with status 2.
+Instance I is system id I+1, component 1; the GCS link binds UDP 18570+I and sends to 14550, the API link binds
+14580+I and sends to 14540+I; every link also answers whoever talks to it. Without --map the world is PX4 SITL's
+open field around its home (sim.world.px4_field). The vehicle spawns landed on the surface below --start (ENU
+metres, map frame), and that spot is the home: --home (default PX4 SITL's) unless --origin puts the map's ENU
+origin at a geodetic point instead. With --run-dir, the flight is logged to DIR/flight.tlog (every MAVLink packet)
+and DIR/autopilot.rrd (Rerun); without it nothing is written. --wind sets SIM_WIND_SPD, SIM_WIND_DIR and
+SIM_WIND_TURB (m/s, degrees the wind comes from, m/s; PARAM_SET changes them in flight); --seed seeds the gusts and
+the sensor noise (the same seed, the same run). At exit the run folder also gets truth.csv and estimator.json
+(autopilot/run_report.py). Parameters, the mission and the signing timestamp live in the state folder (--state-dir,
+default RUN_DIR/../state/instance-I, none without --run-dir); --reset-params starts from defaults and no mission.
+--signing-key FILE (32 bytes, raw or hex) signs every frame sent and, with MAV_SIGN_CFG, requires signed frames
+(autopilot/signing_gate.py). --fail gps:off@30 injects a failure at a simulated time (autopilot/failure/).
+SIGINT or SIGTERM stops it cleanly; a user error prints one line and exits with status 2.
 """
 
 import os
@@ -39,6 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from autopilot.failure.schedule import FAIL_SYNTAX, parse_failure
 from autopilot.flight_area import FlightArea
 from autopilot.instance_state import InstanceState, restore_mission, restore_params
 from autopilot.link import UdpLink
@@ -135,6 +135,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                         "(default: RUN_DIR/../state/instance-I; none without --run-dir)")
     p.add_argument("--reset-params", action="store_true",
                    help="start from default parameters and no mission, ignoring the stored ones")
+    p.add_argument("--fail", action="append", default=[], help=f"inject a failure at a simulated time: {FAIL_SYNTAX}")
     args = p.parse_args(argv)
     if not 0 <= args.instance <= INSTANCE_MAX:
         p.error(f"--instance {args.instance}: must be in [0, {INSTANCE_MAX}]")
@@ -190,6 +191,7 @@ def build(args: argparse.Namespace) -> Autopilot:
         load_params_file(store, args.params)
     if args.seed < 0:
         raise UserError(f"--seed {args.seed}: must be a whole number >= 0")
+    failures_at = tuple(parse_failure(text) for text in args.fail)
     if args.wind is not None:
         wind = parse_wind(args.wind)
         store.set_many({"SIM_WIND_SPD": wind.speed_mps, "SIM_WIND_DIR": wind.from_deg,
@@ -207,7 +209,7 @@ def build(args: argparse.Namespace) -> Autopilot:
     area = FlightArea(NedBox.from_enu(floor_enu_m, world.free_max_m))
     vehicle = Vehicle(sim, store, origin, system_id, rates, ceiling_down,
                       retransmit_window_us=int(RETRANSMIT_WINDOW_WALL_S * _window_factor(args.speedup) * 1e6),
-                      seed=args.seed, flight_area=area)
+                      seed=args.seed, flight_area=area, failures_at=failures_at)
     frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2],
                            NedBox.from_enu(world_map.boundary.min_m, world_map.boundary.max_m))
     mission = MissionService(frames, store, system_id)

@@ -118,7 +118,7 @@ class StateEstimation:
             self.gps = sensors.gps
         if imu is not None:
             self._predict(imu, truth)
-        g, b, e = sensors.imu.gyro(truth, _PHYSICS_DT_S), estimator.gyro_bias_frd_radps, self.estimate
+        g, b, e = sensors.rate_gyro(truth, _PHYSICS_DT_S), estimator.gyro_bias_frd_radps, self.estimate
         self.control_state = Estimate(truth.time_us, e.pos_ned_m, e.vel_ned_mps, e.acc_ned_mps2, e.q_wxyz,
                                       (g[0] - b[0], g[1] - b[1], g[2] - b[2]))
 

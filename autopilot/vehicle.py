@@ -2,12 +2,15 @@
 
 It builds the parts and steps them: `handle(link, msg, now_us)` passes one received message to
 the MavlinkReceiver; `step(now_us)` runs one physics step (the world and the estimator, then the
-land detector, battery and commander at COMMANDER_RATE_HZ, flight control and physics every step,
+land detector, vehicle health (failures, battery, failure detector) and commander at COMMANDER_RATE_HZ,
+flight control and physics every step,
 telemetry when due). Everything that decides flies on the estimate (`state`): flight control, the
 land detector, commander, navigator and telemetry; only crash detection reads the truth (`sim`). What the parts
 return to send collects in `outbox` as (link index, message) pairs; link None means every link.
 Links are numbered as main opens them: 0 the GCS link, 1 the API link, then --out links. The
 commander's and the parameter protocol's events become STATUSTEXT and `events` (for Rerun).
+`health` is the HealthInputs the commander's failsafes read (autopilot/vehicle_health.py fills it);
+while the MAVLink signal is failed (injected), `handle` drops all but the command that restores it.
 
 The mission and offboard components plug in with `attach_mission` / `attach_offboard`; until
 they are attached, MISSION_* messages get MISSION_ACK UNSUPPORTED, mission commands get
@@ -23,9 +26,11 @@ from typing import Protocol
 from autopilot.commander import Commander
 from autopilot.commands import Command, CommandDispatcher, Handler
 from autopilot.control.setpoint import TrajectorySetpoint
+from autopilot.failure.schedule import FailureSpec
 from autopilot.flight_area import FlightArea
 from autopilot.flight_commands import FlightCommands
 from autopilot.flight_control import FlightControl
+from autopilot.health_inputs import HealthInputs
 from autopilot.land_detector import LandDetector
 from autopilot.mavlink_receiver import MavlinkReceiver, Outbound
 from autopilot.navigator.mode import yaw_of
@@ -35,10 +40,10 @@ from autopilot.param_protocol import ParamProtocol, Refusal
 from autopilot.params import ParamStore
 from autopilot.sender_check import SenderCheck
 from autopilot.state_estimation import StateEstimation
-from autopilot.telemetry.battery import BatteryModel
 from autopilot.telemetry.messages import VehicleSnapshot, statustext
 from autopilot.telemetry.service import TelemetryService
 from autopilot.types import Decision, Event, Home
+from autopilot.vehicle_health import VehicleHealth
 from sim import vec3
 from sim.frames import quat_to_euler
 from sim.geodesy import LocalProjection
@@ -105,8 +110,9 @@ class Vehicle:
 
     def __init__(self, sim: QuadrotorSim, store: ParamStore, origin: LocalProjection, system_id: int,
                  link_rates_hz: list[Mapping[int, float]], ceiling_down_m: float, retransmit_window_us: int,
-                 seed: int = 0, flight_area: FlightArea | None = None) -> None:
-        """`flight_area`: where position targets may lie (None: anywhere)."""
+                 seed: int = 0, flight_area: FlightArea | None = None,
+                 failures_at: tuple[FailureSpec, ...] = ()) -> None:
+        """`flight_area`: where position targets may lie (None: anywhere); `failures_at`: `--fail`'s failures."""
         self.sim = sim
         self.store = store
         self.origin = origin
@@ -117,7 +123,7 @@ class Vehicle:
         state = sim.state
         self.navigator = Navigator(store, ceiling_down_m)
         self.commander = Commander(store, Home(state.pos_ned_m, yaw_of(state)), self.navigator, state.time_us)
-        self.battery = BatteryModel(hover_cmd=sim.params.hover_cmd)
+        self.vehicle_health = VehicleHealth(store, sim, self.estimation, failures_at)
         self.telemetry = TelemetryService(link_rates_hz, self._snapshot, state.time_us)
         self.param_protocol = ParamProtocol(store, system_id, on_refusal=self._param_refused)
         self._flight_commands = FlightCommands(self.commander, self.navigator, store, origin, self._sensed,
@@ -163,6 +169,11 @@ class Vehicle:
         return self.estimation.flown_state
 
     @property
+    def health(self) -> HealthInputs:
+        """What the commander's failsafes read of the vehicle's health, as of the last commander tick."""
+        return self.vehicle_health.inputs
+
+    @property
     def landed(self) -> bool:
         return self.land_detector.state.landed
 
@@ -179,6 +190,7 @@ class Vehicle:
         handlers.update({command: t.request_message for command in _REQUEST_COMMANDS})
         handlers[MavCmd.SET_MESSAGE_INTERVAL] = t.set_message_interval
         handlers[MavCmd.GET_MESSAGE_INTERVAL] = t.get_message_interval
+        handlers[MavCmd.INJECT_FAILURE] = self.vehicle_health.inject_command
         return handlers
 
     def _state_token(self) -> tuple[bool, FlightMode]:
@@ -191,6 +203,8 @@ class Vehicle:
 
     def handle(self, link: int, msg: MAVLinkMessage, now_us: int) -> None:
         """Act on one received message; replies go to the outbox, then the events it raised."""
+        if not self.vehicle_health.hears(msg):
+            return
         self.outbox.extend(self.receiver.handle(link, msg, now_us))
         self._flush_events()
 
@@ -225,7 +239,7 @@ class Vehicle:
         thrust = self.flight_control.snapshot.thrust_norm if setpoint is not None else 0.0
         descent_sp_mps = setpoint.vel_ned_mps[2] if setpoint is not None else 0.0
         self.land_detector.update(state, thrust, descent_sp_mps, now_us)
-        self.battery.update(state.rotor_cmd, self.commander.armed, _COMMANDER_PERIOD_US * 1e-6)
+        self.vehicle_health.update(state, self.commander.armed, now_us, _COMMANDER_PERIOD_US * 1e-6)
 
     def _run_commander(self, state: QuadState, now_us: int) -> None:
         previous = self.setpoint
@@ -235,7 +249,7 @@ class Vehicle:
         self._flush_events()
 
     def _flush_events(self) -> None:
-        for event in self.commander.drain_events():
+        for event in self.vehicle_health.drain_events() + self.commander.drain_events():
             self._announce(event)
 
     def announce(self, event: Event) -> None:
@@ -263,7 +277,8 @@ class Vehicle:
             time_us=self.sim.time_us, system_id=self.system_id, state=self.state, armed=c.armed, mode=c.mode,
             landed=landed, failsafe=c.link_lost, crashed=self.sim.crash is not None,
             prearm_ok=c.prearm_failure(landed, self.sim.time_us) is None, home=c.home, origin=self.origin,
-            battery=self.battery.state, comm_errors=self.comm_errors, orbit=self.navigator.orbit_status,
+            battery=self.vehicle_health.battery.state, failed_sensors=self.vehicle_health.failures.failed_sensors,
+            comm_errors=self.comm_errors, orbit=self.navigator.orbit_status,
             estimator=self.estimation.status(), gps=self.estimation.gps,
             epoch_unix_us=self.epoch_unix_us,
         )

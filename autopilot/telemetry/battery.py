@@ -1,16 +1,39 @@
-"""A simple simulated battery: charge drawn in proportion to the rotor commands (pure).
+"""The battery monitor: what PX4's lib/battery makes of the pack it measures (pure).
 
-Enough for BATTERY_STATUS and SYS_STATUS to show plausible, falling values: a 3S LiPo whose
-current is the hover current scaled by the mean squared rotor command (thrust grows with the
-square of rotor speed), and whose voltage falls linearly from full to empty with the charge.
+    monitor = BatteryMonitor(BatteryPack(vehicle.battery), params, hover_cmd=vehicle.hover_cmd)
+    event = monitor.update(sim.rotor_output, dt_s, failure, now_us)   # a warning's STATUSTEXT, or None
+    monitor.state -> BatteryState(voltage_v, current_a, consumed_mah, remaining_frac, warning, cells)
+
+It measures the simulated pack (sim/quadrotor/battery.py): voltage, current and the charge drawn,
+so the remaining charge is the coulomb count of a pack whose capacity is known (PX4's
+BAT_CAPACITY). The warning level follows PX4: LOW below BAT_LOW_THR, CRITICAL below
+BAT_CRIT_THR, EMERGENCY below BAT_EMERGEN_THR, and it only ever rises, each rise said once
+(PX4's commander: "Low battery level! Return advised", ...). SIM_BAT_DRAIN and SIM_BAT_MIN_PCT
+speed the drain up and floor it. An injected battery failure changes what is measured, as
+PX4's battery simulator does: OFF reads an empty pack (the empty cell voltage, nothing left),
+WRONG a charge just below BAT_CRIT_THR; its clearing starts the warning afresh.
 """
+
+from __future__ import annotations
 
 from dataclasses import dataclass
 
-_CELLS = 3
-_CELL_FULL_V = 4.2
-_CELL_EMPTY_V = 3.5
-_IDLE_CURRENT_A = 0.3
+from autopilot.types import Event, ParamReader
+from sim.mavlink import FailureType, MavBatteryChargeState, MavSeverity
+from sim.quadrotor import BatteryPack
+
+_WRONG_BELOW_FRAC = 0.01
+"""A WRONG battery reads this much below BAT_CRIT_THR."""
+_LEVELS = (
+    ("BAT_EMERGEN_THR", MavBatteryChargeState.EMERGENCY),
+    ("BAT_CRIT_THR", MavBatteryChargeState.CRITICAL),
+    ("BAT_LOW_THR", MavBatteryChargeState.LOW),
+)
+WARNINGS = {
+    MavBatteryChargeState.LOW: (MavSeverity.WARNING, "Low battery level! Return advised"),
+    MavBatteryChargeState.CRITICAL: (MavSeverity.CRITICAL, "Critical battery level! Landing advised"),
+    MavBatteryChargeState.EMERGENCY: (MavSeverity.EMERGENCY, "Dangerous battery level! Landing advised"),
+}
 
 
 @dataclass(frozen=True, slots=True)
@@ -19,31 +42,53 @@ class BatteryState:
     current_a: float
     consumed_mah: float
     remaining_frac: float
+    warning: MavBatteryChargeState = MavBatteryChargeState.OK
+    cells: int = 1
 
 
-class BatteryModel:
-    """Integrates the current drawn by the motors; `update(rotor_cmd, dt_s)`, `state`, `reset()`."""
-
-    def __init__(self, capacity_mah: float = 5000.0, hover_current_a: float = 12.0, hover_cmd: float = 0.5) -> None:
-        self._capacity_mah = capacity_mah
-        self._hover_current_a = hover_current_a
-        self._hover_cmd_sq = hover_cmd * hover_cmd
+class BatteryMonitor:
+    def __init__(self, pack: BatteryPack, params: ParamReader, hover_cmd: float) -> None:
+        self._pack = pack
+        self._params = params
+        spec = pack.spec
+        self._hover_current_a = spec.idle_current_a + 4 * spec.motor_current_max_a * hover_cmd ** 1.5
+        self._failure = FailureType.OK
         self.reset()
 
     def reset(self) -> None:
-        self._consumed_mah = 0.0
-        self._current_a = 0.0
+        self._pack.reset()
+        self._warning = MavBatteryChargeState.OK
+        self.state = self._measure()
 
-    def update(self, rotor_cmd: tuple[float, float, float, float], armed: bool, dt_s: float) -> None:
-        if armed:
-            mean_sq = sum(u * u for u in rotor_cmd) / len(rotor_cmd)
-            self._current_a = _IDLE_CURRENT_A + self._hover_current_a * mean_sq / self._hover_cmd_sq
-        else:
-            self._current_a = _IDLE_CURRENT_A
-        self._consumed_mah = min(self._capacity_mah, self._consumed_mah + self._current_a * dt_s / 3.6)
+    def update(self, rotor_output: tuple[float, ...], dt_s: float, failure: FailureType, now_us: int) -> Event | None:
+        """Draw dt_s of the rotors' current; the event of a warning level reached, else None."""
+        drain_s = self._params.get("SIM_BAT_DRAIN")
+        scale = 1.0 if drain_s <= 0.0 else self._pack.spec.capacity_mah * 3.6 / (self._hover_current_a * drain_s)
+        self._pack.update(rotor_output, dt_s, scale, self._params.get("SIM_BAT_MIN_PCT") / 100.0)
+        if failure is not self._failure:
+            self._failure = failure
+            if failure is FailureType.OK:
+                self._warning = MavBatteryChargeState.OK
+        self.state = self._measure()
+        level = self._level(self.state.remaining_frac)
+        if level <= self._warning:
+            return None
+        self._warning = level
+        self.state = self._measure()
+        severity, text = WARNINGS[level]
+        return Event(now_us, severity, text)
 
-    @property
-    def state(self) -> BatteryState:
-        remaining = 1.0 - self._consumed_mah / self._capacity_mah
-        cell_v = _CELL_EMPTY_V + (_CELL_FULL_V - _CELL_EMPTY_V) * remaining
-        return BatteryState(_CELLS * cell_v, self._current_a, self._consumed_mah, remaining)
+    def _measure(self) -> BatteryState:
+        pack, spec = self._pack.state, self._pack.spec
+        voltage_v, remaining = pack.voltage_v, pack.soc
+        if self._failure is FailureType.OFF:
+            voltage_v, remaining = spec.cells * spec.empty_cell_v, 0.0
+        elif self._failure is FailureType.WRONG:
+            remaining = min(remaining, self._params.get("BAT_CRIT_THR") - _WRONG_BELOW_FRAC)
+        return BatteryState(voltage_v, pack.current_a, pack.consumed_mah, remaining, self._warning, spec.cells)
+
+    def _level(self, remaining_frac: float) -> MavBatteryChargeState:
+        for name, level in _LEVELS:
+            if remaining_frac < self._params.get(name):
+                return level
+        return MavBatteryChargeState.OK

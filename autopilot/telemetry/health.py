@@ -6,9 +6,12 @@ would be accepted (mavlink-interface section 2). GPS is healthy with a recent 3D
 the position-control bits with the estimator's absolute position valid (PX4 clears them as
 its EKF2 loses the position). GEOFENCE is not present: treehop enforces no fence, and MAVProxy
 announces "fence present, enabled" from that bit. RC_RECEIVER stays clear because there is no RC.
+A sensor with an injected failure (gyro, accelerometer, barometer, GPS) loses its health bit, as
+PX4 clears it when the sensor times out or freezes.
 """
 
-from sim.mavlink import MavSysStatusSensor
+from autopilot.failure.injection import SENSOR_UNITS
+from sim.mavlink import FailureUnit, MavSysStatusSensor
 
 _SENSORS = (
     MavSysStatusSensor.SENSOR_3D_GYRO
@@ -29,12 +32,20 @@ _SENSORS = (
 
 
 _POSITION = MavSysStatusSensor.AHRS | MavSysStatusSensor.SENSOR_XY_POSITION_CONTROL
+_FAILED_BITS = {
+    SENSOR_UNITS[FailureUnit.SENSOR_GYRO][1]: MavSysStatusSensor.SENSOR_3D_GYRO,
+    SENSOR_UNITS[FailureUnit.SENSOR_ACCEL][1]: MavSysStatusSensor.SENSOR_3D_ACCEL,
+    SENSOR_UNITS[FailureUnit.SENSOR_BARO][1]: MavSysStatusSensor.SENSOR_ABSOLUTE_PRESSURE,
+    SENSOR_UNITS[FailureUnit.SENSOR_GPS][1]: MavSysStatusSensor.SENSOR_GPS,
+}
 
 
 def sensor_bits(prearm_ok: bool, battery_ok: bool, gps_ok: bool = True,
-                position_ok: bool = True) -> tuple[int, int, int]:
+                position_ok: bool = True, failed_sensors: tuple[str, ...] = ()) -> tuple[int, int, int]:
     """(present, enabled, health) for SYS_STATUS's onboard_control_sensors_* fields."""
     health = _SENSORS
+    for name in failed_sensors:
+        health &= ~_FAILED_BITS[name]
     if not gps_ok:
         health &= ~MavSysStatusSensor.SENSOR_GPS
     if not position_ok:

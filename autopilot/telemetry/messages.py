@@ -20,6 +20,7 @@ from sim.mavlink import (
     FlightMode,
     GpsFixType,
     MavAutopilot,
+    MavBatteryChargeState,
     MavBatteryFunction,
     MavBatteryType,
     MavFrame,
@@ -43,11 +44,11 @@ _MAG_NED_GAUSS = (0.21, 0.01, 0.43)
 _SEA_LEVEL_HPA = 1013.25
 _STATUSTEXT_CHUNK = 50
 _AUTO_FLAGS = MavModeFlag.AUTO_ENABLED | MavModeFlag.GUIDED_ENABLED | MavModeFlag.STABILIZE_ENABLED
-_BATTERY_LOW_FRAC = 0.15
 # PX4 SITL's simulated receiver reports these dilutions of precision (SensorGpsSim); GPS_RAW_INT
 # carries them in eph/epv, and the receiver's own accuracies (the noise figures) in h_acc/v_acc.
 _GPS_HDOP, _GPS_VDOP = 0.7, 1.1
 _GPS_STALE_US = 1_000_000
+_BATTERY_CELL_FIELDS = 10
 _POSITION_FLAGS = EstimatorFlags.POS_HORIZ_ABS | EstimatorFlags.POS_VERT_ABS
 
 CAPABILITIES = (
@@ -83,6 +84,8 @@ class VehicleSnapshot:
     home: Home
     origin: LocalProjection
     battery: BatteryState
+    failed_sensors: tuple[str, ...] = ()
+    """Sensors with an injected failure, as HealthInputs names them: SYS_STATUS clears their health bits."""
     comm_errors: int = 0
     """Bad datagrams received on all links, reported as SYS_STATUS.errors_comm."""
     estimator: EstimatorStatus | None = None
@@ -131,8 +134,8 @@ def heartbeat(s: VehicleSnapshot) -> mavlink.MAVLink_message:
 
 def sys_status(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     b = s.battery
-    present, enabled, health = sensor_bits(s.prearm_ok, b.remaining_frac > _BATTERY_LOW_FRAC, _gps_ok(s),
-                                           _position_ok(s))
+    present, enabled, health = sensor_bits(s.prearm_ok, b.warning == MavBatteryChargeState.OK, _gps_ok(s),
+                                           _position_ok(s), s.failed_sensors)
     return mavlink.MAVLink_sys_status_message(
         present, enabled, health, 0, int(b.voltage_v * 1000), int(b.current_a * 100),
         int(b.remaining_frac * 100), 0, min(s.comm_errors, UINT16_MAX), 0, 0, 0, 0,
@@ -173,7 +176,7 @@ def global_position_int(s: VehicleSnapshot) -> mavlink.MAVLink_message:
 def gps_raw_int(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     """The receiver's latest sample as it measured it (noise and all), as PX4 forwards sensor_gps."""
     g = s.gps
-    if g is None:
+    if g is None or s.time_us - g.time_us > _GPS_STALE_US:  # none yet, or the receiver fell silent (off)
         return mavlink.MAVLink_gps_raw_int_message(s.time_us, GpsFixType.NO_FIX, 0, 0, 0, UINT16_MAX, UINT16_MAX,
                                                    UINT16_MAX, UINT16_MAX, 0)
     lat, lon, alt = s.origin.to_global(*g.pos_ned_m)
@@ -247,11 +250,14 @@ def altitude(s: VehicleSnapshot) -> mavlink.MAVLink_message:
 
 
 def battery_status(s: VehicleSnapshot) -> mavlink.MAVLink_message:
+    """Per-cell voltages (the pack's voltage over its cells, as PX4 fills them for an analog pack), the
+    charge drawn and left, and PX4's warning level as charge_state."""
     b = s.battery
-    voltages = [int(b.voltage_v * 1000)] + [UINT16_MAX] * 9
+    cells = min(b.cells, _BATTERY_CELL_FIELDS)
+    voltages = [int(b.voltage_v / b.cells * 1000)] * cells + [UINT16_MAX] * (_BATTERY_CELL_FIELDS - cells)
     return mavlink.MAVLink_battery_status_message(
         0, MavBatteryFunction.ALL, MavBatteryType.LIPO, INT16_MAX, voltages,
-        int(b.current_a * 100), int(b.consumed_mah), -1, int(b.remaining_frac * 100),
+        int(b.current_a * 100), int(b.consumed_mah), -1, int(round(b.remaining_frac * 100)), 0, int(b.warning),
     )
 
 

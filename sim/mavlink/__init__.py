@@ -10,6 +10,8 @@ from .enums import (
     FENCE_RALLY_COMMANDS,
     RELATIVE_ALT_FRAMES,
     TERRAIN_ALT_FRAMES,
+    FailureType,
+    FailureUnit,
     FtpError,
     FtpOpcode,
     GpsFixType,
@@ -43,7 +45,8 @@ from .px4_mode import FlightMode, Px4AutoSubMode, Px4MainMode, Px4PosctlSubMode,
 
 __all__ = [
     "AMSL_FRAMES", "DEG_E7", "FENCE_RALLY_COMMANDS", "GLOBAL_FRAMES", "LOCAL_E4", "RELATIVE_ALT_FRAMES",
-    "TERRAIN_ALT_FRAMES", "FlightMode", "FtpError", "FtpOpcode", "GpsFixType", "MAVLinkMessage", "MavAutopilot",
+    "TERRAIN_ALT_FRAMES", "FailureType", "FailureUnit",
+    "FlightMode", "FtpError", "FtpOpcode", "GpsFixType", "MAVLinkMessage", "MavAutopilot",
     "MavBatteryChargeState", "MavBatteryFunction", "MavBatteryType", "MavCmd", "MavComponent", "MavFrame",
     "MavLandedState",
     "MavMissionResult", "MavMissionType", "MavModeFlag", "MavParamError", "MavParamType",

@@ -233,6 +233,39 @@ class MavBatteryType(enum.IntEnum):
     LIPO = 1
 
 
+class FailureUnit(enum.IntEnum):
+    """MAV_CMD_INJECT_FAILURE param1: the part that fails."""
+
+    SENSOR_GYRO = 0
+    SENSOR_ACCEL = 1
+    SENSOR_MAG = 2
+    SENSOR_BARO = 3
+    SENSOR_GPS = 4
+    SENSOR_OPTICAL_FLOW = 5
+    SENSOR_VIO = 6
+    SENSOR_DISTANCE_SENSOR = 7
+    SENSOR_AIRSPEED = 8
+    SYSTEM_BATTERY = 100
+    SYSTEM_MOTOR = 101
+    SYSTEM_SERVO = 102
+    SYSTEM_AVOIDANCE = 103
+    SYSTEM_RC_SIGNAL = 104
+    SYSTEM_MAVLINK_SIGNAL = 105
+
+
+class FailureType(enum.IntEnum):
+    """MAV_CMD_INJECT_FAILURE param2: how it fails (OK clears an injected failure)."""
+
+    OK = 0
+    OFF = 1
+    STUCK = 2
+    GARBAGE = 3
+    WRONG = 4
+    SLOW = 5
+    DELAYED = 6
+    INTERMITTENT = 7
+
+
 class MavComponent(enum.IntEnum):
     """Component ids: the autopilot's, and QGC's and MAVSDK's mission planner."""
 

@@ -5,6 +5,7 @@
     sim.step((0.5, 0.5, 0.5, 0.5), 1.0 / PHYSICS_RATE_HZ)
 """
 
+from sim.quadrotor.battery import BatteryPack, BatterySpec, PackState
 from sim.quadrotor.contact import MAX_TOUCHDOWN_SPEED_MPS
 from sim.quadrotor.params import DEFAULT_PRESET, VehicleParams, load_vehicle, preset_names
 from sim.quadrotor.simulator import PHYSICS_DT_US, PHYSICS_RATE_HZ, CrashEvent, QuadrotorSim, QuadState
@@ -14,7 +15,10 @@ __all__ = [
     "MAX_TOUCHDOWN_SPEED_MPS",
     "PHYSICS_DT_US",
     "PHYSICS_RATE_HZ",
+    "BatteryPack",
+    "BatterySpec",
     "CrashEvent",
+    "PackState",
     "QuadState",
     "QuadrotorSim",
     "VehicleParams",

@@ -8,7 +8,9 @@ airframe's own autopilot parameter defaults, as a PX4 airframe file does: the co
 gains are in normalised units, so a vehicle with another torque-to-inertia ratio needs its
 own rate gains (`ParamStore.default(vehicle)` applies them). An optional `[sensors]` table gives
 the noise figures of its IMU, barometer, heading source and GPS, with their sources
-(sim/sensors/spec.py); without one the sensors are ideal.
+(sim/sensors/spec.py); without one the sensors are ideal. An optional `[battery]` table gives its
+flight pack (sim/quadrotor/battery.py: cells, capacity, internal resistance, the open-circuit
+voltage curve and the currents drawn); without one a generic 3S 5 Ah pack.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import tomllib
 from dataclasses import dataclass
 
 from sim.errors import UserError
+from sim.quadrotor.battery import GENERIC_BATTERY, BatterySpec, battery_spec_from_table
 from sim.sensors.spec import IDEAL_SENSORS, SensorSpecs, sensor_specs_from_table
 from sim.vec3 import Vec3
 
@@ -55,6 +58,8 @@ class VehicleParams:
     """Autopilot parameter defaults for this airframe (PX4 airframe-file style), e.g. its rate gains."""
     sensors: SensorSpecs = IDEAL_SENSORS
     """Noise figures of the vehicle's sensors (the preset's [sensors] table)."""
+    battery: BatterySpec = GENERIC_BATTERY
+    """The flight pack (the preset's [battery] table)."""
 
     @property
     def weight_n(self) -> float:
@@ -98,7 +103,7 @@ def _preset_path(name_or_path: str | pathlib.Path) -> pathlib.Path:
 def _from_table(table: dict, path: pathlib.Path) -> VehicleParams:
     fields = set(VehicleParams.__dataclass_fields__)
     unknown = sorted(set(table) - fields)
-    missing = sorted(fields - set(table) - {"param_defaults", "sensors"})
+    missing = sorted(fields - set(table) - {"param_defaults", "sensors", "battery"})
     if unknown or missing:
         raise UserError(f"{path}: unknown keys {unknown}, missing keys {missing}: see the shipped presets")
     for key in _POSITIVE + _NON_NEGATIVE:
@@ -132,4 +137,5 @@ def _from_table(table: dict, path: pathlib.Path) -> VehicleParams:
         box_half_extents_m=box,  # type: ignore[arg-type]
         param_defaults=tuple(sorted(param_defaults.items())),
         sensors=sensors,
+        battery=battery_spec_from_table(table["battery"], path) if "battery" in table else GENERIC_BATTERY,
     )

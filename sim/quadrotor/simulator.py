@@ -102,6 +102,15 @@ class QuadrotorSim:
     def wind_ned_mps(self) -> Vec3:
         return self._wind
 
+    @property
+    def rotor_output(self) -> Rotors:
+        """Each rotor's normalised thrust now (after its lag; 0 for a failed motor once spun down)."""
+        return self._motors.output
+
+    def set_motor_failed(self, index: int, failed: bool) -> None:
+        """Motor `index` (0-3) loses its power (PX4's `failure motor off`), or regains it."""
+        self._motors.set_failed(index, failed)
+
     def set_wind(self, wind_ned_mps: Vec3) -> None:
         """The air mass's velocity (NED m/s) the drag acts on from the next step; ValueError unless finite."""
         n, e, d = wind_ned_mps

@@ -8,20 +8,29 @@ passing on each raw reading: the estimator costs tens of microseconds per sample
 sensor draws from its own child of the injected Generator, so one sensor's schedule never
 shifts another's noise. noise_scale (TH_SENS_NOISE) multiplies every noise and bias figure; 0
 gives outputs equal to the truth, bit for bit.
+
+Injected faults (sim/sensors/fault.py) act on what each sensor delivers: `set_fault(name,
+fault)` for "gyro", "accel", "baro" and "gps" (OFF, STUCK; the GPS also WRONG). An IMU whose
+gyro or accelerometer is OFF delivers no sample to the estimator; a STUCK one repeats that part
+of its last good sample. The rate loop's gyro (`rate_gyro`) repeats its last good reading while
+the gyro is OFF or STUCK, as a rate controller left with the last published rate.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sim.sensors.baro import Baro, BaroSample
+from sim.sensors.fault import Fault, FaultFilter
 from sim.sensors.gps import Gps, GpsSample
 from sim.sensors.heading import Heading, HeadingSample
 from sim.sensors.imu import Imu, ImuSample
 from sim.sensors.spec import SensorSpecs
+from sim.vec3 import Vec3
 
 if TYPE_CHECKING:
     from sim.quadrotor.simulator import QuadState
@@ -29,6 +38,12 @@ if TYPE_CHECKING:
 
 IMU_RATE_HZ = 250
 """An even divisor of the 500 Hz physics, near PX4's IMU_INTEG_RATE."""
+FAULTY_SENSORS = ("gyro", "accel", "baro", "gps")
+GPS_WRONG_OFFSET_NED_M: Vec3 = (111_195.0, 75_800.0, -100.0)
+"""PX4's wrong GPS: latitude and longitude one degree more (111.2 km north; 75.8 km east at PX4's home,
+47.4 degrees north) and 100 m higher."""
+GPS_WRONG_OFFSET_NED_MPS: Vec3 = (5.0, -8.0, 2.0)
+"""PX4's wrong GPS velocity offsets (north +5, east -8, down +2 m/s)."""
 
 
 class SensorSuite:
@@ -44,7 +59,19 @@ class SensorSuite:
         self.barometer = Baro(specs.baro, baro_rng, noise_scale)
         self.heading_source = Heading(specs.heading, heading_rng, noise_scale)
         self.receiver = Gps(specs.gps, gps_rng, noise_scale)
+        self._faults: dict[str, FaultFilter[Any]] = {name: FaultFilter() for name in FAULTY_SENSORS}
+        self._good_gyro: Vec3 | None = None
         self.reset()
+
+    def set_fault(self, name: str, fault: Fault) -> None:
+        """An injected fault of one sensor ("gyro", "accel", "baro", "gps"); Fault.OK restores it.
+        ValueError for another name, or WRONG for a sensor other than the GPS."""
+        if name not in self._faults or (fault is Fault.WRONG and name != "gps"):
+            raise ValueError(f"no {fault.value} fault for sensor {name!r}")
+        self._faults[name].fault = fault
+
+    def fault(self, name: str) -> Fault:
+        return self._faults[name].fault
 
     def set_noise_scale(self, noise_scale: float) -> None:
         """TH_SENS_NOISE at run time: every sensor's noise and bias figures from the next sample."""
@@ -55,16 +82,24 @@ class SensorSuite:
     def reset(self) -> None:
         for sensor in (self.imu, self.barometer, self.heading_source, self.receiver):
             sensor.reset()
+        for fault in self._faults.values():
+            fault.reset()
         self._next_imu_us = self._next_baro_us = self._next_heading_us = self._next_gps_us = -1
         self.baro: BaroSample | None = None
         self.heading: HeadingSample | None = None
         self.gps: GpsSample | None = None
 
+    def rate_gyro(self, truth: QuadState, dt_s: float) -> Vec3:
+        """The gyro the rate loop reads every physics step (Imu.gyro), or its last good reading while failed."""
+        if self._faults["gyro"].fault is Fault.OK or self._good_gyro is None:
+            self._good_gyro = self.imu.gyro(truth, dt_s)
+        return self._good_gyro
+
     def update(self, truth: QuadState) -> ImuSample | None:
         now = truth.time_us
         self.baro = self.heading = None
         if now >= self._next_baro_us:
-            self.baro = self.barometer.sample(truth)
+            self.baro = self._faults["baro"].pass_on(self.barometer.sample(truth))
             self._next_baro_us = _next_due(self._next_baro_us, now, self.barometer.period_us)
         if now >= self._next_heading_us:
             self.heading = self.heading_source.sample(truth)
@@ -72,11 +107,26 @@ class SensorSuite:
         if now >= self._next_gps_us:
             self.receiver.measure(truth)
             self._next_gps_us = _next_due(self._next_gps_us, now, self.receiver.period_us)
-        self.gps = self.receiver.arrived(now)
+        self.gps = self._gps_faulted(self.receiver.arrived(now))
         if now < self._next_imu_us:
             return None
         self._next_imu_us = _next_due(self._next_imu_us, now, self.imu_period_us)
-        return self.imu.sample(truth, self.imu_dt_s)
+        return self._imu_faulted(self.imu.sample(truth, self.imu_dt_s))
+
+    def _gps_faulted(self, sample: GpsSample | None) -> GpsSample | None:
+        gps = self._faults["gps"]
+        if sample is None or gps.fault is not Fault.WRONG:
+            return gps.pass_on(sample)
+        p, v, dp, dv = sample.pos_ned_m, sample.vel_ned_mps, GPS_WRONG_OFFSET_NED_M, GPS_WRONG_OFFSET_NED_MPS
+        return dataclasses.replace(sample, pos_ned_m=(p[0] + dp[0], p[1] + dp[1], p[2] + dp[2]),
+                                   vel_ned_mps=(v[0] + dv[0], v[1] + dv[1], v[2] + dv[2]))
+
+    def _imu_faulted(self, sample: ImuSample) -> ImuSample | None:
+        gyro = self._faults["gyro"].pass_on(sample)
+        accel = self._faults["accel"].pass_on(sample)
+        if gyro is None or accel is None:
+            return None
+        return ImuSample(sample.time_us, gyro.gyro_frd_radps, accel.accel_frd_mps2)
 
 
 def _check_noise_scale(noise_scale: float) -> None:

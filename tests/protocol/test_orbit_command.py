@@ -147,11 +147,3 @@ def test_reposition_beyond_a_wall_is_denied_and_said(vehicle, clock):
     assert any("Reposition denied: the target is 30.0 m beyond the world's east edge" in t for t in texts(vehicle))
     fly(vehicle, clock, 3.0)
     assert abs(vehicle.state.pos_ned_m[1]) < 0.5 and vehicle.sim.crash is None
-
-
-def test_failure_injection_is_denied_until_sys_failure_en_then_unsupported(vehicle, clock):
-    gps_off = (M.MAV_CMD_INJECT_FAILURE, M.FAILURE_UNIT_SENSOR_GPS, M.FAILURE_TYPE_OFF, 0)
-    assert the_ack(send(vehicle, command_long(*gps_off))).result == M.MAV_RESULT_DENIED
-    assert any("SYS_FAILURE_EN" in t for t in texts(vehicle))
-    vehicle.store.set("SYS_FAILURE_EN", 1)
-    assert the_ack(send(vehicle, command_long(*gps_off))).result == M.MAV_RESULT_UNSUPPORTED

@@ -9,7 +9,7 @@ from autopilot.telemetry.health import sensor_bits
 from autopilot.telemetry.messages import BUILDERS, statustext
 from autopilot.telemetry.service import STREAMABLE_IDS
 from autopilot.telemetry.streams import GCS_RATES_HZ, ONBOARD_RATES_HZ, StreamSchedule
-from sim.mavlink import FlightMode
+from sim.mavlink import FailureType, FlightMode
 from sim.quadrotor import PHYSICS_DT_US
 from tests.autopilot_process import in_process_vehicle
 
@@ -165,12 +165,15 @@ def test_landed_state_and_imu_at_rest(vehicle):
 
 def test_battery_drains_when_the_rotors_turn(vehicle):
     full = build(vehicle, M.MAVLINK_MSG_ID_BATTERY_STATUS)
-    for _ in range(30_000):  # one minute at hover
-        vehicle.battery.update((0.5, 0.5, 0.5, 0.5), True, 0.002)
+    hover = (vehicle.sim.params.hover_cmd,) * 4
+    for _ in range(3000):  # one minute at hover, at the commander's 50 Hz
+        vehicle.vehicle_health.battery.update(hover, 0.02, FailureType.OK, 0)
     later = build(vehicle, M.MAVLINK_MSG_ID_BATTERY_STATUS)
-    assert full.battery_remaining == 100 and 90 < later.battery_remaining < 100
+    # the tello's 1S 1.1 Ah pack at about 5.1 A: 85 mAh a minute, 8 % of it
+    assert full.battery_remaining == 100 and later.battery_remaining == 92
     assert later.voltages[0] < full.voltages[0] and later.voltages[1] == 65535
-    assert later.current_consumed == pytest.approx(12.3 * 60 / 3.6, rel=0.01)
+    assert later.current_consumed == pytest.approx(5.11 * 60 / 3.6, rel=0.01)
+    assert later.current_battery == pytest.approx(511, abs=2) and later.charge_state == M.MAV_BATTERY_CHARGE_STATE_OK
 
 
 def test_long_statustext_is_split_into_chunks_that_rebuild_the_text():

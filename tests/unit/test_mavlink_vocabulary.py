@@ -25,7 +25,7 @@ _DIALECT_PREFIX = {
     "MavLandedState": "MAV_LANDED_STATE_", "MavParamType": "MAV_PARAM_TYPE_", "MissionState": "MISSION_STATE_",
     "MavSysStatusSensor": "MAV_SYS_STATUS_", "MavProtocolCapability": "MAV_PROTOCOL_CAPABILITY_",
     "MavBatteryChargeState": "MAV_BATTERY_CHARGE_STATE_", "MavBatteryFunction": "MAV_BATTERY_FUNCTION_",
-    "MavBatteryType": "MAV_BATTERY_TYPE_",
+    "MavBatteryType": "MAV_BATTERY_TYPE_", "FailureUnit": "FAILURE_UNIT_", "FailureType": "FAILURE_TYPE_",
     "MavVtolState": "MAV_VTOL_STATE_", "MavComponent": "MAV_COMP_ID_", "GpsFixType": "GPS_FIX_TYPE_",
     "PositionTargetTypemask": "POSITION_TARGET_TYPEMASK_", "MavParamError": "MAV_PARAM_ERROR_",
 }
