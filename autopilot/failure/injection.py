@@ -47,7 +47,7 @@ def unit_name(unit: FailureUnit) -> str:
     if unit in SENSOR_UNITS:
         return SENSOR_UNITS[unit][1]
     return {FailureUnit.SYSTEM_MOTOR: "motor", FailureUnit.SYSTEM_BATTERY: "battery",
-            FailureUnit.SYSTEM_MAVLINK_SIGNAL: "MAVLink signal"}.get(unit, unit.name.lower())
+            FailureUnit.SYSTEM_MAVLINK_SIGNAL: "MAVLink signal"}.get(unit, unit.name.lower().split("_", 1)[1])
 
 
 class Failures:

@@ -107,6 +107,10 @@ def _position_ok(s: VehicleSnapshot) -> bool:
     return s.estimator is not None and _POSITION_FLAGS in s.estimator.flags
 
 
+def _percent(fraction: float) -> int:
+    return int(round(fraction * 100))
+
+
 def _time_ms(s: VehicleSnapshot) -> int:
     return s.time_us // 1000
 
@@ -138,7 +142,7 @@ def sys_status(s: VehicleSnapshot) -> mavlink.MAVLink_message:
                                            _position_ok(s), s.failed_sensors)
     return mavlink.MAVLink_sys_status_message(
         present, enabled, health, 0, int(b.voltage_v * 1000), int(b.current_a * 100),
-        int(b.remaining_frac * 100), 0, min(s.comm_errors, UINT16_MAX), 0, 0, 0, 0,
+        _percent(b.remaining_frac), 0, min(s.comm_errors, UINT16_MAX), 0, 0, 0, 0,
     )
 
 
@@ -257,7 +261,7 @@ def battery_status(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     voltages = [int(b.voltage_v / b.cells * 1000)] * cells + [UINT16_MAX] * (_BATTERY_CELL_FIELDS - cells)
     return mavlink.MAVLink_battery_status_message(
         0, MavBatteryFunction.ALL, MavBatteryType.LIPO, INT16_MAX, voltages,
-        int(b.current_a * 100), int(b.consumed_mah), -1, int(round(b.remaining_frac * 100)), 0, int(b.warning),
+        int(b.current_a * 100), int(b.consumed_mah), -1, _percent(b.remaining_frac), 0, int(b.warning),
     )
 
 

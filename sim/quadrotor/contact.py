@@ -4,7 +4,8 @@ The vehicle is an axis-aligned box (half extents from the preset) centred on its
 It may rest on the floor (the boundary's zmin) or on the top face of a block: entering a
 top face from above is a touchdown. Touching any other face of a raw block, a boundary wall
 or the ceiling is a crash (closed boxes: touching counts), and so is a touchdown faster than
-`MAX_TOUCHDOWN_SPEED_MPS`.
+`MAX_TOUCHDOWN_SPEED_MPS` (the whole speed: a vehicle that meets the ground sliding sideways
+strikes its propellers and tips over as surely as one that drops onto it).
 
 The check runs at every physics step, so it never misses a contact; the box may be inside an
 obstacle by at most one step of travel (2 cm at 10 m/s and 500 Hz) when the crash is
@@ -27,7 +28,7 @@ from sim.vec3 import Vec3
 from sim.world import WorldMap
 
 MAX_TOUCHDOWN_SPEED_MPS = 3.0
-"""A touchdown faster than this (vertical, m/s) is a crash into the surface."""
+"""A touchdown faster than this (m/s, in any direction) is a crash into the surface."""
 
 NEIGHBOURHOOD_M = 1.0
 """Blocks within this distance of the box are checked each step."""
@@ -64,7 +65,7 @@ class ContactModel:
         self._near: list[_NedBox] = []
         self._near_centre: Vec3 | None = None
 
-    def check(self, pos_ned_m: Vec3, vel_down_mps: float, prev_bottom_down_m: float) -> Contact | None:
+    def check(self, pos_ned_m: Vec3, speed_mps: float, prev_bottom_down_m: float) -> Contact | None:
         """The contact of the box at pos_ned_m, which was at prev_bottom_down_m a step earlier; None if free."""
         n, e, d = pos_ned_m
         hn, he, hd = self._hn, self._he, self._hd
@@ -83,9 +84,9 @@ class ContactModel:
                 support_d, surface = top, f"the top of {label}"
         if support_d is None:
             return None
-        if vel_down_mps > MAX_TOUCHDOWN_SPEED_MPS:
+        if speed_mps > MAX_TOUCHDOWN_SPEED_MPS:
             return Contact(
-                None, f"{surface} at {vel_down_mps:.1f} m/s (touchdown faster than {MAX_TOUCHDOWN_SPEED_MPS} m/s)"
+                None, f"{surface} at {speed_mps:.1f} m/s (touchdown faster than {MAX_TOUCHDOWN_SPEED_MPS} m/s)"
             )
         return Contact(support_d, None)
 

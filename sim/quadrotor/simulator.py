@@ -7,7 +7,8 @@ the collision box against the world.
 
 Ground: a landed vehicle is held on its support surface (level, at rest, no sliding) until
 its thrust exceeds its weight; a touchdown from above lands it again. A crash (any other
-contact, or a touchdown faster than MAX_TOUCHDOWN_SPEED_MPS) records a CrashEvent and
+contact, a touchdown faster than MAX_TOUCHDOWN_SPEED_MPS, or one tilted beyond
+MAX_TOUCHDOWN_TILT_DEG, which tips the vehicle over) records a CrashEvent and
 freezes the vehicle where it hit: from then on only `time_us` advances and the rotors read
 zero.
 
@@ -36,6 +37,9 @@ PHYSICS_DT_US = 1_000_000 // PHYSICS_RATE_HZ
 Quat = tuple[float, float, float, float]
 Rotors = tuple[float, float, float, float]
 
+MAX_TOUCHDOWN_TILT_DEG = 45.0
+"""A touchdown tilted further than this from level tips the vehicle over: a crash."""
+_MIN_TOUCHDOWN_TILT_COS = math.cos(math.radians(MAX_TOUCHDOWN_TILT_DEG))
 _SPAWN_TOLERANCE_M = 1e-3
 """A spawn this close above a support surface starts landed on it."""
 
@@ -144,14 +148,21 @@ class QuadrotorSim:
         inv_dt = 1.0 / dt_s
         self._acc = ((new[3] - old[3]) * inv_dt, (new[4] - old[4]) * inv_dt, (new[5] - old[5]) * inv_dt)
         self._s = new
-        contact = self._contact.check(new[0:3], new[5], old[2] + self._half_down_m)  # type: ignore[arg-type]
+        speed_mps = math.sqrt(new[3] * new[3] + new[4] * new[4] + new[5] * new[5])
+        contact = self._contact.check(new[0:3], speed_mps, old[2] + self._half_down_m)  # type: ignore[arg-type]
         if contact is not None:
             self._resolve(contact)
 
     def _resolve(self, contact: Contact) -> None:
         s = self._s
-        if contact.crash_what is not None:
-            self.crash = CrashEvent(self.time_us, s[0:3], contact.crash_what)  # type: ignore[arg-type]
+        what = contact.crash_what
+        # the body's z axis against the vertical: cos(tilt) = 1 - 2 (qx^2 + qy^2)
+        tilt_cos = 1.0 - 2.0 * (s[7] * s[7] + s[8] * s[8])
+        if what is None and tilt_cos < _MIN_TOUCHDOWN_TILT_COS:
+            tilt_deg = math.degrees(math.acos(max(-1.0, tilt_cos)))
+            what = f"the ground tilted {tilt_deg:.0f} deg (a touchdown beyond {MAX_TOUCHDOWN_TILT_DEG:g} deg tips over)"
+        if what is not None:
+            self.crash = CrashEvent(self.time_us, s[0:3], what)  # type: ignore[arg-type]
             self._s = s[0:3] + (0.0, 0.0, 0.0) + s[6:10] + (0.0, 0.0, 0.0)  # type: ignore[assignment]
             self._cmd = (0.0, 0.0, 0.0, 0.0)
             self._motors.reset()

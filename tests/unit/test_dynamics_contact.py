@@ -131,3 +131,19 @@ def test_a_crash_names_the_map_by_its_file_name_for_a_short_statustext():
     sim = QuadrotorSim(TELLO, deep, on_floor(9.0, 9.0))
     run(sim, (0.7,) * 4, 3.0)
     assert sim.crash is not None and "the block at test.txt:4 " in sim.crash.what and "folder" not in sim.crash.what
+
+
+def test_a_touchdown_sliding_sideways_faster_than_the_limit_is_a_crash():
+    sim = QuadrotorSim(TELLO, world(), on_floor(6.0, 6.0, up_m=0.3))
+    sim._s = sim._s[:3] + (0.0, 4.0, 0.5) + sim._s[6:]  # 4 m/s east, sinking at 0.5 m/s
+    run(sim, (TELLO.hover_cmd * 0.9,) * 4, 1.0)
+    assert sim.crash is not None and sim.crash.what.startswith("the floor at 3.9 m/s")  # drag took 0.1 m/s
+
+
+def test_a_touchdown_tipped_beyond_45_degrees_is_a_crash():
+    from sim.frames import quat_from_euler
+
+    sim = QuadrotorSim(TELLO, world(), on_floor(6.0, 6.0, up_m=0.3))
+    sim._s = sim._s[:6] + quat_from_euler(math.radians(50.0), 0.0, 0.0) + sim._s[10:]
+    run(sim, (0.0,) * 4, 1.0)
+    assert sim.crash is not None and "tilted 5" in sim.crash.what and "tips over" in sim.crash.what
