@@ -61,6 +61,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--mode", choices=("mission", "offboard"), default="mission")
     parser.add_argument("--wind", metavar="SPEED,DIR[,TURB]",
                         help="wind for a spawned autopilot: m/s, degrees it comes FROM, gust std m/s")
+    parser.add_argument("--fail", action="append", default=[], metavar="UNIT:TYPE[:N]@S",
+                        help="a failure for a spawned autopilot at a simulated time, e.g. gps:off@20 (repeatable)")
     parser.add_argument("--run-dir", type=pathlib.Path, help="run folder (default runs/<map>-<time>)")
     parser.add_argument("--viewer", action="store_true", help="also stream to a live Rerun viewer")
     parser.add_argument("--link-drop", type=float, metavar="PCT",
@@ -84,6 +86,9 @@ def run(args: argparse.Namespace) -> int:
     if wind is not None and not args.spawn_autopilot:
         raise UserError("--wind sets a spawned autopilot's wind: add --spawn-autopilot "
                         "(or set SIM_WIND_* on the vehicle)")
+    if args.fail and not args.spawn_autopilot:
+        raise UserError("--fail injects failures into a spawned autopilot: add --spawn-autopilot "
+                        "(or send MAV_CMD_INJECT_FAILURE to the vehicle)")
     options = plan_options_from_args(args)
     start_enu_m, goal_enu_m = endpoints_from_args(args, world_map)
     world = World(world_map, margin_m=options.margin_m)
@@ -97,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
         if args.spawn_autopilot:
             autopilot = SpawnedAutopilot(AutopilotLaunch(args.map, vec3.as_vec3(start_enu_m), args.instance,
                                                          args.speedup, run_dir, recording_id, wind,
-                                                         args.signing_key))
+                                                         args.signing_key, tuple(args.fail)))
             cleanup.callback(autopilot.stop)
         api_url = f"udpin:127.0.0.1:{px4_ports(args.instance).api_remote}"
         url = args.connect or (relay.url if relay else api_url if autopilot else QGC_LISTEN_URL)

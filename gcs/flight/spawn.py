@@ -33,6 +33,8 @@ class AutopilotLaunch:
     recording_id: str
     wind: WindSetting | None = None
     signing_key: pathlib.Path | None = None
+    failures: tuple[str, ...] = ()
+    """`--fail` values passed on as they are (the autopilot checks them and a bad one is its error line)."""
 
     def argv(self) -> list[str]:
         x, y, z = self.start_enu_m
@@ -40,7 +42,8 @@ class AutopilotLaunch:
         return [sys.executable, "-m", "autopilot", "--map", str(self.map_path), "--start", f"{x!r},{y!r},{z!r}",
                 "--instance", str(self.instance), "--speedup", _speedup_arg(self.speedup),
                 "--run-dir", str(self.run_dir), "--rerun-recording-id", self.recording_id, *wind,
-                *(["--signing-key", str(self.signing_key)] if self.signing_key is not None else [])]
+                *(["--signing-key", str(self.signing_key)] if self.signing_key is not None else []),
+                *(arg for failure in self.failures for arg in ("--fail", failure))]
 
 
 def _speedup_arg(speedup: float) -> str:
