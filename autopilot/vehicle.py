@@ -2,11 +2,11 @@
 
 It builds the parts and steps them: `handle(link, msg, now_us)` passes one received message to
 the MavlinkReceiver; `step(now_us)` runs one physics step (the world and the estimator, then the
-land detector, vehicle health (failures, battery, failure detector) and commander at COMMANDER_RATE_HZ,
-flight control and physics every step,
-telemetry when due). Everything that decides flies on the estimate (`state`): flight control, the
-land detector, commander, navigator and telemetry; only crash detection reads the truth (`sim`). What the parts
-return to send collects in `outbox` as (link index, message) pairs; link None means every link.
+land detector, vehicle health (failures, battery, failure detector) and commander at
+COMMANDER_RATE_HZ, flight control and physics every step, telemetry when due). Everything that
+decides flies on the estimate (`state`): flight control, the land detector, commander, navigator
+and telemetry; only crash detection reads the truth (`sim`). What the parts return
+to send collects in `outbox` as (link index, message) pairs; link None means every link.
 Links are numbered as main opens them: 0 the GCS link, 1 the API link, then --out links. The
 commander's and the parameter protocol's events become STATUSTEXT and `events` (for Rerun).
 `health` is the HealthInputs the commander's failsafes read (autopilot/vehicle_health.py fills it);
@@ -213,7 +213,7 @@ class Vehicle:
     def step(self, now_us: int) -> None:
         """One physics step ending at now_us + PHYSICS_DT_US.
 
-        The land detector, battery and commander run at COMMANDER_RATE_HZ (PX4 runs its land
+        The land detector, vehicle health and commander run at COMMANDER_RATE_HZ (PX4 runs its land
         detector at 50 Hz too); flight control and physics every step.
         """
         self.estimation.step(self.sim)

@@ -21,6 +21,8 @@ INSTANCE, CLI_INSTANCE = 120, 121
 SPEEDUP = 20.0
 WALL_LIMIT_S = 30.0
 LOITER = FlightMode.LOITER.custom_mode
+BATTERY_PERIOD_S = 2.5
+"""BATTERY_STATUS streams at 0.5 Hz on the API link (PX4's ONBOARD rate): a wait spans one period and a margin."""
 
 
 class Watch:
@@ -85,7 +87,7 @@ def test_inject_failure_over_udp_gps_link_battery_motor():
     with running_autopilot(INSTANCE, None, None, speedup=SPEEDUP) as ap:
         v = watch(ap)
         assert v.inject(M.FAILURE_UNIT_SENSOR_GPS, M.FAILURE_TYPE_OFF) == M.MAV_RESULT_DENIED
-        v.said("Failure injection disabled: set SYS_FAILURE_EN to 1", 2.0)
+        v.said("Failure injection disabled: set SYS_FAILURE_EN", 2.0)  # the first of its two 50-char chunks
         v.set_param("SYS_FAILURE_EN", 1, int32=True)
         assert v.inject(M.FAILURE_UNIT_SENSOR_MAG, M.FAILURE_TYPE_OFF) == M.MAV_RESULT_UNSUPPORTED
         assert v.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
@@ -113,9 +115,10 @@ def test_inject_failure_over_udp_gps_link_battery_motor():
 
         # a hover empties the pack in SIM_BAT_DRAIN = 20 s: BATTERY_STATUS falls and LOW is said below 15 %
         v.set_param("SIM_BAT_DRAIN", 20.0)
-        first = v.wait("BATTERY_STATUS", lambda m: True, 2.0, "battery status")
+        first = v.wait("BATTERY_STATUS", lambda m: True, BATTERY_PERIOD_S, "battery status")
         low_ms = v.said("Low battery level! Return advised", 25.0)
-        low = v.wait("BATTERY_STATUS", lambda m: m.charge_state == M.MAV_BATTERY_CHARGE_STATE_LOW, 2.0, "LOW")
+        low = v.wait("BATTERY_STATUS", lambda m: m.charge_state == M.MAV_BATTERY_CHARGE_STATE_LOW, BATTERY_PERIOD_S,
+                     "LOW")
         assert first.battery_remaining > 60 and low.battery_remaining <= 15
         assert low.voltages[0] < first.voltages[0] and low.current_consumed > first.current_consumed
         assert 400 < low.current_battery < 600  # the tello's 5.1 A at hover, in cA
@@ -130,13 +133,15 @@ def test_inject_failure_over_udp_gps_link_battery_motor():
 
 
 def test_fail_on_the_command_line_injects_at_its_simulated_time():
-    extra = ["--fail", "battery:wrong@3", "--fail", "gps:off@6"]
+    # late enough that the client listens before the first (the process starts before the client binds)
+    extra = ["--fail", "battery:wrong@8", "--fail", "gps:off@12"]
     with running_autopilot(CLI_INSTANCE, None, None, speedup=SPEEDUP, extra_args=extra) as ap:
         v = Watch(mavlink_client(ap), ap.system_id)
-        battery_ms = v.said("Failure injected: battery wrong", 10.0)
+        battery_ms = v.said("Failure injected: battery wrong", 15.0)
         v.said("Critical battery level! Landing advised", 1.0)
-        v.wait("BATTERY_STATUS", lambda m: m.charge_state == M.MAV_BATTERY_CHARGE_STATE_CRITICAL, 2.0, "CRITICAL")
+        v.wait("BATTERY_STATUS", lambda m: m.charge_state == M.MAV_BATTERY_CHARGE_STATE_CRITICAL, BATTERY_PERIOD_S,
+               "CRITICAL")
         gps_ms = v.said("Failure injected: GPS off", 10.0)
         v.wait("GPS_RAW_INT", lambda m: m.fix_type == M.GPS_FIX_TYPE_NO_FIX, 3.0, "no fix")
     # the newest time_boot_ms before a STATUSTEXT is at most one stream period older than the event
-    assert 2.9 <= battery_ms / 1e3 <= 3.5 and 5.9 <= gps_ms / 1e3 <= 6.5
+    assert 7.9 <= battery_ms / 1e3 <= 8.5 and 11.9 <= gps_ms / 1e3 <= 12.5
