@@ -10,6 +10,7 @@ the in-process flights of a sweep use the same two calls, so a swept flight is t
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from autopilot.failure.schedule import FailureSpec
 from autopilot.flight_area import FlightArea
 from autopilot.mission.component import MissionService
 from autopilot.mission.geometry import MissionFrames, NedBox
@@ -52,8 +53,9 @@ def spawn_point(world_map: WorldMap, vehicle_params: VehicleParams, start_enu_m)
 
 def assemble_vehicle(spawn: Spawn, store: ParamStore, origin: LocalProjection, system_id: int,
                      link_rates_hz: list[Mapping[int, float]], yaw_rad: float, retransmit_window_us: int,
-                     seed: int) -> tuple[Vehicle, MissionService]:
-    """The vehicle with its mission and offboard components attached, flying in the spawn's world.
+                     seed: int, failures_at: tuple[FailureSpec, ...] = ()) -> tuple[Vehicle, MissionService]:
+    """The vehicle with its mission and offboard components attached, flying in the spawn's world;
+    `failures_at` are `--fail`'s failures.
 
     `store` is ParamStore.default(spawn.vehicle_params) with whatever the caller set (wind, parameter files)."""
     world, world_map = spawn.world, spawn.world.world_map
@@ -65,7 +67,7 @@ def assemble_vehicle(spawn: Spawn, store: ParamStore, origin: LocalProjection, s
     floor_enu_m = (float(world.free_min_m[0]), float(world.free_min_m[1]), float(world_map.boundary.min_m[2]))
     area = FlightArea(NedBox.from_enu(floor_enu_m, world.free_max_m))
     vehicle = Vehicle(sim, store, origin, system_id, link_rates_hz, ceiling_down,
-                      retransmit_window_us=retransmit_window_us, seed=seed, flight_area=area)
+                      retransmit_window_us=retransmit_window_us, seed=seed, flight_area=area, failures_at=failures_at)
     frames = MissionFrames(vehicle.origin, vehicle.origin.ref_alt_m - vehicle.commander.home.pos_ned_m[2],
                            NedBox.from_enu(world_map.boundary.min_m, world_map.boundary.max_m))
     mission = MissionService(frames, store, system_id, fence=vehicle.fence_store)

@@ -61,7 +61,7 @@ class StateEstimation:
                                    imu_rate_hz=ESTIMATOR_RATE_HZ)
         self.estimator = Estimator(vehicle.gravity_mps2)
         self.estimator.reset(boot.pos_ned_m, boot.vel_ned_mps, boot.q_wxyz, boot.time_us,
-                             pos_std_m=BOOT_POS_STD_M, vel_std_mps=BOOT_VEL_STD_MPS)
+                             pos_std_m=BOOT_POS_STD_M, vel_std_mps=BOOT_VEL_STD_MPS, from_fix=True)
         self.estimate: Estimate = self.estimator.estimate
         self.control_state: Estimate = self.estimate
         self._gyro_bias = self.estimator.gyro_bias_frd_radps
@@ -109,7 +109,7 @@ class StateEstimation:
         imu = sensors.update(truth)
         if imu is not None or sensors.baro is not None or sensors.heading is not None or sensors.gps is not None:
             self._fuse(sim, truth, imu)
-        g, b, e = sensors.imu.gyro(truth, _PHYSICS_DT_S), self._gyro_bias, self.estimate
+        g, b, e = sensors.rate_gyro(truth, _PHYSICS_DT_S), self._gyro_bias, self.estimate
         self.control_state = Estimate(truth.time_us, e.pos_ned_m, e.vel_ned_mps, e.acc_ned_mps2, e.q_wxyz,
                                       (g[0] - b[0], g[1] - b[1], g[2] - b[2]))
 

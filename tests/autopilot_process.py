@@ -194,6 +194,19 @@ def in_process_vehicle(instance: int = 0, spawn_ned_m: tuple[float, float, float
                    flight_area=flight_area)
 
 
+def pin_health(vehicle, health) -> None:
+    """From now on the commander reads `health` (an autopilot.health_inputs.HealthInputs): the vehicle still
+    computes its own each tick (battery, estimator, failure detector), then it is replaced by this one."""
+    own_update = vehicle.vehicle_health.update
+
+    def update(*args, **kwargs):
+        own_update(*args, **kwargs)
+        vehicle.vehicle_health.inputs = health
+
+    vehicle.vehicle_health.update = update
+    vehicle.vehicle_health.inputs = health
+
+
 def over_the_wire(msg, source_system: int = 245, source_component: int = 190):
     """`msg` packed as a client would send it and decoded as the autopilot's link decodes it."""
     from autopilot.link import parse_datagram

@@ -76,9 +76,12 @@ class Estimator:
         self.reset((0.0, 0.0, 0.0))
 
     def reset(self, pos_ned_m: Vec3, vel_ned_mps: Vec3 = (0.0, 0.0, 0.0), q_wxyz: Quat = QUAT_IDENTITY,
-              time_us: int = 0, pos_std_m: float | None = None, vel_std_mps: float | None = None) -> None:
+              time_us: int = 0, pos_std_m: float | None = None, vel_std_mps: float | None = None,
+              from_fix: bool = False) -> None:
         """Start from this guess; its standard deviations default to EstimatorConfig.kalman's initial ones
-        (10 m, 2 m/s: a guess). A vehicle booting where it knows it is passes smaller ones."""
+        (10 m, 2 m/s: a guess). A vehicle booting where it knows it is passes smaller ones and `from_fix`:
+        the guess is a GPS and baro fix of time_us (PX4 SITL's EKF2 starts from its first fix), so the
+        position is valid from the start rather than from the first sample fused a fifth of a second later."""
         self._attitude.reset(q_wxyz)
         self._kalman.reset(pos_ned_m, vel_ned_mps, time_us, pos_std_m, vel_std_mps)
         self._time_us = time_us
@@ -86,8 +89,8 @@ class Estimator:
         self._dv_sum = (0.0, 0.0, 0.0)
         self._dv_history: collections.deque[tuple[int, Vec3]] = collections.deque(maxlen=DV_HISTORY_LENGTH)
         self._gps_windows: collections.deque[tuple[int, Vec3, Vec3]] = collections.deque()
-        self._last_gps_fused_us: int | None = None
-        self._last_baro_us: int | None = None
+        self._last_gps_fused_us: int | None = time_us if from_fix else None
+        self._last_baro_us: int | None = time_us if from_fix else None
         self._last_heading_us: int | None = None
         self._pos_failing_since_us: int | None = None
         self._ratios = {"vel": 0.0, "pos": 0.0, "baro": 0.0}

@@ -8,7 +8,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.health_inputs import HealthInputs
 from sim.mavlink import FlightMode, MavBatteryChargeState, MavSeverity
-from tests.autopilot_process import in_process_vehicle, over_the_wire
+from tests.autopilot_process import in_process_vehicle, over_the_wire, pin_health
 from tests.protocol.test_commander import Clock, arm_and_take_off, fly, texts
 
 pytestmark = pytest.mark.protocol
@@ -103,7 +103,7 @@ def test_the_hold_delay_holds_com_fail_act_t_before_the_return():
 def test_an_emergency_land_is_not_turned_into_a_return_by_a_link_loss():
     vehicle, clock = flying(NAV_DLL_ACT=2, COM_DL_LOSS_T=5.0, COM_LOW_BAT_ACT=3, COM_FAIL_ACT_T=0.0)
     vehicle.handle(0, heartbeat(), clock.now_us)
-    vehicle.health = HealthInputs(battery_warning=MavBatteryChargeState.EMERGENCY, battery_remaining_frac=0.04)
+    pin_health(vehicle, HealthInputs(battery_warning=MavBatteryChargeState.EMERGENCY, battery_remaining_frac=0.04))
     fly(vehicle, clock, 0.1)
     assert vehicle.commander.mode is FlightMode.LAND
     fly(vehicle, clock, 6.0)
@@ -116,10 +116,10 @@ def test_an_emergency_land_is_not_turned_into_a_return_by_a_link_loss():
                                                         (2, MavBatteryChargeState.CRITICAL, FlightMode.LAND)])
 def test_battery_warnings_warn_return_or_land(setting, level, mode):
     vehicle, clock = flying(COM_LOW_BAT_ACT=setting, COM_FAIL_ACT_T=0.0)
-    vehicle.health = HealthInputs(battery_warning=MavBatteryChargeState.LOW, battery_remaining_frac=0.14)
+    pin_health(vehicle, HealthInputs(battery_warning=MavBatteryChargeState.LOW, battery_remaining_frac=0.14))
     fly(vehicle, clock, 0.1)
     assert vehicle.commander.mode is FlightMode.LOITER  # low only warns
-    vehicle.health = HealthInputs(battery_warning=level, battery_remaining_frac=0.06)
+    pin_health(vehicle, HealthInputs(battery_warning=level, battery_remaining_frac=0.06))
     fly(vehicle, clock, 0.1)
     assert vehicle.commander.mode is mode
     events = [e for e in vehicle.drain_events()]
@@ -130,7 +130,7 @@ def test_battery_warnings_warn_return_or_land(setting, level, mode):
 def test_position_loss_descends_in_land_and_refuses_other_modes():
     vehicle, clock = flying()
     start = vehicle.sim.state.pos_ned_m
-    vehicle.health = HealthInputs(horizontal_position_valid=False)
+    pin_health(vehicle, HealthInputs(horizontal_position_valid=False))
     fly(vehicle, clock, 0.1)
     assert vehicle.commander.mode is FlightMode.LAND  # PX4 reports Descend as AUTO.LAND
     assert not vehicle.commander.set_mode(FlightMode.LOITER, vehicle.state, False, clock.now_us).accepted
@@ -142,7 +142,7 @@ def test_position_loss_descends_in_land_and_refuses_other_modes():
 def test_an_attitude_failure_on_the_ground_after_arming_disarms():
     vehicle, clock = in_process_vehicle(), Clock()
     assert vehicle.commander.arm(vehicle.landed, clock.now_us).accepted
-    vehicle.health = HealthInputs(attitude_failure=True)
+    pin_health(vehicle, HealthInputs(attitude_failure=True))
     fly(vehicle, clock, 0.1)
     assert not vehicle.commander.armed and "Disarmed by failsafe" in texts(vehicle)
 
@@ -150,7 +150,7 @@ def test_an_attitude_failure_on_the_ground_after_arming_disarms():
 def test_an_attitude_failure_with_the_default_breaker_only_warns():
     vehicle, clock = flying()
     fly(vehicle, clock, 2.0)  # past COM_SPOOLUP_TIME + 3 s after arming
-    vehicle.health = HealthInputs(attitude_failure=True)
+    pin_health(vehicle, HealthInputs(attitude_failure=True))
     fly(vehicle, clock, 0.1)
     assert vehicle.commander.armed and vehicle.commander.mode is FlightMode.LOITER
     assert "Attitude failure (FD_FAIL_R / FD_FAIL_P exceeded): termination disabled by CBRK_FLIGHTTERM" \
@@ -160,13 +160,13 @@ def test_an_attitude_failure_with_the_default_breaker_only_warns():
 def test_an_attitude_failure_terminates_with_the_breaker_off_and_arming_stays_refused():
     vehicle, clock = flying(CBRK_FLIGHTTERM=0)
     fly(vehicle, clock, 2.0)
-    vehicle.health = HealthInputs(attitude_failure=True)
+    pin_health(vehicle, HealthInputs(attitude_failure=True))
     fly(vehicle, clock, 0.1)
     assert not vehicle.commander.armed
     assert "Disarmed by flight termination" in texts(vehicle)
     assert vehicle.commander._arming.prearm_failure(True, FlightMode.LOITER, None) == \
         "flight terminated: restart the autopilot"
-    vehicle.health = HealthInputs()
+    pin_health(vehicle, HealthInputs())
     assert fly(vehicle, clock, 10.0, until=lambda v: v.landed)  # it falls (and crashes: motors off from 2.5 m)
     assert vehicle.commander.arm(True, clock.now_us).reason.endswith("restart the autopilot")
 

@@ -9,7 +9,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.health_inputs import HealthInputs
 from sim.mavlink import DEG_E7, FlightMode, MavBatteryChargeState, MavCmd, MavFrame, MavMissionType, MissionItem
-from tests.autopilot_process import in_process_vehicle
+from tests.autopilot_process import in_process_vehicle, pin_health
 from tests.protocol.test_commander import Clock, arm_and_take_off, fly, texts
 from tests.protocol.test_commands import command_int, command_long, send, the_ack
 
@@ -156,7 +156,7 @@ def test_arming_is_refused_for_each_failed_health_check(health, params, reason):
     vehicle, clock = in_process_vehicle(), Clock()
     for name, value in params.items():
         vehicle.store.set(name, value)
-    vehicle.health = health
+    pin_health(vehicle, health)
     result, text = arm_refusal(vehicle, clock)
     assert result == M.MAV_RESULT_TEMPORARILY_REJECTED and text == f"Preflight Fail: {reason}"
     fly(vehicle, clock, 10.0)
