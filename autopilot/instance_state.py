@@ -1,6 +1,7 @@
 """Keeps an instance's state folder in step with the running vehicle (the process side of autopilot/state_dir.py).
 
-At start `restore_params` and `restore_mission` put back what was stored; then `update` (every
+At start `restore_params` and `restore_mission` put back what was stored (not with --reset-params, which
+instead writes the defaults over them at the first update); then `update` (every
 loop) writes the parameters when the store's version moved, the mission when an upload or clear
 replaced it, and the signing timestamp at least every SIGNING_SAVE_PERIOD_S of wall time (the
 specification asks for once a minute); `key_changed` writes a key SETUP_SIGNING installed at once.
@@ -37,15 +38,17 @@ class InstanceState:
     """Saves parameters, mission and signing state to one StateDir as they change."""
 
     def __init__(self, state: StateDir, store: ParamStore, mission: MissionStore, clock: SigningClock,
-                 provisioned_key: bytes | None, wall_clock_s: Callable[[], float]) -> None:
+                 provisioned_key: bytes | None, wall_clock_s: Callable[[], float], reset: bool = False) -> None:
+        """`reset` (--reset-params): the first update writes the running parameters and mission over the stored
+        ones, so the folder holds what the vehicle runs with and a later start does not bring the old ones back."""
         self._state = state
         self._store = store
         self._mission_store = mission
         self._clock = clock
         self._provisioned_key = provisioned_key
         self._wall_clock_s = wall_clock_s
-        self._saved_version = store.version
-        self._saved_mission: Mission = mission.mission
+        self._saved_version = store.version - 1 if reset else store.version
+        self._saved_mission: Mission | None = None if reset else mission.mission
         self._next_signing_save_s = wall_clock_s()
         self.saves = 0
 

@@ -260,7 +260,7 @@ def _signing(args: argparse.Namespace, state_dir: StateDir | None, vehicle: Vehi
     clock = SigningClock(time.time, stored.timestamp)
     state = None
     if state_dir is not None:
-        state = InstanceState(state_dir, vehicle.store, mission, clock, stored.key, time.monotonic)
+        state = InstanceState(state_dir, vehicle.store, mission, clock, stored.key, time.monotonic, args.reset_params)
         for problem in state_dir.problems:
             print(f"treehop-autopilot: state folder {state_dir.path}: {problem}", file=sys.stderr)
     gate = SigningGate(vehicle.store, clock, key, vehicle.system_id, armed=lambda: vehicle.commander.armed,
@@ -365,6 +365,7 @@ def _log(ap: Autopilot, now_us: int) -> None:
         ap.rerun.event(event.time_us, int(event.severity), event.text)
     if ap.rerun.wants_sample(now_us):
         ap.rerun.mode(now_us, ap.vehicle.commander.mode.name)
+        ap.rerun.signing(now_us, ap.signing.counters)
         ap.rerun.record(ap.vehicle.log_sample())
 
 
@@ -386,13 +387,11 @@ def main(argv: list[str] | None = None) -> int:
         ap.close()
     bad = sum(link.stats().bad_datagrams for link in ap.links)
     error = ap.vehicle.estimation.position_error
-    signed = ap.signing.counters
     wall_s = max(time.monotonic() - wall_start_s, 1e-9)
     print(f"treehop-autopilot: stopped at {ap.clock.now_us() / 1e6:.1f} s simulated after {ap.steps} steps "
           f"({ap.clock.now_us() * 1e-6 / wall_s:.1f}x achieved); {ap.driver.late_count} late re-anchors; "
           f"{bad} bad datagrams; {ap.internal_errors} internal errors; "
           f"estimator position error RMS {error.rms_m:.3f} m, max {error.max_m:.3f} m; "
-          f"signing {'on' if ap.signing.active else 'off'}: {signed.authenticated} authenticated, "
-          f"{signed.unsigned_allowed} unsigned allowed, {signed.badsig} badsig, {signed.rejected} rejected; "
-          f"{ap.vehicle.senders.refused} refused from other systems", file=sys.stderr)
+          f"signing {'on' if ap.signing.active else 'off'}: {ap.signing.counters.summary()}; "
+          f"{ap.vehicle.senders.summary()}", file=sys.stderr)
     return 0

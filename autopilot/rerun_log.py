@@ -21,6 +21,8 @@ Entities (3D in the map's ENU frame, z up; series in the autopilot's NED/FRD fra
   autopilot/estimate/position/{north,east,down}   Scalars [estimate, truth], m (NED): the estimator against the truth
   autopilot/estimate/velocity/{north,east,down}   Scalars [estimate, truth], m/s (NED)
   autopilot/mode              TextLog on each change (PX4 mode name)
+  autopilot/signing           Scalars [authenticated, unsigned allowed, then one per Rejection], frames since
+                              start, on each change (autopilot/signing_gate.py)
   autopilot/events            TextLog: STATUSTEXT events (arming, modes, failsafes, crashes)
 """
 
@@ -30,6 +32,7 @@ import numpy as np
 import rerun as rr
 from scipy.spatial.transform import Rotation
 
+from autopilot.signing_gate import Rejection, SigningCounters
 from autopilot.vehicle import LogSample
 from sim.frames import ned_to_enu
 
@@ -66,6 +69,7 @@ class AutopilotRerunLog:
         self._next_trail_us = 0
         self._last_flush_us = 0
         self._last_mode: str | None = None
+        self._last_signing: tuple[int, ...] = ()
         self._log_vehicle(vehicle_half_extents_m)
         self._log_series_names()
 
@@ -91,6 +95,8 @@ class AutopilotRerunLog:
         self._rec.log("autopilot/attitude", rr.SeriesLines(names=list(_AXES_FRD)), static=True)
         self._rec.log("autopilot/rotors", rr.SeriesLines(names=["u1", "u2", "u3", "u4"]), static=True)
         self._rec.log("autopilot/armed", rr.SeriesLines(names=["armed"]), static=True)
+        signing_names = ["authenticated", "unsigned allowed", *(f"rejected: {r.value}" for r in Rejection)]
+        self._rec.log("autopilot/signing", rr.SeriesLines(names=signing_names), static=True)
 
     def wants_sample(self, now_us: int) -> bool:
         """True when a sample is due (every SAMPLE_INTERVAL_US); the caller then builds and records one."""
@@ -116,6 +122,13 @@ class AutopilotRerunLog:
             self._last_mode = name
             self._set_time(now_us)
             self._rec.log("autopilot/mode", rr.TextLog(name, level=rr.TextLogLevel.INFO))
+
+    def signing(self, now_us: int, counters: SigningCounters) -> None:
+        values = (counters.authenticated, counters.unsigned_allowed, *counters.rejected_by.values())
+        if values != self._last_signing:
+            self._last_signing = values
+            self._set_time(now_us)
+            self._rec.log("autopilot/signing", rr.Scalars([float(v) for v in values]))
 
     def flush(self) -> None:
         """Send the buffered rows in columns."""

@@ -29,6 +29,8 @@ class SenderCheck:
         self._params = params
         self.signing_active = signing_active
         self.refused = 0
+        self.heartbeats_ignored = 0
+        """GCS heartbeats that did not feed the data-link timer: another system's, or unsigned while a key is set."""
 
     def is_gcs(self, msg: MAVLinkMessage) -> bool:
         gcs = int(self._params.get("MAV_GCS_SYSID"))
@@ -42,6 +44,12 @@ class SenderCheck:
         return False
 
     def feeds_link_timer(self, msg: MAVLinkMessage) -> bool:
-        if msg.type != MavType.GCS or not self.is_gcs(msg):
+        if msg.type != MavType.GCS:
             return False
-        return msg.get_signed() or not self.signing_active()
+        if self.is_gcs(msg) and (msg.get_signed() or not self.signing_active()):
+            return True
+        self.heartbeats_ignored += 1
+        return False
+
+    def summary(self) -> str:
+        return f"{self.refused} refused from other systems, {self.heartbeats_ignored} GCS heartbeats ignored"

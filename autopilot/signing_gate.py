@@ -11,8 +11,8 @@ Where signing is required, an unsigned or MAVLink 1 frame passes only when its m
 PX4's unsigned allowlist (HEARTBEAT, RADIO_STATUS, ADSB_VEHICLE, COLLISION), and it is not
 authenticated: an unsigned HEARTBEAT does not feed the data-link timer while a key is set (see
 autopilot/sender_check.py). A signed frame that fails verification (wrong key, replay, a new
-stream over a minute old, a changed link id) is always dropped and counted in `badsig`; every
-dropped frame is counted in `rejected`.
+stream over a minute old, a changed link id) is always dropped. Every dropped frame is counted by
+its reason (`SigningCounters.rejected_by`); the exit line and the .rrd (autopilot/signing) show them.
 
 SETUP_SIGNING is taken when disarmed and either signed with the current key or heard on the
 secure link; an all-zero key turns signing off only when the request is signed. It is consumed
@@ -20,8 +20,8 @@ here (never forwarded to the vehicle, never in the .tlog) and its outcome is an 
 """
 
 from collections.abc import Callable
-from dataclasses import dataclass
-from enum import IntEnum
+from dataclasses import dataclass, field
+from enum import Enum, IntEnum
 
 from autopilot.types import Event, ParamReader
 from sim.mavlink import MAVLinkMessage, MavSeverity, mavlink
@@ -41,14 +41,43 @@ class SignCfg(IntEnum):
     ALWAYS = 2
 
 
+class Rejection(Enum):
+    """Why the policy dropped a frame."""
+
+    UNSIGNED = "unsigned"
+    MAVLINK1 = "MAVLink 1"
+    NO_KEY = "no key to verify"
+    BAD_SIGNATURE = "bad signature"  # a wrong key, or a valid frame with its link id changed
+    REPLAYED = "replayed"
+    STALE_STREAM = "stale stream"
+
+
+_REJECTION_OF = {Verdict.BAD_SIGNATURE: Rejection.BAD_SIGNATURE, Verdict.REPLAYED: Rejection.REPLAYED,
+                 Verdict.STALE_STREAM: Rejection.STALE_STREAM}
+_SIGNED_BADLY = (Rejection.BAD_SIGNATURE, Rejection.REPLAYED, Rejection.STALE_STREAM)
+
+
 @dataclass(slots=True)
 class SigningCounters:
     """Frames seen by the policy since start."""
 
     authenticated: int = 0
     unsigned_allowed: int = 0
-    badsig: int = 0
-    rejected: int = 0
+    rejected_by: dict[Rejection, int] = field(default_factory=lambda: dict.fromkeys(Rejection, 0))
+
+    @property
+    def badsig(self) -> int:
+        """Signed frames that failed verification (pymavlink's badsig_count)."""
+        return sum(self.rejected_by[reason] for reason in _SIGNED_BADLY)
+
+    @property
+    def rejected(self) -> int:
+        return sum(self.rejected_by.values())
+
+    def summary(self) -> str:
+        reasons = ", ".join(f"{reason.value} {count}" for reason, count in self.rejected_by.items())
+        return (f"{self.authenticated} authenticated, {self.unsigned_allowed} unsigned allowed, {self.badsig} badsig, "
+                f"{self.rejected} rejected ({reasons})")
 
 
 class SigningGate:
@@ -89,17 +118,17 @@ class SigningGate:
         """Whether `msg` (as received, on a link that is `secure` or not) reaches the vehicle."""
         frame = bytes(msg.get_msgbuf())
         authenticated = False
-        if signed_frame(frame) is not None and self._verifier is not None:
+        signed = signed_frame(frame) is not None
+        if signed and self._verifier is not None:
             verdict = self._verifier.verify(frame)
             if verdict is not Verdict.ACCEPTED:
-                self.counters.badsig += 1
-                return self._reject()
+                return self._reject(_REJECTION_OF[verdict])
             authenticated = True
             self.counters.authenticated += 1
         elif self.required(secure):
             provisioning = secure and msg.get_msgId() == mavlink.MAVLINK_MSG_ID_SETUP_SIGNING
             if msg.get_msgId() not in UNSIGNED_ALLOWLIST and not provisioning:
-                return self._reject()
+                return self._reject(_unverifiable(frame, signed))
             self.counters.unsigned_allowed += 1
         msg._signed = authenticated  # what pymavlink's get_signed() reports: verified with our key
         if msg.get_msgId() == mavlink.MAVLINK_MSG_ID_SETUP_SIGNING:
@@ -107,8 +136,8 @@ class SigningGate:
             return False
         return True
 
-    def _reject(self) -> bool:
-        self.counters.rejected += 1
+    def _reject(self, reason: Rejection) -> bool:
+        self.counters.rejected_by[reason] += 1
         return False
 
     def _setup_signing(self, msg: MAVLinkMessage, secure: bool, now_us: int) -> None:
@@ -142,3 +171,10 @@ class SigningGate:
     def drain_events(self) -> list[Event]:
         events, self.events = self.events, []
         return events
+
+
+def _unverifiable(frame: bytes, signed: bool) -> Rejection:
+    """Why a frame the policy cannot verify was dropped where signing is required."""
+    if signed:
+        return Rejection.NO_KEY
+    return Rejection.MAVLINK1 if frame[0] == mavlink.PROTOCOL_MARKER_V1 else Rejection.UNSIGNED

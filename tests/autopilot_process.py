@@ -28,6 +28,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sim.clock import SPEEDUP_MAX
 from sim.mavlink import px4_ports
 
 ORIGIN_AT_DEFAULT_HOME = ("--origin", "47.397742,8.545594,488")
@@ -86,7 +87,8 @@ class AutopilotProcess:
 def autopilot_command(instance: int, map_path: Path | None, start_enu_m: Sequence[float] | None, speedup: float,
                       run_dir: Path | None = None, extra_args: Sequence[str] = ()) -> list[str]:
     """The command line; map_path None flies the default world (no --map), start_enu_m None the map's start."""
-    cmd = [sys.executable, "-m", "autopilot", "--instance", str(instance), "--speedup", f"{speedup:g}"]
+    speed = "max" if speedup == SPEEDUP_MAX else f"{speedup:g}"
+    cmd = [sys.executable, "-m", "autopilot", "--instance", str(instance), "--speedup", speed]
     if map_path is not None:
         cmd += ["--map", str(map_path)]
     if start_enu_m is not None:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import math
-from collections.abc import AsyncIterator, Awaitable, Callable
+from collections.abc import AsyncIterator, Awaitable, Callable, Sequence
 from typing import Any, TypeVar
 
 import mavsdk_grpc as mavsdk
@@ -75,9 +75,10 @@ async def until(stream: Callable[[], AsyncIterator[T]], accept: Callable[[T], bo
 
 
 @contextlib.asynccontextmanager
-async def px4_drone(instance: int, speedup: float = SPEEDUP) -> AsyncIterator[mavsdk.System]:
+async def px4_drone(instance: int, speedup: float = SPEEDUP,
+                    extra_args: Sequence[str] = ()) -> AsyncIterator[mavsdk.System]:
     """The autopilot in the default world and a connected mavsdk-grpc System, as every example starts."""
-    with running_autopilot(instance, None, None, speedup=speedup) as ap:
+    with running_autopilot(instance, None, None, speedup=speedup, extra_args=extra_args) as ap:
         drone = mavsdk.System(port=GRPC_PORT_BASE + instance)
         try:
             await step(drone.connect(system_address=f"udpin://0.0.0.0:{ap.api_client_port}"), "connect")

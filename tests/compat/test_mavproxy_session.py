@@ -1,64 +1,19 @@
 """MAVProxy 1.8 drives the real autopilot process on its GCS link: connects, completes the parameter
 download, reads and writes a parameter, arms and takes off with its own commands."""
 
-import queue
-import re
 import subprocess
 import sys
-import threading
-import time
-from pathlib import Path
 
 import pytest
 
 from tests.autopilot_process import running_autopilot
+from tests.compat.mavproxy_console import MAVPROXY, Console
 from tests.conftest import SHIPPED_MAPS_DIR
 
 pytestmark = pytest.mark.compat
 
 INSTANCE = 17
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
-MAVPROXY = Path(sys.executable).with_name("mavproxy.py")
-
-
-class Console:
-    """MAVProxy's console: commands on stdin, every output line collected by a reader thread."""
-
-    def __init__(self, proc: subprocess.Popen) -> None:
-        self._proc = proc
-        self._lines: queue.Queue[str] = queue.Queue()
-        self.transcript: list[str] = []
-        threading.Thread(target=self._read, daemon=True).start()
-
-    def _read(self) -> None:
-        for line in self._proc.stdout:
-            self._lines.put(line.rstrip("\n"))
-
-    def send(self, command: str) -> None:
-        self._proc.stdin.write(command + "\n")
-        self._proc.stdin.flush()
-
-    def expect(self, pattern: str, timeout_s: float = 15.0) -> re.Match:
-        deadline = time.monotonic() + timeout_s
-        regex = re.compile(pattern)
-        while time.monotonic() < deadline:
-            try:
-                line = self._lines.get(timeout=0.2)
-            except queue.Empty:
-                continue
-            self.transcript.append(line)
-            if match := regex.search(line):
-                return match
-        raise AssertionError(f"MAVProxy never printed /{pattern}/; it printed:\n" + "\n".join(self.transcript[-40:]))
-
-    def show_until(self, name: str, value: float, tries: int = 10) -> bool:
-        """`param show name` until it prints value (a set is echoed asynchronously)."""
-        for _ in range(tries):
-            self.send(f"param show {name}")
-            if float(self.expect(rf"{name}\s+([-\d.]+)").group(1)) == value:
-                return True
-            time.sleep(0.3)
-        return False
 
 
 def test_mavproxy_downloads_parameters_arms_and_takes_off(tmp_path):

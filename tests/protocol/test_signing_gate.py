@@ -10,7 +10,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.link import parse_datagram
 from autopilot.params import ParamStore
 from autopilot.sender_check import SenderCheck
-from autopilot.signing_gate import SigningGate
+from autopilot.signing_gate import Rejection, SigningGate
 from sim.mavlink.signing import DISABLED_KEY, SIGNING_EPOCH_UNIX_S, FrameSigner, SigningClock
 
 pytestmark = pytest.mark.protocol
@@ -71,6 +71,19 @@ def test_the_acceptance_matrix_on_a_link_that_requires_signing() -> None:
     assert h.admit(mavlink.MAVLink_radio_status_message(0, 0, 0, 0, 0, 0, 0).pack(encoder))
     c = h.gate.counters
     assert (c.authenticated, c.badsig, c.rejected, c.unsigned_allowed) == (1, 3, 5, 2)
+    assert c.rejected_by == {Rejection.REPLAYED: 1, Rejection.UNSIGNED: 1, Rejection.MAVLINK1: 1,
+                             Rejection.BAD_SIGNATURE: 2, Rejection.STALE_STREAM: 0, Rejection.NO_KEY: 0}
+
+
+def test_a_stale_new_stream_and_a_signed_frame_without_a_key_are_counted_apart() -> None:
+    h = Harness()
+    old = FrameSigner(mavlink.MAVLink(None, srcSystem=255, srcComponent=190), 3, SigningClock(lambda: NOW_S - 120), KEY)
+    assert not h.admit(old.pack(arm()))
+    no_key = Harness(key=None, cfg=2)
+    assert not no_key.admit(packer(KEY).pack(arm()))
+    assert h.gate.counters.rejected_by[Rejection.STALE_STREAM] == 1
+    assert no_key.gate.counters.rejected_by[Rejection.NO_KEY] == 1 and no_key.gate.counters.badsig == 0
+    assert "1 rejected (unsigned 0, MAVLink 1 0, no key to verify 1," in no_key.gate.counters.summary()
 
 
 def test_what_each_setting_requires() -> None:
@@ -131,3 +144,5 @@ def test_the_sender_check() -> None:
     assert not check.feeds_link_timer(from_gcs)
     (signed,), _ = parse_datagram(packer(KEY).pack(heartbeat()))
     assert h.gate.admit(signed, False, 0) and check.feeds_link_timer(signed)
+    assert check.heartbeats_ignored == 2  # the one from 77 and the unsigned one while a key is set
+    assert check.summary() == "1 refused from other systems, 2 GCS heartbeats ignored"

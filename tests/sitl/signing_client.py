@@ -5,6 +5,7 @@ import os
 
 os.environ["MAVLINK20"] = "1"
 
+import re
 import socket
 import time
 from collections.abc import Callable
@@ -27,6 +28,18 @@ def params_file(path: Path, **values: float) -> Path:
         store.set(name, value)
     save_params_file(store, path)
     return path
+
+
+def exit_counters(stderr: str) -> dict[str, int]:
+    """The exit line's signing counters, the rejections by reason under their Rejection values."""
+    found = re.search(r"(\d+) authenticated, (\d+) unsigned allowed, (\d+) badsig, (\d+) rejected \(([^)]*)\)", stderr)
+    assert found, stderr
+    counts = dict(zip(("authenticated", "unsigned_allowed", "badsig", "rejected"), map(int, found.groups()[:4]),
+                      strict=True))
+    for part in found.group(5).split(", "):
+        reason, _, count = part.rpartition(" ")
+        counts[reason] = int(count)
+    return counts
 
 
 def signer(key: bytes | None, link_id: int = 0, wall_clock_s: Callable[[], float] = time.time,

@@ -2,7 +2,6 @@
 poisoning and the timestamp across kill -9, SETUP_SIGNING hygiene (and the key in no file of the run)."""
 
 import os
-import re
 import signal
 import socket
 import struct
@@ -10,24 +9,20 @@ import time
 
 import pytest
 
+from autopilot.signing_gate import Rejection
 from autopilot.state_dir import SIGNING_FILE, SigningState, StateDir
 from sim.mavlink import mavlink
 from sim.mavlink.signing import DISABLED_KEY, signed_frame, signing_timestamp
 from tests.autopilot_process import running_autopilot, start_autopilot
-from tests.sitl.signing_client import ARM, DISARM, RawClient, arm_command, params_file, signer
+from tests.rrd_reader import read_component
+from tests.sitl.signing_client import ARM, DISARM, RawClient, arm_command, exit_counters, params_file, signer
 
 pytestmark = pytest.mark.sitl
 
-MATRIX_INSTANCE, POISON_INSTANCE, SETUP_INSTANCE = 30, 31, 32
+MATRIX_INSTANCE, POISON_INSTANCE, SETUP_INSTANCE = 140, 141, 142
 KEY = bytes(range(7, 39))
 WRONG_KEY = bytes(range(50, 82))
 MAVSDK_LIKE = ("--speedup", "5")
-
-
-def exit_counters(stderr: str) -> dict[str, int]:
-    found = re.search(r"(\d+) authenticated, (\d+) unsigned allowed, (\d+) badsig, (\d+) rejected", stderr)
-    assert found, stderr
-    return dict(zip(("authenticated", "unsigned_allowed", "badsig", "rejected"), map(int, found.groups()), strict=True))
 
 
 def test_acceptance_matrix(tmp_path) -> None:
@@ -35,7 +30,7 @@ def test_acceptance_matrix(tmp_path) -> None:
     key_file = tmp_path / "key"
     key_file.write_text(KEY.hex())
     args = ("--signing-key", str(key_file), "--params", str(params_file(tmp_path / "p.params", MAV_SIGN_CFG=2)))
-    with running_autopilot(MATRIX_INSTANCE, None, None, speedup=5, extra_args=args) as ap:
+    with running_autopilot(MATRIX_INSTANCE, None, None, speedup=5, run_dir=tmp_path / "run", extra_args=args) as ap:
         client = RawClient(ap)
         good = signer(KEY)
         plain = mavlink.MAVLink(None, srcSystem=245, srcComponent=190)
@@ -66,6 +61,11 @@ def test_acceptance_matrix(tmp_path) -> None:
     assert counters["authenticated"] == 2 and counters["unsigned_allowed"] >= 2
     assert counters["badsig"] == 4  # wrong key, stale stream, other link id, replay
     assert counters["rejected"] == 6  # those four, the unsigned and the MAVLink 1 ARM
+    by_reason = {reason.value: counters[reason.value] for reason in Rejection}
+    assert by_reason == {"unsigned": 1, "MAVLink 1": 1, "no key to verify": 0, "bad signature": 2, "replayed": 1,
+                         "stale stream": 1}
+    _, rows = read_component(tmp_path / "run" / "autopilot.rrd", "/autopilot/signing", "Scalars:scalars")
+    assert list(rows[-1][2:]) == [float(n) for n in by_reason.values()]  # the .rrd's last count, as at exit
 
 
 def test_timestamp_poisoning_and_the_timestamp_across_kill_9(tmp_path) -> None:

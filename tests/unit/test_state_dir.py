@@ -100,3 +100,14 @@ def test_a_stored_parameter_the_table_refuses_is_skipped(tmp_path) -> None:
     store = ParamStore.default()
     restore_params(state, store)
     assert store.get("NAV_DLL_ACT") == 1 and len(state.problems) == 2
+
+
+def test_reset_writes_the_defaults_over_the_stored_state(tmp_path) -> None:
+    state = StateDir(tmp_path)
+    state.save_params({"MPC_XY_CRUISE": 2.0})
+    state.save_mission(items(3))
+    keeper = InstanceState(state, ParamStore.default(), MissionStore(), SigningClock(lambda: 1.5e9), None,
+                           lambda: 0.0, reset=True)
+    keeper.update()
+    assert keeper.saves == 2
+    assert StateDir(tmp_path).load_params() == {} and StateDir(tmp_path).load_mission() == ()
