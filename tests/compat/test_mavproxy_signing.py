@@ -47,4 +47,4 @@ def test_mavproxy_signing_setup_key_and_rotation(tmp_path) -> None:
             console.expect(DISARMED)
         counters = exit_counters(ap.stop())
     assert counters["unsigned"] >= 1 and counters["bad signature"] >= 1
-    assert counters["authenticated"] > 10
+    assert counters["authenticated"] >= 5  # the two ARMs, two DISARMs and the rotation, signed by MAVProxy
