@@ -28,6 +28,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sim.clock import SPEEDUP_MAX
 from sim.mavlink import px4_ports
 from tests.udp_ports import claim_instance
 
@@ -88,7 +89,8 @@ def autopilot_command(instance: int, map_path: Path | None, start_enu_m: Sequenc
                       run_dir: Path | None = None, extra_args: Sequence[str] = ()) -> list[str]:
     """The command line; map_path None flies the default world (no --map), start_enu_m None the map's start."""
     claim_instance(instance)
-    cmd = [sys.executable, "-m", "autopilot", "--instance", str(instance), "--speedup", f"{speedup:g}"]
+    speed = "max" if speedup == SPEEDUP_MAX else f"{speedup:g}"
+    cmd = [sys.executable, "-m", "autopilot", "--instance", str(instance), "--speedup", speed]
     if map_path is not None:
         cmd += ["--map", str(map_path)]
     if start_enu_m is not None:

@@ -14,10 +14,9 @@ from sim.mavlink import DEG_E7, FlightMode, MavCmd, MavFrame, MavMissionType
 from tests.autopilot_process import mavlink_client, running_autopilot, send_command
 from tests.conftest import SHIPPED_MAPS_DIR
 
-pytestmark = pytest.mark.sitl
-
 M = mavlink
 INSTANCE = 100
+pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
 START = (5.0, 5.0, 1.5)
 SPOOFER = 77

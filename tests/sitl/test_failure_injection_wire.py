@@ -14,10 +14,9 @@ from autopilot.param_protocol import int_to_wire
 from sim.mavlink import FlightMode
 from tests.autopilot_process import mavlink_client, running_autopilot
 
-pytestmark = pytest.mark.sitl
-
 M = mavlink
 INSTANCE, CLI_INSTANCE = 120, 121
+pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE, CLI_INSTANCE)]
 SPEEDUP = 20.0
 WALL_LIMIT_S = 30.0
 LOITER = FlightMode.LOITER.custom_mode

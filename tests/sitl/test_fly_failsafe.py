@@ -8,15 +8,15 @@ import sys
 
 import pytest
 
+from sim.mavlink.ports import GCS_REMOTE_PORT
 from tests.autopilot_process import running_autopilot
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
 from tests.flight_process import FLIGHT_ENV
 
-pytestmark = pytest.mark.sitl
-
 FOREST = SHIPPED_MAPS_DIR / "forest.txt"
 START_ENU_M = (2.0, 8.0, 1.5)
 INSTANCE = 101
+pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE, ports=(GCS_REMOTE_PORT,))]
 TIMEOUT_S = 120
 
 
