@@ -11,9 +11,12 @@ import uuid
 import numpy as np
 
 from gcs.commands.plan import add_plan_arguments, endpoints_from_args, plan_options_from_args
-from gcs.flight.flight_link import FlightError, FlightLink
+from gcs.flight.failover import Failover, VehicleFailoverError
+from gcs.flight.flight_link import FlightError, FlightLink, LinkLostError
+from gcs.flight.gcs_heartbeat import GcsHeartbeat
 from gcs.flight.landing_guard import FlightInterruptedError, InterruptLanding, land_on_interrupt
-from gcs.flight.lossy_link import LossyLink
+from gcs.flight.link_loss import after_link_loss
+from gcs.flight.lossy_link import LossyLink, Outage, outage_ticker
 from gcs.flight.procedure import FlightInputs, FlightProcedure, wait_until_ready
 from gcs.flight.recorder import FlightRecord
 from gcs.flight.rerun_recording import open_recording
@@ -67,6 +70,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="with --spawn-autopilot: a treehop-link relay losing PCT %% of datagrams each way")
     parser.add_argument("--link-jitter", type=float, metavar="MS", help="the relay's latency: 50 ms +- MS (default 0)")
     parser.add_argument("--link-seed", type=int, default=0, help="the relay's seed (default 0)")
+    parser.add_argument("--link-outage", type=Outage.parse, metavar="AT,FOR",
+                        help="the relay passes nothing for FOR s of simulated time, AT s after the flight began "
+                             "following the plan (to see the vehicle's failsafes)")
     parser.add_argument("--signing-key", type=pathlib.Path, metavar="FILE",
                         help="sign every message with this key (treehop-gcs keygen); a spawned autopilot gets it too")
     parser.set_defaults(run=run)
@@ -93,7 +99,8 @@ def run(args: argparse.Namespace) -> int:
     recording_id = str(uuid.uuid4())
     with contextlib.ExitStack() as cleanup:
         autopilot = None
-        relay = _lossy_link(args, cleanup) if args.link_drop is not None or args.link_jitter is not None else None
+        wants_relay = any(v is not None for v in (args.link_drop, args.link_jitter, args.link_outage))
+        relay = _lossy_link(args, cleanup) if wants_relay else None
         if args.spawn_autopilot:
             autopilot = SpawnedAutopilot(AutopilotLaunch(args.map, vec3.as_vec3(start_enu_m), args.instance,
                                                          args.speedup, run_dir, recording_id, wind,
@@ -107,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
         cleanup.callback(connection.close)
         record = FlightRecord()
         link = FlightLink(connection, system_id, observers=(record.observe,))
+        link.tickers.append(GcsHeartbeat(link.send, link.estimated_now_us).tick)
         _connect(link, url, start_enu_m, autopilot)
         if autopilot is not None:
             link.tickers.append(autopilot.check_running)
@@ -122,8 +130,11 @@ def run(args: argparse.Namespace) -> int:
               f"{plan.stats.duration_s:.1f} s; flying in {args.mode} mode")
         flight_log = FlightLog(rec, record, plan.trajectory.pos_enu_m, goal_enu_m)
         link.tickers.append(flight_log.tick)
+        if relay is not None and args.link_outage is not None:
+            link.tickers.append(outage_ticker(relay, args.link_outage, lambda: record.follow_start_us,
+                                              lambda: link.view.time_us))
         landing = InterruptLanding(world, plan.trajectory.pos_enu_m, LocalProjection(*plan.options.home))
-        failure, interrupted = _fly(link, FlightInputs(plan.mission_items, plan.trajectory, plan.home_enu_m,
+        failure, interrupted, failover = _fly(link, FlightInputs(plan.mission_items, plan.trajectory, plan.home_enu_m,
                                                        plan.goal_enu_m, args.mode), record, landing)
         flight_log.flush()
         if autopilot is not None:
@@ -131,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
         truth = load_truth(run_dir) if autopilot is not None else None
         summary = summarize(record, FlightFacts(str(args.map), start_enu_m, goal_enu_m, options.seed, args.mode,
                                                 args.speedup, plan.trajectory.pos_enu_m, len(link.view.crash_reports),
-                                                time.monotonic() - wall_start_s, interrupted, link.wall_s()),
+                                                time.monotonic() - wall_start_s, interrupted, link.wall_s(),
+                                                failover.as_dict() if failover else None),
                             world, truth)
         summary.write(run_dir / "summary.json")
         print(summary.table())
@@ -143,22 +155,30 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _fly(link: FlightLink, inputs: FlightInputs, record: FlightRecord,
-         landing: InterruptLanding) -> tuple[str | None, bool]:
-    """Fly; (the reason it failed or None, whether the user interrupted it)."""
+         landing: InterruptLanding) -> tuple[str | None, bool, Failover | None]:
+    """Fly; (the reason it failed or None, whether the user interrupted it, what the vehicle did on its own)."""
     status = StatusLine()
+    procedure = FlightProcedure(link, inputs, record, status)
     try:
         with land_on_interrupt(link, status, landing, record):
-            FlightProcedure(link, inputs, record, status).run()
+            try:
+                procedure.run()
+            except LinkLostError as lost:
+                status.event(f"{lost}: waiting for it to come back")
+                raise VehicleFailoverError(after_link_loss(link, procedure.watch_at_loss())) from None
+    except VehicleFailoverError as error:
+        status.event(f"flight failed: {error}")
+        return str(error), False, error.failover
     except (FlightError, FlightInterruptedError) as error:
         status.event(f"flight failed: {error}")
-        return str(error), isinstance(error, FlightInterruptedError)
-    return None, False
+        return str(error), isinstance(error, FlightInterruptedError), None
+    return None, False, None
 
 
 def _lossy_link(args: argparse.Namespace, cleanup: contextlib.ExitStack) -> LossyLink:
     if not args.spawn_autopilot or args.connect:
-        raise UserError("--link-drop/--link-jitter put a relay before a spawned autopilot: use --spawn-autopilot "
-                        "without --connect (or run treehop-link yourself)")
+        raise UserError("--link-drop/--link-jitter/--link-outage put a relay before a spawned autopilot: "
+                        "use --spawn-autopilot without --connect (or run treehop-link yourself)")
     relay = LossyLink(args.instance, args.link_drop or 0.0, args.link_jitter or 0.0, args.link_seed, args.speedup)
     print(f"link: {relay.describe} between the ground station and the autopilot", flush=True)
     cleanup.callback(lambda: print(f"link {relay.describe}: {relay.close()}", flush=True))

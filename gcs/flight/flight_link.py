@@ -6,12 +6,21 @@ machines of gcs/link/) runs on the vehicle's simulated time as its telemetry rep
 only part of the flight that reads the wall clock, for what simulated time cannot tell: a vehicle
 that went silent (no heartbeat for HEARTBEAT_LOSS_S), one whose clock stopped while it talks, no
 heartbeat heard at all, and the speed-up achieved.
+
+Each exchange retries as MAVSDK's clients do (four sends 0.5 s apart, gcs/link/). Over LP(20, 25)
+a round trip is lost 36 % of the time, so 1.7 % of exchanges end unanswered, and a flight has a
+dozen of them; so, as a MAVSDK application that gets a Timeout checks the vehicle and asks again,
+an unanswered command or parameter set counts as done when the telemetry shows it took effect
+(the armed bit, the mode) and otherwise starts over, up to EXCHANGE_ATTEMPTS times. A refusal is
+an answer and stands. The vehicle acts on a repeated command once, so asking again is safe.
 """
 
+import math
 import time
 from collections.abc import Callable
-from typing import Protocol
+from typing import Protocol, TypeVar
 
+from gcs.flight.vehicle_clock import VehicleClock
 from gcs.flight.vehicle_view import VehicleView
 from gcs.link.command_sender import command_int, command_long
 from gcs.link.connection import GCS_COMPONENT_ID, GCS_SYSTEM_ID, GcsConnection
@@ -26,12 +35,18 @@ DRAINED_BELOW_MESSAGES = 8
 EXCHANGE_PUMP_S = 0.005
 WAIT_PUMP_S = 0.02
 HEARTBEAT_PUMP_S = 0.1
+EXCHANGE_ATTEMPTS = 3
+MIN_SPEEDUP = 0.1  # a vehicle clock estimated slower than this is treated as this slow
 
 MessageObserver = Callable[[Message], None]
 
 
 class FlightError(Exception):
     """The flight failed (link lost, command refused, crash, goal not reached): a clear one-line reason."""
+
+
+class LinkLostError(FlightError):
+    """No heartbeat from the vehicle for HEARTBEAT_LOSS_S of wall time."""
 
 
 class Exchange(Protocol):
@@ -44,6 +59,16 @@ class Exchange(Protocol):
     def on_message(self, msg: Message, now_us: int) -> list[Message]: ...
 
 
+class AnsweredExchange(Exchange, Protocol):
+    @property
+    def answered(self) -> bool:
+        """The vehicle replied (an ACK of any result, a parameter echo), even if it refused."""
+        ...
+
+
+E = TypeVar("E", bound=AnsweredExchange)
+
+
 class FlightLink:
     """A connection to system `system_id` plus what it has told us of the vehicle (`view`)."""
 
@@ -52,9 +77,12 @@ class FlightLink:
         self.connection = connection
         self._wall_clock_s = wall_clock_s
         self.view = VehicleView(wanted_system_id=system_id)
+        self.clock = VehicleClock()
         self.target = Target(system_id, own_sysid=GCS_SYSTEM_ID, own_compid=GCS_COMPONENT_ID)
         self._observers = observers
         self.tickers: list[Callable[[], None]] = []  # run after every pump: streams that must not pause
+        self.next_due_us: list[Callable[[], int]] = []
+        """When (vehicle time) a stream among the tickers sends next: a pump waits no longer than that."""
         now_s = wall_clock_s()
         self._last_heartbeat_wall_s = self._last_pump_wall_s = self._last_time_wall_s = now_s
         self._seen_heartbeats = 0
@@ -64,6 +92,13 @@ class FlightLink:
     def now_us(self) -> int:
         """The vehicle's simulated time, as its telemetry last reported it: the clock of every wait."""
         return self.view.time_us
+
+    def estimated_now_us(self, max_ahead_us: float = math.inf) -> int:
+        """The vehicle's time now, between its stamps (VehicleClock): what streams it times out on are paced by."""
+        return self.clock.now_us(self._wall_clock_s(), max_ahead_us)
+
+    def _wall_s_until(self, time_us: int) -> float:
+        return max(0.0, (time_us - self.estimated_now_us()) * 1e-6 / max(self.clock.speedup, MIN_SPEEDUP))
 
     def wall_s(self) -> float:
         """The monotonic wall clock, to measure the speed-up achieved (never to time a wait)."""
@@ -76,16 +111,24 @@ class FlightLink:
         """Receive what is waiting (up to `timeout_s`), update the view, and check the link is alive.
 
         Returns (and shows the observers) only the vehicle's own messages."""
-        received = self.connection.recv(timeout_s)
+        messages = self.listen(timeout_s)
+        self._check_alive(self._wall_clock_s())
+        return messages
+
+    def listen(self, timeout_s: float) -> list[Message]:
+        """`pump` without judging the link: what a wait for a lost link's return uses."""
+        received = self.connection.recv(min([timeout_s, *(self._wall_s_until(due()) for due in self.next_due_us)]))
+        stamp_us = self.view.time_us
         for message in received:
             self.view.update(message)
+        if self.view.time_us != stamp_us:
+            self.clock.on_stamp(self.view.time_us, self._wall_clock_s())
         messages = [m for m in received if m.get_srcSystem() == self.view.wanted_system_id]
         for message in messages:
             for observer in self._observers:
                 observer(message)
         for ticker in self.tickers:
             ticker()
-        self._check_alive(self._wall_clock_s())
         return messages
 
     def _check_alive(self, now_s: float) -> None:
@@ -100,7 +143,8 @@ class FlightLink:
         if self.view.system_id is None:
             return
         if now_s - self._last_heartbeat_wall_s > HEARTBEAT_LOSS_S:
-            raise FlightError(f"link lost: no heartbeat from system {self.view.system_id} for {HEARTBEAT_LOSS_S:.0f} s")
+            raise LinkLostError(f"link lost: no heartbeat from system {self.view.system_id} "
+                                f"for {HEARTBEAT_LOSS_S:.0f} s")
         if now_s - self._last_time_wall_s > CLOCK_STALL_S:
             raise FlightError(f"the vehicle's clock stopped: no telemetry time from system {self.view.system_id} "
                               f"for {CLOCK_STALL_S:.0f} s")
@@ -145,9 +189,25 @@ class FlightLink:
             raise FlightError(f"{what} failed: {exchange.error}" if what else str(exchange.error))
         return exchange
 
-    def command(self, command: int, *params: float, what: str) -> None:
+    def run_until_answered(self, new_exchange: Callable[[], E], took_effect: Callable[[], bool] | None = None) -> None:
+        """Exchanges from `new_exchange` until one is answered (FlightError if that one failed) or, after an
+        unanswered one, the telemetry shows `took_effect`; FlightError after EXCHANGE_ATTEMPTS silences."""
+        for attempt in range(1, EXCHANGE_ATTEMPTS + 1):
+            exchange = new_exchange()
+            try:
+                self.run(exchange)
+                return
+            except FlightError as error:
+                if exchange.answered:
+                    raise
+                if attempt == EXCHANGE_ATTEMPTS:
+                    raise FlightError(f"{error}, {EXCHANGE_ATTEMPTS} times") from None
+            if took_effect is not None and took_effect():
+                return
+
+    def command(self, command: int, *params: float, what: str, took_effect: Callable[[], bool] | None = None) -> None:
         """COMMAND_LONG until its COMMAND_ACK; anything but ACCEPTED is a FlightError with the vehicle's reason."""
-        self.run(command_long(self.target, command, *params, what=what))
+        self.run_until_answered(lambda: command_long(self.target, command, *params, what=what), took_effect)
 
     def command_int(self, command: int, frame: int, params: tuple[float, float, float, float], lat_deg: float,
                     lon_deg: float, alt_m: float, what: str) -> None:
@@ -158,8 +218,9 @@ class FlightLink:
         armed = MavModeFlag.SAFETY_ARMED if self.view.armed else 0
         base = MavModeFlag.CUSTOM_MODE_ENABLED | armed
         main_mode, sub_mode = mode.value
-        self.command(MavCmd.DO_SET_MODE, base, main_mode, sub_mode, what=what)
+        self.command(MavCmd.DO_SET_MODE, base, main_mode, sub_mode, what=what,
+                     took_effect=lambda: self.view.mode is mode)
 
     def set_param(self, name: str, value: float) -> None:
         """PARAM_SET a float parameter and wait for the echo that carries the value."""
-        self.run(ParamSetter(self.target, name, value))
+        self.run_until_answered(lambda: ParamSetter(self.target, name, value))

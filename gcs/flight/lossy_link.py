@@ -5,11 +5,17 @@ The autopilot's API link sends to 14540+I, so the relay listens there; the groun
 a free port of its own, which is the relay's destination. The autopilot speaks first (its heartbeat),
 so the relay learns it as its peer. LP(d, j) is the same each way, so which direction the relay calls
 "up" does not matter.
+
+`--link-outage AT,FOR` adds a total outage of FOR seconds of simulated time, AT seconds after the
+flight began following the plan (the mission or the offboard trajectory): the vehicle's failsafes
+for a lost setpoint stream and a lost link, and what the ground station makes of them, on demand.
 """
 
 import math
 import socket
 import threading
+from collections.abc import Callable
+from dataclasses import dataclass
 
 from gcs.linksim import LinkOptions, Relay, lossy
 from gcs.linksim.cli import status_line
@@ -36,6 +42,9 @@ class LossyLink:
         self._thread = threading.Thread(target=self._relay.serve, args=(self._stop,), name="treehop-link", daemon=True)
         self._thread.start()
 
+    def outage(self, sim_s: float) -> None:
+        self._relay.outage(sim_s)
+
     def close(self) -> str:
         self._stop.set()
         self._thread.join(JOIN_TIMEOUT_S)
@@ -49,3 +58,38 @@ def _free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
         probe.bind((LOCALHOST, 0))
         return probe.getsockname()[1]
+
+
+@dataclass(frozen=True, slots=True)
+class Outage:
+    """`--link-outage AT,FOR`: seconds of simulated time."""
+
+    at_s: float
+    for_s: float
+
+    @staticmethod
+    def parse(text: str) -> "Outage":
+        parts = text.split(",")
+        try:
+            at_s, for_s = (float(p) for p in parts)
+        except ValueError:
+            raise UserError(f"--link-outage {text!r}: expected AT,FOR in seconds, e.g. 5,12") from None
+        if not (math.isfinite(at_s) and math.isfinite(for_s) and at_s >= 0.0 and for_s > 0.0):
+            raise UserError(f"--link-outage {text!r}: AT must be >= 0 and FOR > 0 seconds")
+        return Outage(at_s, for_s)
+
+
+def outage_ticker(link: LossyLink, outage: Outage, started_us: Callable[[], int | None],
+                  now_us: Callable[[], int]) -> Callable[[], None]:
+    """A FlightLink ticker that starts the outage once, `outage.at_s` after `started_us()` (None: not yet)."""
+    done = False
+
+    def tick() -> None:
+        nonlocal done
+        start_us = started_us()
+        if done or start_us is None or now_us() < start_us + outage.at_s * 1e6:
+            return
+        done = True
+        link.outage(outage.for_s)
+
+    return tick

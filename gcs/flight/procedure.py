@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gcs.flight.failover import FailoverWatch
 from gcs.flight.flight_link import FlightError, FlightLink
 from gcs.flight.mission_sync import download_mission, upload_mission
 from gcs.flight.offboard_stream import OffboardStream
@@ -24,6 +25,7 @@ READY_TIMEOUT_S = 20.0
 TAKEOFF_TOLERANCE_M = 0.15
 SETTLED_SPEED_MPS = 0.2
 OFFBOARD_PRIME_US = 1_000_000  # PX4 wants a live stream before it accepts OFFBOARD
+STREAM_MAX_AHEAD_US = 500_000  # half of PX4's COM_OF_LOSS_T: past it a silent vehicle gets no more setpoints
 LANDED_TIMEOUT_S = 60.0
 FLIGHT_TIME_ALLOWANCE = 1.5  # the flight may take this times the plan's duration, plus the slack below
 FLIGHT_TIME_SLACK_US = 30_000_000
@@ -87,6 +89,12 @@ class FlightProcedure:
         self.inputs = inputs
         self.record = record
         self.status = status
+        self.watch: FailoverWatch | None = None
+        """The mode the flight is flying, watched for the vehicle leaving it on its own."""
+
+    def watch_at_loss(self) -> FailoverWatch:
+        """The watch a lost link is reported against: the flown mode's, or one of the mode the vehicle was in."""
+        return self.watch if self.watch is not None else FailoverWatch(self.view, self.view.mode)
 
     def run(self) -> None:
         offboard = self.inputs.mode == "offboard"
@@ -124,10 +132,10 @@ class FlightProcedure:
         link.set_param("MIS_TAKEOFF_ALT", takeoff_height_m)
         # Take off straight after the ACK: a vehicle armed on the ground disarms itself after
         # COM_DISARM_PRFLT, which at 20x is half a wall second.
-        link.command(MavCmd.COMPONENT_ARM_DISARM, 1, what="arming")
+        link.command(MavCmd.COMPONENT_ARM_DISARM, 1, what="arming", took_effect=lambda: self.view.armed)
         self.record.takeoff_start_us = self.view.time_us
         self.record.takeoff_wall_s = link.wall_s()
-        link.command(MavCmd.NAV_TAKEOFF, what="take-off")
+        link.command(MavCmd.NAV_TAKEOFF, what="take-off", took_effect=self._taking_off)
         self._note(f"armed, taking off to {takeoff_height_m:.2f} m")
         target_z = float(self.inputs.start_enu_m[2])
         def at_start_height() -> bool:
@@ -142,6 +150,9 @@ class FlightProcedure:
 
         link.wait_until(at_start_height, 30.0, "the vehicle to reach the start height and hold")
 
+    def _taking_off(self) -> bool:
+        return self.view.mode is FlightMode.TAKEOFF or self.view.landed_state == MavLandedState.IN_AIR
+
     def _flight_deadline_us(self) -> int:
         return self.view.time_us + int(self.inputs.duration_us * FLIGHT_TIME_ALLOWANCE) + FLIGHT_TIME_SLACK_US
 
@@ -149,17 +160,20 @@ class FlightProcedure:
         link, view = self.link, self.view
         last_seq = len(self.inputs.mission_items) - 1
         link.set_mode(FlightMode.MISSION, what="mission start")
+        self.watch = watch = FailoverWatch(view, FlightMode.MISSION)
         self.record.follow_start_us = view.time_us
         self._note("mission started")
         deadline_us = self._flight_deadline_us()
         while view.mission_seq < last_seq:
             link.pump(0.02)
             self._check_crash()
+            watch.check()
             self.status.show(view, self.inputs.goal_enu_m, f"item {view.mission_seq} of {last_seq + 1}")
             if view.time_us > deadline_us:
                 raise FlightError(f"goal not reached: the mission was at item {view.mission_seq} of {last_seq + 1} "
                                   f"when its time ran out")
         self.record.follow_end_us = self.record.landing_start_us = view.time_us
+        self.watch = None
         self._note("landing at the goal")
 
     def fly_offboard(self) -> None:
@@ -167,14 +181,16 @@ class FlightProcedure:
         yaw_rad = 0.0
         stream = OffboardStream(inputs.trajectory, yaw_rad, link.target.sysid)
         def send_due() -> None:
-            message = stream.due(view.time_us)
+            message = stream.due(link.estimated_now_us(STREAM_MAX_AHEAD_US))
             if message is not None:
                 link.send(message)
         link.tickers.append(send_due)
+        link.next_due_us.append(stream.next_due_us)
         try:
             primed_us = view.time_us + OFFBOARD_PRIME_US
             link.wait_until(lambda: view.time_us >= primed_us, 10.0, "the offboard stream to prime")
             link.set_mode(FlightMode.OFFBOARD, what="offboard mode")
+            self.watch = watch = FailoverWatch(view, FlightMode.OFFBOARD)
             link.wait_until(lambda: view.mode is FlightMode.OFFBOARD, 5.0, "OFFBOARD in the heartbeat")
             stream.start_us = view.time_us
             self.record.follow_start_us = stream.start_us
@@ -183,15 +199,17 @@ class FlightProcedure:
             while view.time_us < end_us:  # a vehicle whose clock stops is the link's to notice
                 link.pump(0.005)
                 self._check_crash()
-                if view.mode is not FlightMode.OFFBOARD:
-                    raise FlightError("the vehicle left OFFBOARD mode during the trajectory")
+                watch.check()
                 self.status.show(view, inputs.goal_enu_m, f"offboard {(view.time_us - stream.start_us) * 1e-6:.1f} s")
             self.record.follow_end_us = view.time_us
-            link.command(MavCmd.NAV_LAND, what="landing")
+            self.watch = None
+            self._note(stream.report())
+            link.command(MavCmd.NAV_LAND, what="landing", took_effect=lambda: view.mode is FlightMode.LAND)
             self.record.landing_start_us = view.time_us
             self._note("landing at the goal")
         finally:
             link.tickers.remove(send_due)
+            link.next_due_us.remove(stream.next_due_us)
 
     def land_and_disarm(self) -> None:
         link, view = self.link, self.view

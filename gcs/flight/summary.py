@@ -13,6 +13,8 @@
 - wind, estimator_error_rms_m / _max_m: the wind as flown and the estimator's position error
   against the truth, from the autopilot's report (null without one).
 - achieved_speedup: simulated time from take-off to landed over the wall time it took.
+- failover: what the vehicle did on its own (gcs/flight/failover.py): the mode it left and the one it
+  chose, when, the longest stretch without the link, what it said; null when it did not fail over.
 - interrupted: the user stopped the flight (Ctrl-C). Its figures then cover what was flown: tracking
   up to the interruption, time and length up to the last position heard (the landing that followed);
   a figure of something that never happened (no take-off yet) is null.
@@ -57,6 +59,7 @@ class FlightSummary:
     estimator_error_max_m: float
     wall_time_s: float
     achieved_speedup: float  # simulated flight time over the wall time it took
+    failover: dict | None = None
 
     def write(self, path: pathlib.Path) -> None:
         """JSON, with a figure that could not be measured (no flight, no landing) as null."""
@@ -76,7 +79,7 @@ def _format(value: object) -> str:
     if isinstance(value, list):
         return "(" + ", ".join(f"{v:.3f}" for v in value) + ")"
     if isinstance(value, dict):
-        return ", ".join(f"{k} {v:g}" for k, v in value.items())
+        return ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}" for k, v in value.items())
     return str(value)
 
 
@@ -131,6 +134,7 @@ class FlightFacts:
     wall_time_s: float
     interrupted: bool = False
     end_wall_s: float | None = None  # monotonic wall clock when the flight ended, if it never landed
+    failover: dict | None = None
 
 
 def summarize(record: FlightRecord, facts: FlightFacts, world: World,
@@ -177,6 +181,7 @@ def summarize(record: FlightRecord, facts: FlightFacts, world: World,
         estimator_error_max_m=truth.estimator_error_max_m if truth is not None else float("nan"),
         wall_time_s=facts.wall_time_s,
         achieved_speedup=_achieved_speedup(record, flight_us, facts.end_wall_s),
+        failover=facts.failover,
     )
 
 

@@ -38,6 +38,11 @@ class CommandSender(Exchange):
         self.result: int | None = None
         self.vehicle_said: list[str] = []
 
+    @property
+    def answered(self) -> bool:
+        """A COMMAND_ACK came, whatever its result."""
+        return self.result is not None
+
     def _opening(self) -> list[Message]:
         return self._send()
 

@@ -23,6 +23,11 @@ class ParamSetter(Exchange):
         self.name, self.value = name, float(value)
         self.kept: float | None = None
 
+    @property
+    def answered(self) -> bool:
+        """The vehicle echoed the parameter (with the value asked for, or the one it kept)."""
+        return self.kept is not None
+
     def _opening(self) -> list[Message]:
         return [mavlink.MAVLink_param_set_message(self.target.sysid, self.target.compid, self.name.encode(), self.value,
                                                   MavParamType.REAL32)]

@@ -81,6 +81,8 @@ def status_line(status: LinkStatus) -> str:
             line += f" dup {c.duplicated}"
         if c.reordered:
             line += f" reord {c.reordered}"
+        if c.cut:
+            line += f" cut {c.cut}"
         return line
 
     return f"{side('up', status.up)} | {side('down', status.down)} | in flight {status.in_flight}"

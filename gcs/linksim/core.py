@@ -13,7 +13,9 @@ does to it, in this order:
    datagrams behind it overtake it;
 5. duplication: with probability `duplicate_pct` a second copy arrives, with its own latency.
 
-`due(now_us)` returns the deliveries whose time has come, oldest first. Delays and the bandwidth
+`cut(from_us, until_us)` is an outage: every datagram submitted in that span is lost ("cut"), both
+ways, as when a radio goes out of range. `due(now_us)` returns the deliveries whose time has come,
+oldest first. Delays and the bandwidth
 are in the vehicle's simulated time: with `speedup` N (the autopilot's --speedup) a 50 ms delay
 is 50 / N ms on the clock that `now_us` reads, so LP(d, j) means the same to the vehicle at
 any speed. Each direction draws from its own child of the Generator, a fixed number of numbers
@@ -83,6 +85,7 @@ class DirectionCounts:
     overflowed: int = 0
     duplicated: int = 0
     reordered: int = 0
+    cut: int = 0
     bytes_received: int = 0
     bytes_delivered: int = 0
 
@@ -118,6 +121,7 @@ class LinkCore:
         self._speedup = speedup
         self._queue: list[tuple[int, int, Direction, bytes]] = []
         self._order = 0
+        self._outage_us = (0, 0)
 
     def counts(self, direction: Direction) -> DirectionCounts:
         return self._lanes[direction].counts
@@ -127,6 +131,10 @@ class LinkCore:
         """Datagrams on their way (scheduled, not yet due)."""
         return len(self._queue)
 
+    def cut(self, from_us: int, until_us: int) -> None:
+        """An outage over [from_us, until_us) on the `now_us` clock (one assignment: safe from another thread)."""
+        self._outage_us = (from_us, until_us)
+
     def submit(self, direction: Direction, data: bytes, now_us: int) -> None:
         """Decide the fate of one datagram that arrived at `now_us`."""
         lane = self._lanes[direction]
@@ -134,6 +142,10 @@ class LinkCore:
         u_drop, u_latency, u_reorder, u_duplicate, u_duplicate_latency = lane.rng.random(_DRAWS_PER_DATAGRAM)
         counts.received += 1
         counts.bytes_received += len(data)
+        cut_from_us, cut_until_us = self._outage_us
+        if cut_from_us <= now_us < cut_until_us:
+            counts.cut += 1
+            return
         sent_us = self._transmitted_us(lane, len(data), now_us)
         if sent_us is None:
             counts.overflowed += 1

@@ -121,6 +121,11 @@ class Relay:
                 next_status_us = now_us + int(STATUS_PERIOD_S * 1e6)
                 on_status(self.status())
 
+    def outage(self, sim_s: float) -> None:
+        """Lose everything, both ways, for `sim_s` seconds of the vehicle's simulated time from now."""
+        now_us = self._clock_us()
+        self.core.cut(now_us, now_us + int(sim_s * 1e6 / self.options.speedup))
+
     def close(self) -> None:
         self._sock.close()
 

@@ -139,8 +139,13 @@ def lossy_500_items(client: LinkClient, target, seed: int) -> dict:
     # item under LP(20, 25), of which the client hears 80%: 1.25 on average (0.03 standard error over 500
     # items). Asking again before the item could have arrived shows as more.
     assert mean <= 1.4, f"the client was asked {mean:.2f} times per item on average (1.25 expected under LP(20, 25))"
+    # A 7th request of one item means its item was answered six times and lost six times: 0.2^6 = 6.4e-5 per
+    # item even for a server that never asks early, so 3 % of 500-item uploads have one such item. Two in
+    # one upload (0.05 %) is a server that re-asks too soon.
+    over_6 = sorted(seq for seq, n in requests.items() if n > 6)
+    assert len(over_6) <= 1, f"items {over_6} were requested more than 6 times ({max(requests.values())} at most)"
     return {"max_requests": max(requests.values()), "mean_requests": round(mean, 3),
-            "items_over_6": sum(1 for n in requests.values() if n > 6),
+            "items_over_6": len(over_6),
             "upload_s": round(upload_s, 1), "download_s": round(download_s, 1)}
 
 

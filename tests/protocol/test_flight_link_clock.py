@@ -4,7 +4,7 @@ clock does; only a silent vehicle is judged on the (here fake) wall clock."""
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from gcs.flight.flight_link import CLOCK_STALL_S, HEARTBEAT_LOSS_S, FlightError, FlightLink
+from gcs.flight.flight_link import CLOCK_STALL_S, EXCHANGE_ATTEMPTS, HEARTBEAT_LOSS_S, FlightError, FlightLink
 from gcs.link.command_sender import TIMEOUT_US
 
 pytestmark = pytest.mark.protocol
@@ -92,8 +92,11 @@ def test_a_refused_command_and_a_silent_one_are_flight_errors_with_the_reason() 
     with pytest.raises(FlightError, match=r"^arming refused \(MAV_RESULT_TEMPORARILY_REJECTED\): Arming denied: not"):
         link.command(ARM, 1, what="arming")
     vehicle.answer = lambda sent: []
-    with pytest.raises(FlightError, match="^take-off: no COMMAND_ACK after 4 tries$"):
+    with pytest.raises(FlightError, match=f"^take-off: no COMMAND_ACK after 4 tries, {EXCHANGE_ATTEMPTS} times$"):
         link.command(mavlink.MAV_CMD_NAV_TAKEOFF, what="take-off")
+    takeoffs = [m for _, m in vehicle.sent if m.get_type() == "COMMAND_LONG"
+                and m.command == mavlink.MAV_CMD_NAV_TAKEOFF]
+    assert len(takeoffs) == 4 * EXCHANGE_ATTEMPTS
 
 
 def test_the_parameter_echo_ends_a_set_on_the_vehicle_clock() -> None:
