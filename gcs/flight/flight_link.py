@@ -81,8 +81,8 @@ class FlightLink:
         self.target = Target(system_id, own_sysid=GCS_SYSTEM_ID, own_compid=GCS_COMPONENT_ID)
         self._observers = observers
         self.tickers: list[Callable[[], None]] = []  # run after every pump: streams that must not pause
-        self.next_due_us: list[Callable[[], int]] = []
-        """When (vehicle time) a stream among the tickers sends next: a pump waits no longer than that."""
+        self.wakers: list[Callable[[], float]] = []
+        """Wall seconds until a stream among the tickers sends next: a pump waits no longer than that."""
         now_s = wall_clock_s()
         self._last_heartbeat_wall_s = self._last_pump_wall_s = self._last_time_wall_s = now_s
         self._seen_heartbeats = 0
@@ -97,8 +97,10 @@ class FlightLink:
         """The vehicle's time now, between its stamps (VehicleClock): what streams it times out on are paced by."""
         return self.clock.now_us(self._wall_clock_s(), max_ahead_us)
 
-    def _wall_s_until(self, time_us: int) -> float:
-        return max(0.0, (time_us - self.estimated_now_us()) * 1e-6 / max(self.clock.speedup, MIN_SPEEDUP))
+    def wall_s_until(self, time_us: int, max_ahead_us: float = math.inf) -> float:
+        """Wall seconds until `estimated_now_us(max_ahead_us)` reaches `time_us` (0 if it has)."""
+        ahead_us = time_us - self.estimated_now_us(max_ahead_us)
+        return max(0.0, ahead_us * 1e-6 / max(self.clock.speedup, MIN_SPEEDUP))
 
     def wall_s(self) -> float:
         """The monotonic wall clock, to measure the speed-up achieved (never to time a wait)."""
@@ -117,7 +119,7 @@ class FlightLink:
 
     def listen(self, timeout_s: float) -> list[Message]:
         """`pump` without judging the link: what a wait for a lost link's return uses."""
-        received = self.connection.recv(min([timeout_s, *(self._wall_s_until(due()) for due in self.next_due_us)]))
+        received = self.connection.recv(min([timeout_s, *(wake_in_s() for wake_in_s in self.wakers)]))
         stamp_us = self.view.time_us
         for message in received:
             self.view.update(message)
@@ -189,21 +191,24 @@ class FlightLink:
             raise FlightError(f"{what} failed: {exchange.error}" if what else str(exchange.error))
         return exchange
 
-    def run_until_answered(self, new_exchange: Callable[[], E], took_effect: Callable[[], bool] | None = None) -> None:
+    def run_until_answered(self, new_exchange: Callable[[], E], took_effect: Callable[[], bool] | None = None,
+                           what: str | None = None) -> E | None:
         """Exchanges from `new_exchange` until one is answered (FlightError if that one failed) or, after an
-        unanswered one, the telemetry shows `took_effect`; FlightError after EXCHANGE_ATTEMPTS silences."""
+        unanswered one, the telemetry shows `took_effect`; FlightError after EXCHANGE_ATTEMPTS silences.
+        Returns the exchange that succeeded (None when only its effect was seen)."""
         for attempt in range(1, EXCHANGE_ATTEMPTS + 1):
             exchange = new_exchange()
             try:
-                self.run(exchange)
-                return
+                self.run(exchange, what)
+                return exchange
             except FlightError as error:
                 if exchange.answered:
                     raise
                 if attempt == EXCHANGE_ATTEMPTS:
                     raise FlightError(f"{error}, {EXCHANGE_ATTEMPTS} times") from None
             if took_effect is not None and took_effect():
-                return
+                return None
+        return None
 
     def command(self, command: int, *params: float, what: str, took_effect: Callable[[], bool] | None = None) -> None:
         """COMMAND_LONG until its COMMAND_ACK; anything but ACCEPTED is a FlightError with the vehicle's reason."""

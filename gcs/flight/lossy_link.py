@@ -15,10 +15,10 @@ import math
 import socket
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass
 
 from gcs.linksim import LinkOptions, Relay, lossy
 from gcs.linksim.cli import status_line
+from gcs.linksim.relay import Outage
 from sim.errors import UserError
 from sim.mavlink import px4_ports
 
@@ -58,25 +58,6 @@ def _free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
         probe.bind((LOCALHOST, 0))
         return probe.getsockname()[1]
-
-
-@dataclass(frozen=True, slots=True)
-class Outage:
-    """`--link-outage AT,FOR`: seconds of simulated time."""
-
-    at_s: float
-    for_s: float
-
-    @staticmethod
-    def parse(text: str) -> "Outage":
-        parts = text.split(",")
-        try:
-            at_s, for_s = (float(p) for p in parts)
-        except ValueError:
-            raise UserError(f"--link-outage {text!r}: expected AT,FOR in seconds, e.g. 5,12") from None
-        if not (math.isfinite(at_s) and math.isfinite(for_s) and at_s >= 0.0 and for_s > 0.0):
-            raise UserError(f"--link-outage {text!r}: AT must be >= 0 and FOR > 0 seconds")
-        return Outage(at_s, for_s)
 
 
 def outage_ticker(link: LossyLink, outage: Outage, started_us: Callable[[], int | None],

@@ -184,8 +184,11 @@ class FlightProcedure:
             message = stream.due(link.estimated_now_us(STREAM_MAX_AHEAD_US))
             if message is not None:
                 link.send(message)
+        def wake_in_s() -> float:
+            # On the capped clock: a silent vehicle's stream waits for its next stamp instead of spinning.
+            return link.wall_s_until(stream.next_due_us(), STREAM_MAX_AHEAD_US)
         link.tickers.append(send_due)
-        link.next_due_us.append(stream.next_due_us)
+        link.wakers.append(wake_in_s)
         try:
             primed_us = view.time_us + OFFBOARD_PRIME_US
             link.wait_until(lambda: view.time_us >= primed_us, 10.0, "the offboard stream to prime")
@@ -209,7 +212,7 @@ class FlightProcedure:
             self._note("landing at the goal")
         finally:
             link.tickers.remove(send_due)
-            link.next_due_us.remove(stream.next_due_us)
+            link.wakers.remove(wake_in_s)
 
     def land_and_disarm(self) -> None:
         link, view = self.link, self.view

@@ -42,6 +42,11 @@ class _Transfer(Exchange):
         self.mission_type = mission_type
         self.result: int | None = None
 
+    @property
+    def answered(self) -> bool:
+        """The transfer ended with the vehicle's verdict (a MISSION_ACK), not in silence."""
+        return self.result is not None
+
     def _accepts(self, msg: Message) -> bool:
         """Only the mission messages this transfer expects, from the target, for our mission type."""
         if self.done or not self._started or msg.get_type() not in self.HANDLED:

@@ -16,7 +16,7 @@ import threading
 from dataclasses import replace
 
 from gcs.linksim.core import Impairment
-from gcs.linksim.relay import LinkOptions, LinkStatus, Relay, describe
+from gcs.linksim.relay import LinkOptions, LinkStatus, Outage, Relay, describe
 from sim.errors import UserError
 
 PROG = "treehop-link"
@@ -59,6 +59,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="random seed: the same seed gives the same fates (default 0)")
     p.add_argument("--speedup", type=float, default=1.0,
                    help="the vehicle's --speedup: times and bandwidth are in its simulated time (default 1)")
+    p.add_argument("--outage", type=Outage.parse, metavar="AT,FOR",
+                   help="pass nothing either way for FOR s, AT s after the start (simulated seconds)")
     p.add_argument("--quiet", action="store_true", help="no live status line")
     return p
 
@@ -99,6 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
+    if args.outage is not None:
+        relay.outage(args.outage.for_s, after_sim_s=args.outage.at_s)
     print(f"{PROG}: {describe(options, relay.port)}", file=sys.stderr, flush=True)
 
     def show(status: LinkStatus) -> None:

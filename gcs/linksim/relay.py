@@ -16,6 +16,7 @@ In-process use (a ground station starting its own lossy link):
 `run_link(options, stop_event, on_status)` does the same on the calling thread.
 """
 
+import argparse
 import math
 import select
 import socket
@@ -61,6 +62,26 @@ class LinkStatus:
     ground_peers: int
     unroutable: int
     """Datagrams from the vehicle while no ground peer had spoken yet (there is nowhere to send them)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Outage:
+    """`--outage AT,FOR` (treehop-link) and `--link-outage AT,FOR` (fly): seconds of simulated time."""
+
+    at_s: float
+    for_s: float
+
+    @staticmethod
+    def parse(text: str) -> "Outage":
+        """An argparse type: ArgumentTypeError (one line, status 2) for what is not AT,FOR."""
+        parts = text.split(",")
+        try:
+            at_s, for_s = (float(p) for p in parts)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}: expected AT,FOR in seconds, e.g. 5,12") from None
+        if not (math.isfinite(at_s) and math.isfinite(for_s) and at_s >= 0.0 and for_s > 0.0):
+            raise argparse.ArgumentTypeError(f"{text!r}: AT must be >= 0 and FOR > 0 seconds")
+        return Outage(at_s, for_s)
 
 
 def resolve(address: Address, what: str) -> Address:
@@ -121,10 +142,11 @@ class Relay:
                 next_status_us = now_us + int(STATUS_PERIOD_S * 1e6)
                 on_status(self.status())
 
-    def outage(self, sim_s: float) -> None:
-        """Lose everything, both ways, for `sim_s` seconds of the vehicle's simulated time from now."""
-        now_us = self._clock_us()
-        self.core.cut(now_us, now_us + int(sim_s * 1e6 / self.options.speedup))
+    def outage(self, sim_s: float, after_sim_s: float = 0.0) -> None:
+        """Lose everything, both ways, for `sim_s` seconds of the vehicle's simulated time, `after_sim_s` from now."""
+        wall_us_per_sim_s = 1e6 / self.options.speedup
+        from_us = self._clock_us() + int(after_sim_s * wall_us_per_sim_s)
+        self.core.cut(from_us, from_us + int(sim_s * wall_us_per_sim_s))
 
     def close(self) -> None:
         self._sock.close()

@@ -1,10 +1,13 @@
 """The lossy link's decision core with a fake clock: loss, latency, jitter, duplicates, reordering, bandwidth."""
 
+import argparse
+
 import numpy as np
 import pytest
 
 from gcs.linksim import Direction, Impairment, LinkCore, lossy
 from gcs.linksim.core import MAX_BACKLOG_S
+from gcs.linksim.relay import Outage
 
 pytestmark = pytest.mark.unit
 
@@ -111,3 +114,18 @@ def test_the_bandwidth_cap_spaces_datagrams_and_a_full_buffer_drops():
 def test_impossible_impairments_are_refused_with_the_reason(bad):
     with pytest.raises(ValueError, match="uplink"):
         LinkCore(bad, CLEAN, np.random.default_rng(0))
+
+
+def test_an_outage_loses_everything_both_ways_while_it_lasts_and_counts_it():
+    core = LinkCore(CLEAN, CLEAN, np.random.default_rng(5))
+    core.cut(30_000, 60_000)  # datagrams 30-59 of each direction, 1 ms apart
+    up, down = run(core, UP, 100), run(core, DOWN, 100)
+    kept = [n for n in range(100) if not 30 <= n < 60]
+    assert [n for _, n in up] == kept and [n for _, n in down] == kept
+    assert core.counts(UP).cut == core.counts(DOWN).cut == 30 and core.counts(UP).dropped == 0
+
+
+@pytest.mark.parametrize("text", ["5", "a,b", "-1,5", "5,0", "nan,3", "1,2,3"])
+def test_a_bad_link_outage_is_a_users_mistake(text):
+    with pytest.raises(argparse.ArgumentTypeError, match="AT,FOR|AT must"):
+        Outage.parse(text)
