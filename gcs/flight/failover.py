@@ -7,10 +7,12 @@ and as summary.json's `failover`. `FailoverWatch` notices the mode change while 
 a mode; the vehicle's time jumping (nothing heard for a while) is the lost link's trace.
 """
 
+import math
 from dataclasses import asdict, dataclass
 
 from gcs.flight.vehicle_view import VehicleView
-from sim.mavlink import FlightMode
+from sim.frames import ned_to_enu
+from sim.mavlink import FlightMode, MavLandedState
 
 LINK_GAP_NOTED_US = 1_000_000
 """A stretch of the vehicle's time with nothing heard from it that the report mentions."""
@@ -30,6 +32,10 @@ class Failover:
     vehicle_said: tuple[str, ...]
     link_lost: bool = False
     """The ground station declared the link lost (no heartbeat for its timeout) before this."""
+    armed: bool = True
+    on_ground: bool = False
+    from_home_m: float | None = None
+    """Horizontal distance from home when reported (a return that already ended shows as landed near it)."""
 
     def line(self) -> str:
         gap = f" after {self.link_gap_s:.1f} s of its time without the link" if self.link_gap_s else ""
@@ -37,10 +43,13 @@ class Failover:
         if self.mode is None:
             return f"link lost in {self.left} at {self.at_s:.1f} s and not regained; what the vehicle did is unknown"
         lost = "link lost, then regained: " if self.link_lost else ""
+        where = ("on the ground" if self.on_ground else "in the air") + ("" if self.armed else ", disarmed")
+        if self.from_home_m is not None:
+            where += f", {self.from_home_m:.1f} m from home"
         if self.mode == self.left:
-            return f"{lost}the vehicle kept {self.left}{gap} (at {self.at_s:.1f} s){said}"
+            return f"{lost}the vehicle kept {self.left}{gap} (at {self.at_s:.1f} s, {where}){said}"
         return (f"{lost}the vehicle left {self.left} for {self.mode} ({_doing(self.mode)}) at {self.at_s:.1f} s"
-                f"{gap}{said}")
+                f"{gap}, {where}{said}")
 
     def as_dict(self) -> dict:
         fields = asdict(self)
@@ -94,7 +103,15 @@ class FailoverWatch:
         said = tuple(view.status_texts[self._texts_from:][-QUOTED_TEXTS:])
         now = _mode_name(view.mode, view.custom_mode) if regained else None
         left = _mode_name(self.mode, view.custom_mode)
-        return Failover(left, now, view.time_us * 1e-6, round(gap_us * 1e-6, 3), said, link_lost)
+        return Failover(left, now, view.time_us * 1e-6, round(gap_us * 1e-6, 3), said, link_lost, view.armed,
+                        view.landed_state == MavLandedState.ON_GROUND, _from_home_m(view))
+
+
+def _from_home_m(view: VehicleView) -> float | None:
+    if view.home is None or view.position is None:
+        return None
+    home_enu_m = ned_to_enu(view.home.pos_ned_m)
+    return round(math.hypot(view.position.pos_enu_m[0] - home_enu_m[0], view.position.pos_enu_m[1] - home_enu_m[1]), 2)
 
 
 def _mode_name(mode: FlightMode | None, custom_mode: int) -> str:

@@ -14,7 +14,8 @@
   against the truth, from the autopilot's report (null without one).
 - achieved_speedup: simulated time from take-off to landed over the wall time it took.
 - failover: what the vehicle did on its own (gcs/flight/failover.py): the mode it left and the one it
-  chose, when, the longest stretch without the link, what it said; null when it did not fail over.
+  chose, when, the longest stretch without the link, what it said, whether it was armed and on the
+  ground and how far from home; null when it did not fail over.
 - interrupted: the user stopped the flight (Ctrl-C). Its figures then cover what was flown: tracking
   up to the interruption, time and length up to the last position heard (the landing that followed);
   a figure of something that never happened (no take-off yet) is null.

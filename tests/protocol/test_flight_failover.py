@@ -1,15 +1,22 @@
 """The flight on a bad link, against a fake vehicle on a fake clock: an unanswered exchange asked again or
 seen to take effect, the vehicle's time between its stamps, the ground station's heartbeat, and what the
-ground station says when the vehicle fails over or the link is lost."""
+ground station says (and summary.json keeps) when the vehicle fails over or the link is lost."""
 
+import json
+
+import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from gcs.flight.failover import FailoverWatch, VehicleFailoverError
+from gcs.flight.failover import Failover, FailoverWatch, VehicleFailoverError
 from gcs.flight.gcs_heartbeat import GcsHeartbeat
 from gcs.flight.link_loss import after_link_loss
+from gcs.flight.recorder import FlightRecord
+from gcs.flight.summary import FlightFacts, summarize
 from gcs.flight.vehicle_clock import VehicleClock
+from gcs.flight.vehicle_view import PositionSample
 from sim.mavlink import FlightMode
+from sim.world import World, parse_map
 from tests.protocol.test_flight_link_clock import FakeVehicle, connected, wire
 
 pytestmark = pytest.mark.protocol
@@ -146,3 +153,19 @@ def test_the_ground_station_heartbeat_goes_on_while_the_vehicle_is_silent() -> N
     after_link_loss(link, FailoverWatch(link.view, FlightMode.LOITER))
     during = [t for t, m in vehicle.sent if m.get_type() == "HEARTBEAT" and silent_from_us < t <= silent_from_us + 5e6]
     assert 4 <= len(during) <= 6  # 1 Hz on the vehicle's time as the ground station estimates it
+
+
+def test_summary_json_says_what_the_vehicle_did_and_the_table_shows_it(tmp_path) -> None:
+    failover = Failover("OFFBOARD", "RTL", 31.5, 20.1, ("Data link regained",), link_lost=True)
+    record = FlightRecord(takeoff_start_us=1_000_000, takeoff_wall_s=100.0)
+    record.positions += [PositionSample(t_us, (1.0, 5.0, 1.5), (0.0, 0.0, 0.0)) for t_us in (0, 2_000_000)]
+    trajectory = np.array([[1.0, 5.0, 1.5], [11.0, 5.0, 1.5]])
+    facts = FlightFacts("m.txt", trajectory[0], trajectory[-1], 0, "offboard", 4.0, trajectory, 0, 2.0,
+                        end_wall_s=100.5, failover=failover.as_dict())
+    summary = summarize(record, facts, World(parse_map("boundary 0 0 0 20 10 5\n")))
+    summary.write(tmp_path / "summary.json")
+    written = json.loads((tmp_path / "summary.json").read_text())["failover"]
+    assert written == {"left": "OFFBOARD", "mode": "RTL", "at_s": 31.5, "link_gap_s": 20.1,
+                       "vehicle_said": ["Data link regained"], "link_lost": True, "armed": True,
+                       "on_ground": False, "from_home_m": None}
+    assert not summary.reached_goal and "mode RTL" in summary.table()

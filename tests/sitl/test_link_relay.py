@@ -111,6 +111,7 @@ def run_cli(*args: str, timeout_s: float = 10.0) -> subprocess.CompletedProcess:
     (["--listen", "0", "--to", "127.0.0.1:9", "--speedup", "0"], "speed-up 0"),
     (["--listen", "0", "--to", "no.such.host.invalid:9"], "--to no.such.host.invalid:9"),
     (["--listen", "0", "--to", "9"], "expected HOST:PORT"),
+    (["--listen", "0", "--to", "127.0.0.1:9", "--outage", "5"], "argument --outage: '5': expected AT,FOR"),
 ])
 def test_a_bad_option_is_one_line_and_exit_status_2(args, expected):
     done = run_cli(*args)
