@@ -13,6 +13,7 @@ from tests.link_scenarios.mission import MISSION, every, upload
 
 M = mavlink
 FLIGHT_ITEMS = 10
+AFTER_DISARM_S = 3.0
 _PROJECTION = LocalProjection(*DEFAULT_HOME)
 
 
@@ -50,7 +51,8 @@ def reached_under_loss(client: LinkClient, target, seed: int) -> dict:
     heartbeat = every(client, 0.5, M.MAVLink_heartbeat_message(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
     disarmed = None
     started = client.sim_time_s
-    while disarmed is None and client.sim_time_s - started < 90.0:
+    # Listening goes on a while after the disarm: the land item's REACHED and its repeats come at touchdown.
+    while (disarmed is None or client.sim_time_s - disarmed < AFTER_DISARM_S) and client.sim_time_s - started < 90.0:
         msg = client.wait_for(lambda m: m.get_type() in ("MISSION_ITEM_REACHED", "HEARTBEAT", "MISSION_CURRENT"),
                               sim_timeout_s=5.0, poke=heartbeat)
         if msg is None:
@@ -59,14 +61,14 @@ def reached_under_loss(client: LinkClient, target, seed: int) -> dict:
             currents += 1
         elif msg.get_type() == "MISSION_ITEM_REACHED":
             reached.add(msg.seq)
-        elif msg.get_srcSystem() == target[0] and client.sim_time_s - started > 5.0 \
+        elif disarmed is None and msg.get_srcSystem() == target[0] and client.sim_time_s - started > 5.0 \
                 and not msg.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED:
             disarmed = client.sim_time_s
     assert disarmed is not None, "the mission did not end with a landing and disarm within 90 s"
     missing = sorted(set(range(FLIGHT_ITEMS)) - reached)
     assert not missing, f"MISSION_ITEM_REACHED never arrived for items {missing} of {FLIGHT_ITEMS}"
     # PX4 streams MISSION_CURRENT at 1 Hz (and on each change); 80 % of them cross LP(20, 25).
-    current_per_s = currents / (disarmed - started)
+    current_per_s = currents / (client.sim_time_s - started)
     assert current_per_s >= 0.8 * 0.9 * 0.8, f"MISSION_CURRENT reached the ground {current_per_s:.2f} times a second"
     return {"reached": len(reached), "current_per_s": round(current_per_s, 2)}
 

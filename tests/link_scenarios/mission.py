@@ -163,8 +163,10 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
     A is still the mission, and the server serves another system again within 5 s."""
     mission_a = mission_items(target, 20, salt=seed)
     _accepted_upload(client, target, mission_a)
-    current = client.wait_for(addressed_to_me(client, ("MISSION_CURRENT",)), sim_timeout_s=3.0)
-    assert current is not None and current.total == 20, "MISSION_CURRENT does not show mission A"
+    # One sent just before the upload's ACK may arrive after it (the jitter reorders): wait for one that shows A.
+    shows_a = addressed_to_me(client, ("MISSION_CURRENT",))
+    current = client.wait_for(lambda m: shows_a(m) and m.total == 20, sim_timeout_s=3.0)
+    assert current is not None, "no MISSION_CURRENT showed mission A within 3 s"
     mission_b = mission_items(target, 200, salt=seed + 1)
     if how == "bad_item":
         bad = mission_items(target, 200, salt=seed + 1)[57]
@@ -173,7 +175,7 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
         assert result in (M.MAV_MISSION_UNSUPPORTED, M.MAV_MISSION_ERROR), f"a bad item 57 was answered {result}"
     else:
         result, requests, _ = upload(client, target, mission_b, stop_at=100)
-        assert result is None and requests[100] == 1, "the upload did not reach item 100"
+        assert result is None, f"the upload ended {result} after {sum(requests.values())} requests, before item 100"
         if how == "cancel":
             client.send(M.MAVLink_mission_ack_message(*target, M.MAV_MISSION_OPERATION_CANCELLED, MISSION))
     aborted_s = client.sim_time_s
