@@ -15,6 +15,9 @@
 - achieved_speedup: simulated time from take-off to landed over the wall time it took.
 - events: every STATUSTEXT the vehicle sent (time_s on its clock, severity, text): failsafes,
   warnings, mode changes.
+- failover: what the vehicle did on its own (gcs/flight/failover.py): the mode it left and the one it
+  chose, when, the longest stretch without the link, what it said, whether it was armed and on the
+  ground and how far from home; null when it did not fail over.
 - interrupted: the user stopped the flight (Ctrl-C). Its figures then cover what was flown: tracking
   up to the interruption, time and length up to the last position heard (the landing that followed);
   a figure of something that never happened (no take-off yet) is null.
@@ -62,6 +65,7 @@ class FlightSummary:
     wall_time_s: float
     achieved_speedup: float  # simulated flight time over the wall time it took
     events: list[dict[str, object]]
+    failover: dict | None = None
 
     def write(self, path: pathlib.Path) -> None:
         """JSON, with a figure that could not be measured (no flight, no landing) as null."""
@@ -88,7 +92,7 @@ def _format(value: object) -> str:
     if isinstance(value, list):
         return "(" + ", ".join(f"{v:.3f}" for v in value) + ")"
     if isinstance(value, dict):
-        return ", ".join(f"{k} {v:g}" for k, v in value.items())
+        return ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}" for k, v in value.items())
     return str(value)
 
 
@@ -144,6 +148,7 @@ class FlightFacts:
     interrupted: bool = False
     end_wall_s: float | None = None  # monotonic wall clock when the flight ended, if it never landed
     events: tuple[VehicleEvent, ...] = ()
+    failover: dict | None = None
 
 
 def summarize(record: FlightRecord, facts: FlightFacts, world: World,
@@ -192,6 +197,7 @@ def summarize(record: FlightRecord, facts: FlightFacts, world: World,
         achieved_speedup=_achieved_speedup(record, flight_us, facts.end_wall_s),
         events=[{"time_s": e.time_us * 1e-6, "severity": _severity_name(e.severity), "text": e.text}
                 for e in facts.events],
+        failover=facts.failover,
     )
 
 

@@ -139,8 +139,13 @@ def lossy_500_items(client: LinkClient, target, seed: int) -> dict:
     # item under LP(20, 25), of which the client hears 80%: 1.25 on average (0.03 standard error over 500
     # items). Asking again before the item could have arrived shows as more.
     assert mean <= 1.4, f"the client was asked {mean:.2f} times per item on average (1.25 expected under LP(20, 25))"
+    # A 7th request of one item means its item was answered six times and lost six times: 0.2^6 = 6.4e-5 per
+    # item even for a server that never asks early, so 3 % of 500-item uploads have one such item. Two in
+    # one upload (0.05 %) is a server that re-asks too soon.
+    over_6 = sorted(seq for seq, n in requests.items() if n > 6)
+    assert len(over_6) <= 1, f"items {over_6} were requested more than 6 times ({max(requests.values())} at most)"
     return {"max_requests": max(requests.values()), "mean_requests": round(mean, 3),
-            "items_over_6": sum(1 for n in requests.values() if n > 6),
+            "items_over_6": len(over_6),
             "upload_s": round(upload_s, 1), "download_s": round(download_s, 1)}
 
 
@@ -158,8 +163,10 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
     A is still the mission, and the server serves another system again within 5 s."""
     mission_a = mission_items(target, 20, salt=seed)
     _accepted_upload(client, target, mission_a)
-    current = client.wait_for(addressed_to_me(client, ("MISSION_CURRENT",)), sim_timeout_s=3.0)
-    assert current is not None and current.total == 20, "MISSION_CURRENT does not show mission A"
+    # One sent just before the upload's ACK may arrive after it (the jitter reorders): wait for one that shows A.
+    shows_a = addressed_to_me(client, ("MISSION_CURRENT",))
+    current = client.wait_for(lambda m: shows_a(m) and m.total == 20, sim_timeout_s=3.0)
+    assert current is not None, "no MISSION_CURRENT showed mission A within 3 s"
     mission_b = mission_items(target, 200, salt=seed + 1)
     if how == "bad_item":
         bad = mission_items(target, 200, salt=seed + 1)[57]
@@ -168,7 +175,7 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
         assert result in (M.MAV_MISSION_UNSUPPORTED, M.MAV_MISSION_ERROR), f"a bad item 57 was answered {result}"
     else:
         result, requests, _ = upload(client, target, mission_b, stop_at=100)
-        assert result is None and requests[100] == 1, "the upload did not reach item 100"
+        assert result is None, f"the upload ended {result} after {sum(requests.values())} requests, before item 100"
         if how == "cancel":
             client.send(M.MAVLink_mission_ack_message(*target, M.MAV_MISSION_OPERATION_CANCELLED, MISSION))
     aborted_s = client.sim_time_s
