@@ -46,7 +46,10 @@ def run_flight(job: FlightJob) -> Row:
     goal = resolve_endpoint(world_map, None, "goal")
     connection = LockstepConnection(build_vehicle(job, world_map, start))
     record = FlightRecord()
-    link = FlightLink(connection, SYSTEM_ID, observers=(record.observe,))
+    # In lockstep the vehicle's time is the flight's only clock: the waits, the streams' pacing and the
+    # link's stall checks all run on it, so the same seed flies the same flight on any machine.
+    link = FlightLink(connection, SYSTEM_ID, observers=(record.observe,),
+                      wall_clock_s=lambda: connection.now_us * 1e-6)
     plan: FlightPlan | None = None
     try:
         if not link.wait_for_heartbeat(HEARTBEAT_WAIT_S):
@@ -65,7 +68,7 @@ def run_flight(job: FlightJob) -> Row:
         return failed_row(job, failure)
     truth = _truth(connection)
     facts = FlightFacts(job.map_label, start, goal, job.seed, job.mode, math.inf, plan.trajectory.pos_enu_m,
-                        len(link.view.crash_reports), time.monotonic() - wall_start_s, end_wall_s=link.wall_s())
+                        len(link.view.crash_reports), time.monotonic() - wall_start_s, end_wall_s=time.monotonic())
     summary: FlightSummary = summarize(record, facts, World(world_map, margin_m=job.margin_m), truth)
     return flight_row(job, dataclasses.asdict(summary), plan.stats.as_dict(), failure)
 
