@@ -47,6 +47,8 @@ class AutopilotProcess:
     speedup: float
     stderr_path: Path
     stopped: bool = field(default=False)
+    clients: list = field(default_factory=list)
+    """The mavlink_client connections made on it: closed with it, so a failed test leaves no port bound."""
 
     @property
     def system_id(self) -> int:
@@ -151,6 +153,8 @@ def running_autopilot(instance: int, map_path: Path | None, start_enu_m: Sequenc
     try:
         yield ap
     finally:
+        for client in ap.clients:
+            client.close()
         if ap.proc.poll() is None or not ap.stopped:
             ap.stop()
 
@@ -162,6 +166,7 @@ def mavlink_client(ap: AutopilotProcess, source_system: int = 245, source_compon
     connection = mavutil.mavlink_connection(f"udpin:127.0.0.1:{ap.api_client_port}", source_system=source_system,
                                             source_component=source_component, dialect="common")
     enlarge_receive_buffer(connection.port)
+    ap.clients.append(connection)
     return connection
 
 

@@ -18,6 +18,7 @@ M = mavlink
 INSTANCE = 100
 pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
+VEHICLE_HEARTBEAT_PERIOD_S = 1.0
 START = (5.0, 5.0, 1.5)
 SPOOFER = 77
 GCS = 245
@@ -143,7 +144,9 @@ def test_prearm_refusal_link_loss_and_geofence_over_udp():
         take_off(s)
         silent_from_ms = s.time_ms
         assert s.pump(5.0, heartbeat_from=SPOOFER, until=lambda: s.mode() is FlightMode.RTL)
-        assert (s.time_ms - silent_from_ms) * 1e-3 == pytest.approx(5.0, abs=0.8)
+        # COM_DL_LOSS_T after the last GCS heartbeat (at most one pump before silent_from_ms); the mode is
+        # seen on the vehicle's next 1 Hz HEARTBEAT
+        assert 4.2 <= (s.time_ms - silent_from_ms) * 1e-3 <= 5.0 + VEHICLE_HEARTBEAT_PERIOD_S + 0.2
         assert s.has_text("Failsafe activated: data link lost (Return)")
         assert s.pump(10.0, until=lambda: not s.armed())
         flown = [mode for t, mode, armed in s.modes if t >= silent_from_ms and armed]

@@ -16,6 +16,7 @@ from tests.autopilot_process import mavlink_client, running_autopilot
 
 M = mavlink
 INSTANCE, CLI_INSTANCE = 120, 121
+WARNED = (M.MAV_BATTERY_CHARGE_STATE_LOW, M.MAV_BATTERY_CHARGE_STATE_CRITICAL, M.MAV_BATTERY_CHARGE_STATE_EMERGENCY)
 pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE, CLI_INSTANCE)]
 SPEEDUP = 20.0
 WALL_LIMIT_S = 30.0
@@ -116,8 +117,8 @@ def test_inject_failure_over_udp_gps_link_battery_motor():
         v.set_param("SIM_BAT_DRAIN", 20.0)
         first = v.wait("BATTERY_STATUS", lambda m: True, BATTERY_PERIOD_S, "battery status")
         low_ms = v.said("Low battery level! Return advised", 25.0)
-        low = v.wait("BATTERY_STATUS", lambda m: m.charge_state == M.MAV_BATTERY_CHARGE_STATE_LOW, BATTERY_PERIOD_S,
-                     "LOW")
+        # LOW lasts 1.6 s of this drain (15 % to BAT_CRIT_THR's 7 %): a BATTERY_STATUS may already say CRITICAL
+        low = v.wait("BATTERY_STATUS", lambda m: m.charge_state in WARNED, BATTERY_PERIOD_S, "LOW or worse")
         assert first.battery_remaining > 60 and low.battery_remaining <= 15
         assert low.voltages[0] < first.voltages[0] and low.current_consumed > first.current_consumed
         assert 400 < low.current_battery < 600  # the tello's 5.1 A at hover, in cA
