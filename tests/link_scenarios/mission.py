@@ -19,6 +19,7 @@ MISSION = 0
 COUNT_RETRY_S = 1.5           # the spec's default timeout, before the vehicle's first request
 ITEM_RETRY_S = 0.25           # the spec's timeout for plan items (the client's download requests)
 SERVER_TIMEOUT_S = 5.0        # PX4's protocol timeout: a silent peer's transfer ends after it
+PROBE_ROUNDS_S = 1.0          # ten of the probe's 100 ms asks, all lost: 0.36^10
 TRANSFER_DEADLINE_S = 180.0   # scenario 1: ACK ACCEPTED within 180 s of simulated time
 
 
@@ -181,8 +182,10 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
     aborted_s = client.sim_time_s
     idle_s = _idle_after_s(probe, target, aborted_s)
     # A silent peer is given up SERVER_TIMEOUT_S after its last item; the probe's answer takes one round
-    # trip of at most 2 x 75 ms, and the probe asks every 100 ms.
-    assert idle_s <= SERVER_TIMEOUT_S + 0.3, f"the server was idle only {idle_s:.2f} s after the upload was {how}"
+    # trip of at most 2 x 75 ms, and the probe asks every 100 ms, each ask and answer surviving the loss with
+    # 0.8 x 0.8 = 0.64: ten failed rounds in a row (1 s) happen once in 28,000 runs.
+    assert idle_s <= SERVER_TIMEOUT_S + PROBE_ROUNDS_S, \
+        f"the server was idle only {idle_s:.2f} s after the upload was {how}"
     got, _ = download(client, target)
     assert [item_bytes(m) for m in got] == [item_bytes(m) for m in mission_a], f"mission A changed after a {how} upload"
     after = client.wait_for(addressed_to_me(client, ("MISSION_CURRENT",)), sim_timeout_s=3.0)
