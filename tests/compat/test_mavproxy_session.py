@@ -1,13 +1,10 @@
 """MAVProxy 1.8 drives the real autopilot process on its GCS link: connects, completes the parameter
 download, reads and writes a parameter, arms and takes off with its own commands."""
 
-import subprocess
-import sys
-
 import pytest
 
 from tests.autopilot_process import running_autopilot
-from tests.compat.mavproxy_console import MAVPROXY, Console
+from tests.compat.mavproxy_console import mavproxy
 from tests.conftest import SHIPPED_MAPS_DIR
 
 INSTANCE = 17
@@ -18,11 +15,7 @@ pytestmark = [pytest.mark.compat, pytest.mark.instances(INSTANCE)]
 def test_mavproxy_downloads_parameters_arms_and_takes_off(tmp_path):
     with running_autopilot(INSTANCE, OPEN_MAP, (5.0, 5.0, 1.5), speedup=5) as ap:
         # MAVProxy parses in Python: the GCS link's rates (PX4 SITL's) at speed-up 5 are what it keeps up with.
-        proc = subprocess.Popen([sys.executable, str(MAVPROXY), f"--master=udpout:127.0.0.1:{ap.gcs_port}"],
-                                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                cwd=tmp_path)
-        try:
-            console = Console(proc)
+        with mavproxy(f"udpout:127.0.0.1:{ap.gcs_port}", tmp_path) as console:
             console.expect(rf"Detected vehicle {ap.system_id}:1")
             count = int(console.expect(r"Received (\d+) parameters").group(1))
             console.send("param show MIS_TAKEOFF_ALT")
@@ -36,13 +29,5 @@ def test_mavproxy_downloads_parameters_arms_and_takes_off(tmp_path):
             console.expect(r"Takeoff complete, holding", timeout_s=20)
             console.send("status GLOBAL_POSITION_INT")
             relative_mm = int(console.expect(r"GLOBAL_POSITION_INT \{.*relative_alt : (-?\d+)").group(1))
-        finally:
-            proc.stdin.close()
-            proc.terminate()
-            try:
-                proc.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
     assert count > 50
     assert relative_mm == pytest.approx(2000, abs=250)
