@@ -208,14 +208,17 @@ class FlightProcedure:
             self.record.follow_start_us = stream.start_us
             self._note("offboard trajectory started")
             end_us = stream.start_us + inputs.duration_us
-            while view.time_us < end_us:  # a vehicle whose clock stops is the link's to notice
-                link.pump(0.005)
-                self._check_crash()
-                watch.check()
-                self.status.show(view, inputs.goal_enu_m, f"offboard {(view.time_us - stream.start_us) * 1e-6:.1f} s")
+            try:
+                while view.time_us < end_us:  # a vehicle whose clock stops is the link's to notice
+                    link.pump(0.005)
+                    self._check_crash()
+                    watch.check()
+                    self.status.show(view, inputs.goal_enu_m,
+                                     f"offboard {(view.time_us - stream.start_us) * 1e-6:.1f} s")
+            finally:  # a failed flight's too: a long gap in the stream is the first thing to rule out
+                self._note(stream.report())
             self.record.follow_end_us = view.time_us
             self.watch = None
-            self._note(stream.report())
             link.command(MavCmd.NAV_LAND, what="landing", took_effect=lambda: view.mode is FlightMode.LAND)
             self.record.landing_start_us = view.time_us
             self._note("landing at the goal")

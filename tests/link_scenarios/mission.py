@@ -188,8 +188,11 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
         f"the server was idle only {idle_s:.2f} s after the upload was {how}"
     got, _ = download(client, target)
     assert [item_bytes(m) for m in got] == [item_bytes(m) for m in mission_a], f"mission A changed after a {how} upload"
-    after = client.wait_for(addressed_to_me(client, ("MISSION_CURRENT",)), sim_timeout_s=3.0)
-    assert after is not None and (after.seq, after.total) == (current.seq, current.total), "MISSION_CURRENT changed"
+    # MISSION_CURRENT comes at 1 Hz, a fifth of it lost: none in 6 s happens once in 15,000 runs (0.2^6).
+    after = client.wait_for(addressed_to_me(client, ("MISSION_CURRENT",)), sim_timeout_s=6.0)
+    assert after is not None, f"no MISSION_CURRENT within 6 s after a {how} upload"
+    assert (after.seq, after.total) == (current.seq, current.total), \
+        f"MISSION_CURRENT changed from seq {current.seq} of {current.total} to {after.seq} of {after.total}"
     _accepted_upload(client, target, mission_b[:10])  # and a new upload succeeds at once
     return {"idle_after_s": round(idle_s, 2)}
 

@@ -1,7 +1,7 @@
 """Whole flights: `treehop-gcs fly --spawn-autopilot` on every map, as a mission and as an offboard stream.
 
 Each flight runs both real processes over loopback UDP (missions at speed-up 20, offboard streams
-at 5), then the run folder is read back: summary.json, both .rrd files (one recording,
+at 3), then the run folder is read back: summary.json, both .rrd files (one recording,
 overlapping sim_time), and flight.tlog.
 """
 
@@ -22,7 +22,7 @@ pytestmark = pytest.mark.sitl
 MARGIN_M = 0.5
 FLIGHT_TIMEOUT_S = 240
 MISSION_SPEEDUP = 20
-OFFBOARD_SPEEDUP = 5
+OFFBOARD_SPEEDUP = 3
 # The course's maps carry no start/goal lines. map1 has none at all: a pair students used, across the
 # window wall. map4's are the starter code's defaults.
 SHARED_MAP_ENDPOINTS = {
@@ -41,9 +41,11 @@ def flight_cases() -> list[tuple[pathlib.Path, list[str]]]:
 def fly(
     map_path: pathlib.Path, mode: str, instance: int, run_dir: pathlib.Path, *extra: str
 ) -> subprocess.CompletedProcess:
-    # An offboard stream may pause at most COM_OF_LOSS_T (1 s) of simulated time. This machine kind
-    # stalls a process for up to about 150 ms of wall time now and then: 3 s of simulated time at 20x,
-    # 0.75 s at 5x. So offboard streams fly at 5x; missions, which fly on the vehicle, at 20x.
+    # An offboard stream may pause at most COM_OF_LOSS_T (1 s) of simulated time, and while it pauses the
+    # vehicle flies on the last setpoint's feed-forward (as PX4 does): at 2 m/s, 0.4 m off the path in half a
+    # second. This machine kind stalls a process for 150 ms of wall time now and then, and CI's two busy cores
+    # longer: at 5x a forest flight there hit a tree. So offboard streams fly at 3x; missions, which fly on the
+    # vehicle, at 20x.
     speedup = MISSION_SPEEDUP if mode == "mission" else OFFBOARD_SPEEDUP
     return subprocess.run(fly_argv(map_path, run_dir, instance, "--seed", "1", *extra, mode=mode, speedup=speedup),
                           cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=FLIGHT_TIMEOUT_S, env=FLIGHT_ENV)

@@ -107,7 +107,12 @@ def test_tracking_error_only_while_the_trajectory_is_followed(run_dir: pathlib.P
     assert times[0] > armed_ns[0] and times[-1] < armed_ns[1]
     assert errors_m.max() < MARGIN_M, "a sample at rest on the ground (1.25 m below the start, 1.75 m at the goal)"
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert errors_m.max() <= summary["tracking_max_m"] + 1e-9, "the same distances as the summary's, over the same part"
+    # The plot measures the positions the ground station heard (the estimate), the summary the truth; a distance
+    # moves by at most as much as the point, so the two maxima differ by at most the estimator's largest error
+    # (plus 5 cm: the truth is sampled at other instants than the telemetry, at up to 2 m/s x 20 ms apart).
+    assert summary["figures_from"] == "truth"
+    bound_m = summary["tracking_max_m"] + summary["estimator_error_max_m"] + 0.05
+    assert errors_m.max() <= bound_m, "the summary's distances, over the same part"
 
 
 def test_desired_and_actual_have_their_own_colours(run_dir: pathlib.Path) -> None:
