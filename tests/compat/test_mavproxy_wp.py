@@ -65,7 +65,10 @@ class MavProxy:
 
 def test_mavproxy_wp_load_then_wp_list_shows_the_same_items(tmp_path):
     (tmp_path / "mission.txt").write_text(WAYPOINTS)
-    with running_autopilot(INSTANCE, OPEN_MAP, START, speedup=5) as ap:
+    # Real time, as PX4 SITL runs: MAVProxy's waypoint module keeps wall-clock time, and at 5x the server's 5 s
+    # transfer timeout was 1 s of wall time, which MAVProxy on a loaded machine overran ("Mission download
+    # timed out", then its own re-request). Nothing flies here, so real time costs nothing.
+    with running_autopilot(INSTANCE, OPEN_MAP, START, speedup=1) as ap:
         mavproxy = MavProxy(ap.api_client_port, tmp_path)
         try:
             mavproxy.wait_for("online system", 60)
