@@ -12,50 +12,18 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from gcs.link.mission_transfer import MissionUploader, Target
 from gcs.planning import PlanOptions, plan_flight
 from sim.geodesy import DEFAULT_HOME, LocalProjection
 from sim.world import load_map
 from tests.autopilot_process import ORIGIN_AT_DEFAULT_HOME, mavlink_client, running_autopilot
 from tests.conftest import SHIPPED_MAPS_DIR
+from tests.mission_client import command, from_vehicle, is_armed, upload
 
 INSTANCE = 21
 FOREST = SHIPPED_MAPS_DIR / "forest.txt"
 SPEEDUP = 10
 
 pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
-
-
-def wall_us() -> int:
-    return int(time.monotonic() * 1e6)
-
-
-def from_vehicle(mav, ap, kinds: list[str], timeout_s: float):
-    msg = mav.recv_match(type=kinds, blocking=True, timeout=timeout_s)
-    return msg if msg is not None and msg.get_srcSystem() == ap.system_id else None
-
-
-def upload(mav, ap, items) -> None:
-    uploader = MissionUploader(items, Target(ap.system_id, 1, 245, 190))
-    deadline = time.monotonic() + 30.0
-    while not uploader.done and time.monotonic() < deadline:
-        for msg in uploader.tick(wall_us()):
-            mav.mav.send(msg)
-        msg = from_vehicle(mav, ap, ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], 0.05)
-        for reply in uploader.on_message(msg, wall_us()) if msg is not None else []:
-            mav.mav.send(reply)
-    assert uploader.succeeded, uploader.error
-
-
-def command(mav, ap, cmd: int, *params: float) -> None:
-    mav.mav.command_long_send(ap.system_id, 1, cmd, 0, *params, *[0.0] * (7 - len(params)))
-    deadline = time.monotonic() + 5.0
-    while time.monotonic() < deadline:
-        ack = from_vehicle(mav, ap, ["COMMAND_ACK"], 0.5)
-        if ack is not None and ack.command == cmd:
-            assert ack.result == mavlink.MAV_RESULT_ACCEPTED, (cmd, ack.result)
-            return
-    raise AssertionError(f"no COMMAND_ACK for {cmd}")
 
 
 def distance_to_track(point: np.ndarray, track: np.ndarray) -> float:
@@ -90,7 +58,7 @@ def test_a_planned_mission_is_flown_through_every_waypoint_and_lands():
             elif kind == "MISSION_ITEM_REACHED" and msg.seq not in reached:
                 reached.append(msg.seq)
             elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
-                armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+                armed = is_armed(msg)
             elif kind == "STATUSTEXT":
                 assert "Crash" not in msg.text and "Failsafe" not in msg.text, msg.text
         mav.close()
