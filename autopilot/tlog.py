@@ -4,11 +4,14 @@ A record is an 8-byte big-endian timestamp (microseconds since the Unix epoch) f
 MAVLink packet; there is no file header. Timestamps are the wall-clock time the autopilot started
 plus the simulated time since boot, so a replay shows the flight at simulated speed; the low two
 bits of a stamp name the link (0 GCS, 1 API, 2-3 the first --out links). A message sent on every link is
-recorded once.
+recorded once. Signed frames are recorded without their signature (sim.mavlink.signing.without_signature),
+as the signing specification asks of logs.
 """
 
 import struct
 from pathlib import Path
+
+from sim.mavlink.signing import without_signature
 
 _STAMP = struct.Struct(">Q")
 # pymavlink reads the low two timestamp bits as the link a packet travelled (`msg._link`).
@@ -30,7 +33,7 @@ class TlogWriter:
         if stamp_us < self._last_stamp_us:  # same microsecond, lower link id: keep the file in time order
             stamp_us = ((self._last_stamp_us & ~_LINK_BITS) + _LINK_BITS + 1) | (link_id & _LINK_BITS)
         self._last_stamp_us = stamp_us
-        self._file.write(_STAMP.pack(stamp_us) + packet)
+        self._file.write(_STAMP.pack(stamp_us) + without_signature(packet))
         self.records += 1
 
     def close(self) -> None:

@@ -20,7 +20,7 @@ from typing import BinaryIO
 
 from sim.errors import UserError
 from sim.mavlink import MavComponent, mavlink
-from sim.mavlink.signing import signing_timestamp
+from sim.mavlink.signing import signing_timestamp, without_signature
 
 GCS_SYSTEM_ID = 255
 GCS_COMPONENT_ID = MavComponent.MISSIONPLANNER
@@ -60,7 +60,8 @@ class GcsConnection:
 
     `recv(timeout_s)` returns the messages of the datagrams that arrived; `mav` is the encoder
     (`connection.mav.command_long_send(...)`). With `tlog` set, every message sent and received is
-    written with its 64-bit big-endian wall-clock microsecond stamp, the format pymavlink reads.
+    written with its 64-bit big-endian wall-clock microsecond stamp, the format pymavlink reads (a signed frame
+    without its signature, as sim.mavlink.signing.without_signature keeps logs).
     """
 
     def __init__(self, url: str, tlog: BinaryIO | None = None, peer_system: int | None = None,
@@ -143,7 +144,7 @@ class GcsConnection:
 
     def _log(self, packet: bytes) -> None:
         if self._tlog is not None:
-            self._tlog.write(struct.pack(">Q", int(time.time() * 1e6)) + bytes(packet))
+            self._tlog.write(struct.pack(">Q", int(time.time() * 1e6)) + without_signature(bytes(packet)))
 
     def close(self) -> None:
         self._socket.close()

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from sim.mavlink.dialect import MAVLinkMessage, mavlink
-from sim.mavlink.frame_pack import pack_frame
+from sim.mavlink.frame_pack import pack_frame, x25_crc
 
 KEY_BYTES = 32
 SIGNATURE_BLOCK_BYTES = 13
@@ -75,6 +75,21 @@ def signed_frame(frame: bytes) -> SignedFrame | None:
     return SignedFrame(system=frame[5], component=frame[6], link_id=block[0],
                        timestamp=int.from_bytes(block[1:7], "little"), signature=bytes(block[7:]),
                        signed_part=bytes(frame[:-SIGNATURE_BYTES]))
+
+
+def without_signature(frame: bytes) -> bytes:
+    """`frame` as it would travel unsigned: a signed MAVLink 2 frame loses its signing block and its signed flag,
+    and its checksum (which covers the flags) is computed again; any other frame comes back as it is. Logs keep
+    frames this way, as the signing specification asks: a log holds no signatures to replay or attack the key
+    with. A frame of a message the dialect does not know keeps its signature (its checksum cannot be redone)."""
+    if len(frame) < _V2_HEADER_BYTES or frame[0] != _V2_MAGIC or not frame[2] & IFLAG_SIGNED \
+            or len(frame) != _V2_HEADER_BYTES + frame[1] + _CRC_BYTES + SIGNATURE_BLOCK_BYTES:
+        return frame
+    message = mavlink.mavlink_map.get(int.from_bytes(frame[7:_V2_HEADER_BYTES], "little"))
+    if message is None:
+        return frame
+    body = bytes((frame[1], frame[2] & ~IFLAG_SIGNED)) + frame[3:_V2_HEADER_BYTES + frame[1]]
+    return frame[:1] + body + x25_crc(body + bytes((message.crc_extra,))).to_bytes(_CRC_BYTES, "little")
 
 
 class SigningClock:

@@ -1,14 +1,15 @@
 """The key appears in no file a signed run writes: `treehop-gcs fly --signing-key` spawns its autopilot with the
 key, both sign everything; every file of the run folder and the state folder beside it, and both processes'
-output, is searched for the key as bytes, as hex and as half of either."""
+output, is searched for the key as bytes, as hex and as half of either. flight.tlog holds no signature (the
+signing specification asks logs to strip them), and the autopilot authenticated the ground station's frames."""
 
+import re
 import subprocess
 
 import pytest
 from pymavlink import mavutil
 
-from gcs.link.connection import GCS_SYSTEM_ID
-from sim.mavlink.signing import signature, signed_frame
+from sim.mavlink.signing import signed_frame
 from tests.conftest import PROJECT_ROOT, SHIPPED_MAPS_DIR
 from tests.flight_process import FLIGHT_ENV, fly_argv
 
@@ -39,16 +40,12 @@ def test_a_signed_flight_writes_the_key_nowhere(tmp_path) -> None:
     for data in [p.read_bytes() for p in written] + [result.stdout, result.stderr]:
         for form in key_forms():
             assert form not in data
-    signed_by = verified_senders(run_dir / "flight.tlog")
-    assert {GCS_SYSTEM_ID, INSTANCE + 1} <= signed_by, "both sides sign with the key"
-
-
-def verified_senders(tlog) -> set[int]:
-    """The systems whose frames in the .tlog carry a valid signature made with KEY."""
-    log = mavutil.mavlink_connection(str(tlog), dialect="common")
-    senders = set()
+    log = mavutil.mavlink_connection(str(run_dir / "flight.tlog"), dialect="common")
+    frames = 0
     while (msg := log.recv_msg()) is not None:
-        frame = signed_frame(bytes(msg.get_msgbuf()))
-        if frame is not None and signature(KEY, frame.signed_part) == frame.signature:
-            senders.add(frame.system)
-    return senders
+        frames += 1
+        assert signed_frame(bytes(msg.get_msgbuf())) is None, f"a signed {msg.get_type()} in flight.tlog"
+    assert frames > 1000
+    # The autopilot's exit line: it verified the ground station's frames with the key, so the run was signed.
+    authenticated = re.search(r"signing on: (\d+) authenticated", (run_dir / "autopilot.log").read_text())
+    assert authenticated is not None and int(authenticated.group(1)) > 100

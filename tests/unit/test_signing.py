@@ -17,6 +17,7 @@ from sim.mavlink.signing import (
     Verdict,
     signed_frame,
     signing_timestamp,
+    without_signature,
 )
 from sim.mavlink.signing_key import key_from_passphrase, parse_key, read_key_file, write_key_file
 
@@ -70,6 +71,19 @@ def test_unsigned_and_mavlink1_frames_are_unsigned() -> None:
     verifier = StreamVerifier(KEY, SigningClock(FakeWall()))
     assert verifier.verify(arm().pack(encoder)) is Verdict.UNSIGNED
     assert verifier.verify(arm().pack(encoder, force_mavlink1=True)) is Verdict.UNSIGNED
+
+
+def test_a_log_keeps_a_signed_frame_as_it_would_travel_unsigned() -> None:
+    encoder = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+    for message in (arm(), mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3)):
+        signed = sender(KEY).pack(message)
+        encoder.seq = signed[4]
+        stripped = without_signature(signed)
+        assert signed_frame(stripped) is None and stripped == message.pack(encoder)
+        (parsed,) = mavlink.MAVLink(None).parse_buffer(stripped)  # a valid frame: pymavlink checks its CRC
+        assert parsed.get_type() == message.get_type() and not parsed.get_signed()
+    unsigned = arm().pack(encoder)
+    assert without_signature(unsigned) == unsigned and without_signature(unsigned[:5]) == unsigned[:5]
 
 
 def test_wrong_key_and_changed_link_id_are_bad_signatures() -> None:
