@@ -27,6 +27,7 @@ Entities (3D in the map's ENU frame, z up; series in the autopilot's NED/FRD fra
   autopilot/signing           Scalars [authenticated, unsigned allowed, then one per Rejection], frames since
                               start, on each change (autopilot/signing_gate.py)
   autopilot/events            TextLog: STATUSTEXT events (arming, modes, failsafes, crashes)
+Several vehicles in one process name theirs world/vehicle-I..., world/setpoint-I, autopilot-I/... (instance I).
 """
 
 from pathlib import Path
@@ -69,7 +70,11 @@ class AutopilotRerunLog:
     """Buffers LogSamples and sends them in columns; writes one .rrd file."""
 
     def __init__(self, path: Path, recording_id: str, vehicle_half_extents_m: tuple[float, float, float],
-                 flush_interval_us: int = flush_interval_for(1.0)) -> None:
+                 flush_interval_us: int = flush_interval_for(1.0), entity_suffix: str = "") -> None:
+        """`entity_suffix` tells several vehicles' entities apart in one recording ("-171": world/vehicle-171,
+        autopilot-171/...); one vehicle's are world/vehicle and autopilot/... ."""
+        self._vehicle_path, self._root = f"world/vehicle{entity_suffix}", f"autopilot{entity_suffix}"
+        self._setpoint_path = f"world/setpoint{entity_suffix}"
         self._rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
         self._rec.set_log_time_enabled(False)  # sim_time is the clock; a wall-clock timeline would be a stray one
         self._rec.save(str(path))
@@ -87,27 +92,28 @@ class AutopilotRerunLog:
     def _log_vehicle(self, half_extents_m: tuple[float, float, float]) -> None:
         """The true-size box, and a marker and axes that stay visible when the whole route is in view."""
         rec = self._rec
-        rec.log("world/vehicle/body", rr.Boxes3D(half_sizes=[half_extents_m], colors=[_VEHICLE_RGBA]), static=True)
-        rec.log("world/vehicle/marker", rr.Points3D([(0.0, 0.0, 0.0)], radii=_MARKER_RADIUS_M, colors=[_MARKER_RGB]),
+        path = self._vehicle_path
+        rec.log(f"{path}/body", rr.Boxes3D(half_sizes=[half_extents_m], colors=[_VEHICLE_RGBA]), static=True)
+        rec.log(f"{path}/marker", rr.Points3D([(0.0, 0.0, 0.0)], radii=_MARKER_RADIUS_M, colors=[_MARKER_RGB]),
                 static=True)
-        rec.log("world/vehicle/axes", rr.TransformAxes3D(_AXES_LENGTH_M), static=True)
+        rec.log(f"{self._vehicle_path}/axes", rr.TransformAxes3D(_AXES_LENGTH_M), static=True)
         setpoint_style = rr.Points3D.from_fields(radii=[_SETPOINT_RADIUS_M], colors=[_DESIRED_RGB])
-        rec.log("world/setpoint", setpoint_style, static=True)
+        rec.log(self._setpoint_path, setpoint_style, static=True)
 
     def _log_series_names(self) -> None:
         desired_actual = rr.SeriesLines(names=["desired", "actual"], colors=[_DESIRED_RGB, _ACTUAL_RGB])
         for group, axes in (("position", _AXES_NED), ("velocity", _AXES_NED), ("rates", _AXES_FRD)):
             for axis in axes:
-                self._rec.log(f"autopilot/{group}/{axis}", desired_actual, static=True)
+                self._rec.log(f"{self._root}/{group}/{axis}", desired_actual, static=True)
         estimate_truth = rr.SeriesLines(names=["estimate", "truth"], colors=[_ESTIMATE_RGB, _ACTUAL_RGB])
         for group in ("position", "velocity"):
             for axis in _AXES_NED:
-                self._rec.log(f"autopilot/estimate/{group}/{axis}", estimate_truth, static=True)
-        self._rec.log("autopilot/attitude", rr.SeriesLines(names=list(_AXES_FRD)), static=True)
-        self._rec.log("autopilot/rotors", rr.SeriesLines(names=["u1", "u2", "u3", "u4"]), static=True)
-        self._rec.log("autopilot/armed", rr.SeriesLines(names=["armed"]), static=True)
+                self._rec.log(f"{self._root}/estimate/{group}/{axis}", estimate_truth, static=True)
+        self._rec.log(f"{self._root}/attitude", rr.SeriesLines(names=list(_AXES_FRD)), static=True)
+        self._rec.log(f"{self._root}/rotors", rr.SeriesLines(names=["u1", "u2", "u3", "u4"]), static=True)
+        self._rec.log(f"{self._root}/armed", rr.SeriesLines(names=["armed"]), static=True)
         signing_names = ["authenticated", "unsigned allowed", *(f"rejected: {r.value}" for r in Rejection)]
-        self._rec.log("autopilot/signing", rr.SeriesLines(names=signing_names), static=True)
+        self._rec.log(f"{self._root}/signing", rr.SeriesLines(names=signing_names), static=True)
 
     def wants_sample(self, now_us: int) -> bool:
         """True when a sample is due (every SAMPLE_INTERVAL_US); the caller then builds and records one."""
@@ -126,20 +132,20 @@ class AutopilotRerunLog:
 
     def event(self, now_us: int, severity: int, text: str) -> None:
         self._set_time(now_us)
-        self._rec.log("autopilot/events", rr.TextLog(text, level=_LEVELS.get(severity, rr.TextLogLevel.INFO)))
+        self._rec.log(f"{self._root}/events", rr.TextLog(text, level=_LEVELS.get(severity, rr.TextLogLevel.INFO)))
 
     def mode(self, now_us: int, name: str) -> None:
         if name != self._last_mode:
             self._last_mode = name
             self._set_time(now_us)
-            self._rec.log("autopilot/mode", rr.TextLog(name, level=rr.TextLogLevel.INFO))
+            self._rec.log(f"{self._root}/mode", rr.TextLog(name, level=rr.TextLogLevel.INFO))
 
     def signing(self, now_us: int, counters: SigningCounters) -> None:
         values = (counters.authenticated, counters.unsigned_allowed, *counters.rejected_by.values())
         if values != self._last_signing:
             self._last_signing = values
             self._set_time(now_us)
-            self._rec.log("autopilot/signing", rr.Scalars([float(v) for v in values]))
+            self._rec.log(f"{self._root}/signing", rr.Scalars([float(v) for v in values]))
 
     def flush(self) -> None:
         """Send the buffered rows in columns."""
@@ -153,33 +159,33 @@ class AutopilotRerunLog:
         self._send_series(index, data)
         if self._trail_enu:
             self._set_time(self._last_flush_us)
-            self._rec.log("world/vehicle_trail", rr.LineStrips3D([self._trail_enu], radii=_TRAIL_RADIUS_M,
+            self._rec.log(f"{self._vehicle_path}_trail", rr.LineStrips3D([self._trail_enu], radii=_TRAIL_RADIUS_M,
                                                                  colors=[_VEHICLE_RGBA]))
 
     def _send_pose(self, index: list, data: np.ndarray) -> None:
         pos_enu = ned_to_enu(data[:, 1:4])
         quat_xyzw = _body_flu_to_enu_xyzw(data[:, 13:17])
-        self._rec.send_columns("world/vehicle", indexes=index,
+        self._rec.send_columns(self._vehicle_path, indexes=index,
                                columns=rr.Transform3D.columns(translation=pos_enu, quaternion=quat_xyzw))
         setpoint_enu = ned_to_enu(data[:, 4:7])
         controlled = np.all(np.isfinite(setpoint_enu), axis=1)
         if controlled.any():
             rows = np.flatnonzero(controlled)
             sp_index = [_time_column(data[rows, 0])]
-            self._rec.send_columns("world/setpoint", indexes=sp_index,
+            self._rec.send_columns(self._setpoint_path, indexes=sp_index,
                                    columns=rr.Points3D.columns(positions=setpoint_enu[rows]).partition([1] * rows.size))
 
     def _send_series(self, index: list, data: np.ndarray) -> None:
         for i, axis in enumerate(_AXES_NED):
-            self._scalars(f"autopilot/position/{axis}", index, data[:, [4 + i, 1 + i]])
-            self._scalars(f"autopilot/velocity/{axis}", index, data[:, [10 + i, 7 + i]])
-            self._scalars(f"autopilot/estimate/position/{axis}", index, data[:, [31 + i, 1 + i]])
-            self._scalars(f"autopilot/estimate/velocity/{axis}", index, data[:, [34 + i, 7 + i]])
+            self._scalars(f"{self._root}/position/{axis}", index, data[:, [4 + i, 1 + i]])
+            self._scalars(f"{self._root}/velocity/{axis}", index, data[:, [10 + i, 7 + i]])
+            self._scalars(f"{self._root}/estimate/position/{axis}", index, data[:, [31 + i, 1 + i]])
+            self._scalars(f"{self._root}/estimate/velocity/{axis}", index, data[:, [34 + i, 7 + i]])
         for i, axis in enumerate(_AXES_FRD):
-            self._scalars(f"autopilot/rates/{axis}", index, np.degrees(data[:, [23 + i, 20 + i]]))
-        self._scalars("autopilot/attitude", index, data[:, 17:20])
-        self._scalars("autopilot/rotors", index, data[:, 26:30])
-        self._scalars("autopilot/armed", index, data[:, 30:31])
+            self._scalars(f"{self._root}/rates/{axis}", index, np.degrees(data[:, [23 + i, 20 + i]]))
+        self._scalars(f"{self._root}/attitude", index, data[:, 17:20])
+        self._scalars(f"{self._root}/rotors", index, data[:, 26:30])
+        self._scalars(f"{self._root}/armed", index, data[:, 30:31])
 
     def _scalars(self, entity: str, index: list, values: np.ndarray) -> None:
         self._rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=values))

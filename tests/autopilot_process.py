@@ -88,11 +88,15 @@ class AutopilotProcess:
 
 
 def autopilot_command(instance: int, map_path: Path | None, start_enu_m: Sequence[float] | None, speedup: float,
-                      run_dir: Path | None = None, extra_args: Sequence[str] = ()) -> list[str]:
-    """The command line; map_path None flies the default world (no --map), start_enu_m None the map's start."""
-    claim_instance(instance)
+                      run_dir: Path | None = None, extra_args: Sequence[str] = (), vehicles: int = 1) -> list[str]:
+    """The command line; map_path None flies the default world (no --map), start_enu_m None the map's start;
+    `vehicles` > 1 hosts instances instance..instance+vehicles-1 in the one process (--vehicles)."""
+    for hosted in range(instance, instance + vehicles):
+        claim_instance(hosted)
     speed = "max" if speedup == SPEEDUP_MAX else f"{speedup:g}"
     cmd = [sys.executable, "-m", "autopilot", "--instance", str(instance), "--speedup", speed]
+    if vehicles != 1:
+        cmd += ["--vehicles", str(vehicles)]
     if map_path is not None:
         cmd += ["--map", str(map_path)]
     if start_enu_m is not None:
@@ -104,13 +108,13 @@ def autopilot_command(instance: int, map_path: Path | None, start_enu_m: Sequenc
 
 def start_autopilot(instance: int, map_path: Path | None, start_enu_m: Sequence[float] | None,
                     speedup: float = 20.0, run_dir: Path | None = None, extra_args: Sequence[str] = (),
-                    timeout_s: float = 20.0) -> AutopilotProcess:
-    """Start the autopilot and wait (bounded) for its first heartbeat on the API port."""
+                    timeout_s: float = 20.0, vehicles: int = 1) -> AutopilotProcess:
+    """Start the autopilot and wait (bounded) for its first heartbeat on the API port (the first instance's)."""
     listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     listener.bind(("127.0.0.1", px4_ports(instance).api_remote))
     stderr_file = tempfile.NamedTemporaryFile(prefix=f"autopilot{instance}-", suffix=".stderr", delete=False)
-    proc = subprocess.Popen(autopilot_command(instance, map_path, start_enu_m, speedup, run_dir, extra_args),
+    proc = subprocess.Popen(autopilot_command(instance, map_path, start_enu_m, speedup, run_dir, extra_args, vehicles),
                             stdout=subprocess.DEVNULL, stderr=stderr_file, env={**os.environ, "CI": "true"})
     ap = AutopilotProcess(proc, instance, run_dir, speedup, Path(stderr_file.name))
     try:
@@ -147,9 +151,10 @@ def _wait_for_heartbeat(sock: socket.socket, ap: AutopilotProcess, timeout_s: fl
 
 @contextmanager
 def running_autopilot(instance: int, map_path: Path | None, start_enu_m: Sequence[float] | None, speedup: float = 20.0,
-                      run_dir: Path | None = None, extra_args: Sequence[str] = ()) -> Iterator[AutopilotProcess]:
+                      run_dir: Path | None = None, extra_args: Sequence[str] = (),
+                      vehicles: int = 1) -> Iterator[AutopilotProcess]:
     """start_autopilot, then stop() (clean exit asserted) when the block ends, even on failure."""
-    ap = start_autopilot(instance, map_path, start_enu_m, speedup, run_dir, extra_args)
+    ap = start_autopilot(instance, map_path, start_enu_m, speedup, run_dir, extra_args, vehicles=vehicles)
     try:
         yield ap
     finally:
@@ -159,11 +164,14 @@ def running_autopilot(instance: int, map_path: Path | None, start_enu_m: Sequenc
             ap.stop()
 
 
-def mavlink_client(ap: AutopilotProcess, source_system: int = 245, source_component: int = 190):
-    """A pymavlink connection on the API link (binds 14540+I), with MAVSDK's default ids."""
+def mavlink_client(ap: AutopilotProcess, source_system: int = 245, source_component: int = 190,
+                   instance: int | None = None):
+    """A pymavlink connection on the API link (binds 14540+I), with MAVSDK's default ids; `instance`: another
+    instance the process hosts (--vehicles), default its first."""
     from pymavlink import mavutil
 
-    connection = mavutil.mavlink_connection(f"udpin:127.0.0.1:{ap.api_client_port}", source_system=source_system,
+    port = ap.api_client_port if instance is None else px4_ports(instance).api_remote
+    connection = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=source_system,
                                             source_component=source_component, dialect="common")
     enlarge_receive_buffer(connection.port)
     ap.clients.append(connection)

@@ -168,13 +168,25 @@ class QuadrotorSim:
             tilt_deg = math.degrees(math.acos(max(-1.0, tilt_cos)))
             what = f"the ground tilted {tilt_deg:.0f} deg (a touchdown beyond {MAX_TOUCHDOWN_TILT_DEG:g} deg tips over)"
         if what is not None:
-            self.crash = CrashEvent(self.time_us, s[0:3], what)  # type: ignore[arg-type]
-            self._s = s[0:3] + (0.0, 0.0, 0.0) + s[6:10] + (0.0, 0.0, 0.0)  # type: ignore[assignment]
-            self._cmd = (0.0, 0.0, 0.0, 0.0)
-            self._motors.reset()
+            self._crash(what)
         else:
             self._settle(contact.support_down_m)  # type: ignore[arg-type]
         self._acc = (0.0, 0.0, 0.0)
+
+    def collide(self, what: str) -> None:
+        """A contact found outside this vehicle's world (another vehicle's box): a crash, unless it crashed already."""
+        if self.crash is None:
+            self._crash(what)
+            self._acc = (0.0, 0.0, 0.0)
+
+    def _crash(self, what: str) -> None:
+        s = self._s
+        self.crash = CrashEvent(self.time_us, s[0:3], what)  # type: ignore[arg-type]
+        self._s = s[0:3] + (0.0, 0.0, 0.0) + s[6:10] + (0.0, 0.0, 0.0)  # type: ignore[assignment]
+        self._state_cache = None
+        self._cmd = (0.0, 0.0, 0.0, 0.0)
+        self._motors.reset()
+        self.landed = False
 
     def _settle(self, support_down_m: float) -> None:
         """Rest on the surface: level at the current heading, no motion."""

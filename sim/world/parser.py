@@ -5,10 +5,13 @@
     block xmin ymin zmin xmax ymax zmax r g b
     # start x y z
     # goal x y z
+    # start K x y z        (vehicle K's, counted from 0, for several vehicles in one world)
+    # goal K x y z
 
 Metres, ENU z up, colours 0-255. The boundary line may come anywhere; blank lines, CRLF
 endings, a missing final newline and overlapping blocks are all accepted. Start and goal
-are comments so that every course-format reader still accepts the file.
+are comments so that every course-format reader still accepts the file. Vehicle 0's point is
+`# start 0 ...` or the plain `# start ...` line, not both.
 """
 
 from __future__ import annotations
@@ -57,7 +60,7 @@ def parse_map(text: str, path: str | pathlib.Path | None = None) -> WorldMap:
     boundary: Box | None = None
     boundary_line = 0
     blocks: list[Block] = []
-    endpoints: dict[str, tuple[np.ndarray, int]] = {}
+    endpoints: dict[str | tuple[str, int], tuple[np.ndarray, int]] = {}
     for number, raw in enumerate(text.splitlines(), start=1):
         fields = raw.split()
         if not fields:
@@ -92,17 +95,28 @@ def parse_map(text: str, path: str | pathlib.Path | None = None) -> WorldMap:
         start_enu_m=endpoints.get("start", (None, 0))[0],
         goal_enu_m=endpoints.get("goal", (None, 0))[0],
         path=pathlib.Path(path) if path is not None else None,
+        numbered={(key[0], key[1]): point for key, (point, _) in endpoints.items() if isinstance(key, tuple)},
     )
 
 
 def _read_endpoint_comment(words: list[str], path, number: int, endpoints: dict) -> None:
+    """`# start x y z` (key "start") or `# start K x y z` (key ("start", K)); vehicle 0 may have only one."""
     if not words or words[0] not in _ENDPOINT_WORDS:
         return
-    role = words[0]
-    if role in endpoints:
-        raise MapError(path, number, f"a second '# {role}' line (the first is on line {endpoints[role][1]})")
-    values = _numbers(["# " + role] + words[1:], _ENDPOINT_FIELDS, path, number)
-    endpoints[role] = (np.array(values), number)
+    role, fields = words[0], words[1:]
+    key: str | tuple[str, int] = role
+    label = role
+    if len(fields) == len(_ENDPOINT_FIELDS) + 1:
+        if not fields[0].isdigit():
+            raise MapError(path, number, f"'# {role} K x y z': the vehicle number K is {fields[0]!r}, "
+                                         "not a whole number from 0")
+        key, label, fields = (role, int(fields[0])), f"{role} {int(fields[0])}", fields[1:]
+    same = (role, 0) if key == role else role if key == (role, 0) else key
+    for taken in (key, same):
+        if taken in endpoints:
+            raise MapError(path, number, f"a second '# {label}' line (the first is on line {endpoints[taken][1]})")
+    values = _numbers(["# " + label] + fields, _ENDPOINT_FIELDS, path, number)
+    endpoints[key] = (np.array(values), number)
 
 
 def _numbers(fields: list[str], names: tuple[str, ...], path, number: int) -> list[float]:

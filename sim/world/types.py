@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pathlib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -59,7 +60,8 @@ class Block:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class WorldMap:
-    """A parsed map file. start_enu_m / goal_enu_m come from `# start` / `# goal` comments, else None."""
+    """A parsed map file. start_enu_m / goal_enu_m come from `# start` / `# goal` comments, else None;
+    `numbered` holds the several vehicles' `# start K x y z` / `# goal K x y z` lines, keyed (role, K)."""
 
     boundary: Box
     blocks: tuple[Block, ...]
@@ -68,6 +70,7 @@ class WorldMap:
     path: pathlib.Path | None = None
     label: str | None = None
     """What messages call a map built in memory (default '<map>'); a file's map is called by its path."""
+    numbered: Mapping[tuple[str, int], np.ndarray] = field(default_factory=dict)
     blocks_min_m: np.ndarray = field(init=False, repr=False)
     """(N, 3) raw block minima, read-only; row i belongs to blocks[i]."""
     blocks_max_m: np.ndarray = field(init=False, repr=False)
@@ -77,6 +80,7 @@ class WorldMap:
             value = getattr(self, name)
             if value is not None:
                 object.__setattr__(self, name, _frozen_vector(value))
+        object.__setattr__(self, "numbered", {key: _frozen_vector(v) for key, v in self.numbered.items()})
         lows = np.array([b.box.min_m for b in self.blocks], dtype=np.float64).reshape(-1, 3)
         highs = np.array([b.box.max_m for b in self.blocks], dtype=np.float64).reshape(-1, 3)
         lows.setflags(write=False)
@@ -101,6 +105,17 @@ class WorldMap:
         if role not in ("start", "goal"):
             raise ValueError(f"role must be 'start' or 'goal', got {role!r}")
         return self.start_enu_m if role == "start" else self.goal_enu_m
+
+    def vehicle_endpoint_enu_m(self, role: str, index: int) -> np.ndarray | None:
+        """Vehicle `index`'s (0-based) `# start K` / `# goal K` point; vehicle 0 falls back on the plain line."""
+        point = self.numbered.get((role, index))
+        if point is None and index == 0:
+            return self.endpoint_enu_m(role)
+        return point
+
+    def has_numbered(self, role: str) -> bool:
+        """Whether the map gives any vehicle its own `# start K` / `# goal K` line."""
+        return any(r == role for r, _ in self.numbered)
 
     def support_height_m(
         self, x_m: float, y_m: float, z_m: float, half_x_m: float = 0.0, half_y_m: float = 0.0

@@ -18,7 +18,7 @@ PYMAVLINK_FREE = ("sim", "autopilot", "gcs")
 """Packages that reach MAVLink only through the vocabulary (its `mavlink` is the dialect's message classes)."""
 IO_FREE = ("sim", "autopilot")
 """Packages whose modules, but for the shells below, are pure: no sockets, files, wall clock or rerun."""
-IO_SHELLS = {"link.py", "main.py", "tlog.py", "rerun_log.py", "run_report.py"}
+IO_SHELLS = {"link.py", "main.py", "hosted.py", "tlog.py", "rerun_log.py", "run_report.py"}
 IO_ALLOWED = {
     "sim/clock.py": "the real-time driver paces simulated time by the wall clock (injected, faked in tests)",
     "sim/world/parser.py": "load_map reads the map file the user names",
