@@ -80,8 +80,9 @@ def _udp_target(text: str) -> tuple[str, int]:
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="treehop-autopilot", description=__doc__.split("\n\n")[0], allow_abbrev=False)
     p.add_argument("--map", type=Path, help="map file (course format, ENU metres); default: PX4 SITL's open field")
-    p.add_argument("--start", type=lambda t: _numbers(t, 3, "--start"),
-                   help="X,Y,Z ENU metres: the vehicle spawns landed below it (default: the map's '# start')")
+    p.add_argument("--start", type=lambda t: _numbers(t, 3, "--start"), action="append", default=[],
+                   help="X,Y,Z ENU metres: the vehicle spawns landed below it (default: the map's '# start'); "
+                        "with --vehicles, one per vehicle or one for a line")
     p.add_argument("--yaw", type=float, default=0.0, help="initial heading, degrees (0 = north, 90 = east)")
     p.add_argument("--instance", type=int, default=0, help="instance number I: system id I+1, ports from I")
     p.add_argument("--speedup", type=parse_speedup, default=1.0,
@@ -141,7 +142,7 @@ def build(args: argparse.Namespace) -> Autopilot:
     if args.seed < 0:
         raise UserError(f"--seed {args.seed}: must be a whole number >= 0")
     box_world = World(world_map, margin_m=0.0, vehicle_half_extents_m=vehicle_params.box_half_extents_m)
-    starts = fleet_points(box_world, [] if args.start is None else [np.array(args.start)], args.vehicles, "start",
+    starts = fleet_points(box_world, [np.array(start) for start in args.start], args.vehicles, "start",
                           2.0 * float(np.linalg.norm(vehicle_params.box_half_extents_m)))
     spawns = [spawn_point(world_map, vehicle_params, start) for start in starts]
     origin = _placed(args, spawns[0].ground_ned_m)  # one map projection: every vehicle's home in one frame
