@@ -61,7 +61,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="system id of the vehicle to fly (default instance + 1); other systems are ignored")
     parser.add_argument("--speedup", type=parse_speedup, default=1.0,
                         help="simulation speed factor of a spawned autopilot, or max (as fast as the machine goes)")
-    parser.add_argument("--mode", choices=("mission", "offboard"), default="mission")
+    parser.add_argument("--mode", choices=("mission", "offboard"),
+                        help="mission (default) or offboard; several vehicles fly offboard (timed trajectories)")
+    parser.add_argument("--vehicles", type=int, default=1, metavar="N",
+                        help="fly N vehicles at once, deconflicted in time, on a spawned autopilot hosting instances "
+                             "I..I+N-1 (gcs/fleet/)")
     parser.add_argument("--wind", metavar="SPEED,DIR[,TURB]",
                         help="wind for a spawned autopilot: m/s, degrees it comes FROM, gust std m/s")
     parser.add_argument("--fail", action="append", default=[], metavar="UNIT:TYPE[:N]@S",
@@ -81,6 +85,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.vehicles != 1:
+        from gcs.fleet.flight import run_fleet
+
+        return run_fleet(args)
+    args.mode = args.mode or "mission"
     wall_start_s = time.monotonic()
     if not 0 <= args.instance <= INSTANCE_MAX:
         raise UserError(f"--instance {args.instance}: must be in [0, {INSTANCE_MAX}]")

@@ -41,8 +41,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
     """The planning flags `plan` and `fly` share."""
-    parser.add_argument("--start", metavar="X,Y,Z", help="start, ENU metres (default: the map's '# start' line)")
-    parser.add_argument("--goal", metavar="X,Y,Z", help="goal, ENU metres (default: the map's '# goal' line)")
+    parser.add_argument("--start", metavar="X,Y,Z", action="append", default=[],
+                        help="start, ENU metres (default: the map's '# start' line); fly --vehicles: one per vehicle")
+    parser.add_argument("--goal", metavar="X,Y,Z", action="append", default=[],
+                        help="goal, ENU metres (default: the map's '# goal' line); fly --vehicles: one per vehicle")
     parser.add_argument(
         "--seed", type=int, default=0, help="random seed: the same seed gives the same plan (default 0)"
     )
@@ -94,9 +96,17 @@ def placed_options(args: argparse.Namespace, options: PlanOptions, world_map: Wo
 
 def endpoints_from_args(args: argparse.Namespace, world_map: WorldMap) -> tuple[np.ndarray, np.ndarray]:
     """--start/--goal, else the map's own `# start` / `# goal`; UserError when neither gives one."""
-    start, goal = (resolve_endpoint(world_map, parse_point(text, role) if text is not None else None, role)
-                   for role, text in (("start", args.start), ("goal", args.goal)))
+    start, goal = (resolve_endpoint(world_map, parse_point(single_point(texts, role), role) if texts else None, role)
+                   for role, texts in (("start", args.start), ("goal", args.goal)))
     return start, goal
+
+
+def single_point(texts: list[str], role: str) -> str:
+    """The one --start/--goal text of a one-vehicle command; UserError for several."""
+    if len(texts) > 1:
+        raise UserError(f"--{role} given {len(texts)} times: one vehicle has one {role} (several are for "
+                        "fly --vehicles N)")
+    return texts[0]
 
 
 def parse_triple(text: str, flag: str, form: str = "X,Y,Z") -> tuple[float, float, float]:

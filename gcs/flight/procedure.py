@@ -9,6 +9,7 @@ FlightError with the reason. Each warning the vehicle sends is shown as it arriv
 """
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -93,6 +94,8 @@ class FlightProcedure:
         self._events_shown = 0
         self.watch: FailoverWatch | None = None
         """The mode the flight is flying, watched for the vehicle leaving it on its own."""
+        self.before_follow: Callable[[], None] = lambda: None
+        """Run in OFFBOARD just before the trajectory's t = 0 (several vehicles: wait to start together)."""
 
     def watch_at_loss(self) -> FailoverWatch:
         """The watch a lost link is reported against: the flown mode's, or one of the mode the vehicle was in."""
@@ -204,6 +207,7 @@ class FlightProcedure:
             link.set_mode(FlightMode.OFFBOARD, what="offboard mode")
             self.watch = watch = FailoverWatch(view, FlightMode.OFFBOARD)
             link.wait_until(lambda: view.mode is FlightMode.OFFBOARD, 5.0, "OFFBOARD in the heartbeat")
+            self.before_follow()
             stream.start_us = view.time_us
             self.record.follow_start_us = stream.start_us
             self._note("offboard trajectory started")

@@ -35,11 +35,15 @@ class AutopilotLaunch:
     signing_key: pathlib.Path | None = None
     failures: tuple[str, ...] = ()
     """`--fail` values passed on as they are (the autopilot checks them and a bad one is its error line)."""
+    more_starts_enu_m: tuple[tuple[float, float, float], ...] = ()
+    """Several vehicles (--vehicles): the starts of instances instance+1, instance+2, ..."""
 
     def argv(self) -> list[str]:
-        x, y, z = self.start_enu_m
+        starts = [arg for x, y, z in (self.start_enu_m, *self.more_starts_enu_m)
+                  for arg in ("--start", f"{x!r},{y!r},{z!r}")]
         wind = [] if self.wind is None else ["--wind", self.wind.option()]
-        return [sys.executable, "-m", "autopilot", "--map", str(self.map_path), "--start", f"{x!r},{y!r},{z!r}",
+        vehicles = ["--vehicles", str(1 + len(self.more_starts_enu_m))] if self.more_starts_enu_m else []
+        return [sys.executable, "-m", "autopilot", "--map", str(self.map_path), *starts, *vehicles,
                 "--instance", str(self.instance), "--speedup", _speedup_arg(self.speedup),
                 "--run-dir", str(self.run_dir), "--rerun-recording-id", self.recording_id, *wind,
                 *(["--signing-key", str(self.signing_key)] if self.signing_key is not None else []),

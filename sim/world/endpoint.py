@@ -35,10 +35,11 @@ def parse_point(text: str, role: str = "start") -> np.ndarray:
 
 
 def resolve_endpoint(world_map: WorldMap, given: np.ndarray | None, role: str = "start") -> np.ndarray:
-    """The command-line point when given, else the map's `# start` / `# goal` line; UserError when neither."""
+    """The command-line point when given, else the map's `# start` / `# goal` line (or vehicle 0's
+    `# start 0` / `# goal 0`); UserError when neither."""
     if given is not None:
         return np.asarray(given, dtype=np.float64)
-    from_map = world_map.endpoint_enu_m(role)
+    from_map = world_map.vehicle_endpoint_enu_m(role, 0)
     if from_map is None:
         raise UserError(f"{world_map.name}: the map has no '# {role} X Y Z' line; give --{role} X,Y,Z")
     return from_map
