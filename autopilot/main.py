@@ -1,6 +1,6 @@
 """treehop-autopilot: a simulated PX4-style quadrotor served over MAVLink 2 / UDP, like PX4 SITL.
 
-    treehop-autopilot [--map MAP] [--start X,Y,Z] [--yaw DEG] [--instance I] [--speedup N]
+    treehop-autopilot [--map MAP] [--start X,Y,Z ...] [--yaw DEG] [--instance I] [--speedup N]
                       [--vehicle NAME] [--params FILE] [--home LAT,LON,ALT | --origin LAT,LON,ALT]
                       [--out udp:HOST:PORT ...] [--run-dir DIR] [--rerun-recording-id ID]
                       [--wind SPEED,DIR[,TURB]] [--seed N] [--signing-key FILE] [--state-dir DIR]
@@ -20,7 +20,8 @@ default RUN_DIR/../state/instance-I, none without --run-dir); --reset-params sta
 (autopilot/signing_gate.py). --fail gps:off@30 injects a failure at a simulated time (autopilot/failure/).
 --vehicles N hosts instances I..I+N-1 in this one process, in one world on one simulated clock (autopilot/fleet.py):
 each is PX4 SITL's instance with its own ports, system id, state folder (instance-J inside --state-dir) and run
-folder (RUN_DIR/instance-J), spawned where sim/world/fleet.py says; two vehicles' boxes touching crash both.
+folder (RUN_DIR/instance-J), spawned where sim/world/fleet.py says (--start once per vehicle, the map's
+'# start K' lines, or a line from one start); two vehicles' boxes touching crash both.
 SIGINT or SIGTERM stops it cleanly; a user error prints one line and exits with status 2.
 """
 
