@@ -15,12 +15,15 @@ planned trajectory) in the same Rerun recording as the instances' autopilot.rrd 
 import argparse
 import contextlib
 import dataclasses
+import io
 import json
 import pathlib
+import sys
 import threading
 import time
 import uuid
 from collections.abc import Callable
+from typing import TextIO, cast
 
 import numpy as np
 import rerun as rr
@@ -84,6 +87,24 @@ class StartTogether:
                 raise FlightError("another vehicle's flight failed before the common start")
             return self.go_us is not None and link.view.time_us >= self.go_us
         return released
+
+
+class VehicleLines(io.TextIOBase):
+    """One vehicle's status lines and events on the shared stderr, each line led by "vehicle K: ". Not a
+    terminal, so StatusLine prints plain lines: several vehicles cannot share one redrawn line."""
+
+    _lock = threading.Lock()
+
+    def __init__(self, index: int, stream: TextIO = sys.stderr) -> None:
+        super().__init__()
+        self._prefix = f"vehicle {index}: "
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        with self._lock:
+            self._stream.write("".join(self._prefix + line for line in text.splitlines(keepends=True)))
+            self._stream.flush()
+        return len(text)
 
 
 @dataclasses.dataclass
@@ -217,7 +238,8 @@ def _fly(members: list[Member]) -> None:
         assert plan is not None
         inputs = FlightInputs(plan.mission_items, delayed(plan.trajectory, member.delay_s), plan.home_enu_m,
                               plan.goal_enu_m, "offboard")
-        procedure = FlightProcedure(member.link, inputs, member.record, StatusLine())
+        status = StatusLine(cast(TextIO, VehicleLines(member.index)))
+        procedure = FlightProcedure(member.link, inputs, member.record, status)
         procedure.before_follow = together.waiter(member.link)
         try:
             procedure.run()

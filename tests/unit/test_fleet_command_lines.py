@@ -1,10 +1,14 @@
-"""Several vehicles on the command lines: each mistake is one line and exit status 2, before any port opens."""
+"""Several vehicles on the command lines: each mistake is one line and exit status 2, before any port opens;
+each vehicle's lines are told apart."""
+
+import io
 
 import pytest
 
 from autopilot.main import main as autopilot_main
 from autopilot.main import parse_args
 from gcs.cli import main
+from gcs.fleet.flight import VehicleLines
 from tests.conftest import SHIPPED_MAPS_DIR
 
 pytestmark = pytest.mark.unit
@@ -45,3 +49,13 @@ def test_the_autopilot_refuses_starts_that_do_not_match_the_vehicles(capsys) -> 
     assert "2 --start points for 3 vehicles" in capsys.readouterr().err
     assert autopilot_main(["--map", CROSSING, "--vehicles", "2", "--start", "2,2,1.5", "--start", "2.2,2,1.5"]) == 2
     assert "closer than" in capsys.readouterr().err
+
+
+def test_each_vehicles_lines_are_led_by_its_number() -> None:
+    out = io.StringIO()
+    lines = VehicleLines(1, out)
+    lines.write("armed, taking off to 1.50 m\n")
+    lines.write("offboard 2.0 s   goal 3.00 m\nlanded and disarmed\n")
+    assert not lines.isatty()
+    assert out.getvalue().splitlines() == ["vehicle 1: armed, taking off to 1.50 m",
+                                           "vehicle 1: offboard 2.0 s   goal 3.00 m", "vehicle 1: landed and disarmed"]
