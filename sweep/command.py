@@ -35,6 +35,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     # Here, not at the top: every treehop-gcs command registers this one, and only a sweep needs the vehicle.
     from sweep.config import load_sweep
+    from sweep.flight import internal_errors
     from sweep.progress import Progress, clock_text
     from sweep.report import write_report
     from sweep.runner import run_cluster, run_local
@@ -68,4 +69,10 @@ def run(args: argparse.Namespace) -> int:
     for line in write_report(rows, out_dir):
         print(line)
     sys.stdout.flush()
+    defects = internal_errors(rows)
+    if defects:
+        flights = ", ".join(map(str, defects))
+        print(f"treehop-gcs sweep: {len(defects)} flight(s) hit an internal error (flight {flights}): the failure "
+              f"column of results.csv says what and where; please report it", file=sys.stderr)
+        return 1
     return 0

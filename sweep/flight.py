@@ -7,7 +7,9 @@ from __future__ import annotations
 import dataclasses
 import io
 import math
+import pathlib
 import time
+import traceback
 
 import numpy as np
 
@@ -36,10 +38,27 @@ SYSTEM_ID = 1  # instance 0: each flight is alone in its own process's world
 HEARTBEAT_WAIT_S = 5.0
 # The autopilot's retransmit window at --speedup max (3 wall seconds as if at 100x).
 RETRANSMIT_WINDOW_US = 300_000_000
+INTERNAL_ERROR = "internal error"
 
 
 def run_flight(job: FlightJob) -> Row:
-    """The flight's row of the results table (never raises for what a flight can do wrong)."""
+    """The flight's row of the results table; it never raises. What a flight can do wrong (no path, a crash, a
+    refusal) is its failure; a defect in treehop is one too, starting INTERNAL_ERROR and naming the exception
+    and where it was raised, so one bad flight costs its row, not the sweep (which says so and exits 1)."""
+    try:
+        return _fly(job)
+    except Exception as error:  # a defect: the row carries it to the sweep's report
+        frame = traceback.extract_tb(error.__traceback__)[-1]
+        return failed_row(job, f"{INTERNAL_ERROR}: {type(error).__name__}: {error} "
+                               f"({pathlib.Path(frame.filename).name}:{frame.lineno})")
+
+
+def internal_errors(rows: list[Row]) -> list[int]:
+    """The flights whose failure is a defect in treehop (INTERNAL_ERROR)."""
+    return [int(str(row["flight"])) for row in rows if str(row["failure"]).startswith(INTERNAL_ERROR)]
+
+
+def _fly(job: FlightJob) -> Row:
     wall_start_s = time.monotonic()
     world_map = load_map(job.map_path)
     start = resolve_endpoint(world_map, None, "start")
