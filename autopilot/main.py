@@ -54,9 +54,6 @@ from sim.quadrotor import DEFAULT_PRESET, PHYSICS_DT_US, load_vehicle
 from sim.world import World, load_map, px4_field
 from sim.world.fleet import fleet_points
 
-# Bounded receive work: at most this many reads (of up to 64 datagrams) per link per physics step,
-# so a flood delays the physics by a bounded amount; the kernel's buffer holds the rest until the next step.
-_READS_PER_LINK_PER_STEP = 2
 VEHICLES_MAX = 20
 
 
@@ -204,17 +201,15 @@ def run(ap: Autopilot, stop: list[bool]) -> None:
             _log(hosted, now_us)
             _send(hosted, now_us)
         next_us = ap.clock.advance_us(PHYSICS_DT_US)
-        waiting, reads_left = sockets, None  # the counts are made only on a step that reads something
+        # The sockets are served for as long as the next step is not due, and once more (at most 64 datagrams a
+        # link: UdpLink.poll) when it is late: a flood delays the physics by one read at most, the kernel's
+        # buffer holding the rest, while a mission transfer at 1x gets every exchange the step's wall time holds.
         while True:
             remaining_s = ap.driver.seconds_until(next_us)
-            ready = select.select(waiting, [], [], max(0.0, remaining_s))[0]
+            ready = select.select(sockets, [], [], max(0.0, remaining_s))[0]
             if ready:
                 for hosted in {id(owners[sock]): owners[sock] for sock in ready}.values():
                     _serve(hosted, ready, next_us)
-                reads_left = reads_left or dict.fromkeys(sockets, _READS_PER_LINK_PER_STEP)
-                for sock in ready:
-                    reads_left[sock] -= 1
-                waiting = [sock for sock, left in reads_left.items() if left]
             if not ready or remaining_s <= 0.0 or stop:
                 break
 

@@ -39,7 +39,7 @@ from pymavlink.dialects.v20 import common as mavlink
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from autopilot.telemetry.streams import ONBOARD_RATES_HZ  # noqa: E402
+from autopilot.telemetry.streams import MODE_STREAMS, ONBOARD_RATES_HZ  # noqa: E402
 from sim.mavlink import px4_ports  # noqa: E402
 from tools import bench_lossy_link, bench_mission_link  # noqa: E402
 
@@ -242,7 +242,7 @@ def main() -> int:
     p99_ms = latencies[min(len(latencies) - 1, int(0.99 * len(latencies)))]
     errors = {
         M.mavlink_map[i].msgname: rates.get(M.mavlink_map[i].msgname, 0.0) / hz - 1.0
-        for i, hz in ONBOARD_RATES_HZ.items()
+        for i, hz in ONBOARD_RATES_HZ.items() if i not in MODE_STREAMS  # a hovering vehicle sends none of those
     }
     worst_name = max(errors, key=lambda n: abs(errors[n]))
 

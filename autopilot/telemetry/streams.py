@@ -52,6 +52,9 @@ ONBOARD_RATES_HZ: Mapping[int, float] = {
     mavlink.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
 }
 
+MODE_STREAMS: frozenset[int] = frozenset({mavlink.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS})
+"""Streams with nothing to send outside one mode (PX4 sends ORBIT_EXECUTION_STATUS only while orbiting)."""
+
 STOPPED = -1
 NOT_AVAILABLE = 0
 

@@ -7,7 +7,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.link import parse_datagram
-from autopilot.telemetry.streams import ONBOARD_RATES_HZ
+from autopilot.telemetry.streams import MODE_STREAMS, ONBOARD_RATES_HZ
 from tests.autopilot_process import mavlink_client, running_autopilot, send_command
 from tests.conftest import SHIPPED_MAPS_DIR
 
@@ -16,7 +16,6 @@ INSTANCE = 11
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
 START = (5.0, 5.0, 1.5)
 WINDOW_SIM_S = 30.0
-ONLY_WHILE_ORBITING = {M.MAVLINK_MSG_ID_ORBIT_EXECUTION_STATUS}  # its builder sends nothing otherwise
 
 
 OUT_PORT = 24511
@@ -95,7 +94,7 @@ def test_every_api_link_stream_is_within_five_percent_of_its_rate(mav):
     arrivals = collect(mav, WINDOW_SIM_S)
     for msg_id, expected_hz in ONBOARD_RATES_HZ.items():
         name = M.mavlink_map[msg_id].msgname
-        if msg_id in ONLY_WHILE_ORBITING:
+        if msg_id in MODE_STREAMS:
             assert name not in arrivals, f"{name} while not orbiting"
             continue
         assert name in arrivals, f"{name} never arrived"
