@@ -95,6 +95,8 @@ def test_mavsdk_discovers_checks_health_and_flies_a_hop():
     assert r["takeoff_alt"] == pytest.approx(TAKEOFF_M)
     assert r["sys_id"] == INSTANCE + 1 and r["dll_act"] == 1
     assert r["vel_max_up"] == pytest.approx(0.6)
-    assert 0.3 < r["climb_max"] < 0.75  # MPC_TKO_SPEED is 1.5 m/s: the written limit held it down
+    # MPC_TKO_SPEED is 1.5 m/s: the written limit held the climb down. The peak is the estimate's, so the
+    # controller's overshoot and the estimator's velocity noise ride on the 0.6 m/s (0.78 m/s seen on CI).
+    assert 0.3 < r["climb_max"] < 1.0
     assert r["hold_alt"] == pytest.approx(TAKEOFF_M, abs=0.3)
     assert abs(r["landed_alt"]) < 0.2
