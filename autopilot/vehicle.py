@@ -292,7 +292,7 @@ class Vehicle:
             battery=self.vehicle_health.battery.state, failed_sensors=self.vehicle_health.failures.failed_sensors,
             comm_errors=self.comm_errors, orbit=self.navigator.orbit_status,
             estimator=self.estimation.status(), gps=self.estimation.gps,
-            epoch_unix_us=self.epoch_unix_us,
+            epoch_unix_us=self.epoch_unix_us, fence=self.geofence.status(self.state),
         )
 
     def log_sample(self) -> LogSample:

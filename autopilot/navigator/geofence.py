@@ -12,9 +12,15 @@ if it braked now (the stop a hold flies, one tick later, plus half a metre for h
 tracked), so the breach triggers before the fence and the hold stops short of it. The map's walls are
 checked at the position itself (their box already keeps the vehicle's half extents off them): no
 target beyond them is ever accepted, and a predicted stop would stop planned paths that turn near a wall.
+
+`status` is what SYS_STATUS's MAV_SYS_STATUS_GEOFENCE bits say (MAVProxy announces them): present while any
+limit exists (PX4: an uploaded fence or GF_MAX_HOR_DIST / GF_MAX_VER_DIST > 0; treehop adds the map, whose
+walls are a fence that is always on), enabled while GF_ACTION acts on a breach (not 0, "none"), healthy
+while `breach` finds none.
 """
 
 import math
+from dataclasses import dataclass
 
 from autopilot.control.braking import Braking
 from autopilot.flight_area import FlightArea
@@ -30,8 +36,20 @@ _TICK_S = 0.02
 _TRACKING_MARGIN_M = 0.5
 """How far past its stopping point a braking vehicle may still go (the stop is tracked within about 0.3 m)."""
 
+_NO_ACTION = 0
+"""GF_ACTION 0: a breach is not acted on."""
+
 _Polygon = tuple[bool, tuple[tuple[float, float], ...]]
 _Circle = tuple[bool, tuple[float, float], float]
+
+
+@dataclass(frozen=True, slots=True)
+class GeofenceStatus:
+    """SYS_STATUS's geofence bits."""
+
+    present: bool
+    enabled: bool
+    healthy: bool
 
 
 class Geofence:
@@ -85,6 +103,13 @@ class Geofence:
             at = self._stopping_point(state) if int(self._params.get("GF_PREDICT")) == 1 else state.pos_ned_m
             problem = self._limits_problem(at, 0.0) or self._uploaded_problem((at[0], at[1]))
         return None if problem is None else f"Geofence breached: {problem}"
+
+    def status(self, state: QuadState) -> GeofenceStatus:
+        self._project()
+        present = (self._area is not None or bool(self._polygons) or bool(self._circles)
+                   or self._params.get("GF_MAX_HOR_DIST") > 0.0 or self._params.get("GF_MAX_VER_DIST") > 0.0)
+        enabled = present and int(self._params.get("GF_ACTION")) != _NO_ACTION
+        return GeofenceStatus(present, enabled, not present or self.breach(state) is None)
 
     def _stopping_point(self, state: QuadState) -> Vec3:
         acc = max(self._params.get("TH_BRAKE_ACC"), self._params.get("MPC_ACC_HOR"))

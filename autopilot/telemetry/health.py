@@ -4,14 +4,15 @@ MAVSDK reports every health item true only when the gyro, accelerometer and magn
 present and healthy, GPS is present and healthy, and the PREARM_CHECK health bit says arming
 would be accepted (mavlink-interface section 2). GPS is healthy with a recent 3D fix; AHRS and
 the position-control bits with the estimator's absolute position valid (PX4 clears them as
-its EKF2 loses the position). GEOFENCE is not reported yet (the geofence is enforced, by
-navigator/geofence.py; MAVProxy would announce "fence present, enabled" from that bit). RC_RECEIVER
+its EKF2 loses the position). GEOFENCE is present, enabled and healthy as navigator/geofence.py's
+`status` says (MAVProxy announces "fence present, enabled" and a breach from it). RC_RECEIVER
 stays clear because there is no RC. PREARM_CHECK includes the health pre-arm checks. A sensor with an
 injected failure (gyro, accelerometer, barometer, GPS) loses its health bit, as PX4 clears it when the
 sensor times out or freezes.
 """
 
 from autopilot.failure.injection import SENSOR_UNITS
+from autopilot.navigator.geofence import GeofenceStatus
 from sim.mavlink import FailureUnit, MavSysStatusSensor
 
 _SENSORS = (
@@ -42,9 +43,16 @@ _FAILED_BITS = {
 
 
 def sensor_bits(prearm_ok: bool, battery_ok: bool, gps_ok: bool = True,
-                position_ok: bool = True, failed_sensors: tuple[str, ...] = ()) -> tuple[int, int, int]:
-    """(present, enabled, health) for SYS_STATUS's onboard_control_sensors_* fields."""
-    health = _SENSORS
+                position_ok: bool = True, failed_sensors: tuple[str, ...] = (),
+                fence: GeofenceStatus | None = None) -> tuple[int, int, int]:
+    """(present, enabled, health) for SYS_STATUS's onboard_control_sensors_* fields (`fence` None: no geofence)."""
+    present = enabled = health = _SENSORS
+    if fence is not None and fence.present:
+        present |= MavSysStatusSensor.GEOFENCE
+        if fence.enabled:
+            enabled |= MavSysStatusSensor.GEOFENCE
+        if fence.healthy:
+            health |= MavSysStatusSensor.GEOFENCE
     for name in failed_sensors:
         health &= ~_FAILED_BITS[name]
     if not gps_ok:
@@ -55,4 +63,4 @@ def sensor_bits(prearm_ok: bool, battery_ok: bool, gps_ok: bool = True,
         health &= ~MavSysStatusSensor.PREARM_CHECK
     if not battery_ok:
         health &= ~MavSysStatusSensor.SENSOR_BATTERY
-    return _SENSORS, _SENSORS, health
+    return present, enabled, health

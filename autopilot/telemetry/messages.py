@@ -11,6 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from autopilot.estimator import EstimatorFlags, EstimatorStatus
+from autopilot.navigator.geofence import GeofenceStatus
 from autopilot.telemetry.battery import BatteryState
 from autopilot.telemetry.health import sensor_bits
 from autopilot.types import Home, OrbitStatus
@@ -96,6 +97,8 @@ class VehicleSnapshot:
     """The orbit being flown, if any."""
     epoch_unix_us: int = 0
     """Unix time at simulated time 0 (0: unknown); the vehicle's wall clock runs on simulated time, as in lockstep."""
+    fence: GeofenceStatus | None = None
+    """SYS_STATUS's geofence bits; None: the vehicle has no geofence."""
 
 
 def _gps_ok(s: VehicleSnapshot) -> bool:
@@ -139,7 +142,7 @@ def heartbeat(s: VehicleSnapshot) -> mavlink.MAVLink_message:
 def sys_status(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     b = s.battery
     present, enabled, health = sensor_bits(s.prearm_ok, b.warning == MavBatteryChargeState.OK, _gps_ok(s),
-                                           _position_ok(s), s.failed_sensors)
+                                           _position_ok(s), s.failed_sensors, s.fence)
     return mavlink.MAVLink_sys_status_message(
         present, enabled, health, 0, int(b.voltage_v * 1000), int(b.current_a * 100),
         _percent(b.remaining_frac), 0, min(s.comm_errors, UINT16_MAX), 0, 0, 0, 0,
