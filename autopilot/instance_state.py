@@ -1,15 +1,16 @@
 """Keeps an instance's state folder in step with the running vehicle (the process side of autopilot/state_dir.py).
 
-At start `restore_params` and `restore_mission` put back what was stored (not with --reset-params, which
-instead writes the defaults over them at the first update); then `update` (every
-loop) writes the parameters when the store's version moved, the mission when an upload or clear
-replaced it, and the signing timestamp at least every SIGNING_SAVE_PERIOD_S of wall time (the
+At start `restore_params`, `restore_mission` and `restore_fence` put back what was stored (not with
+--reset-params, which instead writes the defaults over them at the first update); then `update` (every
+loop) writes the parameters when the store's version moved, the mission or the fence when an upload or
+clear replaced it, and the signing timestamp at least every SIGNING_SAVE_PERIOD_S of wall time (the
 specification asks for once a minute); `key_changed` writes a key SETUP_SIGNING installed at once.
 MAV_SYS_ID is not stored: it always comes from --instance.
 """
 
 from collections.abc import Callable
 
+from autopilot.mission.fence import Fence, FenceStore, PlanError, fence_item_problem
 from autopilot.mission.store import Mission, MissionStore
 from autopilot.params import ParamError, ParamStore
 from autopilot.state_dir import SigningState, StateDir
@@ -34,13 +35,28 @@ def restore_mission(state: StateDir, mission: MissionStore) -> None:
         mission.replace(items)
 
 
+def restore_fence(state: StateDir, fence: FenceStore) -> None:
+    """Put back the stored fence; one this version refuses (an item or the polygons) is reported and not applied."""
+    items = state.load_fence()
+    problems = [problem[1] for problem in map(fence_item_problem, items) if problem is not None]
+    if not problems:
+        try:
+            fence.replace(items)
+        except PlanError as error:
+            problems.append(str(error))
+    if problems:
+        state.problems.append(f"stored fence skipped: {problems[0]}")
+
+
 class InstanceState:
-    """Saves parameters, mission and signing state to one StateDir as they change."""
+    """Saves parameters, mission, fence and signing state to one StateDir as they change."""
 
     def __init__(self, state: StateDir, store: ParamStore, mission: MissionStore, clock: SigningClock,
-                 provisioned_key: bytes | None, wall_clock_s: Callable[[], float], reset: bool = False) -> None:
-        """`reset` (--reset-params): the first update writes the running parameters and mission over the stored
-        ones, so the folder holds what the vehicle runs with and a later start does not bring the old ones back."""
+                 provisioned_key: bytes | None, wall_clock_s: Callable[[], float], reset: bool = False,
+                 fence: FenceStore | None = None) -> None:
+        """`reset` (--reset-params): the first update writes the running parameters, mission and fence over the
+        stored ones, so the folder holds what the vehicle runs with and a later start does not bring the old ones
+        back. `fence` None: the fence is not kept."""
         self._state = state
         self._store = store
         self._mission_store = mission
@@ -49,6 +65,8 @@ class InstanceState:
         self._wall_clock_s = wall_clock_s
         self._saved_version = store.version - 1 if reset else store.version
         self._saved_mission: Mission | None = None if reset else mission.mission
+        self._fence_store = fence
+        self._saved_fence: Fence | None = None if reset or fence is None else fence.fence
         self._next_signing_save_s = wall_clock_s()
         self.saves = 0
 
@@ -62,6 +80,10 @@ class InstanceState:
         if self._mission_store.mission is not self._saved_mission:
             self._saved_mission = self._mission_store.mission
             self._state.save_mission(self._saved_mission.items)
+            self.saves += 1
+        if self._fence_store is not None and self._fence_store.fence is not self._saved_fence:
+            self._saved_fence = self._fence_store.fence
+            self._state.save_fence(self._fence_store.items)
             self.saves += 1
         if self._wall_clock_s() >= self._next_signing_save_s:
             self.save_signing()

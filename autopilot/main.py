@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING
 
 from autopilot.assembly import assemble_vehicle, spawn_point
 from autopilot.failure.schedule import FAIL_SYNTAX, parse_failure
-from autopilot.instance_state import InstanceState, restore_mission, restore_params
+from autopilot.instance_state import InstanceState, restore_fence, restore_mission, restore_params
 from autopilot.link import UdpLink
 from autopilot.params import ParamStore, load_params_file
 from autopilot.run_report import RunReport
@@ -196,6 +196,7 @@ def build(args: argparse.Namespace) -> Autopilot:
     vehicle.epoch_unix_us = int(time.time() * 1e6) - vehicle.sim.time_us
     if state_dir is not None and not args.reset_params:
         restore_mission(state_dir, mission.store)
+        restore_fence(state_dir, vehicle.fence_store)
     signing, state = _signing(args, state_dir, vehicle, mission.store)
     tlog = rerun = report = None
     if args.run_dir is not None:
@@ -241,7 +242,8 @@ def _signing(args: argparse.Namespace, state_dir: StateDir | None, vehicle: Vehi
     clock = SigningClock(time.time, stored.timestamp)
     state = None
     if state_dir is not None:
-        state = InstanceState(state_dir, vehicle.store, mission, clock, stored.key, time.monotonic, args.reset_params)
+        state = InstanceState(state_dir, vehicle.store, mission, clock, stored.key, time.monotonic, args.reset_params,
+                              vehicle.fence_store)
         for problem in state_dir.problems:
             print(f"treehop-autopilot: state folder {state_dir.path}: {problem}", file=sys.stderr)
     gate = SigningGate(vehicle.store, clock, key, vehicle.system_id, armed=lambda: vehicle.commander.armed,

@@ -6,6 +6,8 @@ old file or the new one, never a mix:
 - `params.json`: the parameters that differ from their defaults;
 - `mission.bin`: the stored mission, each item in MISSION_ITEM_INT's encoding (floats as float32
   bits, so it comes back bit for bit), with a CRC32 of the whole;
+- `fence.bin`: the uploaded geofence (mission type FENCE), in the same encoding (PX4 keeps its fence in
+  the dataman beside the mission, so it survives a restart too);
 - `mavlink-signing.bin` (mode 0600, as PX4's key file): 32 bytes of key (zeros when the key came
   from --signing-key, which is never copied) and the signing timestamp, uint64 little endian.
 A file that is unreadable or fails its check is set aside as `NAME.bad` and reported, and the
@@ -25,7 +27,8 @@ from sim.mavlink import MissionItem
 from sim.mavlink.signing import DISABLED_KEY, KEY_BYTES
 
 PARAMS_FILE, MISSION_FILE, SIGNING_FILE = "params.json", "mission.bin", "mavlink-signing.bin"
-_MISSION_MAGIC = b"THM1"
+FENCE_FILE = "fence.bin"
+_MISSION_MAGIC, _FENCE_MAGIC = b"THM1", b"THF1"
 _ITEM = struct.Struct("<HBHBBffffiifB")
 _COUNT = struct.Struct("<I")
 _CRC = struct.Struct("<I")
@@ -56,7 +59,7 @@ class SigningState:
 
 
 class StateDir:
-    """Load and save one instance's parameters, mission and signing state."""
+    """Load and save one instance's parameters, mission, fence and signing state."""
 
     def __init__(self, path: Path) -> None:
         try:
@@ -83,23 +86,35 @@ class StateDir:
         atomic_write(self.path / PARAMS_FILE, json.dumps({"params": values}, indent=1, sort_keys=True).encode())
 
     def load_mission(self) -> tuple[MissionItem, ...]:
-        data = self._read(MISSION_FILE)
+        return self._load_items(MISSION_FILE, _MISSION_MAGIC, "not a mission file")
+
+    def save_mission(self, items: tuple[MissionItem, ...]) -> None:
+        self._save_items(MISSION_FILE, _MISSION_MAGIC, items)
+
+    def load_fence(self) -> tuple[MissionItem, ...]:
+        return self._load_items(FENCE_FILE, _FENCE_MAGIC, "not a fence file")
+
+    def save_fence(self, items: tuple[MissionItem, ...]) -> None:
+        self._save_items(FENCE_FILE, _FENCE_MAGIC, items)
+
+    def _load_items(self, name: str, magic: bytes, what: str) -> tuple[MissionItem, ...]:
+        data = self._read(name)
         if data is None:
             return ()
-        header = len(_MISSION_MAGIC) + _COUNT.size
-        if len(data) >= header + _CRC.size and data.startswith(_MISSION_MAGIC):
-            (count,) = _COUNT.unpack_from(data, len(_MISSION_MAGIC))
+        header = len(magic) + _COUNT.size
+        if len(data) >= header + _CRC.size and data.startswith(magic):
+            (count,) = _COUNT.unpack_from(data, len(magic))
             body = data[:-_CRC.size]
             if len(body) == header + count * _ITEM.size and _CRC.unpack_from(data, len(body))[0] == zlib.crc32(body):
                 return tuple(MissionItem(*_ITEM.unpack_from(body, header + i * _ITEM.size)) for i in range(count))
-        self._bad(MISSION_FILE, "not a mission file")
+        self._bad(name, what)
         return ()
 
-    def save_mission(self, items: tuple[MissionItem, ...]) -> None:
-        body = _MISSION_MAGIC + _COUNT.pack(len(items)) + b"".join(
+    def _save_items(self, name: str, magic: bytes, items: tuple[MissionItem, ...]) -> None:
+        body = magic + _COUNT.pack(len(items)) + b"".join(
             _ITEM.pack(i.seq, i.frame, i.command, i.current, i.autocontinue, i.param1, i.param2, i.param3,
                        i.param4, i.x, i.y, i.z, i.mission_type) for i in items)
-        atomic_write(self.path / MISSION_FILE, body + _CRC.pack(zlib.crc32(body)))
+        atomic_write(self.path / name, body + _CRC.pack(zlib.crc32(body)))
 
     def load_signing(self) -> SigningState:
         data = self._read(SIGNING_FILE)
