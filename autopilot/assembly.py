@@ -72,8 +72,15 @@ def assemble_vehicle(spawn: Spawn, store: ParamStore, origin: LocalProjection, s
                            NedBox.from_enu(world_map.boundary.min_m, world_map.boundary.max_m))
     mission = MissionService(frames, store, system_id, fence=vehicle.fence_store)
     vehicle.attach_mission(mission)
-    vehicle.commander.preflight.mission_positions = mission.positions
+    wire_mission_checks(vehicle, mission)
     vehicle.commander.mission_takes_off = mission.takes_off
     vehicle.home_listeners.append(lambda home: frames.move_home(origin.ref_alt_m - home.pos_ned_m[2]))
     vehicle.attach_offboard(OffboardInput(system_id, 1, frames, store, vehicle.geofence))
     return vehicle, mission
+
+
+def wire_mission_checks(vehicle: Vehicle, mission: MissionService) -> None:
+    """The geofence checks of the mission: before arming and AUTO.MISSION (the stored mission) and at upload."""
+    preflight = vehicle.commander.preflight
+    preflight.mission_positions = mission.positions
+    mission.server.feasibility = lambda items: preflight.mission_problem(mission.positions(items))

@@ -8,7 +8,7 @@ CRITICAL "Preflight Fail: <reason>" and a TEMPORARILY_REJECTED ack.
 - the battery: below COM_ARM_BAT_MIN when it is set (0 or more), else at a critical warning or worse
   (PX4's default COM_ARM_BAT_MIN -1 means "the critical threshold", BAT_CRIT_THR);
 - the vehicle outside its geofence (the map, GF_MAX_HOR_DIST / GF_MAX_VER_DIST, the uploaded fence);
-- a mission item outside the geofence (a mission that leaves the map is refused at upload already,
+- a mission item outside the geofence (a mission that leaves the map or the fence is refused at upload already,
   but a fence uploaded after the mission, or a smaller GF_MAX_HOR_DIST, can leave it outside).
 """
 
@@ -56,11 +56,14 @@ class PreflightChecks:
             return f"Vehicle outside geofence: {outside}"
         return self.mission_problem()
 
-    def mission_problem(self) -> str | None:
-        """The first mission item outside the geofence (PX4's mission feasibility check), or None."""
-        if self._geofence is None or self.mission_positions is None:
+    def mission_problem(self, positions: Iterable[tuple[int, Vec3]] | None = None) -> str | None:
+        """The first mission item outside the geofence (PX4's mission feasibility check), or None. `positions`
+        None: the stored mission's (a mission being uploaded is checked before it is stored)."""
+        if positions is None and self.mission_positions is not None:
+            positions = self.mission_positions()
+        if self._geofence is None or positions is None:
             return None
-        for seq, position in self.mission_positions():
+        for seq, position in positions:
             outside = self._geofence.point_problem(position)
             if outside is not None:
                 return f"Mission item {seq} outside geofence: {outside}"

@@ -11,7 +11,7 @@ from autopilot.commands import Command
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.navigator.mission import MissionExecutive
 from autopilot.types import Decision, ParamReader, Vec3
-from sim.mavlink import MavCmd, MavResult, mavlink
+from sim.mavlink import MavCmd, MavResult, MissionItem, mavlink
 from sim.quadrotor import QuadState
 
 from .fence import FenceStore
@@ -60,10 +60,11 @@ class MissionService:
     def mission_current(self, now_us: int) -> mavlink.MAVLink_message:
         return self.reporter.current(self.executive.engaged(now_us))
 
-    def positions(self) -> list[tuple[int, Vec3]]:
-        """(seq, NED m) of every mission item with a horizontal position (the pre-arm fence check)."""
+    def positions(self, items: tuple[MissionItem, ...] | None = None) -> list[tuple[int, Vec3]]:
+        """(seq, NED m) of every item with a horizontal position, of `items` (None: the stored mission), for the
+        geofence checks at upload and before arming."""
         return [(item.seq, self._frames.position_ned_m(item.frame, item.x, item.y, item.z))
-                for item in self.store.mission.items
+                for item in (self.store.mission.items if items is None else items)
                 if item.command in POSITION_COMMANDS and (item.x, item.y) != (0, 0)]
 
     def takes_off(self) -> bool:

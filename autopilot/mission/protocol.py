@@ -17,12 +17,16 @@ mission service:
   that gave up and retried is served at once);
 - fence and rally (mission types FENCE and RALLY) go through the same transfers into their own
   stores (`fence.py`), each item checked on arrival; a refused item is also a STATUSTEXT, as PX4
-  explains it ("Fence: too few vertices"). CLEAR_ALL with MAV_MISSION_TYPE_ALL clears all three.
+  explains it ("Fence: too few vertices"). CLEAR_ALL with MAV_MISSION_TYPE_ALL clears all three;
+- a whole mission is checked once its last item arrived (`feasibility`, PX4's mission feasibility
+  check: every item inside the geofence): a refusal is MAV_MISSION_ERROR and a CRITICAL STATUSTEXT
+  naming the item and the limit, and the stored mission stays as it was.
 """
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from autopilot.telemetry.messages import statustext
 from sim.mavlink import MavComponent, MavMissionResult, MavMissionType, MavResult, MavSeverity, MissionItem, mavlink
 
 from .fence import (
@@ -73,7 +77,8 @@ class MissionServer:
 
     `validator(item) -> MAV_MISSION_RESULT` judges each mission item as it arrives. Times are simulated
     microseconds; call `tick` every loop for re-requests and timeouts. `ignored` counts messages
-    dropped as not for us, out of sequence or unexpected.
+    dropped as not for us, out of sequence or unexpected. `feasibility(items)` (None: none) says why a
+    complete mission upload is refused, or None.
     """
 
     def __init__(
@@ -93,6 +98,7 @@ class MissionServer:
         # (uploader, mission type, last seq) of the last accepted upload
         self._accepted_last: tuple[Peer, int, int] | None = None
         self.ignored = 0
+        self.feasibility: Callable[[tuple[MissionItem, ...]], str | None] | None = None
         self._handlers = {
             "MISSION_COUNT": self._on_count,
             "MISSION_ITEM_INT": self._on_item,
@@ -219,6 +225,11 @@ class MissionServer:
         if len(up.items) < up.count:
             return [self._request(up, now_us)]
         self._upload = None
+        infeasible = self.feasibility(tuple(up.items)) \
+            if up.mission_type == MavMissionType.MISSION and self.feasibility is not None else None
+        if infeasible is not None:
+            return [self._ack(peer, MavMissionResult.ERROR, up.mission_type),
+                    *statustext(MavSeverity.CRITICAL, f"Mission rejected: {infeasible}")]
         try:
             self._replace(up.mission_type, tuple(up.items))
         except PlanError as error:

@@ -181,7 +181,7 @@ def test_a_mission_leaving_the_fence_is_not_started_in_flight():
     from tests.protocol.test_mission_vehicle import Wired, local
 
     w = Wired()
-    w.vehicle.commander.preflight.mission_positions = w.vehicle._mission.positions  # as main.py wires it
+    w.vehicle.commander.preflight.mission_positions = w.vehicle._mission.positions  # not the upload check
     assert w.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == M.MAV_RESULT_ACCEPTED
     assert w.command(M.MAV_CMD_NAV_TAKEOFF, *[math.nan] * 7) == M.MAV_RESULT_ACCEPTED
     w.run(6.0)
