@@ -30,9 +30,9 @@ def items(n: int) -> tuple[MissionItem, ...]:
 
 def fence_items(vertices: int = 4) -> tuple[MissionItem, ...]:
     """An inclusion polygon and an exclusion circle, as QGC uploads them."""
-    polygon = tuple(MissionItem(i, MavFrame.GLOBAL, MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION, 0, 1, float(vertices), 0.0,
-                                0.0, 0.0, 473977420 + (i % 2) * 1000, 85455940 + (i // 2) * 1000, 0.0,
-                                MavMissionType.FENCE) for i in range(vertices))
+    polygon = tuple(MissionItem(i, MavFrame.GLOBAL, MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION, 0, 1,
+                                float(vertices), 0.0, 0.0, 0.0, 473977420 + (i % 2) * 1000,
+                                85455940 + (i // 2) * 1000, 0.0, MavMissionType.FENCE) for i in range(vertices))
     circle = MissionItem(vertices, MavFrame.GLOBAL, MavCmd.NAV_FENCE_CIRCLE_EXCLUSION, 0, 1, 12.5, 0.0, 0.0, 0.0,
                          473977900, 85456000, 0.0, MavMissionType.FENCE)
     return (*polygon, circle)
