@@ -57,6 +57,8 @@ class Commander:
         self._offboard_lost = False
         self.link_lost = False
         """The GCS link was lost at the last check (while armed)."""
+        self._user_mode = self.mode
+        """The mode in force when no failsafe flew (COM_DLL_EXCEPT reads it)."""
         self._health = HEALTHY
         self.mission_takes_off: Callable[[], bool] = lambda: True
         """Whether the mission flies its own take-off (wired to the mission component); else MISSION
@@ -273,8 +275,10 @@ class Commander:
         """The causes that hold now, the arbiter's choice, and the switch to it when it changes."""
         breach = self._geofence.breach(state) if self._geofence is not None and not landed else None
         user_landing = self.mode is FlightMode.LAND and not self.failsafe
+        if not self.failsafe:
+            self._user_mode = self.mode
         self.link_lost = self._link.lost(now_us)
-        inputs = FailsafeInputs(health, user_landing, self.link_lost, self._offboard_lost, breach)
+        inputs = FailsafeInputs(health, user_landing, self.link_lost, self._offboard_lost, breach, self._user_mode)
         action = self._failsafe.update(self._causes.now(inputs, now_us), now_us, self._params.get("COM_FAIL_ACT_T"))
         self._events.extend(self._failsafe.drain_events())
         previous, self._flown_action = self._flown_action, action

@@ -1,6 +1,8 @@
 """Which failsafe causes hold now and what their parameters ask for (pure), as PX4's Failsafe::checkStateAndMode.
 
-- data link: lost after COM_DL_LOSS_T without the GCS's heartbeat, NAV_DLL_ACT (ignored in a user's LAND);
+- data link: lost after COM_DL_LOSS_T without the GCS's heartbeat, NAV_DLL_ACT (ignored in a user's LAND, and
+  in the user's MISSION, LOITER (PX4's Hold) or OFFBOARD when COM_DLL_EXCEPT has that mode's bit, PX4's
+  isFailsafeIgnored on the user-intended mode: a failsafe flown meanwhile does not change which mode that is);
 - offboard: the stream stopped for COM_OF_LOSS_T in OFFBOARD, COM_OBL_RC_ACT (position, altitude and
   stabilized fall back to hold: treehop has no sticks to fly them with);
 - battery: HealthInputs.battery_warning with COM_LOW_BAT_ACT; only a level worse than at arming acts;
@@ -15,7 +17,7 @@ from dataclasses import dataclass
 from autopilot.health_inputs import HealthInputs
 from autopilot.params.tables.failsafe import CBRK_FLIGHTTERM_KEY
 from autopilot.types import ParamReader
-from sim.mavlink import MavBatteryChargeState
+from sim.mavlink import FlightMode, MavBatteryChargeState
 
 from .failsafe_arbiter import Action, Cause, Clear, Request
 
@@ -23,6 +25,7 @@ _NEVER = Clear.NEVER
 _NAV_DLL_ACT = {1: Action.HOLD, 2: Action.RTL, 3: Action.LAND, 5: Action.TERMINATE, 6: Action.DISARM}
 _COM_OBL_RC_ACT = {0: Action.HOLD, 1: Action.HOLD, 2: Action.HOLD, 3: Action.RTL, 4: Action.LAND, 5: Action.HOLD,
                    6: Action.TERMINATE, 7: Action.DISARM}
+_COM_DLL_EXCEPT_BITS = {FlightMode.MISSION: 1, FlightMode.LOITER: 2, FlightMode.OFFBOARD: 4}
 _GF_ACTION = {0: Action.NONE, 1: Action.WARN, 2: Action.HOLD, 3: Action.RTL, 4: Action.TERMINATE, 5: Action.LAND}
 _LOW_BAT_RETURN, _LOW_BAT_LAND, _LOW_BAT_RETURN_OR_LAND = 1, 2, 3
 _BATTERY_TEXT = {
@@ -43,6 +46,8 @@ class FailsafeInputs:
     offboard_lost: bool
     fence_breach: str | None
     """Why the vehicle is, or is about to be, outside its geofence; None inside."""
+    user_mode: FlightMode | None = None
+    """The mode the user chose last (PX4's user-intended mode; it stays while a failsafe flies another)."""
 
 
 class FailsafeCauses:
@@ -60,7 +65,7 @@ class FailsafeCauses:
     def now(self, inputs: FailsafeInputs, now_us: int) -> dict[Cause, Request]:
         get = self._params.get
         causes: dict[Cause, Request] = {}
-        if inputs.link_lost and not inputs.user_landing:
+        if inputs.link_lost and not inputs.user_landing and not self._link_loss_excepted(inputs.user_mode):
             action = int(get("NAV_DLL_ACT"))
             if action in _NAV_DLL_ACT:
                 causes[Cause.DATA_LINK] = _request(_NAV_DLL_ACT[action], Cause.DATA_LINK.value[0])
@@ -77,6 +82,10 @@ class FailsafeCauses:
         if inputs.fence_breach is not None:
             causes[Cause.GEOFENCE] = _request(_GF_ACTION[int(get("GF_ACTION"))], inputs.fence_breach)
         return causes
+
+    def _link_loss_excepted(self, user_mode: FlightMode | None) -> bool:
+        bit = _COM_DLL_EXCEPT_BITS.get(user_mode) if user_mode is not None else None
+        return bit is not None and bool(int(self._params.get("COM_DLL_EXCEPT")) & bit)
 
     def _battery(self, warning: MavBatteryChargeState) -> Request | None:
         text = _BATTERY_TEXT.get(warning)

@@ -6,7 +6,8 @@ import pytest
 from autopilot.commander.failsafe_arbiter import Action, Cause, Clear, FailsafeArbiter, Request
 from autopilot.commander.failsafe_causes import FailsafeCauses, FailsafeInputs
 from autopilot.health_inputs import HEALTHY, HealthInputs
-from autopilot.params import ParamStore
+from autopilot.params import ParamError, ParamStore
+from sim.mavlink import FlightMode
 from sim.mavlink import MavBatteryChargeState as Bat
 
 pytestmark = pytest.mark.unit
@@ -15,13 +16,13 @@ S = 1_000_000
 
 
 def causes_for(params=None, health=HEALTHY, link_lost=False, offboard_lost=False, breach=None, armed_us=0,
-               now_us=60 * S, user_landing=False):
+               now_us=60 * S, user_landing=False, user_mode=None):
     store = ParamStore.default()
     for name, value in (params or {}).items():
         store.set(name, value)
     causes = FailsafeCauses(store)
     causes.armed(HEALTHY, armed_us)
-    return causes.now(FailsafeInputs(health, user_landing, link_lost, offboard_lost, breach), now_us)
+    return causes.now(FailsafeInputs(health, user_landing, link_lost, offboard_lost, breach, user_mode), now_us)
 
 
 @pytest.mark.parametrize(("value", "action"), [(0, None), (1, Action.HOLD), (2, Action.RTL), (3, Action.LAND),
@@ -29,6 +30,30 @@ def causes_for(params=None, health=HEALTHY, link_lost=False, offboard_lost=False
 def test_nav_dll_act(value, action):
     request = causes_for({"NAV_DLL_ACT": value}, link_lost=True).get(Cause.DATA_LINK)
     assert (request.action if request else None) is action
+
+
+_DLL_EXCEPT_MODES = {1: FlightMode.MISSION, 2: FlightMode.LOITER, 4: FlightMode.OFFBOARD}
+
+
+@pytest.mark.parametrize("mode", [FlightMode.MISSION, FlightMode.LOITER, FlightMode.OFFBOARD, FlightMode.RTL,
+                                  FlightMode.TAKEOFF, FlightMode.ORBIT, None])
+@pytest.mark.parametrize("mask", range(8))
+def test_com_dll_except_ignores_the_link_only_in_the_modes_of_its_bits(mask, mode):
+    """PX4 v1.14: bit 0 Mission, bit 1 Hold (AUTO.LOITER), bit 2 Offboard; every other mode still fails safe."""
+    params = {"NAV_DLL_ACT": 2, "COM_DLL_EXCEPT": mask}
+    request = causes_for(params, link_lost=True, user_mode=mode).get(Cause.DATA_LINK)
+    excepted = any(mask & bit and mode is excepted_mode for bit, excepted_mode in _DLL_EXCEPT_MODES.items())
+    assert (request is None) is excepted
+    assert excepted or request.action is Action.RTL
+
+
+@pytest.mark.parametrize("bad", [-1, 8, 255])
+def test_com_dll_except_out_of_range_is_refused_and_keeps_its_value(bad):
+    store = ParamStore.default()
+    store.set("COM_DLL_EXCEPT", 5)
+    with pytest.raises(ParamError):
+        store.set("COM_DLL_EXCEPT", bad)
+    assert store.get("COM_DLL_EXCEPT") == 5 and ParamStore.default().get("COM_DLL_EXCEPT") == 0
 
 
 def test_the_data_link_is_ignored_in_a_users_land():

@@ -16,6 +16,8 @@ PARAMS = (
                 "Data link loss: time without a GCS heartbeat before NAV_DLL_ACT"),
     int_param("NAV_DLL_ACT", 0, 0, 6, "",
               "Data link loss action: 0 disabled, 1 hold, 2 return, 3 land, 5 terminate, 6 disarm"),
+    int_param("COM_DLL_EXCEPT", 0, 0, 7, "",
+              "Modes in which data link loss is ignored (bitmask, PX4 v1.14): 1 Mission, 2 Hold, 4 Offboard"),
     int_param("COM_OBL_RC_ACT", 0, 0, 7, "",
               "Offboard loss action: 0 position, 1 altitude, 2 stabilized (each holds: no sticks), 3 return, "
               "4 land, 5 hold, 6 terminate, 7 disarm"),
