@@ -26,6 +26,7 @@ HEARTBEAT_PERIOD_S = 0.2
 SETPOINT_PERIOD_S = 0.1
 WALL_FACTOR, WALL_SLACK_S = 3.0, 5.0
 COMMAND_WALL_S = 3.0
+STATUSTEXT_CHUNK = 50
 
 
 class Probe:
@@ -48,6 +49,7 @@ class Probe:
         self.last_setpoint_ms = 0
         self._next_heartbeat_s = self._next_setpoint_s = 0.0
         self._acks: list = []
+        self._chunks: dict[int, str] = {}
 
     # ----- reading --------------------------------------------------------------------------
 
@@ -87,7 +89,7 @@ class Probe:
         kind = msg.get_type()
         self.time_ms = max(self.time_ms, getattr(msg, "time_boot_ms", 0))
         if kind == "STATUSTEXT":
-            self.texts.append((self.time_ms, msg.text))
+            self._statustext(msg)
         elif kind == "HEARTBEAT" and msg.type != M.MAV_TYPE_GCS:
             armed = bool(msg.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
             self.modes.append((self.time_ms, FlightMode.from_custom_mode(msg.custom_mode), armed))
@@ -104,6 +106,15 @@ class Probe:
             self.params[msg.param_id] = msg.param_value
         elif kind == "COMMAND_ACK":
             self._acks.append(msg)
+
+    def _statustext(self, msg) -> None:
+        """A text longer than one STATUSTEXT comes in chunks sharing an id; the last is shorter than a chunk."""
+        if not msg.id:
+            self.texts.append((self.time_ms, msg.text))
+            return
+        self._chunks[msg.id] = self._chunks.get(msg.id, "") + msg.text
+        if len(msg.text) < STATUSTEXT_CHUNK:
+            self.texts.append((self.time_ms, self._chunks.pop(msg.id)))
 
     # ----- what was seen --------------------------------------------------------------------
 

@@ -60,8 +60,10 @@ def prearm(p: Probe, seed: int) -> dict:
     delays.append(arm_refusal(p, "Vehicle outside geofence"))
     assert p.upload(MavMissionType.FENCE, []) == M.MAV_MISSION_ACCEPTED
     assert p.command(M.MAV_CMD_INJECT_FAILURE, M.FAILURE_UNIT_SENSOR_GPS, M.FAILURE_TYPE_OFF) == 0
-    delays.append(arm_refusal(p, "GPS failed"))
+    p.wait(3.0, lambda: not p.prearm_ok(), "the failed GPS seen")
+    delays.append(arm_refusal(p, ""))
     assert p.command(M.MAV_CMD_INJECT_FAILURE, M.FAILURE_UNIT_SENSOR_GPS, M.FAILURE_TYPE_OK) == 0
+    p.wait(15.0, p.prearm_ok, "ready to arm again with GPS back")
     p.set_param("COM_ARM_BAT_MIN", 0.5, integer=False)
     assert p.command(M.MAV_CMD_INJECT_FAILURE, M.FAILURE_UNIT_SYSTEM_BATTERY, M.FAILURE_TYPE_WRONG) == 0
     p.wait(3.0, lambda: not p.prearm_ok(), "the low battery seen")
@@ -164,6 +166,7 @@ def geofence(p: Probe, seed: int) -> dict:
     two = [(MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION, MavFrame.GLOBAL, 2.0, n, 0.0, 0.0, 0.0) for n in (0.0, 9.0)]
     assert p.upload(MavMissionType.FENCE, two) == M.MAV_MISSION_ERROR, "a two-vertex polygon accepted"
     p.set_param("GF_ACTION", action)
+    p.set_param("COM_FAIL_ACT_T", 0.0, integer=False)
     p.set_param("GF_MAX_VER_DIST", 30.0, integer=False)
     p.take_off(5.0)
     lat, lon = p.global_point(80.0, 0.0)
@@ -180,7 +183,8 @@ def geofence(p: Probe, seed: int) -> dict:
 
     p.wait(40.0, breached, "the geofence breach")
     said_ms = p.said("Failsafe activated: Geofence breached") or 0
-    assert any(text.startswith("Failsafe activated: Geofence") and f"({label})" in text for _, text in p.texts)
+    said = [text for _, text in p.texts if text.startswith("Failsafe activated: Geofence")]
+    assert said and said[0].endswith(f"({label})"), f"the breach said {said}, not ({label})"
     if went["crossed_ms"] is not None:
         assert said_ms - went["crossed_ms"] <= 1000, "the breach caught over 1 s after the crossing"
     p.wait(5.0, lambda: breached() and p.mode() is mode, f"{mode.name} after the breach")

@@ -56,7 +56,7 @@ def soak(name: str, speedup: float, seeds: int, instance: int, lock: str) -> dic
             with udp_lock(lock):
                 figures = run_scenario(name, seed, speedup, instance)
         except AssertionError as exc:
-            failures.append(f"seed {seed}: {str(exc).splitlines()[0]}")
+            failures.append(f"seed {seed}: {(str(exc) or repr(exc)).splitlines()[0]}")
             print(f"  {name} x{speedup:g} seed {seed}: FAILED {failures[-1]}", file=sys.stderr, flush=True)
             continue
         values.append(figures[FIGURES[name]])
