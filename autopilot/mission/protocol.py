@@ -11,7 +11,11 @@ mission service:
   an error, a cancel or 5 s of silence leaves the stored mission as it was;
 - the expected item is re-requested every 250 ms; an out-of-sequence item is dropped (and does
   not count as the peer being alive, so a flood of wrong items still times out);
-- the last item sent again after the final ACK is answered with ACCEPTED again;
+- the last item sent again after the final ACK is answered with ACCEPTED again; any other item of
+  the upload that just ended (accepted, refused, cancelled or timed out) arriving late is ignored,
+  not answered ERROR as an item outside a transfer is: over a link that delays and reorders, a
+  retransmitted item can arrive after the last one or after the cancel, and an ERROR then reaches
+  the ground station as the answer to its next transfer, or in place of a lost ACCEPTED;
 - while one peer transfers, any other peer's COUNT, REQUEST_LIST, items or CLEAR_ALL get DENIED;
   the same peer sending MISSION_COUNT again restarts its upload (ArduPilot's policy: a client
   that gave up and retried is served at once);
@@ -59,6 +63,16 @@ class _Upload:
     items: list[MissionItem] = field(default_factory=list)
 
 
+@dataclass(frozen=True, slots=True)
+class _Ended:
+    """The last upload that ended: its late items are retransmissions, not a new transfer."""
+
+    peer: Peer
+    mission_type: int
+    count: int
+    accepted: bool
+
+
 @dataclass(slots=True)
 class _Download:
     peer: Peer
@@ -90,8 +104,7 @@ class MissionServer:
         self._retry_us, self._timeout_us = retry_us, timeout_us
         self._upload: _Upload | None = None
         self._download: _Download | None = None
-        # (uploader, mission type, last seq) of the last accepted upload
-        self._accepted_last: tuple[Peer, int, int] | None = None
+        self._ended: _Ended | None = None
         self.ignored = 0
         self._handlers = {
             "MISSION_COUNT": self._on_count,
@@ -126,7 +139,7 @@ class MissionServer:
         up, down = self._upload, self._download
         if up is not None:
             if now_us - up.heard_us >= self._timeout_us:
-                self._upload = None
+                self._end(up, accepted=False)
                 return [self._ack(up.peer, MavMissionResult.OPERATION_CANCELLED, up.mission_type),
                         _status("Mission upload timed out")]
             if now_us - up.requested_us >= self._retry_us:
@@ -180,7 +193,7 @@ class MissionServer:
         if self._other_peer_busy(peer):
             return [self._ack(peer, MavMissionResult.DENIED, kind)]
         self._upload = self._download = None
-        self._accepted_last = None
+        self._ended = None
         if msg.count > self._capacities[kind]:
             return [self._ack(peer, MavMissionResult.NO_SPACE, kind)]
         if msg.count == 0:
@@ -192,9 +205,7 @@ class MissionServer:
     def _on_item(self, msg, peer: Peer, now_us: int) -> list:
         up = self._upload
         if up is None:
-            if self._accepted_last == (peer, msg.mission_type, msg.seq):
-                return [self._ack(peer, MavMissionResult.ACCEPTED, msg.mission_type)]
-            return [self._ack(peer, MavMissionResult.ERROR, msg.mission_type)]
+            return self._late_item(msg, peer)
         if up.peer != peer:
             return [self._ack(peer, MavMissionResult.DENIED, msg.mission_type)]
         if msg.seq != len(up.items) or msg.mission_type != up.mission_type:
@@ -212,19 +223,35 @@ class MissionServer:
         if item is not None and problem is None:
             problem = self._item_problem(item)
         if item is None or problem is not None:
-            self._upload = None
+            self._end(up, accepted=False)
             return self._refusal(up, problem or (MavMissionResult.ERROR, None))
         up.items.append(item)
         up.legacy, up.heard_us = legacy, now_us
         if len(up.items) < up.count:
             return [self._request(up, now_us)]
-        self._upload = None
         try:
             self._replace(up.mission_type, tuple(up.items))
         except PlanError as error:
+            self._end(up, accepted=False)
             return self._refusal(up, (MavMissionResult.ERROR, str(error)))
-        self._accepted_last = (peer, up.mission_type, up.count - 1)
+        self._end(up, accepted=True)
         return [self._ack(peer, MavMissionResult.ACCEPTED, up.mission_type)]
+
+    def _late_item(self, msg, peer: Peer) -> list:
+        """An item while no upload runs: the last one of an accepted upload again (its ACK was lost) gets the
+        ACK again; any other item of the upload that just ended is a retransmission overtaken by its end."""
+        ended = self._ended
+        if ended is None or (ended.peer, ended.mission_type) != (peer, msg.mission_type) or \
+                not 0 <= msg.seq < ended.count:
+            return [self._ack(peer, MavMissionResult.ERROR, msg.mission_type)]
+        if ended.accepted and msg.seq == ended.count - 1:
+            return [self._ack(peer, MavMissionResult.ACCEPTED, msg.mission_type)]
+        self.ignored += 1
+        return []
+
+    def _end(self, up: _Upload, accepted: bool) -> None:
+        self._upload = None
+        self._ended = _Ended(up.peer, up.mission_type, up.count, accepted)
 
     def _refusal(self, up: _Upload, problem: tuple[int, str | None]) -> list:
         result, reason = problem
@@ -272,7 +299,7 @@ class MissionServer:
     def _on_ack(self, msg, peer: Peer, now_us: int) -> list:
         """The peer ends its transfer: the final ACK of a download, or a cancel of an upload."""
         if self._upload is not None and self._upload.peer == peer:
-            self._upload = None
+            self._end(self._upload, accepted=False)
         elif self._download is not None and self._download.peer == peer:
             self._download = None
         else:
@@ -286,7 +313,7 @@ class MissionServer:
         if self._other_peer_busy(peer):
             return [self._ack(peer, MavMissionResult.DENIED, kind)]
         self._upload = self._download = None
-        self._accepted_last = None
+        self._ended = None
         for cleared in (self._capacities if kind == MavMissionType.ALL else (kind,)):
             self._replace(cleared, ())
         return [self._ack(peer, MavMissionResult.ACCEPTED, kind)]

@@ -329,7 +329,7 @@ def test_the_last_item_sent_again_after_the_ack_gets_the_ack_again():
     revision = v.store.revision
     assert acks(v.send(items[-1])) == [mavlink.MAV_MISSION_ACCEPTED]
     assert v.store.revision == revision
-    assert acks(v.send(items[1])) == [mavlink.MAV_MISSION_ERROR]
+    assert v.send(items[1]) == [] and v.server.ignored == 1  # a late retransmission (test_mission_late_items.py)
 
 
 def test_a_count_from_another_sender_mid_transfer_is_denied_and_the_transfer_completes():

@@ -1,0 +1,59 @@
+"""Items that arrive after their upload ended: a lossy link's retransmissions, overtaken by the end.
+
+Over LP(20, 25) the vehicle re-asks for an item after 250 ms, so a slow ground station answers
+twice, and the jitter lets its second copy of item k arrive after item k+1: after the final
+ACK when k+1 was the last item, or after the ground station's own cancel. Such an item is
+ignored; an ERROR would reach the ground station in place of a lost ACCEPTED, or as the answer
+to the transfer it starts next. An item outside any transfer is still an ERROR, as PX4's.
+"""
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from tests.protocol.test_mission_server import OTHER, VEHICLE, Vehicle, acks, count, mission, stored_bytes, waypoint
+
+pytestmark = pytest.mark.protocol
+
+
+def test_an_earlier_item_after_the_final_ack_is_ignored_and_the_last_one_acked_again():
+    v = Vehicle()
+    items = mission(4)
+    assert acks(v.upload(items)) == [mavlink.MAV_MISSION_ACCEPTED]
+    revision = v.store.revision
+    assert [v.send(items[seq]) for seq in (2, 0, 1)] == [[], [], []]
+    assert acks(v.send(items[-1])) == [mavlink.MAV_MISSION_ACCEPTED]
+    assert v.server.ignored == 3 and v.store.revision == revision and not v.server.busy
+
+
+def test_items_of_a_cancelled_upload_after_the_cancel_are_ignored_and_the_next_upload_succeeds():
+    v = Vehicle()
+    v.upload(mission(3))
+    before = stored_bytes(v.store)
+    v.send(count(5))
+    v.send(waypoint(0))
+    v.send(waypoint(1))
+    v.send(mavlink.MAVLink_mission_ack_message(*VEHICLE, mavlink.MAV_MISSION_OPERATION_CANCELLED, 0))
+    assert v.send(waypoint(1)) == [] and v.send(waypoint(4)) == []  # the last seq too: it was never accepted
+    assert stored_bytes(v.store) == before and not v.server.busy
+    assert acks(v.upload(mission(2))) == [mavlink.MAV_MISSION_ACCEPTED]
+
+
+def test_items_of_a_timed_out_or_refused_upload_are_ignored_after_its_end():
+    v = Vehicle()
+    v.send(count(3))
+    v.send(waypoint(0))
+    replies = v.advance(5_000_000)
+    assert acks(replies) == [mavlink.MAV_MISSION_OPERATION_CANCELLED]
+    assert v.send(waypoint(0)) == [] and v.send(waypoint(1)) == []
+    v.send(count(3))
+    v.send(waypoint(0))
+    assert acks(v.send(waypoint(1, command=31000))) == [mavlink.MAV_MISSION_UNSUPPORTED]
+    assert v.send(waypoint(0)) == [] and v.send(waypoint(1)) == [] and v.store.count == 0
+
+
+def test_an_item_outside_any_transfer_is_an_error():
+    v = Vehicle()
+    assert acks(v.send(waypoint(0))) == [mavlink.MAV_MISSION_ERROR]
+    v.upload(mission(3))
+    assert acks(v.send(waypoint(5))) == [mavlink.MAV_MISSION_ERROR]  # beyond the upload that ended
+    assert acks(v.send(waypoint(1), OTHER)) == [mavlink.MAV_MISSION_ERROR]  # another system's
