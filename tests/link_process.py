@@ -27,6 +27,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from tests.autopilot_process import AutopilotProcess, enlarge_receive_buffer
 
 READY_MARK = "treehop-link: "
+RECEIVE_WAIT_S = 0.02  # wall seconds a wait_for blocks on the socket before it pokes again
 
 
 @dataclass
@@ -80,7 +81,10 @@ class LinkClient:
     """A raw MAVLink client behind the relay: one datagram per message, every datagram parsed on its own.
 
     `sim_time_s` is the vehicle's simulated time as its telemetry last said (time_boot_ms), which
-    the tests' deadlines and figures use.
+    the tests' deadlines use. Each message also carries `arrived_sim_s`, that time as of its own
+    datagram: a batch read after the client was busy moves `sim_time_s` past messages that arrived
+    early in it, so the time of an event is its message's `arrived_sim_s`. `stalled_s` is the longest
+    a `wait_for` went between two reads of the socket, in simulated seconds (this process was slow).
     """
 
     def __init__(self, link: LinkProcess, source_system: int = 245, source_component: int = 190) -> None:
@@ -88,6 +92,8 @@ class LinkClient:
         self._sock.bind(("127.0.0.1", 0))
         enlarge_receive_buffer(self._sock)
         self._relay = ("127.0.0.1", link.listen_port)
+        self._speedup = link.speedup
+        self.stalled_s = 0.0
         self.mav = mavlink.MAVLink(None, srcSystem=source_system, srcComponent=source_component)
         self.sim_time_s = 0.0
         self._pending: deque[mavlink.MAVLink_message] = deque()
@@ -113,6 +119,7 @@ class LinkClient:
                     stamp = getattr(msg, "time_boot_ms", None)
                     if stamp is not None:
                         self.sim_time_s = max(self.sim_time_s, stamp / 1e3)
+                    msg.arrived_sim_s = self.sim_time_s
                     out.append(msg)
                 self._sock.settimeout(0.0)
         except (TimeoutError, BlockingIOError):
@@ -124,11 +131,15 @@ class LinkClient:
         `poke()` is called before each short wait (to resend a request)."""
         start_s = self.sim_time_s
         wall_deadline = time.monotonic() + wall_timeout_s
+        read_at = time.monotonic()
         while time.monotonic() < wall_deadline:
             if poke is not None:
                 poke()
             if not self._pending:
-                self._pending.extend(self.receive(0.02))
+                now = time.monotonic()
+                self.stalled_s = max(self.stalled_s, (now - read_at) * self._speedup)
+                self._pending.extend(self.receive(RECEIVE_WAIT_S))
+                read_at = time.monotonic()
             while self._pending:
                 msg = self._pending.popleft()
                 if predicate(msg):

@@ -20,6 +20,7 @@ from gcs.linksim.relay import LinkOptions, LinkStatus, Outage, Relay, describe
 from sim.errors import UserError
 
 PROG = "treehop-link"
+LATE_SHOWN_MS = 20.0  # behind by less is the select timer's grain (2 ms of wall time at speed-up 10)
 
 
 def _address(text: str, default_host: str | None) -> tuple[str, int]:
@@ -87,7 +88,8 @@ def status_line(status: LinkStatus) -> str:
             line += f" cut {c.cut}"
         return line
 
-    return f"{side('up', status.up)} | {side('down', status.down)} | in flight {status.in_flight}"
+    late = f" | late {status.late_ms:.0f} ms" if status.late_ms >= LATE_SHOWN_MS else ""
+    return f"{side('up', status.up)} | {side('down', status.down)} | in flight {status.in_flight}{late}"
 
 
 def main(argv: list[str] | None = None) -> int:

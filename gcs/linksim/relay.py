@@ -62,6 +62,9 @@ class LinkStatus:
     ground_peers: int
     unroutable: int
     """Datagrams from the vehicle while no ground peer had spoken yet (there is nowhere to send them)."""
+    late_ms: float = 0.0
+    """The most a delivery went out after it was due, in the vehicle's simulated ms: the relay itself stalled
+    (a busy machine), which adds that much to the link's delay. At speed-up 10, 50 ms of wall time is 500 ms."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,6 +119,7 @@ class Relay:
         self._sock.setblocking(False)
         self._ground: list[Address] = []
         self._unroutable = 0
+        self._late_us = 0
         self.send_errors = 0
 
     @property
@@ -126,7 +130,7 @@ class Relay:
     def status(self) -> LinkStatus:
         core = self.core
         return LinkStatus(core.counts(Direction.UP), core.counts(Direction.DOWN), core.queued, len(self._ground),
-                          self._unroutable)
+                          self._unroutable, self._late_us * self.options.speedup / 1e3)
 
     def serve(self, stop: threading.Event, on_status: Callable[[LinkStatus], None] | None = None) -> None:
         """Relay until `stop` is set; `on_status` is called at most every STATUS_PERIOD_S."""
@@ -171,6 +175,7 @@ class Relay:
 
     def _deliver(self, now_us: int) -> None:
         for delivery in self.core.due(now_us):
+            self._late_us = max(self._late_us, now_us - delivery.due_us)
             targets = (self._to,) if delivery.direction is Direction.UP else tuple(self._ground)
             for target in targets:
                 try:

@@ -7,6 +7,7 @@ the test's clients, so every scenario crosses real sockets and real processes.
 """
 
 import itertools
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -14,7 +15,7 @@ import numpy as np
 
 from tests.autopilot_process import running_autopilot
 from tests.conftest import SHIPPED_MAPS_DIR
-from tests.link_process import LinkClient, running_link
+from tests.link_process import LinkClient, LinkProcess, running_link
 from tests.link_scenarios import defects, mission, params_commands, receive
 
 OPEN_MAP = SHIPPED_MAPS_DIR / "open.txt"
@@ -40,9 +41,9 @@ class Scenario:
 
 SCENARIOS: dict[str, Scenario] = {
     "mission_500": Scenario(mission.lossy_500_items, "max_requests"),
-    "abort_silent": Scenario(mission.aborted_upload, "idle_after_s", clients=2, kwargs={"how": "silent"}),
-    "abort_cancel": Scenario(mission.aborted_upload, "idle_after_s", clients=2, kwargs={"how": "cancel"}),
-    "abort_bad_item": Scenario(mission.aborted_upload, "idle_after_s", clients=2, kwargs={"how": "bad_item"}),
+    "abort_silent": Scenario(mission.aborted_upload, "busy_for_s", clients=2, kwargs={"how": "silent"}),
+    "abort_cancel": Scenario(mission.aborted_upload, "busy_for_s", clients=2, kwargs={"how": "cancel"}),
+    "abort_bad_item": Scenario(mission.aborted_upload, "busy_for_s", clients=2, kwargs={"how": "bad_item"}),
     "competing_count": Scenario(mission.competing_count, "denied", clients=2),
     "parameters": Scenario(params_commands.lossy_parameters, "set_retries"),
     "commands": Scenario(params_commands.lossy_commands, "commands_received", link_args=("--drop-down", "0"),
@@ -64,10 +65,22 @@ def run_scenario(name: str, seed: int, instance: int) -> dict:
             args = [*clients, (ap.system_id, 1), seed]
             if scenario.wants_stop:
                 args.append(link.stop)
-            return scenario.body(*args, **scenario.kwargs)
+            figures = scenario.body(*args, **scenario.kwargs)
+        except AssertionError as exc:
+            # What the machine did to the path, so a soak's table tells a stalled relay or client from the vehicle.
+            first, *rest = str(exc).splitlines() or [""]
+            raise AssertionError("\n".join([f"{first} [{_path_pauses(link, clients)}]", *rest])) from None
         finally:
             for client in clients:
                 client.close()
+        return {**figures, "path": _path_pauses(link, clients)}
+
+
+def _path_pauses(link: LinkProcess, clients: list[LinkClient]) -> str:
+    """How far this machine held up the relay (its summary's `late`) and the test's clients, in simulated time."""
+    late = re.search(r"late (\d+) ms", link.stop())
+    stalled = max(client.stalled_s for client in clients)
+    return f"relay late {int(late[1]) / 1e3 if late else 0:.2f} s, client paused {stalled:.2f} s"
 
 
 FLOOD_PER_S = 20_000

@@ -19,7 +19,9 @@ MISSION = 0
 COUNT_RETRY_S = 1.5           # the spec's default timeout, before the vehicle's first request
 ITEM_RETRY_S = 0.25           # the spec's timeout for plan items (the client's download requests)
 SERVER_TIMEOUT_S = 5.0        # PX4's protocol timeout: a silent peer's transfer ends after it
-PROBE_ROUNDS_S = 1.0          # ten of the probe's 100 ms asks, all lost: 0.36^10
+PROBE_PERIOD_S = 0.1          # the idle probe asks every 100 ms
+ANSWER_LATE_S = 0.2           # an answer's arrival stamp after the vehicle's decision (see _idle_after_s)
+SERVED_WITHIN_S = 10.0        # the probe served after the 5 s timeout, even with its path paused 0.4 s at 10x
 TRANSFER_DEADLINE_S = 180.0   # scenario 1: ACK ACCEPTED within 180 s of simulated time
 
 
@@ -77,10 +79,10 @@ def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: in
             continue
         heard_s = client.sim_time_s
         if msg.get_type() == "MISSION_ACK":
-            return msg.type, requests, client.sim_time_s - started
+            return msg.type, requests, msg.arrived_sim_s - started
         requests[msg.seq] += 1
         if stop_at is not None and msg.seq == stop_at:
-            return None, requests, client.sim_time_s - started
+            return None, requests, msg.arrived_sim_s - started
         if not 0 <= msg.seq < len(items):
             raise AssertionError(f"the vehicle requested seq {msg.seq} of a {len(items)}-item upload")
         last_sent = (replace or {}).get(msg.seq, items[msg.seq])
@@ -150,13 +152,25 @@ def lossy_500_items(client: LinkClient, target, seed: int) -> dict:
             "upload_s": round(upload_s, 1), "download_s": round(download_s, 1)}
 
 
-def _idle_after_s(probe: LinkClient, target, since_s: float) -> float:
-    """Simulated seconds from `since_s` until another system's MISSION_REQUEST_LIST is served (not DENIED)."""
+def _idle_after_s(probe: LinkClient, target, since_s: float) -> tuple[float, float]:
+    """Simulated seconds from `since_s` to the last DENIED answer to another system's MISSION_REQUEST_LIST (the
+    server still busy) and to the MISSION_COUNT that served it, each by its answer's arrival stamp.
+
+    The last DENIED bounds when the server gave the transfer up whatever this machine did to the path: a relay
+    or a probe paused for 100 ms of wall time delays the next ask by a simulated second at speed-up 10, which
+    moves the serving answer later but never a DENIED one."""
     is_count = addressed_to_me(probe, ("MISSION_COUNT",))
-    answer = probe.wait_for(is_count, sim_timeout_s=SERVER_TIMEOUT_S + 3.0,
-                            poke=every(probe, 0.1, M.MAVLink_mission_request_list_message(*target, MISSION)))
-    assert answer is not None, "the mission server was still busy 8 s after the upload was abandoned"
-    return probe.sim_time_s - since_s
+    is_ack = addressed_to_me(probe, ("MISSION_ACK",))
+    busy_s = [since_s]
+
+    def served(msg) -> bool:
+        if is_ack(msg) and msg.type == M.MAV_MISSION_DENIED:
+            busy_s[0] = max(busy_s[0], msg.arrived_sim_s)
+        return is_count(msg)
+    answer = probe.wait_for(served, sim_timeout_s=SERVED_WITHIN_S,
+                            poke=every(probe, PROBE_PERIOD_S, M.MAVLink_mission_request_list_message(*target, MISSION)))
+    assert answer is not None, f"the mission server was still busy {SERVED_WITHIN_S:g} s after the upload ended"
+    return busy_s[0] - since_s, answer.arrived_sim_s - since_s
 
 
 def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how: str) -> dict:
@@ -169,23 +183,27 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
     current = client.wait_for(lambda m: shows_a(m) and m.total == 20, sim_timeout_s=3.0)
     assert current is not None, "no MISSION_CURRENT showed mission A within 3 s"
     mission_b = mission_items(target, 200, salt=seed + 1)
+    started_s = client.sim_time_s
     if how == "bad_item":
         bad = mission_items(target, 200, salt=seed + 1)[57]
         bad.command = 31000 + seed  # a user command number nothing implements: UNSUPPORTED
-        result, _, _ = upload(client, target, mission_b, replace={57: bad})
+        result, _, elapsed_s = upload(client, target, mission_b, replace={57: bad})
         assert result in (M.MAV_MISSION_UNSUPPORTED, M.MAV_MISSION_ERROR), f"a bad item 57 was answered {result}"
     else:
-        result, requests, _ = upload(client, target, mission_b, stop_at=100)
+        result, requests, elapsed_s = upload(client, target, mission_b, stop_at=100)
         assert result is None, f"the upload ended {result} after {sum(requests.values())} requests, before item 100"
         if how == "cancel":
             client.send(M.MAVLink_mission_ack_message(*target, M.MAV_MISSION_OPERATION_CANCELLED, MISSION))
-    aborted_s = client.sim_time_s
-    idle_s = _idle_after_s(probe, target, aborted_s)
-    # A silent peer is given up SERVER_TIMEOUT_S after its last item; the probe's answer takes one round
-    # trip of at most 2 x 75 ms, and the probe asks every 100 ms, each ask and answer surviving the loss with
-    # 0.8 x 0.8 = 0.64: ten failed rounds in a row (1 s) happen once in 28,000 runs.
-    assert idle_s <= SERVER_TIMEOUT_S + PROBE_ROUNDS_S, \
-        f"the server was idle only {idle_s:.2f} s after the upload was {how}"
+    aborted_s = started_s + elapsed_s
+    busy_s, idle_s = _idle_after_s(probe, target, aborted_s)
+    # A silent peer is given up SERVER_TIMEOUT_S after its last item, which the server heard before it asked for
+    # the next one (`aborted_s`, stamped on that ask's arrival); a cancel or a refusal ends the upload at once.
+    # A DENIED answer leaves the server at most 75 ms before it arrives, its stamp is the freshest of the 100 Hz
+    # ATTITUDE that came before it (the jitter lets one sent 50 ms later overtake it), and `aborted_s` lags the
+    # vehicle by that ask's 75 ms less the ATTITUDE's 25 ms: 0.11 s, and 0.2 s with the nine ATTITUDE before
+    # that ask all lost (0.2^9). A server busy longer is denying the probe's asks every 100 ms.
+    assert busy_s <= SERVER_TIMEOUT_S + ANSWER_LATE_S, \
+        f"the server still denied another system {busy_s:.2f} s after the upload was {how}"
     got, _ = download(client, target)
     assert [item_bytes(m) for m in got] == [item_bytes(m) for m in mission_a], f"mission A changed after a {how} upload"
     # MISSION_CURRENT comes at 1 Hz, a fifth of it lost: none in 6 s happens once in 15,000 runs (0.2^6).
@@ -194,7 +212,7 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
     assert (after.seq, after.total) == (current.seq, current.total), \
         f"MISSION_CURRENT changed from seq {current.seq} of {current.total} to {after.seq} of {after.total}"
     _accepted_upload(client, target, mission_b[:10])  # and a new upload succeeds at once
-    return {"idle_after_s": round(idle_s, 2)}
+    return {"busy_for_s": round(busy_s, 2), "idle_after_s": round(idle_s, 2)}
 
 
 def competing_count(client: LinkClient, rival: LinkClient, target, seed: int) -> dict:

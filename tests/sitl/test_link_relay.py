@@ -10,6 +10,7 @@ import time
 import pytest
 
 from gcs.linksim import Impairment, LinkOptions, Relay
+from gcs.linksim.cli import status_line
 
 pytestmark = pytest.mark.sitl
 
@@ -98,6 +99,30 @@ def test_delays_hold_in_the_vehicles_simulated_time(ends):
         thread.join(timeout=2)
         relay.close()
     assert 0.095 <= waited_s < 0.3   # 400 ms of simulated time at x4
+
+
+def test_a_relay_that_fell_behind_says_by_how_much_in_simulated_time(ends):
+    vehicle, ground, _ = ends
+    clock_us = [0]
+    relay = Relay(LinkOptions((LOCAL, 0), vehicle.getsockname(), Impairment(delay_ms=50), Impairment(), speedup=10.0),
+                  clock_us=lambda: clock_us[0])
+    stop = threading.Event()
+    thread = threading.Thread(target=relay.serve, args=(stop,), daemon=True)
+    thread.start()
+    try:
+        ground.sendto(b"x", (LOCAL, relay.port))
+        deadline = time.monotonic() + 2.0
+        while relay.status().in_flight == 0 and time.monotonic() < deadline:
+            time.sleep(0.005)
+        clock_us[0] = 205_000  # due at 5 ms of wall time (50 ms at x10), sent at 205 ms: the relay was paused
+        vehicle.settimeout(2.0)
+        assert vehicle.recv(100) == b"x"
+    finally:
+        stop.set()
+        thread.join(timeout=2)
+        relay.close()
+    assert relay.status().late_ms == pytest.approx(2000.0)
+    assert "late 2000 ms" in status_line(relay.status())
 
 
 def run_cli(*args: str, timeout_s: float = 10.0) -> subprocess.CompletedProcess:
