@@ -11,11 +11,13 @@ mission service:
   an error, a cancel or 5 s of silence leaves the stored mission as it was;
 - the expected item is re-requested every 250 ms; an out-of-sequence item is dropped (and does
   not count as the peer being alive, so a flood of wrong items still times out);
-- the last item sent again after the final ACK is answered with ACCEPTED again; any other item of
-  the upload that just ended (accepted, refused, cancelled or timed out) arriving late is ignored,
-  not answered ERROR as an item outside a transfer is: over a link that delays and reorders, a
-  retransmitted item can arrive after the last one or after the cancel, and an ERROR then reaches
-  the ground station as the answer to its next transfer, or in place of a lost ACCEPTED;
+- the item that ended an upload, sent again (its ACK was lost), gets the same ACK again: the last
+  item ACCEPTED, a refused one its refusal. Any other item of the upload that just ended (accepted,
+  refused or cancelled by its sender) arriving late is ignored, not answered ERROR as an item
+  outside a transfer is: over a link that delays and reorders, a retransmitted item can arrive
+  after the last one or after the cancel, and an ERROR then reaches the ground station as the
+  answer to its next transfer, or in place of a lost ACCEPTED. After the 5 s timeout an item is
+  an ERROR again (PX4's "no transfer"): a sender silent that long has no retransmission in flight;
 - while one peer transfers, any other peer's COUNT, REQUEST_LIST, items or CLEAR_ALL get DENIED;
   the same peer sending MISSION_COUNT again restarts its upload (ArduPilot's policy: a client
   that gave up and retried is served at once);
@@ -70,7 +72,9 @@ class _Ended:
     peer: Peer
     mission_type: int
     count: int
-    accepted: bool
+    final_seq: int | None
+    """The item whose arrival ended it (None: its sender cancelled), answered `result` again."""
+    result: int
 
 
 @dataclass(slots=True)
@@ -139,7 +143,7 @@ class MissionServer:
         up, down = self._upload, self._download
         if up is not None:
             if now_us - up.heard_us >= self._timeout_us:
-                self._end(up, accepted=False)
+                self._upload = None
                 return [self._ack(up.peer, MavMissionResult.OPERATION_CANCELLED, up.mission_type),
                         _status("Mission upload timed out")]
             if now_us - up.requested_us >= self._retry_us:
@@ -223,8 +227,9 @@ class MissionServer:
         if item is not None and problem is None:
             problem = self._item_problem(item)
         if item is None or problem is not None:
-            self._end(up, accepted=False)
-            return self._refusal(up, problem or (MavMissionResult.ERROR, None))
+            problem = problem or (MavMissionResult.ERROR, None)
+            self._end(up, msg.seq, problem[0])
+            return self._refusal(up, problem)
         up.items.append(item)
         up.legacy, up.heard_us = legacy, now_us
         if len(up.items) < up.count:
@@ -232,26 +237,26 @@ class MissionServer:
         try:
             self._replace(up.mission_type, tuple(up.items))
         except PlanError as error:
-            self._end(up, accepted=False)
+            self._end(up, msg.seq, MavMissionResult.ERROR)
             return self._refusal(up, (MavMissionResult.ERROR, str(error)))
-        self._end(up, accepted=True)
+        self._end(up, msg.seq, MavMissionResult.ACCEPTED)
         return [self._ack(peer, MavMissionResult.ACCEPTED, up.mission_type)]
 
     def _late_item(self, msg, peer: Peer) -> list:
-        """An item while no upload runs: the last one of an accepted upload again (its ACK was lost) gets the
+        """An item while no upload runs: the one that ended the last upload again (its ACK was lost) gets that
         ACK again; any other item of the upload that just ended is a retransmission overtaken by its end."""
         ended = self._ended
         if ended is None or (ended.peer, ended.mission_type) != (peer, msg.mission_type) or \
                 not 0 <= msg.seq < ended.count:
             return [self._ack(peer, MavMissionResult.ERROR, msg.mission_type)]
-        if ended.accepted and msg.seq == ended.count - 1:
-            return [self._ack(peer, MavMissionResult.ACCEPTED, msg.mission_type)]
+        if msg.seq == ended.final_seq:
+            return [self._ack(peer, ended.result, msg.mission_type)]
         self.ignored += 1
         return []
 
-    def _end(self, up: _Upload, accepted: bool) -> None:
+    def _end(self, up: _Upload, final_seq: int | None, result: int) -> None:
         self._upload = None
-        self._ended = _Ended(up.peer, up.mission_type, up.count, accepted)
+        self._ended = _Ended(up.peer, up.mission_type, up.count, final_seq, result)
 
     def _refusal(self, up: _Upload, problem: tuple[int, str | None]) -> list:
         result, reason = problem
@@ -299,7 +304,7 @@ class MissionServer:
     def _on_ack(self, msg, peer: Peer, now_us: int) -> list:
         """The peer ends its transfer: the final ACK of a download, or a cancel of an upload."""
         if self._upload is not None and self._upload.peer == peer:
-            self._end(self._upload, accepted=False)
+            self._end(self._upload, None, MavMissionResult.OPERATION_CANCELLED)
         elif self._download is not None and self._download.peer == peer:
             self._download = None
         else:

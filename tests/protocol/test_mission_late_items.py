@@ -4,7 +4,8 @@ Over LP(20, 25) the vehicle re-asks for an item after 250 ms, so a slow ground s
 twice, and the jitter lets its second copy of item k arrive after item k+1: after the final
 ACK when k+1 was the last item, or after the ground station's own cancel. Such an item is
 ignored; an ERROR would reach the ground station in place of a lost ACCEPTED, or as the answer
-to the transfer it starts next. An item outside any transfer is still an ERROR, as PX4's.
+to the transfer it starts next. The item that ended the upload, sent again because its ACK was
+lost, gets that ACK again. An item outside any transfer is still an ERROR, as PX4's.
 """
 
 import pytest
@@ -38,17 +39,21 @@ def test_items_of_a_cancelled_upload_after_the_cancel_are_ignored_and_the_next_u
     assert acks(v.upload(mission(2))) == [mavlink.MAV_MISSION_ACCEPTED]
 
 
-def test_items_of_a_timed_out_or_refused_upload_are_ignored_after_its_end():
+def test_a_refused_item_sent_again_gets_its_refusal_again_and_earlier_items_are_ignored():
     v = Vehicle()
     v.send(count(3))
     v.send(waypoint(0))
-    replies = v.advance(5_000_000)
-    assert acks(replies) == [mavlink.MAV_MISSION_OPERATION_CANCELLED]
-    assert v.send(waypoint(0)) == [] and v.send(waypoint(1)) == []
+    assert acks(v.send(waypoint(1, command=31000))) == [mavlink.MAV_MISSION_UNSUPPORTED]
+    assert acks(v.send(waypoint(1, command=31000))) == [mavlink.MAV_MISSION_UNSUPPORTED]  # its ACK was lost
+    assert v.send(waypoint(0)) == [] and v.store.count == 0 and not v.server.busy
+
+
+def test_after_the_timeout_an_item_is_an_error_again():
+    v = Vehicle()
     v.send(count(3))
     v.send(waypoint(0))
-    assert acks(v.send(waypoint(1, command=31000))) == [mavlink.MAV_MISSION_UNSUPPORTED]
-    assert v.send(waypoint(0)) == [] and v.send(waypoint(1)) == [] and v.store.count == 0
+    assert acks(v.advance(5_000_000)) == [mavlink.MAV_MISSION_OPERATION_CANCELLED]
+    assert acks(v.send(waypoint(1))) == [mavlink.MAV_MISSION_ERROR]  # silent for 5 s: nothing was in flight
 
 
 def test_an_item_outside_any_transfer_is_an_error():
