@@ -19,6 +19,9 @@ MISSION = 0
 COUNT_RETRY_S = 1.5           # the spec's default timeout, before the vehicle's first request
 ITEM_RETRY_S = 0.25           # the spec's timeout for plan items (the client's download requests)
 SERVER_TIMEOUT_S = 5.0        # PX4's protocol timeout: a silent peer's transfer ends after it
+# The final ACK lost, the client sends its last item again every COUNT_RETRY_S: ten of those round trips all
+# lost (0.36^10, after the ACK's 0.2: 7e-6 an upload) is a stall; four (6 s) would be 0.3 % an upload.
+STALLED_AFTER_S = 10 * COUNT_RETRY_S + 0.5
 PROBE_PERIOD_S = 0.1          # the idle probe asks every 100 ms
 ANSWER_LATE_S = 0.2           # an answer's arrival stamp after the vehicle's decision (see _idle_after_s)
 SERVED_WITHIN_S = 10.0        # the probe served after the 5 s timeout, even with its path paused 0.4 s at 10x
@@ -70,7 +73,7 @@ def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: in
     while client.sim_time_s - started < deadline_s:
         msg = client.wait_for(is_reply, sim_timeout_s=COUNT_RETRY_S)
         if msg is None:
-            if client.sim_time_s - heard_s > SERVER_TIMEOUT_S + COUNT_RETRY_S:
+            if client.sim_time_s - heard_s > STALLED_AFTER_S:
                 raise AssertionError(f"upload stalled after {sum(requests.values())} requests")
             if not requests and not resume:
                 client.send(count)
