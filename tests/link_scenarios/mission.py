@@ -182,9 +182,11 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
     mission_a = mission_items(target, 20, salt=seed)
     _accepted_upload(client, target, mission_a)
     # One sent just before the upload's ACK may arrive after it (the jitter reorders): wait for one that shows A.
+    # MISSION_CURRENT comes at 1 Hz, a fifth of it lost: 7 s holds six sent after the ACK, all lost 0.2^6 = 6e-5
+    # (3 s held two or three: 1 to 4 % of runs).
     shows_a = addressed_to_me(client, ("MISSION_CURRENT",))
-    current = client.wait_for(lambda m: shows_a(m) and m.total == 20, sim_timeout_s=3.0)
-    assert current is not None, "no MISSION_CURRENT showed mission A within 3 s"
+    current = client.wait_for(lambda m: shows_a(m) and m.total == 20, sim_timeout_s=7.0)
+    assert current is not None, "no MISSION_CURRENT showed mission A within 7 s"
     mission_b = mission_items(target, 200, salt=seed + 1)
     started_s = client.sim_time_s
     if how == "bad_item":
