@@ -56,13 +56,14 @@ def addressed_to_me(client: LinkClient, kinds: tuple[str, ...]):
 
 
 def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: int | None = None,
-           replace: dict | None = None, resume: bool = False,
-           deadline_s: float = TRANSFER_DEADLINE_S) -> tuple[int | None, Counter, float]:
+           replace: dict | None = None, resume: bool = False, deadline_s: float = TRANSFER_DEADLINE_S,
+           first_sent_s: dict[int, float] | None = None) -> tuple[int | None, Counter, float]:
     """Upload as a ground station does over a lossy link: resend MISSION_COUNT until the first request, answer
     every request, resend the last item if the final ACK seems lost. Returns (the MISSION_ACK result, how often
     the client was asked for each seq, simulated seconds taken). `stop_at`: return (None, ...) when that seq is
     first requested, sending nothing for it; `replace`: {seq: item} sent in place of the planned item;
-    `resume`: the upload is under way already (no MISSION_COUNT); `deadline_s`: simulated seconds allowed."""
+    `resume`: the upload is under way already (no MISSION_COUNT); `deadline_s`: simulated seconds allowed;
+    `first_sent_s`: filled with {seq: the client's time when it first sent that item}."""
     requests: Counter = Counter()
     started = heard_s = client.sim_time_s
     count = M.MAVLink_mission_count_message(*target, len(items), MISSION)
@@ -90,6 +91,8 @@ def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: in
             raise AssertionError(f"the vehicle requested seq {msg.seq} of a {len(items)}-item upload")
         last_sent = (replace or {}).get(msg.seq, items[msg.seq])
         client.send(last_sent)
+        if first_sent_s is not None:
+            first_sent_s.setdefault(msg.seq, client.sim_time_s)
     raise AssertionError(f"no MISSION_ACK within {deadline_s} s of simulated time")
 
 
@@ -195,7 +198,8 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
         result, _, elapsed_s = upload(client, target, mission_b, replace={57: bad})
         assert result in (M.MAV_MISSION_UNSUPPORTED, M.MAV_MISSION_ERROR), f"a bad item 57 was answered {result}"
     else:
-        result, requests, elapsed_s = upload(client, target, mission_b, stop_at=100)
+        sent_s: dict[int, float] = {}
+        result, requests, elapsed_s = upload(client, target, mission_b, stop_at=100, first_sent_s=sent_s)
         assert result is None, f"the upload ended {result} after {sum(requests.values())} requests, before item 100"
         if how == "cancel":
             client.send(M.MAVLink_mission_ack_message(*target, M.MAV_MISSION_OPERATION_CANCELLED, MISSION))
@@ -209,6 +213,8 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
     # that ask all lost (0.2^9). A server busy longer is denying the probe's asks every 100 ms.
     assert busy_s <= SERVER_TIMEOUT_S + ANSWER_LATE_S, \
         f"the server still denied another system {busy_s:.2f} s after the upload was {how}"
+    if how == "silent":
+        _gave_up_after_its_timeout(client, sent_s[99])
     got, _ = download(client, target)
     assert [item_bytes(m) for m in got] == [item_bytes(m) for m in mission_a], f"mission A changed after a {how} upload"
     # MISSION_CURRENT comes at 1 Hz, a fifth of it lost: none in 6 s happens once in 15,000 runs (0.2^6).
@@ -218,6 +224,21 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
         f"MISSION_CURRENT changed from seq {current.seq} of {current.total} to {after.seq} of {after.total}"
     _accepted_upload(client, target, mission_b[:10])  # and a new upload succeeds at once
     return {"busy_for_s": round(busy_s, 2), "idle_after_s": round(idle_s, 2)}
+
+
+def _gave_up_after_its_timeout(client: LinkClient, last_item_sent_s: float) -> None:
+    """The vehicle's own word that it gave a silent upload up, MISSION_ACK OPERATION_CANCELLED, came no sooner
+    than its timeout after the last item it heard (a fifth of those ACKs are lost: then there is nothing to check).
+
+    The client's clock lags the vehicle's, so the item left no earlier than `last_item_sent_s` and took 25 ms or
+    more; the ACK's stamp lags its arrival by the 75 ms of the freshest telemetry before it, 125 ms with the ten
+    before that lost too (0.2^10 of some 200 a second): the ACK is stamped 4.9 s or more after the item was sent."""
+    is_ack = addressed_to_me(client, ("MISSION_ACK",))
+    gave_up = client.wait_for(lambda m: is_ack(m) and m.type == M.MAV_MISSION_OPERATION_CANCELLED, sim_timeout_s=0.5)
+    if gave_up is not None:
+        waited_s = gave_up.arrived_sim_s - last_item_sent_s
+        assert waited_s >= SERVER_TIMEOUT_S - ANSWER_LATE_S, \
+            f"the vehicle gave a silent upload up {waited_s:.2f} s after its last item, before its timeout"
 
 
 def competing_count(client: LinkClient, rival: LinkClient, target, seed: int) -> dict:
