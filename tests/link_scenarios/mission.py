@@ -213,8 +213,7 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
     # that ask all lost (0.2^9). A server busy longer is denying the probe's asks every 100 ms.
     assert busy_s <= SERVER_TIMEOUT_S + ANSWER_LATE_S, \
         f"the server still denied another system {busy_s:.2f} s after the upload was {how}"
-    if how == "silent":
-        _gave_up_after_its_timeout(client, sent_s[99])
+    gave_up_s = _gave_up_after_its_timeout(client, sent_s[99]) if how == "silent" else None
     got, _ = download(client, target)
     assert [item_bytes(m) for m in got] == [item_bytes(m) for m in mission_a], f"mission A changed after a {how} upload"
     # MISSION_CURRENT comes at 1 Hz, a fifth of it lost: none in 6 s happens once in 15,000 runs (0.2^6).
@@ -223,10 +222,10 @@ def aborted_upload(client: LinkClient, probe: LinkClient, target, seed: int, how
     assert (after.seq, after.total) == (current.seq, current.total), \
         f"MISSION_CURRENT changed from seq {current.seq} of {current.total} to {after.seq} of {after.total}"
     _accepted_upload(client, target, mission_b[:10])  # and a new upload succeeds at once
-    return {"busy_for_s": round(busy_s, 2), "idle_after_s": round(idle_s, 2)}
+    return {"busy_for_s": round(busy_s, 2), "idle_after_s": round(idle_s, 2), "gave_up_s": gave_up_s}
 
 
-def _gave_up_after_its_timeout(client: LinkClient, last_item_sent_s: float) -> None:
+def _gave_up_after_its_timeout(client: LinkClient, last_item_sent_s: float) -> float | None:
     """The vehicle's own word that it gave a silent upload up, MISSION_ACK OPERATION_CANCELLED, came no sooner
     than its timeout after the last item it heard (a fifth of those ACKs are lost: then there is nothing to check).
 
@@ -239,6 +238,8 @@ def _gave_up_after_its_timeout(client: LinkClient, last_item_sent_s: float) -> N
         waited_s = gave_up.arrived_sim_s - last_item_sent_s
         assert waited_s >= SERVER_TIMEOUT_S - ANSWER_LATE_S, \
             f"the vehicle gave a silent upload up {waited_s:.2f} s after its last item, before its timeout"
+        return round(waited_s, 2)
+    return None
 
 
 def competing_count(client: LinkClient, rival: LinkClient, target, seed: int) -> dict:
