@@ -55,10 +55,10 @@ SCENARIOS: dict[str, Scenario] = {
 }
 
 
-def run_scenario(name: str, seed: int, instance: int) -> dict:
-    """Run one scenario under LP(20, 25) with `seed` (the relay's seed); returns its figures."""
+def run_scenario(name: str, seed: int, instance: int, speedup: float = SPEEDUP) -> dict:
+    """Run one scenario under LP(20, 25) with `seed` (the relay's seed) at `speedup`; returns its figures."""
     scenario = SCENARIOS[name]
-    with running_autopilot(instance, OPEN_MAP, START, speedup=SPEEDUP) as ap, \
+    with running_autopilot(instance, OPEN_MAP, START, speedup=speedup) as ap, \
             running_link(ap, LP_DROP_PCT, LP_JITTER_MS, seed, scenario.link_args) as link:
         clients = [LinkClient(link), LinkClient(link, source_system=RIVAL_SYSTEM)][:scenario.clients]
         try:
