@@ -45,9 +45,10 @@ def wait_until_simulated_ms_pass(elapsed_ms: int, timeout_s: float) -> None:
 
 
 def test_ctrl_c_lands_and_disarms_before_exiting(tmp_path) -> None:
-    # At 2x the 17 s mission lasts about 9 s of wall time, so a busy machine still has the watcher on the
-    # vehicle's clock well before the landing; the interrupt's moment itself is measured in simulated time.
-    argv = fly_argv(SHIPPED_MAPS_DIR / "window.txt", tmp_path, INSTANCE, speedup=2)
+    # At real time the 17 s mission lasts 17 s of wall time, so a busy machine still has the watcher on the
+    # vehicle's clock well before the landing (at 2x, on CI's busy cores, a whole mission once went by before
+    # the watcher had seen 2 s of it); the interrupt's moment itself is measured in simulated time.
+    argv = fly_argv(SHIPPED_MAPS_DIR / "window.txt", tmp_path, INSTANCE, speedup=1)
     flight = subprocess.Popen(argv, cwd=PROJECT_ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                               env=FLIGHT_ENV)
     lines = []
