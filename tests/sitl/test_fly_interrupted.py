@@ -20,13 +20,22 @@ STATUS_LINE = re.compile(r"^item \d+ of \d+ .* t\s+([\d.]+) s$")
 pytestmark = [pytest.mark.sitl, pytest.mark.instances(INSTANCE)]
 
 
+def as_from_a_terminal() -> None:
+    """The child as a shell starts it in the foreground, with SIGINT delivered and handled as Python's default.
+
+    Disposition and mask are inherited: in the full suite a worker had SIGINT ignored or blocked by then (the
+    interrupt, sent 2 s into the mission, was never acted on), which no user's Ctrl-C meets."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_lands_and_disarms_before_exiting(tmp_path) -> None:
     # The moment comes from the flight's own progress lines, which carry the vehicle's clock: a watcher of its
     # own on the GCS link once saw too little of that clock on CI's busy cores to interrupt before the landing.
     # At real time the 17 s mission lasts 17 s of wall time and the progress lines come every 5 s of it.
     argv = fly_argv(SHIPPED_MAPS_DIR / "window.txt", tmp_path, INSTANCE, speedup=1)
     flight = subprocess.Popen(argv, cwd=PROJECT_ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                              env=FLIGHT_ENV)
+                              env=FLIGHT_ENV, preexec_fn=as_from_a_terminal)
     lines, mission_start_s = [], None
     deadline_s = time.monotonic() + 120
     try:
