@@ -67,9 +67,7 @@ class SignedFrame:
 
 def signed_frame(frame: bytes) -> SignedFrame | None:
     """The signing block of `frame`, or None for a MAVLink 1 frame or an unsigned MAVLink 2 frame."""
-    if len(frame) < _V2_HEADER_BYTES + _CRC_BYTES + SIGNATURE_BLOCK_BYTES or frame[0] != _V2_MAGIC:
-        return None
-    if not frame[2] & IFLAG_SIGNED or len(frame) != _V2_HEADER_BYTES + frame[1] + _CRC_BYTES + SIGNATURE_BLOCK_BYTES:
+    if not _is_signed_v2(frame):
         return None
     block = frame[-SIGNATURE_BLOCK_BYTES:]
     return SignedFrame(system=frame[5], component=frame[6], link_id=block[0],
@@ -77,13 +75,19 @@ def signed_frame(frame: bytes) -> SignedFrame | None:
                        signed_part=bytes(frame[:-SIGNATURE_BYTES]))
 
 
+def _is_signed_v2(frame: bytes) -> bool:
+    """A whole MAVLink 2 frame with the signed flag and its signing block."""
+    return (len(frame) >= _V2_HEADER_BYTES + _CRC_BYTES + SIGNATURE_BLOCK_BYTES and frame[0] == _V2_MAGIC
+            and bool(frame[2] & IFLAG_SIGNED)
+            and len(frame) == _V2_HEADER_BYTES + frame[1] + _CRC_BYTES + SIGNATURE_BLOCK_BYTES)
+
+
 def without_signature(frame: bytes) -> bytes:
     """`frame` as it would travel unsigned: a signed MAVLink 2 frame loses its signing block and its signed flag,
     and its checksum (which covers the flags) is computed again; any other frame comes back as it is. Logs keep
     frames this way, as the signing specification asks: a log holds no signatures to replay or attack the key
     with. A frame of a message the dialect does not know keeps its signature (its checksum cannot be redone)."""
-    if len(frame) < _V2_HEADER_BYTES or frame[0] != _V2_MAGIC or not frame[2] & IFLAG_SIGNED \
-            or len(frame) != _V2_HEADER_BYTES + frame[1] + _CRC_BYTES + SIGNATURE_BLOCK_BYTES:
+    if not _is_signed_v2(frame):
         return frame
     message = mavlink.mavlink_map.get(int.from_bytes(frame[7:_V2_HEADER_BYTES], "little"))
     if message is None:
