@@ -42,23 +42,29 @@ class Flight:
         for _ in range(round(seconds / DT_S)):
             self.step_count += 1
             truth = truth_at(self.step_count * DT_S)
-            s, e = self.sensors, self.estimator
-            imu = s.update(truth)
-            if imu is not None:
-                e.update(imu, s.imu_dt_s)
-            if s.baro is not None:
-                e.fuse_baro(s.baro)
-            if s.heading is not None:
-                e.fuse_heading(s.heading)
-            if s.gps is not None:
-                gps = s.gps
-                if self.gps_jump_m:
-                    p = gps.pos_ned_m
-                    gps = dataclasses.replace(gps, pos_ned_m=(p[0] + self.gps_jump_m, p[1], p[2]))
-                e.fuse_gps(gps)
+            fuse_step(self.sensors, self.estimator, truth, self.gps_jump_m)
             if self.step_count % every == 0:
+                e = self.estimator
                 rows.append((truth, e.estimate, np.sqrt(np.diag(e.covariance)[:3])))
         return rows
+
+
+def fuse_step(sensors: SensorSuite, estimator: Estimator, truth: QuadState, gps_north_offset_m: float = 0.0) -> None:
+    """One physics step: the sensors sample the truth, the estimator predicts on an IMU sample and fuses
+    whatever baro, heading and GPS sample arrived (the GPS moved north by `gps_north_offset_m`)."""
+    imu = sensors.update(truth)
+    if imu is not None:
+        estimator.update(imu, sensors.imu_dt_s)
+    if sensors.baro is not None:
+        estimator.fuse_baro(sensors.baro)
+    if sensors.heading is not None:
+        estimator.fuse_heading(sensors.heading)
+    if sensors.gps is not None:
+        gps = sensors.gps
+        if gps_north_offset_m:
+            p = gps.pos_ned_m
+            gps = dataclasses.replace(gps, pos_ned_m=(p[0] + gps_north_offset_m, p[1], p[2]))
+        estimator.fuse_gps(gps)
 
 
 def position_errors(rows) -> np.ndarray:
@@ -160,15 +166,7 @@ def test_a_long_gps_rejection_resets_the_velocity_with_the_position():
     for step in range(round(20.0 / DT_S)):
         truth = QuadState(step * PHYSICS_DT_US, (0.0, 0.0, -0.1), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), on_its_side,
                           (0.0, 0.0, 0.0), (0.0,) * 4)
-        imu = sensors.update(truth)
-        if imu is not None:
-            estimator.update(imu, sensors.imu_dt_s)
-        if sensors.baro is not None:
-            estimator.fuse_baro(sensors.baro)
-        if sensors.heading is not None:
-            estimator.fuse_heading(sensors.heading)
-        if sensors.gps is not None:
-            estimator.fuse_gps(sensors.gps)
+        fuse_step(sensors, estimator, truth)
         if step * DT_S > 7.0:  # after the reset (the first rejection, then 5 s)
             errors.append(math.dist(estimator.estimate.pos_ned_m, truth.pos_ned_m))
             speeds.append(math.hypot(*estimator.estimate.vel_ned_mps))
