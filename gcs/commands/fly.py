@@ -172,6 +172,7 @@ def _fly(link: FlightLink, inputs: FlightInputs, record: FlightRecord,
          landing: InterruptLanding) -> tuple[str | None, bool, Failover | None]:
     """Fly; (the reason it failed or None, whether the user interrupted it, what the vehicle did on its own)."""
     status = StatusLine()
+    link.on_note = status.event
     procedure = FlightProcedure(link, inputs, record, status)
     try:
         with land_on_interrupt(link, status, landing, record):

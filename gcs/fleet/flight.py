@@ -239,6 +239,7 @@ def _fly(members: list[Member]) -> None:
         inputs = FlightInputs(plan.mission_items, delayed(plan.trajectory, member.delay_s), plan.home_enu_m,
                               plan.goal_enu_m, "offboard")
         status = StatusLine(cast(TextIO, VehicleLines(member.index)))
+        member.link.on_note = status.event
         procedure = FlightProcedure(member.link, inputs, member.record, status)
         procedure.before_follow = together.waiter(member.link)
         try:

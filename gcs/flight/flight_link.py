@@ -29,6 +29,9 @@ from gcs.link.param_setter import ParamSetter
 from sim.mavlink import FlightMode, MavCmd, MavModeFlag
 
 HEARTBEAT_LOSS_S = 3.0  # what MAVSDK and QGC allow before they call a link lost
+STALL_WAIT_S = 5.0
+"""Wall seconds a silent vehicle is waited for before the link counts as lost: long enough for a busy machine to
+run a stalled autopilot process again (CI's two cores have stopped one for over 3 s)."""
 CLOCK_STALL_S = 3.0  # heartbeats, but no telemetry time: the vehicle's clock stopped
 LISTEN_GAP_S = 0.5
 DRAINED_BELOW_MESSAGES = 8
@@ -95,6 +98,8 @@ class FlightLink:
         self._last_heartbeat_wall_s = self._last_pump_wall_s = self._last_time_wall_s = now_s
         self._seen_heartbeats = 0
         self._seen_time_us = 0
+        self.on_note: Callable[[str], None] = lambda text: None
+        """Where a line for the user goes (the flight's status line): a silence and how it ended."""
 
     @property
     def now_us(self) -> int:
@@ -153,11 +158,33 @@ class FlightLink:
         if self.view.system_id is None:
             return
         if now_s - self._last_heartbeat_wall_s > HEARTBEAT_LOSS_S:
-            raise LinkLostError(f"link lost: no heartbeat from system {self.view.system_id} "
-                                f"for {HEARTBEAT_LOSS_S:.0f} s")
+            self._hear_out_silence(now_s)
         if now_s - self._last_time_wall_s > CLOCK_STALL_S:
             raise FlightError(f"the vehicle's clock stopped: no telemetry time from system {self.view.system_id} "
                               f"for {CLOCK_STALL_S:.0f} s")
+
+    def _hear_out_silence(self, now_s: float) -> None:
+        """No heartbeat for HEARTBEAT_LOSS_S of wall time: a dropped link, or a stalled vehicle process.
+
+        A link that drops leaves the vehicle's clock running, so when its heartbeats return its time has
+        moved on by the silence. A process stopped (by a busy machine's scheduler) stops its clock too: it
+        comes back with its time moved on by less than HEARTBEAT_LOSS_S, it missed nothing, and the flight
+        goes on. Raises LinkLostError for a dropped link, or for a vehicle not back within STALL_WAIT_S."""
+        system = self.view.system_id
+        silent_s = now_s - self._last_heartbeat_wall_s
+        self.on_note(f"no heartbeat from system {system} for {silent_s:.0f} s: waiting for it")
+        silent_from_us, heard = self.view.time_us, self.view.heartbeats
+        deadline_s = now_s + STALL_WAIT_S
+        while self.view.heartbeats == heard and self._wall_clock_s() < deadline_s:
+            self.listen(WAIT_PUMP_S)
+        moved_us = self.view.time_us - silent_from_us
+        if self.view.heartbeats == heard or moved_us >= HEARTBEAT_LOSS_S * 1e6:
+            raise LinkLostError(f"link lost: no heartbeat from system {system} for {HEARTBEAT_LOSS_S:.0f} s")
+        back_s = self._wall_clock_s()
+        self.on_note(f"system {system} is back after {back_s - self._last_heartbeat_wall_s:.1f} s of silence, its "
+                     f"clock only {moved_us * 1e-6:.2f} s on (a stalled process, not a lost link): carrying on")
+        self._last_heartbeat_wall_s = self._last_time_wall_s = self._last_pump_wall_s = back_s
+        self._seen_heartbeats, self._seen_time_us = self.view.heartbeats, self.view.time_us
 
     def drain(self) -> None:
         """Read what piled up while we were busy (planning), so the next exchange is answered at once.

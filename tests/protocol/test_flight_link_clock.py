@@ -4,7 +4,15 @@ clock does; only a silent vehicle is judged on the (here fake) wall clock."""
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from gcs.flight.flight_link import CLOCK_STALL_S, EXCHANGE_ATTEMPTS, HEARTBEAT_LOSS_S, FlightError, FlightLink
+from gcs.flight.flight_link import (
+    CLOCK_STALL_S,
+    EXCHANGE_ATTEMPTS,
+    HEARTBEAT_LOSS_S,
+    STALL_WAIT_S,
+    FlightError,
+    FlightLink,
+    LinkLostError,
+)
 from gcs.link.command_sender import TIMEOUT_US
 
 pytestmark = pytest.mark.protocol
@@ -128,3 +136,51 @@ def test_a_silent_vehicle_or_a_stopped_clock_is_noticed_on_the_wall_clock(clock_
     vehicle.clock_runs, vehicle.heartbeats = clock_runs, heartbeats
     with pytest.raises(FlightError, match=reason):
         link.wait_until(lambda: False, 60.0, "nothing")
+
+
+class SilentVehicle(FakeVehicle):
+    """FakeVehicle that sends nothing for `silent_reads` reads, its clock going on (a dropped link) or stopped
+    (`clock_runs_while_silent` False: its process stalled), wall time going either way."""
+
+    def __init__(self, step_us: int, wall_step_s: float, clock_runs_while_silent: bool) -> None:
+        super().__init__(step_us, wall_step_s)
+        self.silent_reads, self.clock_runs_while_silent = 0, clock_runs_while_silent
+
+    def recv(self, timeout_s: float) -> list[mavlink.MAVLink_message]:
+        if self.silent_reads > 0:
+            self.silent_reads -= 1
+            self.wall_s += self.wall_step_s
+            self.time_us += self.step_us if self.clock_runs_while_silent else 0
+            return []
+        return super().recv(timeout_s)
+
+
+def test_a_vehicle_whose_process_stalled_is_waited_for_and_the_flight_goes_on() -> None:
+    vehicle = SilentVehicle(step_us=50_000, wall_step_s=0.1, clock_runs_while_silent=False)
+    link = connected(vehicle)
+    notes: list[str] = []
+    link.on_note = notes.append
+    start_us = link.now_us
+    vehicle.silent_reads = 45  # 4.5 s of wall time
+    link.wait_until(lambda: link.now_us > start_us + 2_000_000, 60.0, "two seconds of the vehicle's time")
+    assert notes[0] == f"no heartbeat from system {SYSTEM} for {HEARTBEAT_LOSS_S:.0f} s: waiting for it"
+    assert notes[1].startswith(f"system {SYSTEM} is back after 4.") and "a stalled process, not a lost link" in notes[1]
+
+
+def test_a_vehicle_back_with_its_clock_moved_on_by_the_silence_had_lost_its_link() -> None:
+    vehicle = SilentVehicle(step_us=50_000, wall_step_s=0.1, clock_runs_while_silent=True)  # 0.5x
+    link = connected(vehicle)
+    vehicle.silent_reads = 70  # 7 s of wall time, 3.5 s of the vehicle's: back within the wait, yet lost
+    with pytest.raises(LinkLostError, match=f"link lost: no heartbeat from system {SYSTEM}"):
+        link.wait_until(lambda: False, 600.0, "nothing")
+    assert vehicle.silent_reads == 0
+
+
+def test_a_vehicle_not_back_within_the_stall_wait_is_a_lost_link() -> None:
+    vehicle = SilentVehicle(step_us=50_000, wall_step_s=0.1, clock_runs_while_silent=False)
+    link = connected(vehicle)
+    silent_from_s = vehicle.wall_s
+    vehicle.silent_reads = 10_000
+    with pytest.raises(LinkLostError, match=f"link lost: no heartbeat from system {SYSTEM}"):
+        link.wait_until(lambda: False, 60.0, "nothing")
+    assert vehicle.wall_s - silent_from_s == pytest.approx(HEARTBEAT_LOSS_S + STALL_WAIT_S, abs=0.3)
