@@ -31,7 +31,8 @@ STREAM_MAX_AHEAD_US = 100_000
 """How far past the vehicle's last stamp the stream may sample the trajectory. A setpoint carries the trajectory at
 that instant, so while the autopilot's process stalls the stream runs ahead of the vehicle by this much: at 0.5 s
 (once the cap) a stalled autopilot woke to a setpoint 1 m down the path, and cut a forest corner into a tree. 100 ms
-is 0.2 m at 2 m/s, and longer than the gap between stamps over LP(20, 25) but for one in a few hundred."""
+is 0.2 m at 2 m/s, and longer than the gap between stamps (some 30 a second) over LP(20, 25) but for about one in
+a hundred, three lost in a row: then the stream waits for the next stamp, well within COM_OF_LOSS_T."""
 LANDED_TIMEOUT_S = 60.0
 FLIGHT_TIME_ALLOWANCE = 1.5  # the flight may take this times the plan's duration, plus the slack below
 FLIGHT_TIME_SLACK_US = 30_000_000
