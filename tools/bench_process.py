@@ -11,7 +11,9 @@ vehicle knows someone listens), and measures over `--seconds` of wall time:
   commander and navigator, telemetry build, packing, sending, tlog, rrd, receiving, other) from a
   second run of the same case under cProfile. The profiler slows everything, so the split is the
   profiled run's shares applied to the unprofiled figure;
-- messages per second on each link.
+- messages per second on each link;
+- the time to the first heartbeat: wall seconds from starting the process to its first HEARTBEAT on a link
+  (imports, the map, the state folder and, with a run folder, Rerun's start-up), unprofiled runs only.
 Target (issue: speed): >= 100x with tlog and rrd on (<= 10 ms of wall time per simulated second).
 
 Run it alone on the machine: other load lowers every figure. Prints a table, then one JSON line.
@@ -93,6 +95,7 @@ class LinkCounter:
     sock: socket.socket
     remote: tuple[str, int]
     messages: int = 0
+    heartbeats: int = 0
     accepted: set[int] = field(default_factory=set)
     parser: mavlink.MAVLink = field(default_factory=lambda: mavlink.MAVLink(None, CLIENT_SYSID, CLIENT_COMPID))
 
@@ -148,9 +151,11 @@ def measure(args: argparse.Namespace, preset: str, logging: bool, profile: bool)
         links = [LinkCounter("gcs", _bind(ports.gcs_remote), (LOCALHOST, ports.gcs_bind)),
                  LinkCounter("api", _bind(ports.api_remote), (LOCALHOST, ports.api_bind))]
         profile_path = tmp_path / "autopilot.prof" if profile else None
+        started = time.perf_counter()
         proc = start_autopilot(args, preset, tmp_path / "run" if logging else None, profile_path, tmp_path / "ap.log")
         try:
-            _first_boot_ms(links, proc, tmp_path / "ap.log")
+            _first_heartbeat(links, proc, tmp_path / "ap.log")
+            first_heartbeat_s = time.perf_counter() - started
             _take_off(links, args.instance + 1)
             first = _read(links, 0.1)
             began = time.perf_counter()
@@ -171,7 +176,8 @@ def measure(args: argparse.Namespace, preset: str, logging: bool, profile: bool)
                 link.sock.close()
         sim_s = (boot_ms - first) / 1000.0
         result = {"preset": preset, "logging": logging, "wall_s": wall_s, "sim_s": sim_s,
-                  "speedup": sim_s / wall_s, "msgs_per_s": {link.name: link.messages / wall_s for link in links}}
+                  "speedup": sim_s / wall_s, "msgs_per_s": {link.name: link.messages / wall_s for link in links},
+                  "first_heartbeat_s": first_heartbeat_s}
         if profile_path is not None:
             result["split"] = profile_split(profile_path)
         return result
@@ -201,6 +207,7 @@ def _read(links: list[LinkCounter], timeout_s: float) -> int:
                 link.messages += 1
                 if msg.get_type() == "COMMAND_ACK" and msg.result == mavlink.MAV_RESULT_ACCEPTED:
                     link.accepted.add(msg.command)
+                link.heartbeats += msg.get_type() == "HEARTBEAT"
                 boot_ms = getattr(msg, "time_boot_ms", None)
                 if isinstance(boot_ms, int):
                     newest = max(newest, boot_ms)
@@ -232,15 +239,15 @@ def _take_off(links: list[LinkCounter], system_id: int) -> None:
             raise SystemExit(f"bench_process: command {command} was not accepted")
 
 
-def _first_boot_ms(links: list[LinkCounter], proc: subprocess.Popen, log_path: Path) -> int:
+def _first_heartbeat(links: list[LinkCounter], proc: subprocess.Popen, log_path: Path) -> None:
     deadline = time.perf_counter() + STARTUP_TIMEOUT_S
     while time.perf_counter() < deadline:
         if proc.poll() is not None:
             raise SystemExit(f"bench_process: the autopilot exited: {log_path.read_text(errors='replace').strip()}")
-        boot_ms = _read(links, 0.1)
-        if boot_ms:
-            return boot_ms
-    raise SystemExit(f"bench_process: no telemetry within {STARTUP_TIMEOUT_S:g} s")
+        _read(links, 0.01)
+        if any(link.heartbeats for link in links):
+            return
+    raise SystemExit(f"bench_process: no heartbeat within {STARTUP_TIMEOUT_S:g} s")
 
 
 def main() -> int:
@@ -268,13 +275,14 @@ def main() -> int:
 
 def _print_table(rows: list[dict]) -> None:
     parts = [part for part in PART_NAMES if any(row.get("split", {}).get(part, 0.0) > 0.0 for row in rows)]
-    head = f"{'preset':8} {'run dir':7} {'speedup':>8} {'us/sim s':>9} {'gcs msg/s':>9} {'api msg/s':>9}"
+    head = (f"{'preset':8} {'run dir':7} {'speedup':>8} {'us/sim s':>9} {'gcs msg/s':>9} {'api msg/s':>9} "
+            f"{'1st hb s':>8}")
     print(head + "".join(f" {part[:12]:>12}" for part in parts))
     print("-" * (len(head) + 13 * len(parts)))
     for row in rows:
         us_per_sim_s = 1e6 / row["speedup"] if row["speedup"] > 0 else float("inf")
         line = (f"{row['preset']:8} {'yes' if row['logging'] else 'no':7} {row['speedup']:8.1f} {us_per_sim_s:9.0f} "
-                f"{row['msgs_per_s']['gcs']:9.0f} {row['msgs_per_s']['api']:9.0f}")
+                f"{row['msgs_per_s']['gcs']:9.0f} {row['msgs_per_s']['api']:9.0f} {row['first_heartbeat_s']:8.2f}")
         split = row.get("split", {})
         print(line + "".join(f" {split.get(part, 0.0) * us_per_sim_s:12.0f}" for part in parts))
     print("split columns: wall us per simulated second in each part (profiled shares of the unprofiled figure)")
