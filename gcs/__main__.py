@@ -1,4 +1,4 @@
-"""`python -m gcs` is `treehop-gcs`."""
+"""`python -m gcs` is `treehop-gcs` without `sweep`, which the sweep package adds (`python -m sweep` has it all)."""
 
 import sys
 
