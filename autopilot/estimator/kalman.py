@@ -163,7 +163,8 @@ class PositionKalman:
         if t != self._q_time_s:
             self._q_time_s, self._q_step = t, self._q_rate * t + self._q_pos_cubic * (t * t * t)
         # Symmetrised at each fusion, not here: one product's rounding is far below the noise added.
-        cov = np.matmul(np.matmul(self._f, self._cov, out=self._f_product), self._f_t)
+        # np.dot, not matmul: the same BLAS product without the ufunc machinery's per-call cost.
+        cov = np.dot(np.dot(self._f, self._cov, out=self._f_product), self._f_t)
         cov += self._q_step
         self._cov = cov
 
@@ -185,37 +186,40 @@ class PositionKalman:
     def fuse_states(self, index: slice, innovation: Vec3, variance: Vec3, gate: float) -> Fusion:
         """Fuse a direct measurement of three states (z = x[index] + noise of these variances), innovation
         z - x[index], when y^T S^-1 y <= gate. Slices instead of products with a selection matrix; the
-        3 x 3 inverse on plain floats. The products stay numpy's: BLAS rounds them its own way, and
-        plain-float sums would change the filter's results in the last bit."""
+        3 x 3 inverse and the test ratio on plain floats. The products that move the state and the
+        covariance stay numpy's (np.dot: matmul's BLAS calls without the ufunc machinery's per-call cost):
+        BLAS rounds them its own way, and plain-float sums would change the filter's results in the last bit."""
         # Column-major, as fancy indexing (cov[:, (0, 1, 2)]) lays it out: BLAS's rounding depends on the layout.
         pht = self._cov[:, index].copy(order="F")
         (a, b, c), (_, d, e), (_, _, f) = pht[index, :].tolist()
         s_inv = np.array(_inverse_3x3(a + variance[0], b, c, d + variance[1], e, f + variance[2]))
-        y = np.array(innovation)
-        s_inv_y = s_inv @ y
-        ratio = float(y @ s_inv_y) / gate
+        s_inv_y = np.dot(s_inv, innovation)
+        k0, k1, k2 = s_inv_y.tolist()
+        ratio = (innovation[0] * k0 + innovation[1] * k1 + innovation[2] * k2) / gate
         if not ratio <= 1.0:
             return Fusion(innovation, ratio, False)
-        cov = self._cov - (pht @ s_inv) @ pht.T
+        cov = self._cov - np.dot(np.dot(pht, s_inv), pht.T)
         cov += cov.T
         cov *= 0.5
         self._cov = cov
-        self._apply((pht @ s_inv_y).tolist())
+        self._apply(np.dot(pht, s_inv_y).tolist())
         return Fusion(innovation, ratio, True)
 
     def fuse_baro(self, height_m: float, variance_m2: float, gate: float) -> Fusion:
         """Fuse a barometric height (-down + baro bias)."""
         innovation = height_m - (-self._p[2] + self._bb)
         cov = self._cov
-        pht = cov[:, BB] - cov[:, 2]
-        s = float(pht[BB] - pht[2]) + variance_m2
+        column = cov[:, BB] - cov[:, 2]
+        pht = column.tolist()
+        s = (pht[BB] - pht[2]) + variance_m2
         ratio = innovation * innovation / s / gate
         if not ratio <= 1.0:
             return Fusion((innovation,), ratio, False)
-        outer = np.multiply.outer(pht, pht)
+        outer = np.multiply.outer(column, column)
         outer /= s
         self._cov = cov - outer
-        self._apply((pht * (innovation / s)).tolist())
+        gain = innovation / s
+        self._apply([x * gain for x in pht])
         return Fusion((innovation,), ratio, True)
 
     def _apply(self, d: list[float]) -> None:

@@ -30,6 +30,7 @@ import math
 
 import numpy as np
 
+from sim.noise import normal_rows
 from sim.vec3 import Vec3
 
 WIND_MAX_MPS = 50.0
@@ -59,13 +60,11 @@ class Wind:
     """Steady wind plus turbulence; call update(dt_s) each physics step, then read velocity_ned_mps."""
 
     def __init__(self, rng: np.random.Generator) -> None:
-        self._rng = rng
         self._speed_mps = 0.0
         self._steady: Vec3 = (0.0, 0.0, 0.0)
         self._sigma_mps = 0.0
         self._length_m = DEFAULT_TURB_LENGTH_M
-        self._noise: list[list[float]] = []
-        self._next = 0
+        self._noise = normal_rows(rng, 3, _BLOCK)
         self._coefficients_key: tuple[float, ...] = ()
         self._coefficients = (0.0, 0.0, 0.0, 0.0)
         self.reset()
@@ -120,11 +119,7 @@ class Wind:
         if self._sigma_mps == 0.0:
             self._gust = (0.0, 0.0, 0.0)
             return
-        if self._next == len(self._noise):
-            self._noise = self._rng.standard_normal((_BLOCK, 3)).tolist()
-            self._next = 0
-        n = self._noise[self._next]
-        self._next += 1
+        n = next(self._noise)
         key = (dt_s, self._sigma_mps, self._length_m, self._speed_mps)
         if key != self._coefficients_key:
             self._coefficients_key, self._coefficients = key, self._filter_coefficients(dt_s)

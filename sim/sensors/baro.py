@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from sim.sensors.noise import NormalStream
+from sim.noise import normal_rows
 from sim.sensors.spec import BaroSpec
 
 if TYPE_CHECKING:
@@ -22,7 +22,7 @@ class BaroSample(NamedTuple):
 class Baro:
     def __init__(self, spec: BaroSpec, rng: np.random.Generator, noise_scale: float = 1.0) -> None:
         self._spec = spec
-        self._noise = NormalStream(rng, 2)
+        self._noise = normal_rows(rng, 2)
         self.noise_scale = noise_scale
         self.reset()
 
@@ -42,7 +42,7 @@ class Baro:
         height_m = -truth.pos_ned_m[2]
         if self.noise_scale == 0.0:
             return BaroSample(truth.time_us, height_m)
-        n = self._noise.row()
+        n = next(self._noise)
         k, s = self.noise_scale, self._spec
         self._drift_m += k * s.drift_m_rts * math.sqrt(1.0 / s.rate_hz) * n[1]
         return BaroSample(truth.time_us, height_m + self._drift_m + k * s.noise_m * n[0])

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim.sensors.noise import NormalStream
+from sim.noise import normal_rows
 from sim.sensors.spec import GpsSpec
 from sim.vec3 import Vec3
 
@@ -46,7 +46,7 @@ class GpsSample:
 class Gps:
     def __init__(self, spec: GpsSpec, rng: np.random.Generator, noise_scale: float = 1.0) -> None:
         self._spec = spec
-        self._noise = NormalStream(rng, 6)
+        self._noise = normal_rows(rng, 6)
         self.noise_scale = noise_scale
         self._delay_us = round(spec.delay_s * 1e6)
         self._in_flight: collections.deque[tuple[int, GpsSample]] = collections.deque()
@@ -67,7 +67,7 @@ class Gps:
         k, s = self.noise_scale, self._spec
         p, v = truth.pos_ned_m, truth.vel_ned_mps
         if k != 0.0:
-            n = self._noise.row()
+            n = next(self._noise)
             h, z, vh, vz = (k * s.horizontal_noise_m, k * s.vertical_noise_m, k * s.horizontal_vel_noise_mps,
                             k * s.vertical_vel_noise_mps)
             p = (p[0] + h * n[0], p[1] + h * n[1], p[2] + z * n[2])

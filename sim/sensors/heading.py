@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from sim.frames import quat_to_euler
-from sim.sensors.noise import NormalStream
+from sim.noise import normal_rows
 from sim.sensors.spec import HeadingSpec
 
 if TYPE_CHECKING:
@@ -24,7 +24,7 @@ class HeadingSample(NamedTuple):
 class Heading:
     def __init__(self, spec: HeadingSpec, rng: np.random.Generator, noise_scale: float = 1.0) -> None:
         self._spec = spec
-        self._noise = NormalStream(rng, 1)
+        self._noise = normal_rows(rng, 1)
         self.noise_scale = noise_scale
 
     @property
@@ -38,5 +38,5 @@ class Heading:
         yaw = quat_to_euler(truth.q_wxyz)[2]
         if self.noise_scale == 0.0:
             return HeadingSample(truth.time_us, yaw)
-        noisy = yaw + self.noise_scale * self._spec.noise_rad * self._noise.row()[0]
+        noisy = yaw + self.noise_scale * self._spec.noise_rad * next(self._noise)[0]
         return HeadingSample(truth.time_us, math.atan2(math.sin(noisy), math.cos(noisy)))

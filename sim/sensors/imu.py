@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from sim.frames import quat_conjugate, quat_rotate
-from sim.sensors.noise import NormalStream
+from sim.noise import normal_rows
 from sim.sensors.spec import ImuSpec
 from sim.vec3 import Vec3
 
@@ -35,8 +35,8 @@ class Imu:
         self._spec = spec
         self._g = gravity_mps2
         self._rng = rng
-        self._noise = NormalStream(rng, 12)
-        self._gyro_noise = NormalStream(rng.spawn(1)[0], 3)
+        self._noise = normal_rows(rng, 12)
+        self._gyro_noise = normal_rows(rng.spawn(1)[0], 3)
         self._gyro_sigma_dt_s, self._gyro_sigma = 0.0, 0.0
         self.noise_scale = noise_scale
         self._sigmas_dt_s, self._sigmas = 0.0, (0.0, 0.0, 0.0, 0.0)
@@ -66,7 +66,7 @@ class Imu:
         if dt_s != self._sigmas_dt_s:
             self._sigmas_dt_s, self._sigmas = dt_s, self._per_sample_sigmas(dt_s)
         gs, as_, gw, aw = self._sigmas
-        n = self._noise.row()
+        n = next(self._noise)
         gb, ab = self._gyro_bias, self._accel_bias
         gb = self._gyro_bias = (gb[0] + gw * n[6], gb[1] + gw * n[7], gb[2] + gw * n[8])
         ab = self._accel_bias = (ab[0] + aw * n[9], ab[1] + aw * n[10], ab[2] + aw * n[11])
@@ -86,7 +86,7 @@ class Imu:
         if dt_s != self._gyro_sigma_dt_s:
             self._gyro_sigma_dt_s = dt_s
             self._gyro_sigma = self.noise_scale * self._spec.gyro_noise_density_radps_rthz / math.sqrt(dt_s)
-        n, s, b = self._gyro_noise.row(), self._gyro_sigma, self._gyro_bias
+        n, s, b = next(self._gyro_noise), self._gyro_sigma, self._gyro_bias
         return (r[0] + b[0] + s * n[0], r[1] + b[1] + s * n[1], r[2] + b[2] + s * n[2])
 
     def _per_sample_sigmas(self, dt_s: float) -> tuple[float, float, float, float]:

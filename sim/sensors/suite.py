@@ -44,6 +44,8 @@ GPS_WRONG_OFFSET_NED_M: Vec3 = (111_195.0, 75_800.0, -100.0)
 47.4 degrees north) and 100 m higher."""
 GPS_WRONG_OFFSET_NED_MPS: Vec3 = (5.0, -8.0, 2.0)
 """PX4's wrong GPS velocity offsets (north +5, east -8, down +2 m/s)."""
+_FAULT_OK = Fault.OK
+"""Read every physics step: a module global is one lookup, an enum member two."""
 
 
 class SensorSuite:
@@ -60,6 +62,7 @@ class SensorSuite:
         self.heading_source = Heading(specs.heading, heading_rng, noise_scale)
         self.receiver = Gps(specs.gps, gps_rng, noise_scale)
         self._faults: dict[str, FaultFilter[Any]] = {name: FaultFilter() for name in FAULTY_SENSORS}
+        self._gyro_fault = self._faults["gyro"]
         self._good_gyro: Vec3 | None = None
         self.reset()
 
@@ -93,7 +96,7 @@ class SensorSuite:
 
     def rate_gyro(self, truth: QuadState, dt_s: float) -> Vec3:
         """The gyro the rate loop reads every physics step (Imu.gyro), or its last good reading while failed."""
-        if self._faults["gyro"].fault is Fault.OK or self._good_gyro is None:
+        if self._gyro_fault.fault is _FAULT_OK or self._good_gyro is None:
             self._good_gyro = self.imu.gyro(truth, dt_s)
         return self._good_gyro
 
