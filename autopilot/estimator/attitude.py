@@ -70,20 +70,30 @@ class AttitudeFilter:
         b = self._bias
         wx, wy, wz = gyro_frd_radps[0] - b[0], gyro_frd_radps[1] - b[1], gyro_frd_radps[2] - b[2]
         self._rate = (wx, wy, wz)
+        if level_with_gravity:
+            correction = self._level(accel_frd_mps2, dt_s)
+            if correction is not None:
+                wx, wy, wz = wx + correction[0], wy + correction[1], wz + correction[2]
+        self._q = _integrate(self._q, wx, wy, wz, dt_s)
+
+    def _level(self, accel_frd_mps2: Vec3, dt_s: float) -> Vec3 | None:
+        """Mahony's correction (the rate to add, rad/s) towards the accelerometer's down, and its bias
+        update; None in a jolt. Only without GPS: with it, the IMU sample skips this."""
         fx, fy, fz = accel_frd_mps2
         f_norm = math.sqrt(fx * fx + fy * fy + fz * fz)
         lo, hi = ACCEL_TRUST_BAND
-        if level_with_gravity and lo * self._g < f_norm < hi * self._g:
-            ex, ey, ez = quat_rotate(quat_conjugate(self._q), (0.0, 0.0, -self._g))
-            e_norm = math.sqrt(ex * ex + ey * ey + ez * ez)
-            if e_norm > 0.0:
-                # Mahony's correction: the measured direction crossed with the expected one.
-                s = 1.0 / (f_norm * e_norm)
-                cx, cy, cz = (fy * ez - fz * ey) * s, (fz * ex - fx * ez) * s, (fx * ey - fy * ex) * s
-                k, ki = self._gains.tilt_kp, self._gains.tilt_ki
-                self._bias = self._clamped_bias((b[0] - ki * cx * dt_s, b[1] - ki * cy * dt_s, b[2] - ki * cz * dt_s))
-                wx, wy, wz = wx + k * cx, wy + k * cy, wz + k * cz
-        self._q = _integrate(self._q, wx, wy, wz, dt_s)
+        if not lo * self._g < f_norm < hi * self._g:
+            return None
+        ex, ey, ez = quat_rotate(quat_conjugate(self._q), (0.0, 0.0, -self._g))
+        e_norm = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if not e_norm > 0.0:
+            return None
+        # The measured direction crossed with the expected one.
+        s = 1.0 / (f_norm * e_norm)
+        cx, cy, cz = (fy * ez - fz * ey) * s, (fz * ex - fx * ez) * s, (fx * ey - fy * ex) * s
+        k, ki, b = self._gains.tilt_kp, self._gains.tilt_ki, self._bias
+        self._bias = self._clamped_bias((b[0] - ki * cx * dt_s, b[1] - ki * cy * dt_s, b[2] - ki * cz * dt_s))
+        return (k * cx, k * cy, k * cz)
 
     def correct_tilt_ned(self, imu_dv_ned: Vec3, gps_dv_ned: Vec3) -> None:
         """Rotate (in NED) the IMU's integrated specific force over a window towards the GPS's over the same one."""

@@ -62,7 +62,7 @@ class SensorSuite:
         self.heading_source = Heading(specs.heading, heading_rng, noise_scale)
         self.receiver = Gps(specs.gps, gps_rng, noise_scale)
         self._faults: dict[str, FaultFilter[Any]] = {name: FaultFilter() for name in FAULTY_SENSORS}
-        self._gyro_fault = self._faults["gyro"]
+        self._gyro_fault, self._accel_fault = self._faults["gyro"], self._faults["accel"]
         self._good_gyro: Vec3 | None = None
         self.reset()
 
@@ -132,8 +132,12 @@ class SensorSuite:
                                    vel_ned_mps=(v[0] + dv[0], v[1] + dv[1], v[2] + dv[2]))
 
     def _imu_faulted(self, sample: ImuSample) -> ImuSample | None:
-        gyro = self._faults["gyro"].pass_on(sample)
-        accel = self._faults["accel"].pass_on(sample)
+        gyro_fault, accel_fault = self._gyro_fault, self._accel_fault
+        if gyro_fault.fault is _FAULT_OK and accel_fault.fault is _FAULT_OK:
+            gyro_fault.pass_on(sample)
+            return accel_fault.pass_on(sample)
+        gyro = gyro_fault.pass_on(sample)
+        accel = accel_fault.pass_on(sample)
         if gyro is None or accel is None:
             return None
         return ImuSample(sample.time_us, gyro.gyro_frd_radps, accel.accel_frd_mps2)
