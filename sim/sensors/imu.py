@@ -59,8 +59,8 @@ class Imu:
 
     def sample(self, truth: QuadState, dt_s: float) -> ImuSample:
         """The sample at truth.time_us, dt_s after the previous one."""
-        specific = quat_rotate(quat_conjugate(truth.q_wxyz), (truth.acc_ned_mps2[0], truth.acc_ned_mps2[1],
-                                                              truth.acc_ned_mps2[2] - self._g))
+        a = truth.acc_ned_mps2
+        specific = quat_rotate(quat_conjugate(truth.q_wxyz), (a[0], a[1], a[2] - self._g))
         if self.noise_scale == 0.0:
             return ImuSample(truth.time_us, truth.rate_frd_radps, specific)
         if dt_s != self._sigmas_dt_s:

@@ -111,10 +111,12 @@ class SensorSuite:
         if now >= self._next_heading_us:
             self.heading = self.heading_source.sample(truth)
             self._next_heading_us = _next_due(self._next_heading_us, now, self.heading_source.period_us)
+        receiver = self.receiver
         if now >= self._next_gps_us:
-            self.receiver.measure(truth)
-            self._next_gps_us = _next_due(self._next_gps_us, now, self.receiver.period_us)
-        self.gps = self._gps_faulted(self.receiver.arrived(now))
+            receiver.measure(truth)
+            self._next_gps_us = _next_due(self._next_gps_us, now, receiver.period_us)
+        if now >= receiver.next_arrival_us:
+            self.gps = self._gps_faulted(receiver.arrived(now))
         imu = None
         if now >= self._next_imu_us:
             self._next_imu_us = _next_due(self._next_imu_us, now, self.imu_period_us)
