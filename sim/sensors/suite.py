@@ -44,6 +44,8 @@ GPS_WRONG_OFFSET_NED_M: Vec3 = (111_195.0, 75_800.0, -100.0)
 47.4 degrees north) and 100 m higher."""
 GPS_WRONG_OFFSET_NED_MPS: Vec3 = (5.0, -8.0, 2.0)
 """PX4's wrong GPS velocity offsets (north +5, east -8, down +2 m/s)."""
+_FAULT_OK = Fault.OK
+"""Read every physics step: a module global is one lookup, an enum member two."""
 
 
 class SensorSuite:
@@ -60,6 +62,7 @@ class SensorSuite:
         self.heading_source = Heading(specs.heading, heading_rng, noise_scale)
         self.receiver = Gps(specs.gps, gps_rng, noise_scale)
         self._faults: dict[str, FaultFilter[Any]] = {name: FaultFilter() for name in FAULTY_SENSORS}
+        self._gyro_fault, self._accel_fault = self._faults["gyro"], self._faults["accel"]
         self._good_gyro: Vec3 | None = None
         self.reset()
 
@@ -93,7 +96,7 @@ class SensorSuite:
 
     def rate_gyro(self, truth: QuadState, dt_s: float) -> Vec3:
         """The gyro the rate loop reads every physics step (Imu.gyro), or its last good reading while failed."""
-        if self._faults["gyro"].fault is Fault.OK or self._good_gyro is None:
+        if self._gyro_fault.fault is _FAULT_OK or self._good_gyro is None:
             self._good_gyro = self.imu.gyro(truth, dt_s)
         return self._good_gyro
 
@@ -108,10 +111,12 @@ class SensorSuite:
         if now >= self._next_heading_us:
             self.heading = self.heading_source.sample(truth)
             self._next_heading_us = _next_due(self._next_heading_us, now, self.heading_source.period_us)
+        receiver = self.receiver
         if now >= self._next_gps_us:
-            self.receiver.measure(truth)
-            self._next_gps_us = _next_due(self._next_gps_us, now, self.receiver.period_us)
-        self.gps = self._gps_faulted(self.receiver.arrived(now))
+            receiver.measure(truth)
+            self._next_gps_us = _next_due(self._next_gps_us, now, receiver.period_us)
+        if now >= receiver.next_arrival_us:
+            self.gps = self._gps_faulted(receiver.arrived(now))
         imu = None
         if now >= self._next_imu_us:
             self._next_imu_us = _next_due(self._next_imu_us, now, self.imu_period_us)
@@ -129,8 +134,12 @@ class SensorSuite:
                                    vel_ned_mps=(v[0] + dv[0], v[1] + dv[1], v[2] + dv[2]))
 
     def _imu_faulted(self, sample: ImuSample) -> ImuSample | None:
-        gyro = self._faults["gyro"].pass_on(sample)
-        accel = self._faults["accel"].pass_on(sample)
+        gyro_fault, accel_fault = self._gyro_fault, self._accel_fault
+        if gyro_fault.fault is _FAULT_OK and accel_fault.fault is _FAULT_OK:
+            gyro_fault.pass_on(sample)
+            return accel_fault.pass_on(sample)
+        gyro = gyro_fault.pass_on(sample)
+        accel = accel_fault.pass_on(sample)
         if gyro is None or accel is None:
             return None
         return ImuSample(sample.time_us, gyro.gyro_frd_radps, accel.accel_frd_mps2)
