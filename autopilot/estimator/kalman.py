@@ -19,6 +19,7 @@ the state of that time, kept in a short history, and the correction is applied t
 from __future__ import annotations
 
 import collections
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -34,6 +35,11 @@ STATE_SIZE = 10
 P, V, BA, BB = slice(0, 3), slice(3, 6), slice(6, 9), 9
 HISTORY_LENGTH = 256
 """Past states kept for late measurements: 1 s at a 250 Hz IMU."""
+OUTPUT_TAU_S = 0.25
+"""The output's time constant for corrections (PX4 EKF2_TAU_POS and EKF2_TAU_VEL): a fusion moves the filter's state
+at once and its output over this long, as EKF2's output predictor does. Applied at once, each GPS sample's step in the
+velocity went through the velocity loop into a step of the tilt, and the rate loop saturated the rotors on 18% of the
+physics steps of a still hover (1% on the true velocity)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -83,11 +89,14 @@ class PositionKalman:
 
     @property
     def pos_ned_m(self) -> Vec3:
-        return self._p
+        """The output: the state less the corrections not yet passed on (OUTPUT_TAU_S)."""
+        p, o = self._p, self._out_p
+        return (p[0] - o[0], p[1] - o[1], p[2] - o[2])
 
     @property
     def vel_ned_mps(self) -> Vec3:
-        return self._v
+        v, o = self._v, self._out_v
+        return (v[0] - o[0], v[1] - o[1], v[2] - o[2])
 
     @property
     def acc_ned_mps2(self) -> Vec3:
@@ -122,6 +131,9 @@ class PositionKalman:
         self._pending_s = 0.0
         self._offset_p: Vec3 = (0.0, 0.0, 0.0)
         self._offset_v: Vec3 = (0.0, 0.0, 0.0)
+        self._out_p: Vec3 = (0.0, 0.0, 0.0)
+        self._out_v: Vec3 = (0.0, 0.0, 0.0)
+        self._out_decay_dt_s, self._out_decay = 0.0, 1.0
         self._history: collections.deque[tuple[int, Vec3, Vec3, Vec3, Vec3]] = collections.deque(
             maxlen=HISTORY_LENGTH)
         self._time_us = time_us
@@ -133,6 +145,7 @@ class PositionKalman:
         self._p, self._v = _vec3(pos_ned_m), _vec3(vel_ned_mps)
         self._offset_p = _shifted(op, pos_ned_m, p)
         self._offset_v = _shifted(ov, vel_ned_mps, v)
+        self._out_p = self._out_v = (0.0, 0.0, 0.0)  # a reset is a jump of the output too, as EKF2's
         cov = self._cov
         cov[0:6, :] = 0.0
         cov[:, 0:6] = 0.0
@@ -148,6 +161,10 @@ class PositionKalman:
         self._p = (p[0] + v[0] * dt_s + a[0] * h, p[1] + v[1] * dt_s + a[1] * h, p[2] + v[2] * dt_s + a[2] * h)
         self._v = (v[0] + a[0] * dt_s, v[1] + a[1] * dt_s, v[2] + a[2] * dt_s)
         self._a = a
+        if dt_s != self._out_decay_dt_s:
+            self._out_decay_dt_s, self._out_decay = dt_s, math.exp(-dt_s / OUTPUT_TAU_S)
+        k, op, ov = self._out_decay, self._out_p, self._out_v
+        self._out_p, self._out_v = (op[0] * k, op[1] * k, op[2] * k), (ov[0] * k, ov[1] * k, ov[2] * k)
         self._time_us = time_us
         self._history.append((time_us, self._p, self._v, self._offset_p, self._offset_v))
         self._pending_s += dt_s
@@ -230,6 +247,9 @@ class PositionKalman:
         self._bb += d[9]
         self._offset_p = (op[0] + d[0], op[1] + d[1], op[2] + d[2])
         self._offset_v = (ov[0] + d[3], ov[1] + d[4], ov[2] + d[5])
+        out_p, out_v = self._out_p, self._out_v
+        self._out_p = (out_p[0] + d[0], out_p[1] + d[1], out_p[2] + d[2])
+        self._out_v = (out_v[0] + d[3], out_v[1] + d[4], out_v[2] + d[5])
 
 
 def _shifted(offset: Vec3, new: Vec3, old: Vec3) -> Vec3:
