@@ -214,11 +214,13 @@ class Vehicle:
     # ----- input ------------------------------------------------------------------------------
 
     def handle(self, link: int, msg: MAVLinkMessage, now_us: int) -> None:
-        """Act on one received message; replies go to the outbox, then the events it raised."""
+        """Act on one received message: the events it raised go to the outbox, then its replies. A refusal's reason
+        ("Preflight Fail: ...") thus reaches the sender before the COMMAND_ACK that ends its wait, as PX4 sends it."""
         if not self.vehicle_health.hears(msg):
             return
-        self.outbox.extend(self.receiver.handle(link, msg, now_us))
+        replies = self.receiver.handle(link, msg, now_us)
         self._flush_events()
+        self.outbox.extend(replies)
 
     # ----- the step ---------------------------------------------------------------------------
 

@@ -1,6 +1,7 @@
 """The flight, step by step, as a MAVLink ground station flies a PX4 vehicle.
 
-Ready (heartbeat, health, home) -> upload the mission and read it back (mission mode) -> arm ->
+Ready (heartbeat, health, home) -> upload the mission and read it back (mission mode) -> the pre-arm
+checks pass (or 5 s of waiting: the refusal then says why) -> arm ->
 take off to the start -> fly (AUTO.MISSION, or OFFBOARD streaming the trajectory) -> land at the
 goal -> disarmed.
 Every wait is bounded in the vehicle's simulated time (FlightLink's clock); a failure raises
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcs.flight.failover import FailoverWatch
-from gcs.flight.flight_link import FlightError, FlightLink
+from gcs.flight.flight_link import WAIT_PUMP_S, FlightError, FlightLink
 from gcs.flight.mission_sync import download_mission, upload_mission
 from gcs.flight.offboard_stream import OffboardStream
 from gcs.flight.recorder import FlightRecord
@@ -24,6 +25,9 @@ from gcs.trajectory.types import Trajectory
 from sim.mavlink import FlightMode, MavCmd, MavLandedState, MavSeverity, MissionItem, mavlink
 
 READY_TIMEOUT_S = 20.0
+ARMABLE_WAIT_US = 5_000_000
+"""How long the vehicle's pre-arm checks may take to pass before arming is asked anyway: a refusal then names its
+reason ("Preflight Fail: ..."), where a longer wait would only time out without one."""
 TAKEOFF_TOLERANCE_M = 0.15
 SETTLED_SPEED_MPS = 0.2
 OFFBOARD_PRIME_US = 1_000_000  # PX4 wants a live stream before it accepts OFFBOARD
@@ -147,6 +151,9 @@ class FlightProcedure:
         link = self.link
         takeoff_height_m = float(self.inputs.start_enu_m[2] - self.inputs.home_enu_m[2])
         link.set_param("MIS_TAKEOFF_ALT", takeoff_height_m)
+        armable_by_us = self.view.time_us + ARMABLE_WAIT_US
+        while not self.view.armable and self.view.time_us < armable_by_us:
+            link.pump(WAIT_PUMP_S)
         # Take off straight after the ACK: a vehicle armed on the ground disarms itself after
         # COM_DISARM_PRFLT, which at 20x is half a wall second.
         link.command(MavCmd.COMPONENT_ARM_DISARM, 1, what="arming", took_effect=lambda: self.view.armed)

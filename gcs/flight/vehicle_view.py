@@ -3,7 +3,7 @@
 from dataclasses import dataclass, field
 
 from sim.frames import ned_to_enu
-from sim.mavlink import FlightMode, MavComponent, MavLandedState, MavModeFlag, MavSeverity, mavlink
+from sim.mavlink import FlightMode, MavComponent, MavLandedState, MavModeFlag, MavSeverity, MavSysStatusSensor, mavlink
 from sim.vec3 import Vec3
 
 _CRASH_WORDS = ("crash", "collision", "collided")
@@ -57,6 +57,10 @@ class VehicleView:
     system_status: int = 0
     landed_state: int = MavLandedState.UNDEFINED
     sensors_healthy: bool = False
+    """Every enabled sensor of SYS_STATUS healthy, the pre-arm checks aside (a stored mission the flight replaces
+    can fail them)."""
+    armable: bool = False
+    """SYS_STATUS's pre-arm check bit healthy (or not enabled): what QGC shows as "Ready To Fly"."""
     time_us: int = 0
     home: HomePosition | None = None
     position: PositionSample | None = None
@@ -102,8 +106,10 @@ class VehicleView:
         self.system_status = msg.system_status
 
     def _sys_status(self, msg: mavlink.MAVLink_message) -> None:
-        enabled = msg.onboard_control_sensors_enabled
-        self.sensors_healthy = (msg.onboard_control_sensors_health & enabled) == enabled and enabled != 0
+        enabled, health = msg.onboard_control_sensors_enabled, msg.onboard_control_sensors_health
+        sensors = enabled & ~MavSysStatusSensor.PREARM_CHECK
+        self.sensors_healthy = (health & sensors) == sensors and sensors != 0
+        self.armable = not enabled & ~health & MavSysStatusSensor.PREARM_CHECK
 
     def _extended_sys_state(self, msg: mavlink.MAVLink_message) -> None:
         self.landed_state = msg.landed_state

@@ -262,3 +262,12 @@ def test_a_refused_command_sent_again_runs_again(vehicle):
     stream.refusal = None  # the cause is fixed; arming state and mode are as they were
     assert the_ack(send(vehicle, command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1), now_us=1000)).result == 0
     assert vehicle.commander.armed and vehicle.commands.duplicates == 0
+
+
+def test_a_refusals_reason_goes_out_before_its_ack(vehicle):
+    stream = Stream()
+    vehicle.attach_offboard(stream)
+    send(vehicle, command_long(M.MAV_CMD_DO_SET_MODE, 1, 6, 0))
+    stream.refusal = "no setpoint stream"
+    kinds = [m.get_type() for _, m in send(vehicle, command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1))]
+    assert "STATUSTEXT" in kinds and kinds.index("STATUSTEXT") < kinds.index("COMMAND_ACK"), kinds

@@ -61,6 +61,21 @@ def test_view_counts_only_critical_collision_texts_as_crashes() -> None:
     assert view.crash_reports == ["Crash: hit block line 7"]
 
 
+
+@pytest.mark.parametrize(("health_mask", "healthy", "armable"), [
+    (~0, True, True),
+    (~mavlink.MAV_SYS_STATUS_PREARM_CHECK, True, False),  # e.g. a stored mission outside the fence
+    (~mavlink.MAV_SYS_STATUS_SENSOR_GPS, False, True),
+])
+def test_view_tells_sensor_health_from_the_pre_arm_checks(health_mask: int, healthy: bool, armable: bool) -> None:
+    view = VehicleView(wanted_system_id=3)
+    view.update(decoded(heartbeat(False, 0)))
+    enabled = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_GPS
+               | mavlink.MAV_SYS_STATUS_PREARM_CHECK)
+    view.update(decoded(mavlink.MAVLink_sys_status_message(enabled, enabled, enabled & health_mask, 0, 0, 0, 0, 0, 0, 0,
+                                                           0, 0, 0)))
+    assert (view.sensors_healthy, view.armable) == (healthy, armable)
+
 def straight_trajectory() -> Trajectory:
     t = np.linspace(0.0, 2.0, 101)
     pos = np.stack([t, np.zeros_like(t), np.full_like(t, 1.5)], axis=1)
