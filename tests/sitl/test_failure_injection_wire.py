@@ -87,7 +87,8 @@ def test_inject_failure_over_udp_gps_link_battery_motor():
     with running_autopilot(INSTANCE, None, None, speedup=SPEEDUP) as ap:
         v = watch(ap)
         assert v.inject(M.FAILURE_UNIT_SENSOR_GPS, M.FAILURE_TYPE_OFF) == M.MAV_RESULT_DENIED
-        v.said("Failure injection disabled: set SYS_FAILURE_EN", 2.0)  # the first of its two 50-char chunks
+        # The refusal's reason (the first of its two 50-char chunks) came before its ACK, as PX4 sends it.
+        assert any(text.startswith("Failure injection disabled: set SYS_FAILURE_EN") for _, text in v.texts), v.texts
         v.set_param("SYS_FAILURE_EN", 1, int32=True)
         assert v.inject(M.FAILURE_UNIT_SENSOR_MAG, M.FAILURE_TYPE_OFF) == M.MAV_RESULT_UNSUPPORTED
         assert v.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
