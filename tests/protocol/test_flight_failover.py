@@ -17,34 +17,25 @@ from gcs.flight.vehicle_clock import VehicleClock
 from gcs.flight.vehicle_view import PositionSample
 from sim.mavlink import FlightMode
 from sim.world import World, parse_map
-from tests.protocol.test_flight_link_clock import FakeVehicle, connected, wire
+from tests.protocol.test_flight_link_clock import FakeVehicle, SilentVehicle, connected, wire
 
 pytestmark = pytest.mark.protocol
 
 ARM = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
 
 
-class ModeVehicle(FakeVehicle):
-    """FakeVehicle whose heartbeats carry `mode` and `armed`; `silent_reads` reads deliver nothing at all."""
+class ModeVehicle(SilentVehicle):
+    """SilentVehicle whose heartbeats carry `mode` and `armed`; its clock runs on through `silent_reads`."""
 
     def __init__(self, step_us: int, wall_step_s: float = 0.001) -> None:
-        super().__init__(step_us, wall_step_s)
-        self.mode, self.armed, self.silent_reads = FlightMode.LOITER, False, 0
+        super().__init__(step_us, wall_step_s, clock_runs_while_silent=True)
+        self.mode, self.armed = FlightMode.LOITER, False
 
-    def recv(self, timeout_s: float) -> list[mavlink.MAVLink_message]:
-        self.wall_s += self.wall_step_s
-        self.time_us += self.step_us
-        if self.silent_reads > 0:
-            self.silent_reads -= 1
-            return []
+    def beat(self) -> mavlink.MAVLink_message:
         base = mavlink.MAV_MODE_FLAG_SAFETY_ARMED if self.armed else 0
-        beat = mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4,
-                                                 base | mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                                                 self.mode.custom_mode, mavlink.MAV_STATE_ACTIVE, 3)
-        out = [wire(beat), wire(mavlink.MAVLink_local_position_ned_message(self.time_us // 1000, 0, 0, 0, 0, 0, 0))]
-        out += self.replies
-        self.replies = []
-        return out
+        return wire(mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4,
+                                                      base | mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                                                      self.mode.custom_mode, mavlink.MAV_STATE_ACTIVE, 3))
 
 
 def commands_sent(vehicle: FakeVehicle, command: int) -> int:

@@ -46,11 +46,14 @@ class FakeVehicle:
         self.sent.append((self.time_us, message))
         self.replies += [wire(m) for m in self.answer(message)]
 
+    def beat(self) -> mavlink.MAVLink_message:
+        return heartbeat()
+
     def recv(self, timeout_s: float) -> list[mavlink.MAVLink_message]:
         self.wall_s += self.wall_step_s
         if self.clock_runs:
             self.time_us += self.step_us
-        out = [heartbeat()] if self.heartbeats else []
+        out = [self.beat()] if self.heartbeats else []
         out.append(wire(mavlink.MAVLink_local_position_ned_message(self.time_us // 1000, 0, 0, 0, 0, 0, 0)))
         out += self.replies
         self.replies = []
