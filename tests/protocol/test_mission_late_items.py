@@ -26,14 +26,14 @@ def test_an_earlier_item_after_the_final_ack_is_ignored_and_the_last_one_acked_a
     assert v.server.ignored == 3 and v.store.revision == revision and not v.server.busy
 
 
-def test_items_of_a_cancelled_upload_after_the_cancel_are_ignored_and_the_next_upload_succeeds():
+def test_a_cancel_from_the_uploader_leaves_the_mission_untouched_and_its_late_items_are_ignored():
     v = Vehicle()
     v.upload(mission(3))
     before = stored_bytes(v.store)
     v.send(count(5))
     v.send(waypoint(0))
     v.send(waypoint(1))
-    v.send(mavlink.MAVLink_mission_ack_message(*VEHICLE, mavlink.MAV_MISSION_OPERATION_CANCELLED, 0))
+    assert v.send(mavlink.MAVLink_mission_ack_message(*VEHICLE, mavlink.MAV_MISSION_OPERATION_CANCELLED, 0)) == []
     assert v.send(waypoint(1)) == [] and v.send(waypoint(4)) == []  # the last seq too: it was never accepted
     assert stored_bytes(v.store) == before and not v.server.busy
     assert acks(v.upload(mission(2))) == [mavlink.MAV_MISSION_ACCEPTED]

@@ -262,17 +262,6 @@ def test_an_invalid_item_ends_the_upload_and_leaves_the_flying_mission_untouched
     assert (stored_bytes(v.store), v.store.mission.opaque_id, v.store.revision) == before and not v.server.busy
 
 
-def test_a_cancel_from_the_uploader_leaves_the_mission_untouched():
-    v = Vehicle()
-    v.upload(mission(3))
-    before = stored_bytes(v.store)
-    v.send(count(5))
-    v.send(waypoint(0))
-    assert v.send(mavlink.MAVLink_mission_ack_message(*VEHICLE, mavlink.MAV_MISSION_OPERATION_CANCELLED, 0)) == []
-    assert stored_bytes(v.store) == before and not v.server.busy
-    assert acks(v.upload(mission(2))) == [mavlink.MAV_MISSION_ACCEPTED]
-
-
 def test_the_expected_item_is_re_requested_every_250_ms():
     v = Vehicle()
     v.send(count(3))
