@@ -56,7 +56,7 @@ class Step:
     with: 0 where `stop` says the vehicle comes to rest, else the mean of the speeds of the legs
     either side chosen so that every leg, flown at a constant path acceleration, takes the time
     its length and speed give (see `_pass_speeds`), so the plan's timing is kept; the
-    executive caps it at the corner's speed limit (`corner_speed_limit`);
+    executive caps it at the corner's speed limit (navigator.path_reference.corner_speed_limit);
     `curvature_ned_per_m` is the path's curvature vector (1/m, towards the turn centre) at a
     flown-through waypoint, for the centripetal feed-forward, and `next_ned_m` the point the
     path turns towards there.
@@ -180,26 +180,6 @@ def _pass_speeds(leg_speeds_mps: list[float]) -> list[float]:
     bands[1] = diag
     u = solve_banded((1, 1), bands, rhs)
     return np.maximum(u, 0.1 * np.minimum(v[:-1], v[1:])).tolist()
-
-
-CORNER_STEP_S = 1.0
-"""A flown-through corner may step the reference velocity by what MPC_ACC_HOR gives in this time."""
-
-
-def corner_speed_limit(a: Vec3, b: Vec3, c: Vec3, accel_mps2: float) -> float:
-    """The speed at which turning at b from the leg a->b onto b->c steps the velocity by accel_mps2 * CORNER_STEP_S.
-
-    The direction of travel changes at once at a waypoint, so the velocity steps by
-    2 v sin(angle / 2): along a planner's densely sampled curve that is about its centripetal
-    acceleration times the sample spacing (no limit), at a sharp corner a near stop.
-    """
-    u, w = vec3.sub(b, a), vec3.sub(c, b)
-    norms = vec3.norm(u) * vec3.norm(w)
-    if norms < 1e-12:
-        return math.inf
-    cos_turn = max(-1.0, min(1.0, vec3.dot(u, w) / norms))
-    step_per_mps = math.sqrt(2.0 * (1.0 - cos_turn))  # 2 sin(angle / 2)
-    return accel_mps2 * CORNER_STEP_S / step_per_mps if step_per_mps > 1e-9 else math.inf
 
 
 def _curvature(a: Vec3, b: Vec3, c: Vec3) -> Vec3:
