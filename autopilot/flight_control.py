@@ -28,7 +28,7 @@ from autopilot.control.velocity import VelocityControl
 from autopilot.params import ParamStore
 from autopilot.params.tables.control import GAIN_PRESET_PAPER, PAPER_GAINS
 from sim import vec3
-from sim.frames import quat_to_euler
+from sim.frames import quat_yaw
 from sim.quadrotor import PHYSICS_RATE_HZ, VehicleParams
 from sim.vec3 import Vec3
 
@@ -143,7 +143,7 @@ class FlightControl:
             self._yaw_hold_rad = math.nan
             return sp.yaw_rad
         if math.isnan(self._yaw_hold_rad):
-            self._yaw_hold_rad = quat_to_euler(state.q_wxyz)[2]
+            self._yaw_hold_rad = quat_yaw(state.q_wxyz)
         self._yaw_hold_rad += self._yawspeed_ff * dt_s
         return self._yaw_hold_rad
 

@@ -25,7 +25,7 @@ from autopilot.mission.geometry import MissionFrames
 from autopilot.telemetry.messages import statustext
 from autopilot.types import ParamReader
 from sim import vec3
-from sim.frames import quat_to_euler
+from sim.frames import quat_yaw
 from sim.mavlink import GLOBAL_FRAMES, MavFrame, MAVLinkMessage, MavSeverity, PositionTargetTypemask
 from sim.quadrotor import QuadState
 from sim.vec3 import Vec3
@@ -95,7 +95,7 @@ class OffboardInput:
             return None
         vel, acc = target.vel_mps, target.acc_mps2
         if target.body:
-            yaw = quat_to_euler(state.q_wxyz)[2]
+            yaw = quat_yaw(state.q_wxyz)
             vel, acc = _yaw_rotated(vel, yaw), _yaw_rotated(acc, yaw)
         return TrajectorySetpoint(target.pos_ned_m, vel, acc, target.yaw_rad, target.yawspeed_radps)
 

@@ -22,13 +22,13 @@ never reaches telemetry).
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from autopilot.estimator import Estimate, Estimator, EstimatorStatus
+from autopilot.estimator.status import new_estimate
 from autopilot.params import ParamStore
 from sim.environment import Wind, WindSetting
 from sim.quadrotor import PHYSICS_DT_US, QuadrotorSim, QuadState, VehicleParams
@@ -42,8 +42,6 @@ STATUS_PERIOD_US = 100_000
 """The health is recomputed at most this often: SYS_STATUS (5 Hz) and ESTIMATOR_STATUS (1 Hz) read it,
 but a telemetry snapshot is taken on every step that sends anything."""
 
-_new_estimate = functools.partial(tuple.__new__, Estimate)
-"""Estimate(*fields) without the Python-level __new__ a NamedTuple's constructor runs: one is built every step."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -110,15 +108,14 @@ class StateEstimation:
             self._apply_params()
         truth = sim.state
         sensors = self.sensors
-        imu = sensors.update(truth)
-        if imu is not None or sensors.baro is not None or sensors.heading is not None or sensors.gps is not None:
-            self._fuse(sim, truth, imu)
+        if truth.time_us >= sensors.next_event_us:
+            self._fuse(sim, truth, sensors.update(truth))
         g, b, e = sensors.rate_gyro(truth, _PHYSICS_DT_S), self._gyro_bias, self.estimate
-        self.control_state = _new_estimate((truth.time_us, e.pos_ned_m, e.vel_ned_mps, e.acc_ned_mps2, e.q_wxyz,
+        self.control_state = new_estimate((truth.time_us, e.pos_ned_m, e.vel_ned_mps, e.acc_ned_mps2, e.q_wxyz,
                                             (g[0] - b[0], g[1] - b[1], g[2] - b[2])))
 
     def _fuse(self, sim: QuadrotorSim, truth: QuadState, imu: ImuSample | None) -> None:
-        """The steps on which a sample arrived (most steps have none: the IMU samples every fifth)."""
+        """The steps on which a sample is due (most steps have none: the IMU samples every fifth)."""
         sensors, estimator = self.sensors, self.estimator
         if imu is not None:
             self.wind.update(sensors.imu_dt_s)

@@ -118,5 +118,10 @@ def quat_to_euler(q: Quat) -> Vec3:
     # Rounding can push the sine a hair past +-1 at gimbal lock.
     sin_pitch = max(-1.0, min(1.0, 2.0 * (w * y - z * x)))
     pitch = math.asin(sin_pitch)
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return (roll, pitch, yaw)
+    return (roll, pitch, quat_yaw(q))
+
+
+def quat_yaw(q: Quat) -> float:
+    """The yaw (radians, in (-pi, pi]) of quat_to_euler, without the roll and pitch."""
+    w, x, y, z = q
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))

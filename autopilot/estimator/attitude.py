@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sim.frames import quat_conjugate, quat_multiply, quat_normalize, quat_rotate, quat_to_euler
+from sim.frames import quat_conjugate, quat_multiply, quat_normalize, quat_rotate, quat_yaw
 from sim.vec3 import Vec3
 
 Quat = tuple[float, float, float, float]
@@ -112,18 +112,25 @@ class AttitudeFilter:
 
     def fuse_heading(self, yaw_rad: float, dt_s: float) -> None:
         """Pull the yaw towards a heading sample; dt_s is the time since the previous one."""
-        error = math.remainder(yaw_rad - quat_to_euler(self._q)[2], math.tau)
+        w, x, y, z = self._q
+        error = math.remainder(yaw_rad - quat_yaw(self._q), math.tau)
         k, ki = self._gains.heading_kp, self._gains.heading_ki
         half = 0.5 * min(k * dt_s, 1.0) * error
-        # A yaw about the world's down axis: premultiply.
-        self._q = quat_normalize(quat_multiply((math.cos(half), 0.0, 0.0, math.sin(half)), self._q))
-        bx, by, bz = quat_rotate(quat_conjugate(self._q), (0.0, 0.0, ki * error * dt_s))
+        # A yaw about the world's down axis, premultiplied: (cos, 0, 0, sin) * q, a product of unit quaternions.
+        c, s = math.cos(half), math.sin(half)
+        w, x, y, z = self._q = (c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w)
+        # The rate that yaw error asks for, (0, 0, ki * error * dt) in NED, in the body frame: R^T's third column.
+        e = ki * error * dt_s
         b = self._bias
-        self._bias = self._clamped_bias((b[0] - bx, b[1] - by, b[2] - bz))
+        self._bias = self._clamped_bias((b[0] - 2.0 * (x * z - w * y) * e, b[1] - 2.0 * (y * z + w * x) * e,
+                                         b[2] - (1.0 - 2.0 * (x * x + y * y)) * e))
 
     def _clamped_bias(self, bias: Vec3) -> Vec3:
         m = self._gains.gyro_bias_max_radps
-        return (min(m, max(-m, bias[0])), min(m, max(-m, bias[1])), min(m, max(-m, bias[2])))
+        bx, by, bz = bias
+        if -m <= bx <= m and -m <= by <= m and -m <= bz <= m:
+            return bias
+        return (min(m, max(-m, bx)), min(m, max(-m, by)), min(m, max(-m, bz)))
 
 
 def _integrate(q: Quat, wx: float, wy: float, wz: float, dt_s: float) -> Quat:

@@ -28,7 +28,7 @@ import numpy as np
 
 from autopilot.estimator.attitude import AttitudeFilter, AttitudeGains
 from autopilot.estimator.kalman import Fusion, KalmanNoise, PositionKalman
-from autopilot.estimator.status import Estimate, EstimatorFlags, EstimatorStatus
+from autopilot.estimator.status import Estimate, EstimatorFlags, EstimatorStatus, new_estimate
 from sim.frames import QUAT_IDENTITY
 from sim.sensors import FIX_TYPE_3D, BaroSample, GpsSample, HeadingSample, ImuSample
 from sim.vec3 import Vec3
@@ -51,8 +51,6 @@ BARO_TIMEOUT_S = 0.5
 TILT_WINDOW_S = 1.0
 """The window over which the IMU's and the GPS's velocity changes are compared to correct the tilt:
 long enough that the GPS velocity noise is small against g times it."""
-
-_POS_STATES, _VEL_STATES = slice(0, 3), slice(3, 6)
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,12 +93,14 @@ class Estimator:
         self._pos_failing_since_us: int | None = None
         self._ratios = {"vel": 0.0, "pos": 0.0, "baro": 0.0}
         self._glitch = False
-        self._counts = dict.fromkeys(("pos_ok", "pos_bad", "vel_ok", "vel_bad", "baro_ok", "baro_bad", "resets"), 0)
+        self._counts = {name: [0, 0] for name in ("pos", "vel", "baro")}
+        """Per measurement: [rejected, fused]."""
+        self._resets = 0
 
     @property
     def estimate(self) -> Estimate:
         k, a = self._kalman, self._attitude
-        return Estimate(self._time_us, k.pos_ned_m, k.vel_ned_mps, k.acc_ned_mps2, a.q_wxyz, a.rate_frd_radps)
+        return new_estimate((self._time_us, k.pos_ned_m, k.vel_ned_mps, k.acc_ned_mps2, a.q_wxyz, a.rate_frd_radps))
 
     @property
     def covariance(self) -> np.ndarray:
@@ -118,8 +118,10 @@ class Estimator:
         attitude, k = self._attitude, self._kalman
         attitude.update(imu.gyro_frd_radps, accel, dt_s, self._gps_timed_out())
         k.predict(attitude.q_wxyz, accel, dt_s, now_us)
-        a, s, g = k.acc_ned_mps2, self._dv_sum, self._g
-        dv = self._dv_sum = (s[0] + a[0] * dt_s, s[1] + a[1] * dt_s, s[2] + (a[2] - g) * dt_s)
+        # The specific force as this attitude rotates it, without the Kalman filter's acceleration error: the tilt
+        # correction compares it with the GPS, and the error state would otherwise hide the tilt it is there to find.
+        a, b, s, g = k.acc_ned_mps2, k.accel_error_ned_mps2, self._dv_sum, self._g
+        dv = self._dv_sum = (s[0] + (a[0] + b[0]) * dt_s, s[1] + (a[1] + b[1]) * dt_s, s[2] + (a[2] + b[2] - g) * dt_s)
         self._dv_history.append((now_us, dv))
 
     def fuse_gps(self, sample: GpsSample) -> None:
@@ -129,11 +131,10 @@ class Estimator:
         p_past, v_past = self._kalman.past_state(sample.time_us)
         h_var = max(sample.eph_m, c.gps_pos_noise_min_m) ** 2
         v_var = max(sample.epv_m, c.gps_pos_noise_min_m) ** 2
-        pos = self._kalman.fuse_states(_POS_STATES, _difference(sample.pos_ned_m, p_past), (h_var, h_var, v_var),
-                                       CHI2_GATE_3DOF)
+        pos = self._kalman.fuse_position(_difference(sample.pos_ned_m, p_past), h_var, v_var, CHI2_GATE_3DOF)
         s_var = max(sample.speed_accuracy_mps, c.gps_vel_noise_min_mps) ** 2
-        vel_var = (s_var, s_var, s_var * GPS_VERTICAL_VEL_VAR_RATIO)
-        vel = self._kalman.fuse_states(_VEL_STATES, _difference(sample.vel_ned_mps, v_past), vel_var, CHI2_GATE_3DOF)
+        vs_var = s_var * GPS_VERTICAL_VEL_VAR_RATIO
+        vel = self._kalman.fuse_velocity(_difference(sample.vel_ned_mps, v_past), s_var, vs_var, CHI2_GATE_3DOF)
         if vel.accepted:
             self._correct_tilt(sample)
         self._ratios["pos"], self._ratios["vel"] = pos.test_ratio, vel.test_ratio
@@ -149,8 +150,8 @@ class Estimator:
         elif self._time_us - self._pos_failing_since_us > GPS_RESET_AFTER_S * 1e6:
             h_std, s_std = math.sqrt(h_var), math.sqrt(s_var)
             self._kalman.reset_position_velocity(sample.pos_ned_m, (h_std, h_std, math.sqrt(v_var)),
-                                                 sample.vel_ned_mps, (s_std, s_std, math.sqrt(vel_var[2])))
-            self._counts["resets"] += 1
+                                                 sample.vel_ned_mps, (s_std, s_std, math.sqrt(vs_var)))
+            self._resets += 1
             self._pos_failing_since_us = None
 
     def fuse_baro(self, sample: BaroSample) -> None:
@@ -183,8 +184,8 @@ class Estimator:
             flags |= EstimatorFlags.GPS_GLITCH
         c = self._counts
         return EstimatorStatus(flags, self._ratios["vel"], self._ratios["pos"], self._ratios["baro"], horiz_std,
-                               vert_std, vel_std, dead_reckoning, c["pos_ok"], c["pos_bad"], c["vel_ok"],
-                               c["vel_bad"], c["baro_ok"], c["baro_bad"], c["resets"])
+                               vert_std, vel_std, dead_reckoning, c["pos"][1], c["pos"][0], c["vel"][1],
+                               c["vel"][0], c["baro"][1], c["baro"][0], self._resets)
 
     def _horizontal_valid(self, horiz_std: float, dead_reckoning: bool) -> bool:
         if self._last_gps_fused_us is None or horiz_std > POS_ACCURACY_LIMIT_M:
@@ -198,7 +199,7 @@ class Estimator:
         return then_us is not None and self._time_us - then_us <= limit_s * 1e6
 
     def _count(self, name: str, fusion: Fusion) -> None:
-        self._counts[f"{name}_ok" if fusion.accepted else f"{name}_bad"] += 1
+        self._counts[name][fusion.accepted] += 1
 
     def _correct_tilt(self, sample: GpsSample) -> None:
         """Compare the velocity change over the last TILT_WINDOW_S by the GPS with the IMU's over the same span."""

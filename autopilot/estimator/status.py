@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from enum import IntFlag
 from typing import NamedTuple
@@ -38,6 +39,10 @@ class Estimate(NamedTuple):
     acc_ned_mps2: Vec3
     q_wxyz: Quat
     rate_frd_radps: Vec3
+
+
+new_estimate = functools.partial(tuple.__new__, Estimate)
+"""Estimate(*fields) from one tuple of them, without the Python-level __new__ a NamedTuple's constructor runs."""
 
 
 @dataclass(frozen=True, slots=True)

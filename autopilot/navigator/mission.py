@@ -29,7 +29,7 @@ from autopilot.mission.plan import Kind, PlanSettings, Step, compile_plan
 from autopilot.mission.store import MissionStore
 from autopilot.types import ParamReader, Vec3
 from sim import vec3
-from sim.frames import quat_to_euler
+from sim.frames import quat_yaw
 from sim.mavlink import MissionState
 from sim.quadrotor import QuadState
 
@@ -138,7 +138,7 @@ class MissionExecutive:
     def _resume(self, state: QuadState, now_us: int) -> None:
         self._last_us = now_us
         self._hold_ned_m = state.pos_ned_m
-        self._yaw_rad = quat_to_euler(state.q_wxyz)[2]
+        self._yaw_rad = quat_yaw(state.q_wxyz)
         self._passed.clear()
         self._path.clear()
         if self.complete:

@@ -6,7 +6,7 @@ from typing import Protocol
 from autopilot.control.braking import Braking
 from autopilot.control.setpoint import TrajectorySetpoint
 from autopilot.types import Event, ParamReader, Vec3
-from sim.frames import quat_to_euler
+from sim.frames import quat_yaw
 from sim.mavlink import FlightMode
 from sim.quadrotor import QuadState
 
@@ -33,7 +33,7 @@ class NavigatorMode(Protocol):
 
 
 def yaw_of(state: QuadState) -> float:
-    return quat_to_euler(state.q_wxyz)[2]
+    return quat_yaw(state.q_wxyz)
 
 
 class Stop:

@@ -15,7 +15,7 @@ from autopilot.navigator.geofence import GeofenceStatus
 from autopilot.telemetry.battery import BatteryState
 from autopilot.telemetry.health import sensor_bits
 from autopilot.types import Home, OrbitStatus
-from sim.frames import quat_conjugate, quat_rotate, quat_to_euler
+from sim.frames import quat_conjugate, quat_rotate, quat_to_euler, quat_yaw
 from sim.geodesy import LocalProjection
 from sim.mavlink import (
     FlightMode,
@@ -167,7 +167,7 @@ def local_position_ned(s: VehicleSnapshot) -> mavlink.MAVLink_message:
 
 
 def _heading_cdeg(s: VehicleSnapshot) -> int:
-    return int(round(math.degrees(quat_to_euler(s.state.q_wxyz)[2]) % 360.0 * 100)) % 36000
+    return int(round(math.degrees(quat_yaw(s.state.q_wxyz)) % 360.0 * 100)) % 36000
 
 
 def global_position_int(s: VehicleSnapshot) -> mavlink.MAVLink_message:

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 from sim.errors import UserError
-from sim.frames import quat_to_euler
+from sim.frames import quat_yaw
 from sim.quadrotor.contact import Contact, ContactModel
 from sim.quadrotor.motors import MotorLag
 from sim.quadrotor.params import VehicleParams
@@ -191,7 +191,7 @@ class QuadrotorSim:
     def _settle(self, support_down_m: float) -> None:
         """Rest on the surface: level at the current heading, no motion."""
         s = self._s
-        yaw = quat_to_euler(s[6:10])[2]  # type: ignore[arg-type]
+        yaw = quat_yaw(s[6:10])  # type: ignore[arg-type]
         self._s = _spawn_state((s[0], s[1], support_down_m - self._half_down_m), yaw)
         self.landed = True
 

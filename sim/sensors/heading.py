@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from sim.frames import quat_to_euler
+from sim.frames import quat_yaw
 from sim.noise import normal_rows
 from sim.sensors.spec import HeadingSpec
 
@@ -35,7 +35,7 @@ class Heading:
         """Stateless: nothing to forget."""
 
     def sample(self, truth: QuadState) -> HeadingSample:
-        yaw = quat_to_euler(truth.q_wxyz)[2]
+        yaw = quat_yaw(truth.q_wxyz)
         if self.noise_scale == 0.0:
             return HeadingSample(truth.time_us, yaw)
         noisy = yaw + self.noise_scale * self._spec.noise_rad * next(self._noise)[0]

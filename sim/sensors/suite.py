@@ -2,9 +2,11 @@
 
 Call `update(truth)` once per physics step: it returns the IMU sample when one is due (every
 1 / imu_rate_hz, None otherwise) and sets `baro`, `heading` and `gps` to the samples that
-became available at this step (None otherwise). The IMU rate defaults to IMU_RATE_HZ, as
-PX4 integrates its gyro and accelerometer into samples at IMU_INTEG_RATE (200 Hz) rather than
-passing on each raw reading: the estimator costs tens of microseconds per sample here. Each
+became available at this step (None otherwise). Nothing is due before `next_event_us`: a caller
+may skip the steps before it (`baro`, `heading` and `gps` then keep what the last update set).
+The IMU rate defaults to IMU_RATE_HZ, as PX4 integrates its gyro and accelerometer into
+samples at IMU_INTEG_RATE (200 Hz) rather than passing on each raw reading: the estimator
+costs tens of microseconds per sample here. Each
 sensor draws from its own child of the injected Generator, so one sensor's schedule never
 shifts another's noise. noise_scale (TH_SENS_NOISE) multiplies every noise and bias figure; 0
 gives outputs equal to the truth, bit for bit.
@@ -88,7 +90,7 @@ class SensorSuite:
         for fault in self._faults.values():
             fault.reset()
         self._next_imu_us = self._next_baro_us = self._next_heading_us = self._next_gps_us = -1
-        self._next_event_us: float = -1
+        self.next_event_us: float = -1
         """The earliest of the next samples and the next GPS arrival: the steps before it return at once."""
         self.baro: BaroSample | None = None
         self.heading: HeadingSample | None = None
@@ -103,7 +105,7 @@ class SensorSuite:
     def update(self, truth: QuadState) -> ImuSample | None:
         now = truth.time_us
         self.baro = self.heading = self.gps = None
-        if now < self._next_event_us:
+        if now < self.next_event_us:
             return None
         if now >= self._next_baro_us:
             self.baro = self._faults["baro"].pass_on(self.barometer.sample(truth))
@@ -121,7 +123,7 @@ class SensorSuite:
         if now >= self._next_imu_us:
             self._next_imu_us = _next_due(self._next_imu_us, now, self.imu_period_us)
             imu = self._imu_faulted(self.imu.sample(truth, self.imu_dt_s))
-        self._next_event_us = min(self._next_imu_us, self._next_baro_us, self._next_heading_us, self._next_gps_us,
+        self.next_event_us = min(self._next_imu_us, self._next_baro_us, self._next_heading_us, self._next_gps_us,
                                   self.receiver.next_arrival_us)
         return imu
 
