@@ -314,10 +314,14 @@ class MissionServer:
     # -- both ---------------------------------------------------------------------------------
 
     def _on_ack(self, msg, peer: Peer, now_us: int) -> list:
-        """The peer ends its transfer: the final ACK of a download, or a cancel of an upload."""
-        if self._upload is not None and self._upload.peer == peer:
-            self._end(self._upload, None, MavMissionResult.OPERATION_CANCELLED)
-        elif self._download is not None and self._download.peer == peer:
+        """The peer ends its transfer: any ACK of the downloaded type ends its download (the final ACK, or a
+        cancel); only OPERATION_CANCELLED ends its upload, as PX4's mission manager. Over a jittered link a
+        download's final ACK can arrive after the MISSION_COUNT the ground station sent next, and ending the
+        upload on it left the ground station's items unanswered until it gave up."""
+        up, down = self._upload, self._download
+        if up is not None and up.peer == peer and msg.type == MavMissionResult.OPERATION_CANCELLED:
+            self._end(up, None, MavMissionResult.OPERATION_CANCELLED)
+        elif down is not None and down.peer == peer and msg.mission_type == down.mission_type:
             self._download = None
         else:
             self.ignored += 1

@@ -39,6 +39,21 @@ def test_a_cancel_from_the_uploader_leaves_the_mission_untouched_and_its_late_it
     assert acks(v.upload(mission(2))) == [mavlink.MAV_MISSION_ACCEPTED]
 
 
+def test_a_late_ack_of_a_download_leaves_the_upload_that_followed_it_running():
+    """The ground station ends a download with ACK ACCEPTED and starts an upload at once; the jitter lets the
+    ACK arrive after the upload's MISSION_COUNT. Only OPERATION_CANCELLED ends an upload, as PX4's."""
+    v = Vehicle()
+    v.upload(mission(2))
+    v.send(mavlink.MAVLink_mission_request_list_message(*VEHICLE, 0))
+    v.send(count(3))
+    assert v.send(mavlink.MAVLink_mission_ack_message(*VEHICLE, mavlink.MAV_MISSION_ACCEPTED, 0)) == []
+    assert v.server.busy and v.server.ignored == 1
+    (request,) = v.send(waypoint(0))
+    assert request.get_type() == "MISSION_REQUEST_INT" and request.seq == 1
+    v.send(waypoint(1))
+    assert acks(v.send(waypoint(2))) == [mavlink.MAV_MISSION_ACCEPTED] and v.store.count == 3
+
+
 def test_a_refused_item_sent_again_gets_its_refusal_again_and_earlier_items_are_ignored():
     v = Vehicle()
     v.send(count(3))
