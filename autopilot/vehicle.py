@@ -133,6 +133,9 @@ class Vehicle:
         self.home_listeners: list[Callable[[Home], None]] = []
         """Told when DO_SET_HOME moves the home (the mission frames' relative-altitude reference)."""
         self.vehicle_health = VehicleHealth(store, sim, self.estimation, failures_at)
+        self._fence_status = self.geofence.status(state)
+        """As of the last commander tick: SYS_STATUS reads it at 5 Hz, and a snapshot is taken whenever anything is
+        sent (a fence check with GF_PREDICT's stopping point costs as much as a step of the rate loop)."""
         self.telemetry = TelemetryService(link_rates_hz, self._snapshot, state.time_us)
         self.param_protocol = ParamProtocol(store, system_id, on_refusal=self._param_refused)
         self._flight_commands = FlightCommands(self.commander, self.navigator, store, origin, self._sensed,
@@ -236,6 +239,7 @@ class Vehicle:
             state = self.estimation.flown_state
             self._sense(state, now_us)
             self._run_commander(state, now_us)
+            self._fence_status = self.geofence.status(state)
         if self.commander.armed and self.setpoint is not None:
             rotors = self.flight_control.update(self.estimation.control_state, self.setpoint, now_us)
         else:
@@ -294,7 +298,7 @@ class Vehicle:
             battery=self.vehicle_health.battery.state, failed_sensors=self.vehicle_health.failures.failed_sensors,
             comm_errors=self.comm_errors, orbit=self.navigator.orbit_status,
             estimator=self.estimation.status(), gps=self.estimation.gps,
-            epoch_unix_us=self.epoch_unix_us, fence=self.geofence.status(self.state),
+            epoch_unix_us=self.epoch_unix_us, fence=self._fence_status,
         )
 
     def log_sample(self) -> LogSample:

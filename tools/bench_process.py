@@ -7,8 +7,9 @@ autopilot.rrd), it starts the real `treehop-autopilot` at `--speedup`, reads bot
 client (the GCS link's 14550 and the API link's 14540+I, one heartbeat a second to each so the
 vehicle knows someone listens), and measures over `--seconds` of wall time:
 - the achieved speed-up (simulated seconds, from the vehicle's own time_boot_ms, per wall second);
-- wall microseconds per simulated second, and that figure split by part (physics, control,
-  commander and navigator, telemetry build, packing, sending, tlog, rrd, receiving, other) from a
+- wall microseconds per simulated second, and that figure split by part (physics, control, sensors
+  and estimator, commander and navigator (the rest of the vehicle's loop), telemetry build, packing,
+  sending, tlog, rrd, receiving, other) from a
   second run of the same case under cProfile. The profiler slows everything, so the split is the
   profiled run's shares applied to the unprofiled figure;
 - messages per second on each link;
@@ -60,6 +61,10 @@ PARTS: tuple[tuple[str, str], ...] = (
     ("autopilot/telemetry/", "telemetry build"),
     ("autopilot/tlog", "tlog"),
     ("autopilot/rerun_log", "rrd"),
+    ("autopilot/estimator/", "sensors and estimator"),
+    ("autopilot/state_estimation", "sensors and estimator"),
+    ("sim/sensors/", "sensors and estimator"),
+    ("sim/noise", "sensors and estimator"),
     ("/rerun", "rrd"),
     ("/pyarrow/", "rrd"),
     ("pymavlink/", "packing"),
@@ -67,8 +72,8 @@ PARTS: tuple[tuple[str, str], ...] = (
     ("autopilot/", "commander and navigator"),
     ("sim/", "physics"),
 )
-PART_NAMES = ("physics", "control", "commander and navigator", "telemetry build", "packing", "sending",
-              "receiving", "tlog", "rrd", "other")
+PART_NAMES = ("physics", "control", "sensors and estimator", "commander and navigator", "telemetry build", "packing",
+              "sending", "receiving", "tlog", "rrd", "other")
 
 
 # The profiler starts after the imports, so the split measures the loop, not the start-up.
