@@ -43,7 +43,6 @@ STATUS_PERIOD_US = 100_000
 but a telemetry snapshot is taken on every step that sends anything."""
 
 
-
 @dataclass(frozen=True, slots=True)
 class PositionError:
     """The estimator's position error against the truth over the run, sampled at each IMU sample (m)."""
@@ -112,7 +111,7 @@ class StateEstimation:
             self._fuse(sim, truth, sensors.update(truth))
         g, b, e = sensors.rate_gyro(truth, _PHYSICS_DT_S), self._gyro_bias, self.estimate
         self.control_state = new_estimate((truth.time_us, e.pos_ned_m, e.vel_ned_mps, e.acc_ned_mps2, e.q_wxyz,
-                                            (g[0] - b[0], g[1] - b[1], g[2] - b[2])))
+                                           (g[0] - b[0], g[1] - b[1], g[2] - b[2])))
 
     def _fuse(self, sim: QuadrotorSim, truth: QuadState, imu: ImuSample | None) -> None:
         """The steps on which a sample is due (most steps have none: the IMU samples every fifth)."""

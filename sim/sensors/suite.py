@@ -6,10 +6,9 @@ became available at this step (None otherwise). Nothing is due before `next_even
 may skip the steps before it (`baro`, `heading` and `gps` then keep what the last update set).
 The IMU rate defaults to IMU_RATE_HZ, as PX4 integrates its gyro and accelerometer into
 samples at IMU_INTEG_RATE (200 Hz) rather than passing on each raw reading: the estimator
-costs tens of microseconds per sample here. Each
-sensor draws from its own child of the injected Generator, so one sensor's schedule never
-shifts another's noise. noise_scale (TH_SENS_NOISE) multiplies every noise and bias figure; 0
-gives outputs equal to the truth, bit for bit.
+costs microseconds per sample here. Each sensor draws from its own child of the injected
+Generator, so one sensor's schedule never shifts another's noise. noise_scale (TH_SENS_NOISE)
+multiplies every noise and bias figure; 0 gives outputs equal to the truth, bit for bit.
 
 Injected faults (sim/sensors/fault.py) act on what each sensor delivers: `set_fault(name,
 fault)` for "gyro", "accel", "baro" and "gps" (OFF, STUCK; the GPS also WRONG). An IMU whose
@@ -124,7 +123,7 @@ class SensorSuite:
             self._next_imu_us = _next_due(self._next_imu_us, now, self.imu_period_us)
             imu = self._imu_faulted(self.imu.sample(truth, self.imu_dt_s))
         self.next_event_us = min(self._next_imu_us, self._next_baro_us, self._next_heading_us, self._next_gps_us,
-                                  self.receiver.next_arrival_us)
+                                 self.receiver.next_arrival_us)
         return imu
 
     def _gps_faulted(self, sample: GpsSample | None) -> GpsSample | None:
