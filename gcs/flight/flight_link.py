@@ -206,11 +206,17 @@ class FlightLink:
 
     def wait_until(self, done: Callable[[], bool], timeout_s: float, what: str) -> None:
         """Pump until `done()`; FlightError after `timeout_s` of the vehicle's simulated time."""
+        if not self.pump_until(done, timeout_s):
+            raise FlightError(f"timed out after {timeout_s:g} s waiting for {what}")
+
+    def pump_until(self, done: Callable[[], bool], timeout_s: float) -> bool:
+        """Pump until `done()` or for `timeout_s` of the vehicle's simulated time; whether `done()` came."""
         deadline_us = self.now_us + int(timeout_s * 1e6)
         while not done():
             if self.now_us > deadline_us:
-                raise FlightError(f"timed out after {timeout_s:g} s waiting for {what}")
+                return False
             self.pump(WAIT_PUMP_S)
+        return True
 
     def run(self, exchange: Exchange, what: str | None = None) -> Exchange:
         """Drive a pure exchange on the vehicle's clock to its end; FlightError with its reason if it failed."""

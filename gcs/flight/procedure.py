@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcs.flight.failover import FailoverWatch
-from gcs.flight.flight_link import WAIT_PUMP_S, FlightError, FlightLink
+from gcs.flight.flight_link import FlightError, FlightLink
 from gcs.flight.mission_sync import download_mission, upload_mission
 from gcs.flight.offboard_stream import OffboardStream
 from gcs.flight.recorder import FlightRecord
@@ -25,7 +25,7 @@ from gcs.trajectory.types import Trajectory
 from sim.mavlink import FlightMode, MavCmd, MavLandedState, MavSeverity, MissionItem, mavlink
 
 READY_TIMEOUT_S = 20.0
-ARMABLE_WAIT_US = 5_000_000
+ARMABLE_WAIT_S = 5.0
 """How long the vehicle's pre-arm checks may take to pass before arming is asked anyway: a refusal then names its
 reason ("Preflight Fail: ..."), where a longer wait would only time out without one."""
 TAKEOFF_TOLERANCE_M = 0.15
@@ -151,9 +151,7 @@ class FlightProcedure:
         link = self.link
         takeoff_height_m = float(self.inputs.start_enu_m[2] - self.inputs.home_enu_m[2])
         link.set_param("MIS_TAKEOFF_ALT", takeoff_height_m)
-        armable_by_us = self.view.time_us + ARMABLE_WAIT_US
-        while not self.view.armable and self.view.time_us < armable_by_us:
-            link.pump(WAIT_PUMP_S)
+        link.pump_until(lambda: self.view.armable, ARMABLE_WAIT_S)
         # Take off straight after the ACK: a vehicle armed on the ground disarms itself after
         # COM_DISARM_PRFLT, which at 20x is half a wall second.
         link.command(MavCmd.COMPONENT_ARM_DISARM, 1, what="arming", took_effect=lambda: self.view.armed)

@@ -61,7 +61,6 @@ def test_view_counts_only_critical_collision_texts_as_crashes() -> None:
     assert view.crash_reports == ["Crash: hit block line 7"]
 
 
-
 @pytest.mark.parametrize(("health_mask", "healthy", "armable"), [
     (~0, True, True),
     (~mavlink.MAV_SYS_STATUS_PREARM_CHECK, True, False),  # e.g. a stored mission outside the fence
@@ -75,6 +74,7 @@ def test_view_tells_sensor_health_from_the_pre_arm_checks(health_mask: int, heal
     view.update(decoded(mavlink.MAVLink_sys_status_message(enabled, enabled, enabled & health_mask, 0, 0, 0, 0, 0, 0, 0,
                                                            0, 0, 0)))
     assert (view.sensors_healthy, view.armable) == (healthy, armable)
+
 
 def straight_trajectory() -> Trajectory:
     t = np.linspace(0.0, 2.0, 101)
