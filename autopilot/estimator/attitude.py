@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sim.frames import quat_conjugate, quat_multiply, quat_normalize, quat_rotate, quat_yaw
+from sim.frames import quat_multiply, quat_normalize, quat_rotate_inverse, quat_yaw
 from sim.vec3 import Vec3
 
 Quat = tuple[float, float, float, float]
@@ -84,7 +84,7 @@ class AttitudeFilter:
         lo, hi = ACCEL_TRUST_BAND
         if not lo * self._g < f_norm < hi * self._g:
             return None
-        ex, ey, ez = quat_rotate(quat_conjugate(self._q), (0.0, 0.0, -self._g))
+        ex, ey, ez = quat_rotate_inverse(self._q, (0.0, 0.0, -self._g))
         e_norm = math.sqrt(ex * ex + ey * ey + ez * ez)
         if not e_norm > 0.0:
             return None
@@ -106,7 +106,7 @@ class AttitudeFilter:
         cx, cy, cz = k * (ay * bz - az * by), k * (az * bx - ax * bz), k * (ax * by - ay * bx)
         self._q = quat_normalize(quat_multiply((1.0, 0.5 * cx, 0.5 * cy, 0.5 * cz), self._q))
         ratio = self._gains.tilt_gps_ki / self._gains.tilt_gps_gain
-        ex, ey, ez = quat_rotate(quat_conjugate(self._q), (cx, cy, cz))
+        ex, ey, ez = quat_rotate_inverse(self._q, (cx, cy, cz))
         b = self._bias
         self._bias = self._clamped_bias((b[0] - ratio * ex, b[1] - ratio * ey, b[2] - ratio * ez))
 

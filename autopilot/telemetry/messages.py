@@ -15,7 +15,7 @@ from autopilot.navigator.geofence import GeofenceStatus
 from autopilot.telemetry.battery import BatteryState
 from autopilot.telemetry.health import sensor_bits
 from autopilot.types import Home, OrbitStatus
-from sim.frames import quat_conjugate, quat_rotate, quat_to_euler, quat_yaw
+from sim.frames import quat_rotate_inverse, quat_to_euler, quat_yaw
 from sim.geodesy import LocalProjection
 from sim.mavlink import (
     FlightMode,
@@ -270,10 +270,9 @@ def battery_status(s: VehicleSnapshot) -> mavlink.MAVLink_message:
 
 def highres_imu(s: VehicleSnapshot) -> mavlink.MAVLink_message:
     st = s.state
-    to_body = quat_conjugate(st.q_wxyz)
     an, ae, ad = st.acc_ned_mps2
-    ax, ay, az = quat_rotate(to_body, (an, ae, ad - GRAVITY_MPS2))  # specific force, as an accelerometer reads
-    mx, my, mz = quat_rotate(to_body, _MAG_NED_GAUSS)
+    ax, ay, az = quat_rotate_inverse(st.q_wxyz, (an, ae, ad - GRAVITY_MPS2))  # specific force, as an IMU reads
+    mx, my, mz = quat_rotate_inverse(st.q_wxyz, _MAG_NED_GAUSS)
     p, q, r = st.rate_frd_radps
     amsl = s.origin.ref_alt_m - st.pos_ned_m[2]
     pressure_hpa = _SEA_LEVEL_HPA * (1.0 - 2.25577e-5 * amsl) ** 5.25588

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from sim.frames import quat_conjugate, quat_rotate
+from sim.frames import quat_rotate_inverse
 from sim.noise import normal_rows
 from sim.sensors.spec import ImuSpec
 from sim.vec3 import Vec3
@@ -60,7 +60,7 @@ class Imu:
     def sample(self, truth: QuadState, dt_s: float) -> ImuSample:
         """The sample at truth.time_us, dt_s after the previous one."""
         a = truth.acc_ned_mps2
-        specific = quat_rotate(quat_conjugate(truth.q_wxyz), (a[0], a[1], a[2] - self._g))
+        specific = quat_rotate_inverse(truth.q_wxyz, (a[0], a[1], a[2] - self._g))
         if self.noise_scale == 0.0:
             return ImuSample(truth.time_us, truth.rate_frd_radps, specific)
         if dt_s != self._sigmas_dt_s:

@@ -17,6 +17,7 @@ from sim.frames import (
     quat_multiply,
     quat_normalize,
     quat_rotate,
+    quat_rotate_inverse,
     quat_to_euler,
 )
 
@@ -82,6 +83,14 @@ def test_product_composes_rotations(e1, e2, v):
 def test_conjugate_undoes_rotation():
     q = quat_from_euler(0.3, -0.2, 1.1)
     assert quat_multiply(q, quat_conjugate(q)) == pytest.approx(QUAT_IDENTITY, abs=1e-15)
+
+
+@settings(max_examples=50)
+@given(angles, vectors)
+def test_inverse_rotation_is_the_conjugates_bit_for_bit(euler, v):
+    q = quat_from_euler(*euler)
+    assert quat_rotate_inverse(q, v) == quat_rotate(quat_conjugate(q), v)
+    assert quat_rotate(q, quat_rotate_inverse(q, v)) == pytest.approx(v, abs=1e-9 * (1 + max(map(abs, v))))
 
 
 def test_yaw_of_ninety_degrees_turns_north_to_east():
