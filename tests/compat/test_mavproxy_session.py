@@ -23,11 +23,12 @@ def test_mavproxy_downloads_parameters_arms_and_takes_off(tmp_path):
             console.send("param set COM_DISARM_PRFLT 0")
             assert console.show_until("COM_DISARM_PRFLT", 0.0)
             console.send("arm throttle")
-            # Its ACK, or the armed heartbeat: on a busy machine MAVProxy's socket buffer overflows now and then
-            # (at 5x the GCS link carries ~1000 messages a second), and the kernel drops the datagram that held the ACK.
+            # Each command's ACK, or the heartbeat that shows it taken: on a busy machine MAVProxy's socket buffer
+            # overflows now and then (at 5x the GCS link carries ~1000 messages a second), and the kernel drops the
+            # datagram that held the ACK.
             console.expect(r"COMPONENT_ARM_DISARM: ACCEPTED|> ARMED$")
             console.send("takeoff 2")
-            console.expect(r"NAV_TAKEOFF: ACCEPTED")
+            console.expect(r"NAV_TAKEOFF: ACCEPTED|Mode TAKEOFF$")
             console.expect(r"Takeoff complete, holding", timeout_s=20)
             console.send("status GLOBAL_POSITION_INT")
             relative_mm = int(console.expect(r"GLOBAL_POSITION_INT \{.*relative_alt : (-?\d+)").group(1))
