@@ -81,6 +81,12 @@ def upload(client: LinkClient, target: tuple[int, int], items: list, stop_at: in
             elif last_sent is not None:
                 client.send(last_sent)  # our item, the next request or the final ACK was lost
             continue
+        if msg.get_type() == "MISSION_ACK" and msg.type == M.MAV_MISSION_ACCEPTED and items and not requests \
+                and not resume:
+            # The last upload's: the vehicle answers a repeated last item with its ACK again, and a wait that
+            # returned on another message (MISSION_CURRENT) left that second ACK queued. This upload's ACCEPTED
+            # comes after its items were asked for.
+            continue
         heard_s = client.sim_time_s
         if msg.get_type() == "MISSION_ACK":
             return msg.type, requests, msg.arrived_sim_s - started
