@@ -32,7 +32,7 @@ from gcs.rerun_plan import log_plan
 from gcs.run_folder import write_plan_files
 from sim import vec3
 from sim.clock import parse_speedup
-from sim.environment import parse_wind
+from sim.environment import WindSetting, parse_wind
 from sim.errors import UserError
 from sim.geodesy import LocalProjection
 from sim.mavlink import INSTANCE_MAX, px4_ports
@@ -91,19 +91,8 @@ def run(args: argparse.Namespace) -> int:
         return run_fleet(args)
     args.mode = args.mode or "mission"
     wall_start_s = time.monotonic()
-    if not 0 <= args.instance <= INSTANCE_MAX:
-        raise UserError(f"--instance {args.instance}: must be in [0, {INSTANCE_MAX}]")
-    system_id = args.instance + 1 if args.sysid is None else args.sysid
-    if not 1 <= system_id <= 254:
-        raise UserError(f"--sysid {system_id}: a vehicle's MAVLink system id is 1 to 254")
+    system_id, wind = _vehicle_from_args(args)
     world_map = load_map(args.map)
-    wind = None if args.wind is None else parse_wind(args.wind)
-    if wind is not None and not args.spawn_autopilot:
-        raise UserError("--wind sets a spawned autopilot's wind: add --spawn-autopilot "
-                        "(or set SIM_WIND_* on the vehicle)")
-    if args.fail and not args.spawn_autopilot:
-        raise UserError("--fail injects failures into a spawned autopilot: add --spawn-autopilot "
-                        "(or send MAV_CMD_INJECT_FAILURE to the vehicle)")
     options = plan_options_from_args(args)
     start_enu_m, goal_enu_m = endpoints_from_args(args, world_map)
     world = World(world_map, margin_m=options.margin_m)
@@ -166,6 +155,23 @@ def run(args: argparse.Namespace) -> int:
         print(f"{args.prog}: error: flight failed: {failure}", file=sys.stderr)
         return EXIT_INTERRUPTED if interrupted else 1
     return 0 if summary.reached_goal else 1
+
+
+def _vehicle_from_args(args: argparse.Namespace) -> tuple[int, WindSetting | None]:
+    """The vehicle's system id and the wind to spawn it in; UserError for a flag the vehicle cannot take."""
+    if not 0 <= args.instance <= INSTANCE_MAX:
+        raise UserError(f"--instance {args.instance}: must be in [0, {INSTANCE_MAX}]")
+    system_id = args.instance + 1 if args.sysid is None else args.sysid
+    if not 1 <= system_id <= 254:
+        raise UserError(f"--sysid {system_id}: a vehicle's MAVLink system id is 1 to 254")
+    wind = None if args.wind is None else parse_wind(args.wind)
+    if wind is not None and not args.spawn_autopilot:
+        raise UserError("--wind sets a spawned autopilot's wind: add --spawn-autopilot "
+                        "(or set SIM_WIND_* on the vehicle)")
+    if args.fail and not args.spawn_autopilot:
+        raise UserError("--fail injects failures into a spawned autopilot: add --spawn-autopilot "
+                        "(or send MAV_CMD_INJECT_FAILURE to the vehicle)")
+    return system_id, wind
 
 
 def _fly(link: FlightLink, inputs: FlightInputs, record: FlightRecord,
