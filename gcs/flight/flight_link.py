@@ -146,6 +146,16 @@ class FlightLink:
             ticker()
         return messages
 
+    def listen_until(self, done: Callable[[], bool], timeout_s: float) -> bool:
+        """`listen` until `done()` or for `timeout_s` of wall time (a lost link brings no vehicle time); whether
+        `done()` came."""
+        deadline_s = self._wall_clock_s() + timeout_s
+        while not done():
+            if self._wall_clock_s() > deadline_s:
+                return False
+            self.listen(WAIT_PUMP_S)
+        return True
+
     def _check_alive(self, now_s: float) -> None:
         if now_s - self._last_pump_wall_s > LISTEN_GAP_S:
             # We were busy (planning): what the socket kept is not the whole story, so the wait starts now.
@@ -174,11 +184,9 @@ class FlightLink:
         silent_s = now_s - self._last_heartbeat_wall_s
         self.on_note(f"no heartbeat from system {system} for {silent_s:.0f} s: waiting for it")
         silent_from_us, heard = self.view.time_us, self.view.heartbeats
-        deadline_s = now_s + STALL_WAIT_S
-        while self.view.heartbeats == heard and self._wall_clock_s() < deadline_s:
-            self.listen(WAIT_PUMP_S)
+        back = self.listen_until(lambda: self.view.heartbeats != heard, STALL_WAIT_S)
         moved_us = self.view.time_us - silent_from_us
-        if self.view.heartbeats == heard or moved_us >= HEARTBEAT_LOSS_S * 1e6:
+        if not back or moved_us >= HEARTBEAT_LOSS_S * 1e6:
             raise LinkLostError(f"link lost: no heartbeat from system {system} for {HEARTBEAT_LOSS_S:.0f} s")
         back_s = self._wall_clock_s()
         self.on_note(f"system {system} is back after {back_s - self._last_heartbeat_wall_s:.1f} s of silence, its "

@@ -16,20 +16,17 @@ LINK_REGAIN_WAIT_S = 20.0
 REGAINED_HEARTBEATS = 2
 SETTLE_US = 2_000_000
 """Vehicle time to listen once the link is back: its mode in a heartbeat or two, its STATUSTEXTs."""
-_LISTEN_S = 0.02
 
 
 def after_link_loss(link: FlightLink, watch: FailoverWatch, wait_s: float = LINK_REGAIN_WAIT_S) -> Failover:
     view = link.view
     heard = view.heartbeats
-    deadline_s = link.wall_s() + wait_s
-    while view.heartbeats < heard + REGAINED_HEARTBEATS:
-        if link.wall_s() > deadline_s:
+    link.tickers.append(watch.observe)  # it looks at the vehicle's time after every read
+    try:
+        if not link.listen_until(lambda: view.heartbeats >= heard + REGAINED_HEARTBEATS, wait_s):
             return watch.report(link_lost=True, regained=False)
-        link.listen(_LISTEN_S)
-        watch.observe()
-    settled_us = view.time_us + SETTLE_US
-    while view.time_us < settled_us and link.wall_s() <= deadline_s + wait_s:
-        link.listen(_LISTEN_S)
-        watch.observe()
-    return watch.report(link_lost=True)
+        settled_us = view.time_us + SETTLE_US
+        link.listen_until(lambda: view.time_us >= settled_us, wait_s)
+        return watch.report(link_lost=True)
+    finally:
+        link.tickers.remove(watch.observe)
