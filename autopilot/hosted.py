@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 from autopilot.assembly import Spawn, assemble_vehicle
 from autopilot.failure.schedule import parse_failure
-from autopilot.instance_state import InstanceState, restore_fence, restore_mission, restore_params
+from autopilot.instance_state import InstanceState, restore_fence, restore_mission, restore_params, restore_rally
 from autopilot.link import UdpLink
 from autopilot.params import ParamStore, load_params_file
 from autopilot.run_report import RunReport
@@ -32,6 +32,7 @@ from sim.mavlink.signing import SigningClock
 from sim.mavlink.signing_key import read_key_file
 
 if TYPE_CHECKING:
+    from autopilot.mission.fence import RallyStore
     from autopilot.mission.store import MissionStore
     from autopilot.rerun_log import AutopilotRerunLog
 
@@ -109,7 +110,8 @@ def host_vehicle(args: argparse.Namespace, place: Placement) -> HostedVehicle:
     if state_dir is not None and not args.reset_params:
         restore_mission(state_dir, mission.store)
         restore_fence(state_dir, vehicle.fence_store)
-    signing, state = _signing(args, state_dir, vehicle, mission.store)
+        restore_rally(state_dir, mission.server.rally)
+    signing, state = _signing(args, state_dir, vehicle, mission.store, mission.server.rally)
     tlog = report = None
     if place.run_dir is not None:
         try:
@@ -146,8 +148,8 @@ def default_state_dir(args: argparse.Namespace, instance: int, hosts_several: bo
     return None
 
 
-def _signing(args: argparse.Namespace, state_dir: StateDir | None, vehicle: Vehicle,
-             mission: "MissionStore") -> tuple[SigningGate, InstanceState | None]:
+def _signing(args: argparse.Namespace, state_dir: StateDir | None, vehicle: Vehicle, mission: "MissionStore",
+             rally: "RallyStore") -> tuple[SigningGate, InstanceState | None]:
     """The signing policy with its key (--signing-key, else one provisioned earlier) and the state keeper."""
     stored = state_dir.load_signing() if state_dir is not None else SigningState(None, 0)
     key = read_key_file(args.signing_key) if args.signing_key is not None else stored.key
@@ -155,7 +157,7 @@ def _signing(args: argparse.Namespace, state_dir: StateDir | None, vehicle: Vehi
     state = None
     if state_dir is not None:
         state = InstanceState(state_dir, vehicle.store, mission, clock, stored.key, time.monotonic, args.reset_params,
-                              vehicle.fence_store)
+                              vehicle.fence_store, rally)
         for problem in state_dir.problems:
             print(f"treehop-autopilot: state folder {state_dir.path}: {problem}", file=sys.stderr)
     gate = SigningGate(vehicle.store, clock, key, vehicle.system_id, armed=lambda: vehicle.commander.armed,

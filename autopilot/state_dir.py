@@ -1,13 +1,13 @@
 """The state folder: what one instance keeps across restarts, as PX4 SITL keeps a folder per instance.
 
-Three files, each replaced whole and atomically (written to a temporary file in the same folder,
+Its files, each replaced whole and atomically (written to a temporary file in the same folder,
 fsync'ed, renamed over the old one, then the folder fsync'ed), so a kill at any moment leaves the
 old file or the new one, never a mix:
 - `params.json`: the parameters that differ from their defaults;
 - `mission.bin`: the stored mission, each item in MISSION_ITEM_INT's encoding (floats as float32
   bits, so it comes back bit for bit), with a CRC32 of the whole;
-- `fence.bin`: the uploaded geofence (mission type FENCE), in the same encoding (PX4 keeps its fence in
-  the dataman beside the mission, so it survives a restart too);
+- `fence.bin` and `rally.bin`: the uploaded geofence and rally points (mission types FENCE and RALLY), in the
+  same encoding (PX4 keeps both in the dataman beside the mission, so they survive a restart too);
 - `mavlink-signing.bin` (mode 0600, as PX4's key file): 32 bytes of key (zeros when the key came
   from --signing-key, which is never copied) and the signing timestamp, uint64 little endian.
 A file that is unreadable or fails its check is set aside as `NAME.bad` and reported, and the
@@ -27,8 +27,8 @@ from sim.mavlink import MissionItem
 from sim.mavlink.signing import DISABLED_KEY, KEY_BYTES
 
 PARAMS_FILE, MISSION_FILE, SIGNING_FILE = "params.json", "mission.bin", "mavlink-signing.bin"
-FENCE_FILE = "fence.bin"
-_MISSION_MAGIC, _FENCE_MAGIC = b"THM1", b"THF1"
+FENCE_FILE, RALLY_FILE = "fence.bin", "rally.bin"
+_MISSION_MAGIC, _FENCE_MAGIC, _RALLY_MAGIC = b"THM1", b"THF1", b"THR1"
 _ITEM = struct.Struct("<HBHBBffffiifB")
 _COUNT = struct.Struct("<I")
 _CRC = struct.Struct("<I")
@@ -59,7 +59,7 @@ class SigningState:
 
 
 class StateDir:
-    """Load and save one instance's parameters, mission, fence and signing state."""
+    """Load and save one instance's parameters, mission, fence, rally points and signing state."""
 
     def __init__(self, path: Path) -> None:
         try:
@@ -96,6 +96,12 @@ class StateDir:
 
     def save_fence(self, items: tuple[MissionItem, ...]) -> None:
         self._save_items(FENCE_FILE, _FENCE_MAGIC, items)
+
+    def load_rally(self) -> tuple[MissionItem, ...]:
+        return self._load_items(RALLY_FILE, _RALLY_MAGIC, "not a rally file")
+
+    def save_rally(self, items: tuple[MissionItem, ...]) -> None:
+        self._save_items(RALLY_FILE, _RALLY_MAGIC, items)
 
     def _load_items(self, name: str, magic: bytes, what: str) -> tuple[MissionItem, ...]:
         data = self._read(name)

@@ -2,7 +2,8 @@
 
 PX4 keeps both beside the mission: each replaced only by a whole accepted upload, downloaded as it was
 uploaded, and read by the parts that use them (the geofence check, RTL's choice of a rally point) in a
-typed form. treehop stores them the same way; nothing enforces the fence yet.
+typed form. treehop stores them the same way; the geofence check reads the fence, and nothing reads the rally
+points yet.
 
     store = FenceStore()
     store.replace(items)              # raises PlanError (one line) when the items do not form a fence

@@ -4,14 +4,15 @@ import math
 
 import pytest
 
-from autopilot.instance_state import InstanceState, restore_fence, restore_mission, restore_params
-from autopilot.mission.fence import FenceStore
+from autopilot.instance_state import InstanceState, restore_fence, restore_mission, restore_params, restore_rally
+from autopilot.mission.fence import FenceStore, RallyStore
 from autopilot.mission.store import MissionStore
 from autopilot.params import ParamStore
 from autopilot.state_dir import (
     FENCE_FILE,
     MISSION_FILE,
     PARAMS_FILE,
+    RALLY_FILE,
     SIGNING_FILE,
     SigningState,
     StateDir,
@@ -36,6 +37,12 @@ def fence_items(vertices: int = 4) -> tuple[MissionItem, ...]:
     circle = MissionItem(vertices, MavFrame.GLOBAL, MavCmd.NAV_FENCE_CIRCLE_EXCLUSION, 0, 1, 12.5, 0.0, 0.0, 0.0,
                          473977900, 85456000, 0.0, MavMissionType.FENCE)
     return (*polygon, circle)
+
+
+def rally_items(frame: MavFrame = MavFrame.GLOBAL_RELATIVE_ALT) -> tuple[MissionItem, ...]:
+    """Two safe points, as QGC uploads them."""
+    return tuple(MissionItem(i, frame, MavCmd.NAV_RALLY_POINT, 0, 1, 0.0, 0.0, 0.0, 0.0, 473977420 + 700 * i,
+                             85455940 - 300 * i, 12.0 + i, MavMissionType.RALLY) for i in range(2))
 
 
 def test_mission_round_trips_bit_for_bit(tmp_path) -> None:
@@ -68,6 +75,34 @@ def test_fence_round_trips_and_is_restored_with_its_polygons_and_circles(tmp_pat
     assert [c.radius_m for c in fence.fence.circles] == [12.5] and not fence.fence.circles[0].inclusion
 
 
+def test_rally_points_are_saved_when_replaced_and_restored(tmp_path) -> None:
+    rally = RallyStore()
+    keeper = InstanceState(StateDir(tmp_path), ParamStore.default(), MissionStore(), SigningClock(lambda: 1.5e9), None,
+                           lambda: 0.0, rally=rally)
+    keeper.update()
+    assert keeper.saves == 0 and not (tmp_path / RALLY_FILE).exists()
+    rally.replace(rally_items())
+    keeper.update()
+    keeper.update()
+    assert keeper.saves == 1
+    fresh = RallyStore()
+    restore_rally(StateDir(tmp_path), fresh)
+    assert [i.wire_fields() for i in fresh.items] == [i.wire_fields() for i in rally_items()]
+    assert fresh.points == rally.points
+    rally.clear()
+    keeper.update()
+    assert keeper.saves == 2 and StateDir(tmp_path).load_rally() == ()
+
+
+def test_a_stored_rally_point_this_version_refuses_is_reported_and_none_applied(tmp_path) -> None:
+    state = StateDir(tmp_path)
+    state.save_rally(rally_items(MavFrame.LOCAL_NED))  # a local frame: refused at upload
+    rally = RallyStore()
+    restore_rally(state, rally)
+    assert rally.items == () and len(state.problems) == 1
+    assert state.problems[0].startswith("stored rally points skipped: Rally: item 0 needs a global frame")
+
+
 def test_a_stored_fence_this_version_refuses_is_reported_and_not_applied(tmp_path) -> None:
     state = StateDir(tmp_path)
     state.save_fence(fence_items(vertices=2))  # a two-vertex polygon: refused at upload, so never flown
@@ -78,12 +113,13 @@ def test_a_stored_fence_this_version_refuses_is_reported_and_not_applied(tmp_pat
 
 @pytest.mark.parametrize("name, content", [(PARAMS_FILE, b"{not json"), (PARAMS_FILE, b'{"params": {"A": "x"}}'),
                                            (MISSION_FILE, b"THM1\x05\x00\x00\x00junk"), (SIGNING_FILE, b"short"),
-                                           (FENCE_FILE, b"THM1\x00\x00\x00\x00\x00\x00\x00\x00")])
+                                           (FENCE_FILE, b"THM1\x00\x00\x00\x00\x00\x00\x00\x00"),
+                                           (RALLY_FILE, b"THF1\x00\x00\x00\x00\x00\x00\x00\x00")])
 def test_a_bad_file_is_set_aside_and_reported(tmp_path, name: str, content: bytes) -> None:
     (tmp_path / name).write_bytes(content)
     state = StateDir(tmp_path)
     assert not state.load_params() and not state.load_mission() and state.load_signing().key is None
-    assert not state.load_fence()
+    assert not state.load_fence() and not state.load_rally()
     assert (tmp_path / f"{name}.bad").read_bytes() == content and not (tmp_path / name).exists()
     assert len(state.problems) == 1 and name in state.problems[0]
 
@@ -154,9 +190,10 @@ def test_reset_writes_the_defaults_over_the_stored_state(tmp_path) -> None:
     state.save_params({"MPC_XY_CRUISE": 2.0})
     state.save_mission(items(3))
     state.save_fence(fence_items())
+    state.save_rally(rally_items())
     keeper = InstanceState(state, ParamStore.default(), MissionStore(), SigningClock(lambda: 1.5e9), None,
-                           lambda: 0.0, reset=True, fence=FenceStore())
+                           lambda: 0.0, reset=True, fence=FenceStore(), rally=RallyStore())
     keeper.update()
-    assert keeper.saves == 3
+    assert keeper.saves == 4
     assert StateDir(tmp_path).load_params() == {} and StateDir(tmp_path).load_mission() == ()
-    assert StateDir(tmp_path).load_fence() == ()
+    assert StateDir(tmp_path).load_fence() == () and StateDir(tmp_path).load_rally() == ()
