@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcs.mission.encode import DEFAULT_WAYPOINT_SPACING_S, MissionGeometry, encode_mission
+from gcs.planner.box_grid import BoxGrid
 from gcs.planner.config import PlannerConfig, PlannerName
 from gcs.planner.rrt_star import CostSample, RrtStar, RrtStarResult, path_length_m
 from gcs.planner.simplify import reduce_vertices, shortcut, tighten
@@ -119,9 +120,10 @@ def plan_flight(
     config = planner_config(options, float(np.linalg.norm(goal - start)))
     planning_world, check_world = _nested_worlds(world, start, goal)
     rng = np.random.default_rng(options.seed)
-    motion = MotionValidator(planning_world)
+    grid = BoxGrid(planning_world)
+    motion = MotionValidator(planning_world, grid)
     bounds = (planning_world.free_min_m, planning_world.free_max_m)
-    result = _solve(config, StateValidityChecker(planning_world), motion, bounds, clock, start, goal, rng)
+    result = _solve(config, StateValidityChecker(planning_world, grid), motion, bounds, clock, start, goal, rng)
     raw_path = _solved_path(result, config)
     short_path = simplify_path(raw_path, config, motion, rng)
     checked = free_spline(short_path, check_world, config.spline_spacing_m)

@@ -1,23 +1,27 @@
 """OMPL's split of validity checking over sim.world.World: states in one class, motions in another.
 
-Both count their queries, so the planner can report how much checking it did.
+One point or one segment at a time goes through the planner's grid of nearby boxes on plain floats
+(`box_grid`), batches through World's vectorised kernels; both give World's answers. Both classes count
+their queries, so the planner can report how much checking it did.
 """
 
 import numpy as np
 
+from gcs.planner.box_grid import BoxGrid
 from sim.world import World
 
 
 class StateValidityChecker:
     """Is an ENU point (metres) in open free space of the inflated world."""
 
-    def __init__(self, world: World) -> None:
+    def __init__(self, world: World, grid: BoxGrid | None = None) -> None:
         self.world = world
         self.checks = 0
+        self._grid = BoxGrid(world) if grid is None else grid  # a validator of the other kind may share it
 
     def is_valid(self, point_enu_m: np.ndarray) -> bool:
         self.checks += 1
-        return self.world.point_free(point_enu_m)
+        return self._grid.point_free(tuple(np.asarray(point_enu_m, dtype=float).tolist()))
 
     def are_valid(self, points_enu_m: np.ndarray) -> np.ndarray:
         """bool (N,) for points (N, 3)."""
@@ -28,13 +32,15 @@ class StateValidityChecker:
 class MotionValidator:
     """Is the straight segment between two ENU points free (exact slab test, endpoints included)."""
 
-    def __init__(self, world: World) -> None:
+    def __init__(self, world: World, grid: BoxGrid | None = None) -> None:
         self.world = world
         self.checks = 0
+        self._grid = BoxGrid(world) if grid is None else grid  # a validator of the other kind may share it
 
     def check_motion(self, a_enu_m: np.ndarray, b_enu_m: np.ndarray) -> bool:
         self.checks += 1
-        return bool(self.world.segment_free(np.asarray(a_enu_m, dtype=float), np.asarray(b_enu_m, dtype=float)))
+        return self._grid.segment_free(tuple(np.asarray(a_enu_m, dtype=float).tolist()),
+                                       tuple(np.asarray(b_enu_m, dtype=float).tolist()))
 
     def check_motions(self, a_enu_m: np.ndarray, b_enu_m: np.ndarray) -> np.ndarray:
         """bool (N,) for segments a[i] -> b[i], a and b (N, 3); a may be one point (3,) shared by all."""
