@@ -73,9 +73,9 @@ class RrtStar:
     def solve(self, start_enu_m: np.ndarray, goal_enu_m: np.ndarray, rng: np.random.Generator) -> RrtStarResult:
         start = np.asarray(start_enu_m, dtype=float)
         goal = np.asarray(goal_enu_m, dtype=float)
+        began_s = self._clock()
         run = _Run(self.config, self._checker, self._motion, start, goal)
         sampler = GoalBiasedSampler(self.config, self._checker, start, goal, self._bounds, rng)
-        began_s = self._clock()
         deadline_s = math.inf if self.config.time_budget_s is None else began_s + self.config.time_budget_s
         iteration = 0
         convergence = _Convergence(self.config.converge_iterations, self.config.converge_fraction)
@@ -148,17 +148,17 @@ class _Run:
         """One iteration: extend a tree toward a sample (the trees take turns); True when a node was added."""
         side = (iteration - 1) % len(self.trees)
         other_root = self.trees[1 - side].pos_enu_m[0] if len(self.trees) == 2 else None
-        connecting = self._connecting(iteration)
-        extend = self._chain if connecting else self._extend
-        node = extend(self.trees[side], sampler.sample(other_root), iteration)
-        if node is None:
+        target = sampler.sample(other_root)
+        if not self._connecting(iteration):
+            return self._extend(side, target, iteration) is not None
+        tip = self._chain(self.trees[side], target, iteration)
+        if tip is None:
             return False
         if len(self.trees) == 2:
-            self._join_trees(side, node)
-            if connecting:
-                self._connect_toward(1 - side, self.trees[side].pos_enu_m[node], iteration)
+            self._join_trees(side, tip)
+            self._connect_toward(1 - side, self.trees[side].pos_enu_m[tip], iteration)
         else:
-            self._note_goal(node)
+            self._note_goal(tip)
         return True
 
     def _connecting(self, iteration: int) -> bool:
@@ -167,8 +167,13 @@ class _Run:
         fewer checks, and the rewiring that follows repairs the trees' costs where the informed samples land."""
         return iteration <= self.config.connect_iterations and self.connections.count == 0
 
-    def _extend(self, tree: Tree, target: np.ndarray, iteration: int) -> int | None:
-        """The RRT* step toward `target`: steer, choose the cheapest free parent, rewire; the new node or None."""
+    def _extend(self, side: int, target: np.ndarray, iteration: int) -> int | None:
+        """The RRT* step of tree `side` toward `target`: steer, choose the cheapest free parent, rewire, then
+        join the other tree or reach the goal; the new node or None.
+
+        The edges to the neighbours and (bidirectional) the joins to the other tree start at the new node, so
+        they are checked as one batch: numpy pays per call more than per segment."""
+        tree = self.trees[side]
         squared_m2 = tree.squared_distances(target)
         nearest = int(np.argmin(squared_m2))
         distance_m = math.sqrt(float(squared_m2[nearest]))
@@ -177,12 +182,14 @@ class _Run:
         new = tree.pos_enu_m[nearest] + (target - tree.pos_enu_m[nearest]) * min(1.0, self.config.step_m / distance_m)
         if not self.checker.is_valid(new):
             return None
-        radius_m = self.config.radius_m(tree.size)
         to_new_m2 = tree.squared_distances(new)
-        near = self._nearest_within(to_new_m2, radius_m)
+        near = self._nearest_within(to_new_m2, self.config.radius_m(tree.size))
         if nearest not in near:
             near = np.append(near, nearest)
-        free = self.motion.check_motions(new, tree.pos_enu_m[near])
+        joins = self._join_candidates(side, new) if len(self.trees) == 2 else None
+        ends = tree.pos_enu_m[near] if joins is None else np.vstack([tree.pos_enu_m[near], joins.local_enu_m])
+        free = self.motion.check_motions(new, ends)
+        free, joins_free = free[: len(near)], free[len(near) :]
         if not free[near == nearest][0]:
             return None  # the paper rejects a new node whose edge from its nearest node collides
         near, edge_m = near[free], np.sqrt(to_new_m2[near[free]])
@@ -192,6 +199,12 @@ class _Run:
         via_new_m = tree.cost_m[node] + edge_m
         for index in np.flatnonzero(via_new_m < tree.cost_m[near] - 1e-12):
             tree.rewire(int(near[index]), node, float(via_new_m[index]), iteration)
+        if joins is None:
+            self._note_goal(node)
+        else:
+            if joins.far:  # alone: its segment would widen the batch's bounding box over the whole map
+                joins_free = np.append(joins_free, self.motion.check_motion(new, joins.ends_enu_m[-1]))
+            self._join(side, node, joins, joins_free)
         return node
 
     def _nearest_within(self, squared_m2: np.ndarray, radius_m: float) -> np.ndarray:
@@ -209,28 +222,36 @@ class _Run:
         if gap_m <= self._goal_reach_m() and self.motion.check_motion(point, self.goal):
             self._connect(node, -1, gap_m)
 
-    def _join_trees(self, side: int, node: int) -> None:
-        """Join the new node to the other tree's nodes within the rewiring radius and its nearest one, when free.
-
-        Only the join cheapest as the costs stand now is kept: the others share this node's cost-to-come.
-        """
-        tree, other = self.trees[side], self.trees[1 - side]
-        point = tree.pos_enu_m[node]
+    def _join_candidates(self, side: int, point: np.ndarray) -> "_JoinCandidates":
+        """The other tree's nodes a new node at `point` of tree `side` may join: those within the rewiring
+        radius, and its nearest one when within reach."""
+        other = self.trees[1 - side]
         squared_m2 = other.squared_distances(point)
         nearest = int(np.argmin(squared_m2))
-        self.closest_m = min(self.closest_m, math.sqrt(float(squared_m2[nearest])))
         candidates = self._nearest_within(squared_m2, self.config.radius_m(other.size))
-        if nearest not in candidates and squared_m2[nearest] <= self._goal_reach_m() ** 2:
+        far = nearest not in candidates and bool(squared_m2[nearest] <= self._goal_reach_m() ** 2)
+        if far:
             candidates = np.append(candidates, nearest)
+        return _JoinCandidates(candidates, other.pos_enu_m[candidates], far, squared_m2,
+                               math.sqrt(float(squared_m2[nearest])))
+
+    def _join(self, side: int, node: int, joins: "_JoinCandidates", free: np.ndarray) -> None:
+        """Join `node` to the candidate whose segment is `free` and cheapest as the costs stand now: the
+        others share this node's cost-to-come."""
+        self.closest_m = min(self.closest_m, joins.nearest_m)
+        candidates = joins.candidates[free]
         if len(candidates) == 0:
             return
-        candidates = candidates[self.motion.check_motions(point, other.pos_enu_m[candidates])]
-        if len(candidates) == 0:
-            return
-        gap_m = np.sqrt(squared_m2[candidates])
-        best = int(np.argmin(other.cost_m[candidates] + gap_m))
+        gap_m = np.sqrt(joins.squared_m2[candidates])
+        best = int(np.argmin(self.trees[1 - side].cost_m[candidates] + gap_m))
         start_node, goal_node = (node, int(candidates[best])) if side == 0 else (int(candidates[best]), node)
         self._connect(start_node, goal_node, float(gap_m[best]))
+
+    def _join_trees(self, side: int, node: int) -> None:
+        """Join node `node` of tree `side` to the other tree wherever the segment is free (see `_join`)."""
+        point = self.trees[side].pos_enu_m[node]
+        joins = self._join_candidates(side, point)
+        self._join(side, node, joins, self.motion.check_motions(point, joins.ends_enu_m))
 
     def _connect_toward(self, side: int, target: np.ndarray, iteration: int) -> None:
         """Grow tree `side` from its nearest node toward `target` as far as free; its tip then tries to join."""
@@ -298,6 +319,23 @@ class _Run:
             state_checks=state_checks,
             motion_checks=motion_checks,
         )
+
+
+@dataclass(frozen=True, slots=True)
+class _JoinCandidates:
+    """Nodes `candidates` of the other tree at `ends_enu_m`, the last one beyond the rewiring radius when
+    `far`; `squared_m2` from the point to all its nodes, `nearest_m` to its nearest."""
+
+    candidates: np.ndarray
+    ends_enu_m: np.ndarray
+    far: bool
+    squared_m2: np.ndarray
+    nearest_m: float
+
+    @property
+    def local_enu_m(self) -> np.ndarray:
+        """The candidates within the rewiring radius."""
+        return self.ends_enu_m[:-1] if self.far else self.ends_enu_m
 
 
 class _Connections:

@@ -94,7 +94,8 @@ class GoalBiasedSampler:
         a gap under a beam) that uniform sampling almost never hits; in open maps few pass, at a bounded cost."""
         ends = self._rng.uniform(self._box_min, self._box_max, size=(max(8 * most, self._bridge_pairs), 3))
         other = ends + self._rng.normal(0.0, self._config.bridge_sigma_m, size=ends.shape)
-        blocked = ~self._checker.are_valid(ends) & ~self._checker.are_valid(other)
+        blocked = ~self._checker.are_valid(ends)
+        blocked[blocked] = ~self._checker.are_valid(other[blocked])  # the other end matters only where one is blocked
         middle = 0.5 * (ends[blocked] + other[blocked])
         return middle[self._checker.are_valid(middle)][:most] if len(middle) else middle
 

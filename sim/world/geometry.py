@@ -62,13 +62,29 @@ def fan_hits_any_box(origin_m: np.ndarray, ends_m: np.ndarray, lows: np.ndarray,
     """(S,) bool: segment origin -> ends[i] meets at least one closed box, for segments sharing one origin (3,).
 
     A planner's new node and its neighbours form such a fan within a small ball, so the boxes are culled
-    once by the fan's bounding box before the batch test runs against the few that remain.
+    once by the fan's bounding box, and the few that remain are tested against every segment at once
+    (the pairs' slab test as `_slab_hits`, in a third of its numpy calls: a fan is small, and numpy pays
+    per call).
     """
     if len(ends_m) == 0 or len(lows) == 0:
         return np.zeros(len(ends_m), dtype=bool)
-    lo, hi = np.minimum(ends_m.min(axis=0), origin_m), np.maximum(ends_m.max(axis=0), origin_m)
-    near = np.flatnonzero(np.all((lo <= highs) & (hi >= lows), axis=1))
-    return segments_hit_any_box(np.broadcast_to(origin_m, ends_m.shape), ends_m, lows[near], highs[near])
+    seg_lo, seg_hi = np.minimum(ends_m, origin_m), np.maximum(ends_m, origin_m)
+    near = np.flatnonzero(((seg_lo.min(axis=0) <= highs) & (seg_hi.max(axis=0) >= lows)).all(axis=1))
+    if near.size == 0:
+        return np.zeros(len(ends_m), dtype=bool)
+    if near.size * len(ends_m) > PAIR_CHUNK:
+        return segments_hit_any_box(np.broadcast_to(origin_m, ends_m.shape), ends_m, lows[near], highs[near])
+    lows, highs = lows[near], highs[near]
+    overlap = ((seg_lo[:, None, :] <= highs) & (seg_hi[:, None, :] >= lows)).all(axis=2)
+    direction = (ends_m - origin_m)[:, None, :]
+    moving = direction != 0.0
+    safe_direction = np.where(moving, direction, 1.0)
+    with np.errstate(over="ignore"):  # a subnormal direction component gives +-inf, the right limit
+        t_low = (lows - origin_m) / safe_direction
+        t_high = (highs - origin_m) / safe_direction
+    t_enter = np.where(moving, np.minimum(t_low, t_high), 0.0).max(axis=2)
+    t_exit = np.where(moving, np.maximum(t_low, t_high), 1.0).min(axis=2)
+    return (overlap & (t_enter <= t_exit)).any(axis=1)
 
 
 def point_in_any_box(point_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> bool:

@@ -82,6 +82,8 @@ class World:
         ends = _as_points(ends_m)
         if not self._inside_free_boundary_one(origin):
             return np.zeros(len(ends), dtype=bool)
+        if len(ends) and self._inside_free_boundary_box(ends.min(axis=0), ends.max(axis=0)):
+            return ~geometry.fan_hits_any_box(origin, ends, self.inflated_min_m, self.inflated_max_m)
         free = self.inside_free_boundary(ends)
         free[free] = ~geometry.fan_hits_any_box(origin, ends[free], self.inflated_min_m, self.inflated_max_m)
         return free
@@ -99,6 +101,10 @@ class World:
         x, y, z = point_m.tolist()
         (x0, y0, z0), (x1, y1, z1) = self._free_bounds
         return x0 < x < x1 and y0 < y < y1 and z0 < z < z1
+
+    def _inside_free_boundary_box(self, lo_m: np.ndarray, hi_m: np.ndarray) -> bool:
+        # A fan's bounding box strictly inside: every end is, without a comparison per end.
+        return self._inside_free_boundary_one(lo_m) and self._inside_free_boundary_one(hi_m)
 
     def segments_free(self, a_m: np.ndarray, b_m: np.ndarray) -> np.ndarray:
         """(N,) bool for segments a[i]->b[i] ((N, 3) each): exact, against every inflated block.
