@@ -14,7 +14,7 @@ from sim.world import World
 
 MAX_CELLS = 4096  # the grid's size bound: the cell grows with the map
 MIN_CELL_M = 1.0  # below this a short segment would span many cells for few boxes
-MAX_SEGMENT_CELLS = 64  # a segment whose bounding box spans more cells goes to World's batch test
+MAX_SEGMENT_CELLS = 64  # a segment whose bounding box spans more cells (and boxes) goes to World's numpy test
 
 Point = Vec3
 BoxBounds = tuple[float, float, float, float, float, float]  # x0, y0, z0, x1, y1, z1
@@ -83,15 +83,20 @@ class BoxGrid:
         lo: Point = (min(a[0], b[0]), min(a[1], b[1]), min(a[2], b[2]))
         hi: Point = (max(a[0], b[0]), max(a[1], b[1]), max(a[2], b[2]))
         xs, ys, zs = self._cell_ranges(lo, hi)
-        if len(xs) * len(ys) * len(zs) > MAX_SEGMENT_CELLS:
+        cell_count = len(xs) * len(ys) * len(zs)
+        nearby: range | set[int]
+        if cell_count > len(self._boxes):
+            nearby = range(len(self._boxes))  # a long segment in a map of few boxes: all of them are fewer
+        elif cell_count > MAX_SEGMENT_CELLS:
             return self._world.segment_free(a, b)
-        cells, ny, nz = self._cells, self._shape[1], self._shape[2]
-        nearby: set[int] = set()
-        for x in xs:
-            for y in ys:
-                row = (x * ny + y) * nz
-                for z in zs:
-                    nearby.update(cells[row + z])
+        else:
+            cells, ny, nz = self._cells, self._shape[1], self._shape[2]
+            nearby = set()
+            for x in xs:
+                for y in ys:
+                    row = (x * ny + y) * nz
+                    for z in zs:
+                        nearby.update(cells[row + z])
         for index in nearby:
             x0, y0, z0, x1, y1, z1 = box = self._boxes[index]
             if (lo[0] <= x1 and hi[0] >= x0 and lo[1] <= y1 and hi[1] >= y0 and lo[2] <= z1 and hi[2] >= z0

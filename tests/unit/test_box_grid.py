@@ -1,5 +1,6 @@
 """The planner's grid of nearby boxes answers every point and segment query exactly as World does."""
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -34,3 +35,15 @@ def test_the_validators_count_their_queries_and_answer_as_world(rng):
         world.segments_free(points[:-1], points[1:]).tolist()
     )
     assert (checker.checks, motion.checks) == (200, 199)
+
+
+def test_long_segments_through_many_boxes_answer_as_world(rng):
+    """A lattice of 324 pillars: long segments span more cells than the grid walks (and than it loops
+    over boxes), middling ones more cells than it walks but fewer than the boxes, short ones a few cells."""
+    pillars = [((x, y, -10.0), (x + 0.3, y + 0.3, 2.0 + x / 10)) for x in range(-9, 9) for y in range(-9, 9)]
+    world = World(make_map(pillars), margin_m=0.1)
+    grid = BoxGrid(world)
+    starts = rng.uniform(-9.5, 9.5, size=(600, 3))
+    ends = starts + rng.normal(0.0, 1.0, size=(600, 3)) * np.repeat([[8.0], [3.0], [0.5]], 200, axis=0)
+    for a, b in zip(starts, ends, strict=True):
+        assert grid.segment_free(tuple(a), tuple(b)) == world.segment_free(a, b)
