@@ -12,6 +12,10 @@ PAIR_CHUNK = 1 << 16
 """Points or segments times boxes handled per chunk: bounds memory and keeps temporaries in cache."""
 
 
+POINTS_PER_BOX_LOOP = 32
+"""points_in_any_box loops over the boxes when it has this many points per box or more."""
+
+
 def _rows_per_chunk(box_count: int) -> int:
     return max(1, PAIR_CHUNK // max(1, box_count))
 
@@ -30,10 +34,27 @@ def points_in_any_box(points_m: np.ndarray, lows: np.ndarray, highs: np.ndarray)
     inside = np.zeros(len(points_m), dtype=bool)
     if len(lows) == 0:
         return inside
+    if len(points_m) >= POINTS_PER_BOX_LOOP * len(lows):
+        return _points_in_any_box_by_box(points_m, lows, highs)
     step = _rows_per_chunk(len(lows))
     for start in range(0, len(points_m), step):
         chunk = points_m[start : start + step]
         inside[start : start + step] = _overlaps(chunk, chunk, lows, highs).any(axis=1)
+    return inside
+
+
+def _points_in_any_box_by_box(points_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
+    """`points_in_any_box` one box at a time over contiguous coordinate columns: for many points and few
+    boxes, faster than the (points x boxes) pairs' strided temporaries."""
+    x, y, z = (np.ascontiguousarray(points_m[:, axis]) for axis in range(3))
+    inside = np.zeros(len(points_m), dtype=bool)
+    for (x0, y0, z0), (x1, y1, z1) in zip(lows.tolist(), highs.tolist(), strict=True):
+        hit = (x >= x0) & (x <= x1)
+        hit &= y >= y0
+        hit &= y <= y1
+        hit &= z >= z0
+        hit &= z <= z1
+        inside |= hit
     return inside
 
 

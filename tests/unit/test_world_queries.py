@@ -185,6 +185,17 @@ def test_batches_larger_than_a_chunk_match_single_queries(rng):
     np.testing.assert_array_equal(world.clearance_m(points)[picks], picked_clearance)
 
 
+def test_many_points_against_few_boxes_match_single_queries(rng):
+    """The box-at-a-time batch kernel (many points per box), with points on faces and edges."""
+    world = World(make_map([((-2.0, -2.0, -2.0), (1.0, 0.5, 3.0)), ((0.5, 0.0, -1.0), (4.0, 4.0, 1.0))]))
+    on_faces = rng.integers(-12, 12, (300, 3)) / 2 + rng.choice([-1.0, 1.0], (300, 1)) * world.inflation_m
+    points = np.vstack([on_faces, rng.uniform(-9, 9, (300, 3))])
+    assert len(points) >= geometry.POINTS_PER_BOX_LOOP * len(world.blocks)
+    free = world.points_free(points)
+    assert 0 < free.sum() < len(points)
+    assert free.tolist() == [world.point_free(p) for p in points]
+
+
 def test_boundary_distance_is_signed():
     world = World(make_map([]))
     distances = world.boundary_distance_m(np.array([[0.0, 0.0, 0.0], [9.0, 0.0, -9.5], [10.0, 0, 0], [11.0, 0, 0]]))
