@@ -175,7 +175,7 @@ class _Run:
         they are checked as one batch: numpy pays per call more than per segment."""
         tree = self.trees[side]
         squared_m2 = tree.squared_distances(target)
-        nearest = int(np.argmin(squared_m2))
+        nearest = int(squared_m2.argmin())
         distance_m = math.sqrt(float(squared_m2[nearest]))
         if distance_m == 0.0:
             return None
@@ -187,17 +187,17 @@ class _Run:
         if nearest not in near:
             near = np.append(near, nearest)
         joins = self._join_candidates(side, new) if len(self.trees) == 2 else None
-        ends = tree.pos_enu_m[near] if joins is None else np.vstack([tree.pos_enu_m[near], joins.local_enu_m])
+        ends = tree.pos_enu_m[near] if joins is None else np.concatenate([tree.pos_enu_m[near], joins.local_enu_m])
         free = self.motion.check_motions(new, ends)
         free, joins_free = free[: len(near)], free[len(near) :]
         if not free[near == nearest][0]:
             return None  # the paper rejects a new node whose edge from its nearest node collides
         near, edge_m = near[free], np.sqrt(to_new_m2[near[free]])
         through_m = tree.cost_m[near] + edge_m
-        best = int(np.argmin(through_m))
+        best = int(through_m.argmin())
         node = tree.add(new, int(near[best]), float(through_m[best]), iteration)
         via_new_m = tree.cost_m[node] + edge_m
-        for index in np.flatnonzero(via_new_m < tree.cost_m[near] - 1e-12):
+        for index in (via_new_m < tree.cost_m[near] - 1e-12).nonzero()[0]:
             tree.rewire(int(near[index]), node, float(via_new_m[index]), iteration)
         if joins is None:
             self._note_goal(node)
@@ -209,7 +209,7 @@ class _Run:
 
     def _nearest_within(self, squared_m2: np.ndarray, radius_m: float) -> np.ndarray:
         """Indices of the nodes within `radius_m`, only the `max_neighbours` nearest of them when capped."""
-        near = np.flatnonzero(squared_m2 <= radius_m * radius_m)
+        near = (squared_m2 <= radius_m * radius_m).nonzero()[0]
         cap = self.config.max_neighbours
         if cap and len(near) > cap:
             near = near[np.argpartition(squared_m2[near], cap - 1)[:cap]]
@@ -227,7 +227,7 @@ class _Run:
         radius, and its nearest one when within reach."""
         other = self.trees[1 - side]
         squared_m2 = other.squared_distances(point)
-        nearest = int(np.argmin(squared_m2))
+        nearest = int(squared_m2.argmin())
         candidates = self._nearest_within(squared_m2, self.config.radius_m(other.size))
         far = nearest not in candidates and bool(squared_m2[nearest] <= self._goal_reach_m() ** 2)
         if far:
@@ -243,7 +243,7 @@ class _Run:
         if len(candidates) == 0:
             return
         gap_m = np.sqrt(joins.squared_m2[candidates])
-        best = int(np.argmin(self.trees[1 - side].cost_m[candidates] + gap_m))
+        best = int((self.trees[1 - side].cost_m[candidates] + gap_m).argmin())
         start_node, goal_node = (node, int(candidates[best])) if side == 0 else (int(candidates[best]), node)
         self._connect(start_node, goal_node, float(gap_m[best]))
 

@@ -12,6 +12,9 @@ PAIR_CHUNK = 1 << 16
 """Points or segments times boxes handled per chunk: bounds memory and keeps temporaries in cache."""
 
 
+FEW_BOXES = 16
+"""Up to this many boxes, culling them by a bounding box costs less on plain floats than in numpy."""
+
 POINTS_PER_BOX_LOOP = 32
 """points_in_any_box loops over the boxes when it has this many points per box or more."""
 
@@ -90,7 +93,7 @@ def fan_hits_any_box(origin_m: np.ndarray, ends_m: np.ndarray, lows: np.ndarray,
     if len(ends_m) == 0 or len(lows) == 0:
         return np.zeros(len(ends_m), dtype=bool)
     seg_lo, seg_hi = np.minimum(ends_m, origin_m), np.maximum(ends_m, origin_m)
-    near = np.flatnonzero(((seg_lo.min(axis=0) <= highs) & (seg_hi.max(axis=0) >= lows)).all(axis=1))
+    near = _boxes_meeting(seg_lo.min(axis=0), seg_hi.max(axis=0), lows, highs)
     if near.size == 0:
         return np.zeros(len(ends_m), dtype=bool)
     if near.size * len(ends_m) > PAIR_CHUNK:
@@ -106,6 +109,16 @@ def fan_hits_any_box(origin_m: np.ndarray, ends_m: np.ndarray, lows: np.ndarray,
     t_enter = np.where(moving, np.minimum(t_low, t_high), 0.0).max(axis=2)
     t_exit = np.where(moving, np.maximum(t_low, t_high), 1.0).min(axis=2)
     return (overlap & (t_enter <= t_exit)).any(axis=1)
+
+
+def _boxes_meeting(lo: np.ndarray, hi: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
+    """Indices of the closed boxes that meet the closed box lo-hi (3,); a few boxes on plain floats."""
+    if len(lows) > FEW_BOXES:
+        return np.flatnonzero(((lo <= highs) & (hi >= lows)).all(axis=1))
+    (x0, y0, z0), (x1, y1, z1) = lo.tolist(), hi.tolist()
+    boxes = enumerate(zip(lows.tolist(), highs.tolist(), strict=True))
+    return np.array([i for i, ((bx0, by0, bz0), (bx1, by1, bz1)) in boxes
+                     if x0 <= bx1 and x1 >= bx0 and y0 <= by1 and y1 >= by0 and z0 <= bz1 and z1 >= bz0], dtype=np.intp)
 
 
 def point_in_any_box(point_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> bool:
