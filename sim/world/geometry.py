@@ -87,7 +87,7 @@ def fan_hits_any_box(origin_m: np.ndarray, ends_m: np.ndarray, lows: np.ndarray,
 
     A planner's new node and its neighbours form such a fan within a small ball, so the boxes are culled
     once by the fan's bounding box, and the few that remain are tested against every segment at once
-    (the pairs' slab test as `_slab_hits`, in a third of its numpy calls: a fan is small, and numpy pays
+    ((segments x boxes) arrays without gathering the overlapping pairs: a fan is small, and numpy pays
     per call).
     """
     if len(ends_m) == 0 or len(lows) == 0:
@@ -100,15 +100,7 @@ def fan_hits_any_box(origin_m: np.ndarray, ends_m: np.ndarray, lows: np.ndarray,
         return segments_hit_any_box(np.broadcast_to(origin_m, ends_m.shape), ends_m, lows[near], highs[near])
     lows, highs = lows[near], highs[near]
     overlap = ((seg_lo[:, None, :] <= highs) & (seg_hi[:, None, :] >= lows)).all(axis=2)
-    direction = (ends_m - origin_m)[:, None, :]
-    moving = direction != 0.0
-    safe_direction = np.where(moving, direction, 1.0)
-    with np.errstate(over="ignore"):  # a subnormal direction component gives +-inf, the right limit
-        t_low = (lows - origin_m) / safe_direction
-        t_high = (highs - origin_m) / safe_direction
-    t_enter = np.where(moving, np.minimum(t_low, t_high), 0.0).max(axis=2)
-    t_exit = np.where(moving, np.maximum(t_low, t_high), 1.0).min(axis=2)
-    return (overlap & (t_enter <= t_exit)).any(axis=1)
+    return (overlap & _slab_hits(origin_m, (ends_m - origin_m)[:, None, :], lows, highs)).any(axis=1)
 
 
 def _boxes_meeting(lo: np.ndarray, hi: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
@@ -138,7 +130,8 @@ def _segments_hit_chunk(a_m: np.ndarray, b_m: np.ndarray, lows: np.ndarray, high
 
 
 def _slab_hits(origin: np.ndarray, direction: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
-    """(P,) bool: segment origin + t * direction, t in [0, 1], meets the closed box, for P pairs.
+    """bool: segment origin + t * direction, t in [0, 1], meets the closed box, for the pairs the
+    arguments broadcast to, the three axes last ((P, 3) each: (P,); a fan's (S, 1, 3) against (B, 3): (S, B)).
 
     Only for pairs whose bounding boxes overlap: that overlap is exact for the three face
     axes and guarantees that on an axis the segment does not move along, it already lies
@@ -149,9 +142,9 @@ def _slab_hits(origin: np.ndarray, direction: np.ndarray, lows: np.ndarray, high
     with np.errstate(over="ignore"):  # a subnormal direction component gives +-inf, the right limit
         t_low = (lows - origin) / safe_direction
         t_high = (highs - origin) / safe_direction
-    t_enter = np.where(moving, np.minimum(t_low, t_high), -np.inf).max(axis=1)
-    t_exit = np.where(moving, np.maximum(t_low, t_high), np.inf).min(axis=1)
-    return np.maximum(t_enter, 0.0) <= np.minimum(t_exit, 1.0)
+    t_enter = np.where(moving, np.minimum(t_low, t_high), 0.0).max(axis=-1)
+    t_exit = np.where(moving, np.maximum(t_low, t_high), 1.0).min(axis=-1)
+    return t_enter <= t_exit
 
 
 def nearest_box_distance(points_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
