@@ -52,6 +52,13 @@ class BoxGrid:
             ranges.append(range(first, min(max(int((hi[axis] - origin) / size), 0), last) + 1))
         return ranges[0], ranges[1], ranges[2]
 
+    def _inner_cell_ranges(self, lo: Point, hi: Point) -> tuple[range, range, range]:
+        """`_cell_ranges` for a box inside the shrunk boundary, whose offsets are positive: no clamp below."""
+        (x0, y0, z0), size, (nx, ny, nz) = self._free_min, self._cell_m, self._shape
+        return (range(min(int((lo[0] - x0) / size), nx - 1), min(int((hi[0] - x0) / size), nx - 1) + 1),
+                range(min(int((lo[1] - y0) / size), ny - 1), min(int((hi[1] - y0) / size), ny - 1) + 1),
+                range(min(int((lo[2] - z0) / size), nz - 1), min(int((hi[2] - z0) / size), nz - 1) + 1))
+
     def _cells_between(self, lo: Point, hi: Point) -> list[int]:
         xs, ys, zs = self._cell_ranges(lo, hi)
         ny, nz = self._shape[1], self._shape[2]
@@ -82,7 +89,7 @@ class BoxGrid:
             return False
         lo: Point = (min(a[0], b[0]), min(a[1], b[1]), min(a[2], b[2]))
         hi: Point = (max(a[0], b[0]), max(a[1], b[1]), max(a[2], b[2]))
-        xs, ys, zs = self._cell_ranges(lo, hi)
+        xs, ys, zs = self._inner_cell_ranges(lo, hi)
         cell_count = len(xs) * len(ys) * len(zs)
         nearby: range | set[int]
         if cell_count > len(self._boxes):

@@ -202,9 +202,7 @@ class _Run:
         if joins is None:
             self._note_goal(node)
         else:
-            if joins.far:  # alone: its segment would widen the batch's bounding box over the whole map
-                joins_free = np.append(joins_free, self.motion.check_motion(new, joins.ends_enu_m[-1]))
-            self._join(side, node, joins, joins_free)
+            self._join(side, node, joins, joins_free, self._far_join_free(new, joins))
         return node
 
     def _nearest_within(self, squared_m2: np.ndarray, radius_m: float) -> np.ndarray:
@@ -228,18 +226,22 @@ class _Run:
         other = self.trees[1 - side]
         squared_m2 = other.squared_distances(point)
         nearest = int(squared_m2.argmin())
-        candidates = self._nearest_within(squared_m2, self.config.radius_m(other.size))
-        far = nearest not in candidates and bool(squared_m2[nearest] <= self._goal_reach_m() ** 2)
-        if far:
-            candidates = np.append(candidates, nearest)
-        return _JoinCandidates(candidates, other.pos_enu_m[candidates], far, squared_m2,
-                               math.sqrt(float(squared_m2[nearest])))
+        local = self._nearest_within(squared_m2, self.config.radius_m(other.size))
+        far = nearest if nearest not in local and squared_m2[nearest] <= self._goal_reach_m() ** 2 else -1
+        return _JoinCandidates(local, other.pos_enu_m[local], far, other.pos_enu_m[far] if far >= 0 else None,
+                               squared_m2, math.sqrt(float(squared_m2[nearest])))
 
-    def _join(self, side: int, node: int, joins: "_JoinCandidates", free: np.ndarray) -> None:
-        """Join `node` to the candidate whose segment is `free` and cheapest as the costs stand now: the
+    def _far_join_free(self, point: np.ndarray, joins: "_JoinCandidates") -> bool:
+        # Alone, not in the batch: its segment would widen the batch's bounding box over the whole map.
+        return joins.far_enu_m is not None and self.motion.check_motion(point, joins.far_enu_m)
+
+    def _join(self, side: int, node: int, joins: "_JoinCandidates", local_free: np.ndarray, far_free: bool) -> None:
+        """Join `node` to the candidate whose segment is free and cheapest as the costs stand now: the
         others share this node's cost-to-come."""
         self.closest_m = min(self.closest_m, joins.nearest_m)
-        candidates = joins.candidates[free]
+        candidates = joins.local[local_free]
+        if far_free:
+            candidates = np.append(candidates, joins.far)
         if len(candidates) == 0:
             return
         gap_m = np.sqrt(joins.squared_m2[candidates])
@@ -251,7 +253,8 @@ class _Run:
         """Join node `node` of tree `side` to the other tree wherever the segment is free (see `_join`)."""
         point = self.trees[side].pos_enu_m[node]
         joins = self._join_candidates(side, point)
-        self._join(side, node, joins, self.motion.check_motions(point, joins.ends_enu_m))
+        self._join(side, node, joins, self.motion.check_motions(point, joins.local_enu_m),
+                   self._far_join_free(point, joins))
 
     def _connect_toward(self, side: int, target: np.ndarray, iteration: int) -> None:
         """Grow tree `side` from its nearest node toward `target` as far as free; its tip then tries to join."""
@@ -323,19 +326,16 @@ class _Run:
 
 @dataclass(frozen=True, slots=True)
 class _JoinCandidates:
-    """Nodes `candidates` of the other tree at `ends_enu_m`, the last one beyond the rewiring radius when
-    `far`; `squared_m2` from the point to all its nodes, `nearest_m` to its nearest."""
+    """The other tree's nodes `local` within the rewiring radius, at `local_enu_m`, and `far`, its nearest
+    node beyond the radius but within reach (-1: none), at `far_enu_m`; `squared_m2` from the point to all
+    its nodes, `nearest_m` to its nearest."""
 
-    candidates: np.ndarray
-    ends_enu_m: np.ndarray
-    far: bool
+    local: np.ndarray
+    local_enu_m: np.ndarray
+    far: int
+    far_enu_m: np.ndarray | None
     squared_m2: np.ndarray
     nearest_m: float
-
-    @property
-    def local_enu_m(self) -> np.ndarray:
-        """The candidates within the rewiring radius."""
-        return self.ends_enu_m[:-1] if self.far else self.ends_enu_m
 
 
 class _Connections:
