@@ -194,7 +194,10 @@ class FlightProcedure:
             if view.time_us > deadline_us:
                 raise FlightError(f"goal not reached: the mission was at item {view.mission_seq} of {last_seq + 1} "
                                   f"when its time ran out")
-        self.record.follow_end_us = self.record.landing_start_us = view.time_us
+        # When the vehicle began its last item (this flight's), not when we read it: on a busy machine a backlog of
+        # seconds arrives at once, and the vehicle has been descending all the while.
+        began_us = max(view.mission_seq_since_us, self.record.follow_start_us)
+        self.record.follow_end_us = self.record.landing_start_us = began_us
         self.watch = None
         self._note("landing at the goal")
 

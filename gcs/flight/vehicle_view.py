@@ -65,6 +65,9 @@ class VehicleView:
     home: HomePosition | None = None
     position: PositionSample | None = None
     mission_seq: int = 0
+    mission_seq_since_us: int = 0
+    """The vehicle time mission_seq took its value at: the newest telemetry time before that MISSION_CURRENT. A
+    ground station that reads a backlog (its relay or itself held up) learns of the change later than that."""
     mission_total: int = 0
     mission_state: int = 0
     reached_items: set[int] = field(default_factory=set)
@@ -122,6 +125,8 @@ class VehicleView:
         self.position = PositionSample(time_us, ned_to_enu((msg.x, msg.y, msg.z)), ned_to_enu((msg.vx, msg.vy, msg.vz)))
 
     def _mission_current(self, msg: mavlink.MAVLink_message) -> None:
+        if msg.seq != self.mission_seq:
+            self.mission_seq_since_us = self.time_us
         self.mission_seq = msg.seq
         self.mission_total = msg.total
         self.mission_state = msg.mission_state

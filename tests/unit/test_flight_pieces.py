@@ -52,6 +52,21 @@ def test_view_turns_local_position_into_enu_and_tracks_simulated_time() -> None:
     assert view.time_us == 12_340_000
 
 
+def test_view_stamps_a_mission_item_change_with_the_telemetry_time_before_it() -> None:
+    view = VehicleView(wanted_system_id=3)
+    view.update(decoded(heartbeat(True, FlightMode.MISSION.custom_mode)))
+    position = mavlink.MAVLink_local_position_ned_message
+    current = mavlink.MAVLink_mission_current_message
+    view.update(decoded(position(40_000, 1.0, 2.0, -3.0, 0, 0, 0)))
+    view.update(decoded(current(7, 9, mavlink.MISSION_STATE_ACTIVE, 0)))
+    for stamp_ms in (40_100, 42_500):  # a backlog read at once: the same item reported again, time moving on
+        view.update(decoded(position(stamp_ms, 1.0, 2.0, -3.0, 0, 0, 0)))
+        view.update(decoded(current(7, 9, mavlink.MISSION_STATE_ACTIVE, 0)))
+    assert (view.mission_seq, view.mission_seq_since_us, view.time_us) == (7, 40_000_000, 42_500_000)
+    view.update(decoded(current(8, 9, mavlink.MISSION_STATE_ACTIVE, 0)))
+    assert view.mission_seq_since_us == 42_500_000
+
+
 def test_view_counts_only_critical_collision_texts_as_crashes() -> None:
     view = VehicleView(wanted_system_id=3)
     view.update(decoded(heartbeat(True, 0)))
