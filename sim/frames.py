@@ -99,18 +99,8 @@ def quat_rotate(q: Quat, v: Vec3) -> Vec3:
 
 
 def quat_rotate_inverse(q: Quat, v: Vec3) -> Vec3:
-    """Rotate v by the inverse of the unit quaternion q (q* v q), e.g. a NED vector into body FRD: bit for bit
-    quat_rotate(quat_conjugate(q), v), without building the conjugate (the IMU runs it at every sample)."""
-    w, qx, qy, qz = q
-    vx, vy, vz = v
-    tx = 2.0 * (qz * vy - qy * vz)
-    ty = 2.0 * (qx * vz - qz * vx)
-    tz = 2.0 * (qy * vx - qx * vy)
-    return (
-        vx + w * tx + (qz * ty - qy * tz),
-        vy + w * ty + (qx * tz - qz * tx),
-        vz + w * tz + (qy * tx - qx * ty),
-    )
+    """Rotate v by the inverse of the unit quaternion q (q* v q), e.g. a NED vector into body FRD."""
+    return quat_rotate(quat_conjugate(q), v)
 
 
 def quat_from_euler(roll_rad: float, pitch_rad: float, yaw_rad: float) -> Quat:
