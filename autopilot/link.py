@@ -9,6 +9,7 @@ the .tlog), and every message sent is signed while a key is set. Unsigned frames
 sim.mavlink.frame_pack (pymavlink's bytes, at a third of its cost).
 """
 
+import functools
 import ipaddress
 import socket
 from dataclasses import dataclass
@@ -18,6 +19,7 @@ from autopilot.tlog import TlogWriter
 from sim.errors import UserError
 from sim.mavlink import MAVLinkMessage, mavlink
 from sim.mavlink.frame_pack import pack_frame
+from sim.mavlink.frame_walk import FrameWalk, frame_length, starts_with_magic, walk_frames
 from sim.mavlink.signing import FrameSigner, SigningClock
 
 Address = tuple[str, int]
@@ -25,10 +27,6 @@ Address = tuple[str, int]
 _MAX_PEERS = 8
 _MAX_DATAGRAM_BYTES = 65535
 _BAD_MESSAGE_TYPES = (mavlink.MAVLink_bad_data, mavlink.MAVLink_unknown)
-_MAGICS = (mavlink.PROTOCOL_MARKER_V2, mavlink.PROTOCOL_MARKER_V1)
-_V1_OVERHEAD = 8  # magic, len, seq, sys, comp, msgid, 2 CRC bytes
-_V2_OVERHEAD = 12  # magic, len, incompat, compat, seq, sys, comp, 3 msgid bytes, 2 CRC bytes
-_SIGNATURE_BYTES = 13
 _RECEIVE_BUFFER_BYTES = 1 << 21
 """Asked of the kernel (which caps it at net.core.rmem_max): a burst of a flood waits here instead of being dropped."""
 
@@ -49,12 +47,16 @@ def parse_datagram(data: bytes, parser: mavlink.MAVLink | None = None) -> tuple[
 
     `parser` (one of `new_parser()`) saves building one per datagram; it must be replaced when
     `parser.buf_len()` is not 0 afterwards, since it then holds a partial frame. Cheap checks come
-    first so that a flood of junk costs little: a peer's datagram starts with a frame, and one
-    shorter than its first frame's length is truncated.
+    first so that a flood of junk costs little: a peer's datagram starts with a frame, one shorter
+    than its first frame's length is truncated, and one made of whole frames is cut and checked by
+    sim.mavlink.frame_walk, so that only frames with a good checksum reach pymavlink.
     """
-    if data and (data[0] not in _MAGICS or len(data) < _frame_length(data)):
+    if data and (not starts_with_magic(data) or len(data) < frame_length(data)):
         return [], True
     parser = parser or new_parser()
+    walk = walk_frames(data)
+    if walk is not None:
+        return _decoded(walk, parser)
     try:
         decoded = parser.parse_buffer(data) or []
     except Exception:  # third-party decoding of untrusted bytes: a failure costs this datagram only
@@ -64,20 +66,26 @@ def parse_datagram(data: bytes, parser: mavlink.MAVLink | None = None) -> tuple[
     return good, leftover or len(good) != len(decoded)
 
 
+def _decoded(walk: FrameWalk, parser: mavlink.MAVLink) -> tuple[list[mavlink.MAVLink_message], bool]:
+    good = []
+    for frame in walk.frames:
+        try:
+            good.append(parser.decode(bytearray(frame)))
+        except Exception:  # a payload pymavlink cannot unpack costs its frame only
+            pass
+    return good, walk.corrupt > 0 or len(good) != len(walk.frames)
+
+
+@functools.lru_cache(maxsize=_MAX_PEERS)
+def _is_loopback(host: str) -> bool:
+    """Cached: parsing the address text costs more than decoding a frame, and a link hears few hosts."""
+    return ipaddress.ip_address(host).is_loopback
+
+
 def new_parser() -> mavlink.MAVLink:
     parser = mavlink.MAVLink(None)
     parser.robust_parsing = True
     return parser
-
-
-def _frame_length(data: bytes) -> int:
-    """The length the frame starting `data` announces (header, payload, CRC, signature); 0 if too short to say."""
-    if len(data) < 3:
-        return 0
-    if data[0] == mavlink.PROTOCOL_MARKER_V1:
-        return _V1_OVERHEAD + data[1]
-    signed = data[2] & mavlink.MAVLINK_IFLAG_SIGNED
-    return _V2_OVERHEAD + data[1] + (_SIGNATURE_BYTES if signed else 0)
 
 
 class ReceivePolicy(Protocol):
@@ -169,8 +177,8 @@ class UdpLink:
             if self._parser.buf_len():
                 self._parser = new_parser()
             self._bad_datagrams += bad
-            if self._policy is not None:
-                secure = self._secure and ipaddress.ip_address(sender[0]).is_loopback
+            if self._policy is not None and messages:
+                secure = self._secure and _is_loopback(sender[0])
                 messages = [msg for msg in messages if self._policy.admit(msg, secure, now_us)]
             self._messages_in += len(messages)
             if self._tlog is not None:

@@ -1,0 +1,74 @@
+"""walk_frames against pymavlink's parser: the same messages from whole frames, a corrupt frame dropped whole,
+anything that is not whole frames left to pymavlink (None)."""
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from autopilot.link import new_parser
+from sim.mavlink import mavlink
+from sim.mavlink.frame_walk import walk_frames
+
+pytestmark = pytest.mark.unit
+
+MESSAGE_IDS = sorted(mavlink.mavlink_map)
+
+
+def frame(msg_id: int, payload: bytes, seq: int = 0, v1: bool = False, flags: int = 0) -> bytes:
+    """A frame built by hand, its checksum by pymavlink's x25crc."""
+    sender = (245, 190)
+    if v1:
+        header = bytes([mavlink.PROTOCOL_MARKER_V1, len(payload), seq, *sender, msg_id])
+    else:
+        msg_id_bytes = msg_id.to_bytes(3, "little")
+        header = bytes([mavlink.PROTOCOL_MARKER_V2, len(payload), flags, 0, seq, *sender, *msg_id_bytes])
+    crc = mavlink.x25crc(header[1:] + payload)
+    crc.accumulate(bytes([mavlink.mavlink_map[msg_id].crc_extra]))
+    return header + payload + crc.crc.to_bytes(2, "little")
+
+
+def pymavlink_messages(data: bytes) -> list:
+    return [msg for msg in new_parser().parse_buffer(data) or [] if not isinstance(msg, mavlink.MAVLink_bad_data)]
+
+
+frames = st.builds(lambda msg_id, payload, seq: frame(msg_id, payload[:mavlink.mavlink_map[msg_id].unpacker.size] or
+                                                      b"\0", seq),
+                   st.sampled_from(MESSAGE_IDS), st.binary(min_size=1, max_size=255), st.integers(0, 255))
+
+
+@given(st.lists(frames, min_size=1, max_size=4))
+def test_whole_frames_are_cut_where_pymavlink_cuts_them(datagram_frames):
+    walk = walk_frames(b"".join(datagram_frames))
+    assert walk is not None and walk.corrupt == 0 and walk.frames == datagram_frames
+    parser = new_parser()
+    ours = [repr(parser.decode(bytearray(f)).to_dict()) for f in walk.frames]  # repr: NaN fields compare equal
+    assert ours == [repr(msg.to_dict()) for msg in pymavlink_messages(b"".join(datagram_frames))]
+
+
+def test_a_frame_with_a_wrong_checksum_is_dropped_whole_and_its_neighbours_kept():
+    good = frame(mavlink.MAVLINK_MSG_ID_HEARTBEAT, bytes(9))
+    broken = bytearray(frame(mavlink.MAVLINK_MSG_ID_ATTITUDE, bytes(28)))
+    broken[12] ^= 0x10
+    walk = walk_frames(good + bytes(broken) + good)
+    assert walk is not None and walk.frames == [good, good] and walk.corrupt == 1
+
+
+def test_an_unknown_incompatibility_flag_makes_a_frame_corrupt():
+    walk = walk_frames(frame(mavlink.MAVLINK_MSG_ID_HEARTBEAT, bytes(9), flags=0x02))
+    assert walk is not None and walk.frames == [] and walk.corrupt == 1
+
+
+def test_a_mavlink_1_frame_is_walked():
+    v1 = frame(mavlink.MAVLINK_MSG_ID_HEARTBEAT, bytes(9), v1=True)
+    walk = walk_frames(v1)
+    assert walk is not None and walk.frames == [v1]
+
+
+@pytest.mark.parametrize("data", [
+    frame(mavlink.MAVLINK_MSG_ID_HEARTBEAT, bytes(9))[:-1],                            # truncated
+    frame(mavlink.MAVLINK_MSG_ID_HEARTBEAT, bytes(9)) + b"\x00",                       # a byte after the frame
+    b"\xfd\x09\x00\x00\x00\xf5\xbe\x39\x30\x00" + bytes(11),                          # message id 12345
+    b"\xfd\x09\x00",                                                                   # a header cut short
+], ids=["truncated", "trailing-byte", "unknown-id", "short-header"])
+def test_what_is_not_whole_frames_of_known_messages_is_left_to_pymavlink(data):
+    assert walk_frames(data) is None
