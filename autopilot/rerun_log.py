@@ -34,11 +34,10 @@ from pathlib import Path
 
 import numpy as np
 import rerun as rr
-from scipy.spatial.transform import Rotation
 
 from autopilot.signing_gate import Rejection, SigningCounters
 from autopilot.vehicle import LogSample
-from sim.frames import ned_to_enu
+from sim.frames import flu_enu_xyzw, ned_to_enu
 
 APPLICATION_ID = "treehop"
 TIMELINE = "sim_time"
@@ -164,7 +163,7 @@ class AutopilotRerunLog:
 
     def _send_pose(self, index: list, data: np.ndarray) -> None:
         pos_enu = ned_to_enu(data[:, 1:4])
-        quat_xyzw = _body_flu_to_enu_xyzw(data[:, 13:17])
+        quat_xyzw = flu_enu_xyzw(data[:, 13:17])
         self._rec.send_columns(self._vehicle_path, indexes=index,
                                columns=rr.Transform3D.columns(translation=pos_enu, quaternion=quat_xyzw))
         setpoint_enu = ned_to_enu(data[:, 4:7])
@@ -196,18 +195,6 @@ class AutopilotRerunLog:
     def close(self) -> None:
         self.flush()
         self._rec.disconnect()
-
-
-def _body_flu_to_enu_xyzw(q_wxyz: np.ndarray) -> np.ndarray:
-    """Quaternions (N, 4) rotating FRD body into NED, as (N, 4) x,y,z,w rotating FLU body into ENU."""
-    w, x, y, z = q_wxyz.T
-    # Columns of the FRD -> NED rotation matrix: the body's forward, right and down axes in NED.
-    forward = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)], axis=1)
-    right = np.stack([2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x)], axis=1)
-    down = np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=1)
-    # FLU axes in ENU: forward, -right, -down, each converted by the one NED -> ENU swap.
-    matrices = np.stack([ned_to_enu(forward), ned_to_enu(-right), ned_to_enu(-down)], axis=2)
-    return Rotation.from_matrix(matrices).as_quat()
 
 
 def _time_column(times_us: np.ndarray) -> rr.TimeColumn:

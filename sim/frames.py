@@ -56,6 +56,18 @@ def _swap_xy_negate_z(v: np.ndarray) -> np.ndarray:
     return out
 
 
+_HALF_SQRT2 = math.sqrt(0.5)
+
+
+def flu_enu_xyzw(q_wxyz: np.ndarray) -> np.ndarray:
+    """Attitudes (N, 4) w,x,y,z rotating FRD body into NED, as (N, 4) x,y,z,w rotating FLU body into ENU
+    (Rerun's convention). The product NED->ENU * q * FLU->FRD, written out: NED->ENU is a half turn about
+    (1, 1, 0)/sqrt 2, quaternion (0, h, h, 0) with h = sqrt(1/2), and FLU->FRD a half turn about x, (0, 1, 0, 0);
+    the sign is chosen so that a level vehicle facing north is (0, 0, h, h), a quarter turn about up."""
+    w, x, y, z = q_wxyz.T
+    return _HALF_SQRT2 * np.stack([x + y, x - y, w - z, w + z], axis=1)
+
+
 def quat_multiply(a: Quat, b: Quat) -> Quat:
     """Hamilton product a * b: the rotation b followed by a."""
     aw, ax, ay, az = a

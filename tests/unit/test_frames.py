@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 from sim.frames import (
     QUAT_IDENTITY,
     enu_to_ned,
+    flu_enu_xyzw,
     ned_to_enu,
     quat_conjugate,
     quat_from_euler,
@@ -108,3 +109,20 @@ def test_normalize_scales_to_unit_and_refuses_zero():
     assert quat_normalize((2.0, 0.0, 0.0, 0.0)) == (1.0, 0.0, 0.0, 0.0)
     with pytest.raises(ValueError, match="normalise"):
         quat_normalize((0.0, 0.0, 0.0, 0.0))
+
+
+NED_TO_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+FLU_TO_FRD = np.diag([1.0, -1.0, -1.0])
+
+
+@given(st.lists(angles, min_size=1, max_size=8))
+def test_flu_enu_attitudes_rotate_as_the_frame_changes_compose(eulers):
+    q_wxyz = np.array([quat_from_euler(*euler) for euler in eulers])
+    ours = Rotation.from_quat(flu_enu_xyzw(q_wxyz)).as_matrix()
+    frd_ned = Rotation.from_quat(q_wxyz[:, [1, 2, 3, 0]]).as_matrix()
+    assert np.allclose(ours, NED_TO_ENU @ frd_ned @ FLU_TO_FRD, atol=1e-12)
+    assert np.allclose(np.linalg.norm(flu_enu_xyzw(q_wxyz), axis=1), 1.0)
+
+
+def test_a_level_vehicle_facing_north_faces_enus_y_axis():
+    assert np.allclose(flu_enu_xyzw(np.array([QUAT_IDENTITY])), [[0.0, 0.0, math.sqrt(0.5), math.sqrt(0.5)]])
