@@ -9,7 +9,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.treehop-installed
 RUN_DIR ?= runs/demo
 
-.PHONY: demo test lint types pytest bench install
+.PHONY: demo test lint types pytest bench install bytecode
 
 install: $(STAMP)
 
@@ -19,7 +19,13 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-demo: $(STAMP)
+# Byte-compiled here, and again only what changed: where PYTHONDONTWRITEBYTECODE is set or the tree
+# is read-only, every autopilot process (most sitl and compat tests start one) would otherwise compile
+# its ~170 modules from source at start, a quarter of a second of CPU before its first heartbeat.
+bytecode: $(STAMP)
+	$(BIN)/python -m compileall -q -j 0 autopilot gcs sim sweep tools
+
+demo: bytecode
 	$(BIN)/treehop-gcs fly maps/forest.txt --spawn-autopilot --speedup 20 --instance 0 --run-dir $(RUN_DIR)
 
 # Lint and type-check first: a style or type error fails the run before the slow tiers start.
@@ -39,7 +45,7 @@ lint: $(STAMP)
 types: $(STAMP)
 	$(BIN)/mypy
 
-pytest: $(STAMP)
+pytest: bytecode
 	CI=true $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup -m "not alone" $(TESTS) || test $$? -eq $(NO_TESTS_SELECTED)
 	CI=true $(BIN)/python -m pytest -m alone $(TESTS) || test $$? -eq $(NO_TESTS_SELECTED)
 
