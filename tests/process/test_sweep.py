@@ -16,7 +16,8 @@ from tests.conftest import PROJECT_ROOT
 from tests.png_reader import read_png
 from tests.rrd_reader import entity_paths, read_component
 
-pytestmark = pytest.mark.process
+# One worker takes the module, so that its sweep (four flights, two worker processes) runs once, not once a worker.
+pytestmark = [pytest.mark.process, pytest.mark.xdist_group("sweep-module")]
 
 TINY = PROJECT_ROOT / "tests" / "fixtures" / "sweep" / "tiny.toml"
 PLOTS = ("success_rate", "tracking_error", "clearance", "planning_time")
