@@ -1,8 +1,7 @@
-"""UDP MAVLink links: one non-blocking socket each, every datagram parsed on its own.
+"""UDP MAVLink links: one non-blocking socket each, every datagram parsed on its own (sim.mavlink.datagram).
 
-A fresh pymavlink parser per datagram means a truncated or corrupt frame can never swallow the
-bytes of the next datagram (pymavlink keeps partial frames across calls). A link sends to its
-default remote and to every address that has talked to it, as PX4 SITL's links answer their partner.
+A link sends to its default remote and to every address that has talked to it, as PX4 SITL's
+links answer their partner.
 With a signing policy attached, every received message passes it before anything else sees it
 (rejected ones are not logged either; SETUP_SIGNING is consumed by it, so its key never reaches
 the .tlog), and every message sent is signed while a key is set. Unsigned frames are packed by
@@ -18,15 +17,14 @@ from typing import Protocol
 from autopilot.tlog import TlogWriter
 from sim.errors import UserError
 from sim.mavlink import MAVLinkMessage, mavlink
+from sim.mavlink.datagram import new_parser, parse_datagram
 from sim.mavlink.frame_pack import pack_frame
-from sim.mavlink.frame_walk import FrameWalk, frame_length, starts_with_magic, walk_frames
 from sim.mavlink.signing import FrameSigner, SigningClock
 
 Address = tuple[str, int]
 
 _MAX_PEERS = 8
 _MAX_DATAGRAM_BYTES = 65535
-_BAD_MESSAGE_TYPES = (mavlink.MAVLink_bad_data, mavlink.MAVLink_unknown)
 _RECEIVE_BUFFER_BYTES = 1 << 21
 """Asked of the kernel (which caps it at net.core.rmem_max): a burst of a flood waits here instead of being dropped."""
 
@@ -42,50 +40,10 @@ class LinkStats:
     send_errors: int
 
 
-def parse_datagram(data: bytes, parser: mavlink.MAVLink | None = None) -> tuple[list[mavlink.MAVLink_message], bool]:
-    """Decode one UDP datagram on its own. Returns (the valid messages, whether any part was bad).
-
-    `parser` (one of `new_parser()`) saves building one per datagram; it must be replaced when
-    `parser.buf_len()` is not 0 afterwards, since it then holds a partial frame. Cheap checks come
-    first so that a flood of junk costs little: a peer's datagram starts with a frame, one shorter
-    than its first frame's length is truncated, and one made of whole frames is cut and checked by
-    sim.mavlink.frame_walk, so that only frames with a good checksum reach pymavlink.
-    """
-    if data and (not starts_with_magic(data) or len(data) < frame_length(data)):
-        return [], True
-    parser = parser or new_parser()
-    walk = walk_frames(data)
-    if walk is not None:
-        return _decoded(walk, parser)
-    try:
-        decoded = parser.parse_buffer(data) or []
-    except Exception:  # third-party decoding of untrusted bytes: a failure costs this datagram only
-        return [], True
-    good = [msg for msg in decoded if not isinstance(msg, _BAD_MESSAGE_TYPES)]
-    leftover = parser.buf_len() > 0
-    return good, leftover or len(good) != len(decoded)
-
-
-def _decoded(walk: FrameWalk, parser: mavlink.MAVLink) -> tuple[list[mavlink.MAVLink_message], bool]:
-    good = []
-    for frame in walk.frames:
-        try:
-            good.append(parser.decode(bytearray(frame)))
-        except Exception:  # a payload pymavlink cannot unpack costs its frame only
-            pass
-    return good, walk.corrupt > 0 or len(good) != len(walk.frames)
-
-
 @functools.lru_cache(maxsize=_MAX_PEERS)
 def _is_loopback(host: str) -> bool:
     """Cached: parsing the address text costs more than decoding a frame, and a link hears few hosts."""
     return ipaddress.ip_address(host).is_loopback
-
-
-def new_parser() -> mavlink.MAVLink:
-    parser = mavlink.MAVLink(None)
-    parser.robust_parsing = True
-    return parser
 
 
 class ReceivePolicy(Protocol):

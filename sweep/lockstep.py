@@ -10,11 +10,11 @@ the same seed gives the same flight on any machine, however loaded.
 
 from __future__ import annotations
 
-from autopilot.link import new_parser, parse_datagram
 from autopilot.run_report import TRUTH_INTERVAL_US
 from autopilot.vehicle import Vehicle
 from gcs.link.connection import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from sim.mavlink import MavComponent, mavlink
+from sim.mavlink.datagram import new_parser, parse_datagram
 from sim.quadrotor import PHYSICS_DT_US
 
 API_LINK = 1  # the link MAVSDK and `treehop-gcs fly --spawn-autopilot` use (autopilot/main.py's numbering)

@@ -224,7 +224,7 @@ def pin_health(vehicle, health) -> None:
 
 def over_the_wire(msg, source_system: int = 245, source_component: int = 190):
     """`msg` packed as a client would send it and decoded as the autopilot's link decodes it."""
-    from autopilot.link import parse_datagram
+    from sim.mavlink.datagram import parse_datagram
 
     encoder = mavlink.MAVLink(None, srcSystem=source_system, srcComponent=source_component)
     (decoded,), bad = parse_datagram(msg.pack(encoder))

@@ -1,7 +1,7 @@
 """The ground station's MAVLink 2 connection over UDP, with an optional .tlog of both directions.
 
-One datagram is parsed at a time with a parser whose state is cleared after it, so a broken
-frame never costs the next datagram. URLs follow pymavlink's spelling:
+Each datagram is parsed on its own (sim.mavlink.datagram, as the autopilot's links parse), so a
+broken frame never costs the next datagram. URLs follow pymavlink's spelling:
 `udpin:HOST:PORT` (listen, answer the vehicle that talks; what QGC does on 14550) and
 `udpout:HOST:PORT` (send to a known address). With a signing key every message sent is signed
 (MAVLink 2 signing, timestamps from the wall clock, one higher per message).
@@ -20,6 +20,7 @@ from typing import BinaryIO
 
 from sim.errors import UserError
 from sim.mavlink import MavComponent, mavlink
+from sim.mavlink.datagram import new_parser, parse_datagram
 from sim.mavlink.signing import signing_timestamp, without_signature
 
 GCS_SYSTEM_ID = 255
@@ -90,8 +91,7 @@ class GcsConnection:
             self.mav.signing.secret_key = signing_key
             self.mav.signing.sign_outgoing = True
             self.mav.signing.timestamp = signing_timestamp(time.time())
-        self._parser = mavlink.MAVLink(None)
-        self._parser.robust_parsing = True
+        self._parser = new_parser()
         self.bad_datagrams = 0
 
     @property
@@ -126,16 +126,10 @@ class GcsConnection:
             messages.extend(parsed)
 
     def _parse(self, datagram: bytes) -> list[mavlink.MAVLink_message]:
-        try:
-            parsed = self._parser.parse_buffer(datagram) or []
-        except mavlink.MAVError:
-            parsed = []
-        finally:
-            self._parser.buf = bytearray()
-            self._parser.buf_index = 0
-            self._parser.expected_length = mavlink.HEADER_LEN_V1 + 2
-        good = [m for m in parsed if m.get_type() != "BAD_DATA"]
-        if len(good) != len(parsed) or not parsed:
+        good, bad = parse_datagram(datagram, self._parser)
+        if self._parser.buf_len():
+            self._parser = new_parser()
+        if bad or not good:
             self.bad_datagrams += 1
         for message in good:
             if self._peer_system in (None, message.get_srcSystem()):

@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.link import parse_datagram
+from sim.mavlink.datagram import parse_datagram
 
 pytestmark = pytest.mark.protocol
 

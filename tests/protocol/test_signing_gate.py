@@ -7,10 +7,10 @@ os.environ["MAVLINK20"] = "1"
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.link import parse_datagram
 from autopilot.params import ParamStore
 from autopilot.sender_check import SenderCheck
 from autopilot.signing_gate import Rejection, SigningGate
+from sim.mavlink.datagram import parse_datagram
 from sim.mavlink.signing import DISABLED_KEY, SIGNING_EPOCH_UNIX_S, FrameSigner, SigningClock
 
 pytestmark = pytest.mark.protocol

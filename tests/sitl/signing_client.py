@@ -13,8 +13,8 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.link import parse_datagram
 from autopilot.params import ParamStore, save_params_file
+from sim.mavlink.datagram import parse_datagram
 from sim.mavlink.signing import FrameSigner, SigningClock
 from tests.autopilot_process import AutopilotProcess, enlarge_receive_buffer
 

@@ -6,8 +6,8 @@ import time
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.link import parse_datagram
 from autopilot.telemetry.streams import MODE_STREAMS, ONBOARD_RATES_HZ
+from sim.mavlink.datagram import parse_datagram
 from tests.autopilot_process import mavlink_client, running_autopilot, send_command
 from tests.conftest import SHIPPED_MAPS_DIR
 

@@ -1,13 +1,12 @@
-"""walk_frames against pymavlink's parser: the same messages from whole frames, a corrupt frame dropped whole,
-anything that is not whole frames left to pymavlink (None)."""
+"""parse_datagram's fast path against pymavlink's parser: whole frames give the same messages, a corrupt frame
+is dropped whole, and what is not whole frames is left to pymavlink (walk_frames gives None)."""
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from autopilot.link import new_parser
 from sim.mavlink import mavlink
-from sim.mavlink.frame_walk import walk_frames
+from sim.mavlink.datagram import new_parser, parse_datagram, walk_frames
 
 pytestmark = pytest.mark.unit
 
@@ -37,38 +36,37 @@ frames = st.builds(lambda msg_id, payload, seq: frame(msg_id, payload[:mavlink.m
 
 
 @given(st.lists(frames, min_size=1, max_size=4))
-def test_whole_frames_are_cut_where_pymavlink_cuts_them(datagram_frames):
-    walk = walk_frames(b"".join(datagram_frames))
-    assert walk is not None and walk.corrupt == 0 and walk.frames == datagram_frames
-    parser = new_parser()
-    ours = [repr(parser.decode(bytearray(f)).to_dict()) for f in walk.frames]  # repr: NaN fields compare equal
-    assert ours == [repr(msg.to_dict()) for msg in pymavlink_messages(b"".join(datagram_frames))]
+def test_whole_frames_are_cut_and_decoded_as_pymavlink_decodes_them(datagram_frames):
+    data = b"".join(datagram_frames)
+    assert walk_frames(data) == datagram_frames
+    messages, bad = parse_datagram(data)
+    ours = [repr(msg.to_dict()) for msg in messages]  # repr: NaN fields compare equal
+    assert ours == [repr(msg.to_dict()) for msg in pymavlink_messages(data)] and not bad
 
 
 def test_a_frame_with_a_wrong_checksum_is_dropped_whole_and_its_neighbours_kept():
     good = frame(mavlink.MAVLINK_MSG_ID_HEARTBEAT, bytes(9))
     broken = bytearray(frame(mavlink.MAVLINK_MSG_ID_ATTITUDE, bytes(28)))
     broken[12] ^= 0x10
-    walk = walk_frames(good + bytes(broken) + good)
-    assert walk is not None and walk.frames == [good, good] and walk.corrupt == 1
+    messages, bad = parse_datagram(good + bytes(broken) + good)
+    assert [msg.get_type() for msg in messages] == ["HEARTBEAT", "HEARTBEAT"] and bad
 
 
-def test_an_unknown_incompatibility_flag_makes_a_frame_corrupt():
-    walk = walk_frames(frame(mavlink.MAVLINK_MSG_ID_HEARTBEAT, bytes(9), flags=0x02))
-    assert walk is not None and walk.frames == [] and walk.corrupt == 1
+def test_an_unknown_incompatibility_flag_makes_a_frame_bad():
+    assert parse_datagram(frame(mavlink.MAVLINK_MSG_ID_HEARTBEAT, bytes(9), flags=0x02)) == ([], True)
 
 
-def test_a_mavlink_1_frame_is_walked():
+def test_a_mavlink_1_frame_is_walked_and_decoded():
     v1 = frame(mavlink.MAVLINK_MSG_ID_HEARTBEAT, bytes(9), v1=True)
-    walk = walk_frames(v1)
-    assert walk is not None and walk.frames == [v1]
+    assert walk_frames(v1) == [v1]
+    (msg,), bad = parse_datagram(v1)
+    assert msg.get_type() == "HEARTBEAT" and not bad
 
 
 @pytest.mark.parametrize("data", [
     frame(mavlink.MAVLINK_MSG_ID_HEARTBEAT, bytes(9))[:-1],                            # truncated
     frame(mavlink.MAVLINK_MSG_ID_HEARTBEAT, bytes(9)) + b"\x00",                       # a byte after the frame
-    b"\xfd\x09\x00\x00\x00\xf5\xbe\x39\x30\x00" + bytes(11),                          # message id 12345
     b"\xfd\x09\x00",                                                                   # a header cut short
-], ids=["truncated", "trailing-byte", "unknown-id", "short-header"])
-def test_what_is_not_whole_frames_of_known_messages_is_left_to_pymavlink(data):
+], ids=["truncated", "trailing-byte", "short-header"])
+def test_what_is_not_whole_frames_is_left_to_pymavlink(data):
     assert walk_frames(data) is None
