@@ -5,7 +5,7 @@ the next (pymavlink keeps partial frames across calls). Cheap checks come first,
 of junk costs little: a peer's datagram starts with a frame, and one shorter than its first
 frame's length is truncated. A peer's datagram is whole frames back to back: `walk_frames` cuts
 it at the boundaries the length bytes give, and each frame goes straight to pymavlink's decode,
-which checks its checksum. That skips pymavlink's byte-by-byte parser: a quarter less for a good
+which checks its checksum. That skips pymavlink's byte-by-byte parser: a fifth less for a good
 frame, and a fifth of the cost of a frame with a wrong checksum, which the parser follows by
 searching the frame's own bytes again for another. A frame that fails is dropped whole, as the
 MAVLink C library's parser drops it. A datagram that is not whole frames (a fragment, bytes
