@@ -43,6 +43,7 @@ class GoalBiasedSampler:
         self._drawn = 0
         blocks = max(1, len(checker.world.blocks))
         self._bridge_pairs = min(4096, _BRIDGE_BOX_TESTS // (3 * blocks))
+        self._bridge_spare = np.empty((0, 3))
 
     def set_best_cost(self, cost_m: float) -> None:
         """The length of the best solution so far: informed sampling draws only where a shorter one can pass."""
@@ -67,7 +68,7 @@ class GoalBiasedSampler:
         if solved and self._config.informed:
             self._batch = self._free_points(size, self._informed_candidates)
         elif not solved and self._config.bridge_fraction > 0.0 and self._drawn >= self._config.bridge_after_samples:
-            bridges = self._bridge_points(round(size * self._config.bridge_fraction))
+            bridges = self._bridges(round(size * self._config.bridge_fraction))
             mixed = np.vstack([bridges, self._free_points(size - len(bridges), self._uniform_candidates)])
             self._batch = mixed[self._rng.permutation(size)]
         else:
@@ -88,8 +89,17 @@ class GoalBiasedSampler:
     def _uniform_candidates(self, size: int) -> np.ndarray:
         return self._rng.uniform(self._box_min, self._box_max, size=(size, 3))
 
+    def _bridges(self, most: int) -> np.ndarray:
+        """Up to `most` bridge-test points, the ones a round found beyond an earlier batch's share first: where
+        passages are many (a zigzag of walls) one round finds two batches' worth, and a round is most of a
+        batch's cost."""
+        if len(self._bridge_spare) < most:
+            self._bridge_spare = np.vstack([self._bridge_spare, self._bridge_points(most)])
+        taken, self._bridge_spare = self._bridge_spare[:most], self._bridge_spare[most:]
+        return taken
+
     def _bridge_points(self, most: int) -> np.ndarray:
-        """Up to `most` points from one round of the bridge test: free midpoints of short random segments
+        """The free midpoints of one round of the bridge test, at least 8 * `most` short random segments: those
         whose two ends are both blocked. They concentrate in narrow passages (a slot between two blocks,
         a gap under a beam) that uniform sampling almost never hits; in open maps few pass, at a bounded cost."""
         ends = self._rng.uniform(self._box_min, self._box_max, size=(max(8 * most, self._bridge_pairs), 3))
@@ -97,7 +107,7 @@ class GoalBiasedSampler:
         blocked = ~self._checker.are_valid(ends)
         blocked[blocked] = ~self._checker.are_valid(other[blocked])  # the other end matters only where one is blocked
         middle = 0.5 * (ends[blocked] + other[blocked])
-        return middle[self._checker.are_valid(middle)][:most] if len(middle) else middle
+        return middle[self._checker.are_valid(middle)] if len(middle) else middle
 
     def _informed_candidates(self, size: int) -> np.ndarray:
         # Sample whichever of the box and the spheroid is smaller, rejecting by the other one.

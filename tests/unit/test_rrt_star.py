@@ -154,6 +154,29 @@ def test_informed_samples_lie_where_a_shorter_path_can_pass(window_world: World)
     assert through_m.max() <= best_m
 
 
+def test_bridge_points_a_round_finds_beyond_a_batchs_share_serve_the_next_batches() -> None:
+    world = World(load_map(SHIPPED_MAPS_DIR / "zigzag.txt"), margin_m=0.5)
+    config = dataclasses.replace(small("best", world), goal_bias=0.0, bridge_after_samples=0)
+    sampler = GoalBiasedSampler(config, StateValidityChecker(world), world.world_map.start_enu_m,
+                                world.world_map.goal_enu_m, (world.free_min_m, world.free_max_m),
+                                np.random.default_rng(0))
+    found_per_round: list[int] = []
+    one_round = sampler._bridge_points
+
+    def counted(most: int) -> np.ndarray:
+        found = one_round(most)
+        found_per_round.append(len(found))
+        return found
+
+    sampler._bridge_points = counted  # type: ignore[method-assign]
+    batches = 20
+    samples = np.array([sampler.sample() for _ in range(batches * config.sample_batch)])
+    assert world.points_free(samples).all()
+    share = round(config.sample_batch * config.bridge_fraction)
+    assert sum(found_per_round) - len(sampler._bridge_spare) == batches * share
+    assert len(found_per_round) < batches
+
+
 def test_path_length_of_a_polyline() -> None:
     assert path_length_m(np.array([[0, 0, 0], [3, 4, 0], [3, 4, 2.0]])) == pytest.approx(7.0)
 
