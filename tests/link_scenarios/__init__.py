@@ -93,7 +93,8 @@ def flood(seed: int, instance: int, seconds: float) -> dict:
         figures = receive.attack(ap, iter(itertools.cycle(receive.junk_datagrams(np.random.default_rng(seed), 3000))),
                                  FLOOD_PER_S, seconds)
     assert figures["rate"] >= 0.95, f"the simulation kept {figures['rate']:.3f} of real time under the flood"
-    assert figures["heartbeat_gap_s"] <= 1.1, f"a {figures['heartbeat_gap_s']} s gap between heartbeats"
+    assert figures["heartbeat_gap_s"] <= 1.1, (f"a {figures['heartbeat_gap_s']} s gap between heartbeats, "
+                                               f"{figures['gap_waiting_for_cpu_s']} s of it waiting for a CPU")
     answered, asked = (int(n) for n in figures["acks"].split("/"))
     assert answered == asked, f"only {figures['acks']} commands answered under the flood"
     assert figures["ack_p99_ms"] < 200, f"command ACK p99 {figures['ack_p99_ms']} ms under the flood"

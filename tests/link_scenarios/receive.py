@@ -89,14 +89,16 @@ def junk_datagrams(rng: np.random.Generator, count: int) -> list[bytes]:
 
 
 class Watch(threading.Thread):
-    """Reads the API link: (wall, simulated) pairs from ATTITUDE, heartbeat arrivals, COMMAND_ACK arrivals."""
+    """Reads the API link: (wall, simulated) pairs from ATTITUDE, heartbeat arrivals (with how long the machine had
+    kept the autopilot waiting for a CPU by then), COMMAND_ACK arrivals."""
 
     def __init__(self, ap: AutopilotProcess) -> None:
         super().__init__(daemon=True)
         self.mav = mavlink_client(ap)
         self.system_id = ap.system_id
+        self._schedstat = f"/proc/{ap.proc.pid}/schedstat"
         self.clock: list[tuple[float, float]] = []
-        self.heartbeats: list[float] = []
+        self.heartbeats: list[tuple[float, float]] = []
         self.acks: list[tuple[float, int]] = []
         self.running = True
 
@@ -110,7 +112,7 @@ class Watch(threading.Thread):
             if kind == "ATTITUDE":
                 self.clock.append((now, msg.time_boot_ms / 1e3))
             elif kind == "HEARTBEAT":
-                self.heartbeats.append(now)
+                self.heartbeats.append((now, self._waited_s()))
             elif kind == "COMMAND_ACK":
                 self.acks.append((now, msg.command))
 
@@ -137,9 +139,24 @@ class Watch(threading.Thread):
         wall, sim = zip(*points, strict=True)
         return statistics.linear_regression(wall, sim).slope / speedup
 
-    def heartbeat_gap_s(self, since: float) -> float:
-        beats = [t for t in self.heartbeats if t >= since]
-        return max(np.diff(beats)) if len(beats) > 1 else math.inf
+    def heartbeat_gap_s(self, since: float) -> tuple[float, float]:
+        """The longest wall-clock gap between heartbeats after `since`, and how much of it the autopilot spent
+        waiting for a CPU (ready to run, the machine busy elsewhere), so a failure tells a stalled machine from
+        a stalled loop."""
+        beats = [beat for beat in self.heartbeats if beat[0] >= since]
+        if len(beats) < 2:
+            return math.inf, 0.0
+        gaps = [(after - before, waited_after - waited_before)
+                for (before, waited_before), (after, waited_after) in zip(beats, beats[1:], strict=False)]
+        return max(gaps)
+
+    def _waited_s(self) -> float:
+        """The autopilot's total time on the run queue (Linux schedstat, nanoseconds); 0 where there is none."""
+        try:
+            with open(self._schedstat) as stats:
+                return int(stats.read().split()[1]) * 1e-9
+        except (OSError, IndexError, ValueError):
+            return 0.0
 
 
 def attack(ap: AutopilotProcess, datagrams: Iterator[bytes], per_s: float, seconds: float,
@@ -172,10 +189,12 @@ def attack(ap: AutopilotProcess, datagrams: Iterator[bytes], per_s: float, secon
         after = watch.command_latency_s(M.MAV_CMD_REQUEST_PROTOCOL_VERSION, timeout_s=5.0)
         assert after is not None, "no COMMAND_ACK after the attack"
         answered = sorted(x for x in latencies if x is not None)
+        gap_s, waited_s = watch.heartbeat_gap_s(began)
         figures = {
             "datagrams": sent, "per_s": round(sent / seconds),
             "rate": round(watch.rate(began, ap.speedup), 4),
-            "heartbeat_gap_s": round(float(watch.heartbeat_gap_s(began)) * ap.speedup, 3),
+            "heartbeat_gap_s": round(gap_s * ap.speedup, 3),
+            "gap_waiting_for_cpu_s": round(waited_s, 3),
             "acks": f"{len(answered)}/{len(latencies)}",
             "ack_p99_ms": round(_p99(answered) * 1e3, 1) if answered else None,
         }
