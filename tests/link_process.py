@@ -24,6 +24,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sim.mavlink.datagram import parse_datagram
 from tests.autopilot_process import AutopilotProcess, enlarge_receive_buffer
 
 READY_MARK = "treehop-link: "
@@ -111,11 +112,7 @@ class LinkClient:
         try:
             while True:
                 data = self._sock.recv(65535)
-                parser = mavlink.MAVLink(None)
-                parser.robust_parsing = True
-                for msg in parser.parse_buffer(data) or []:
-                    if isinstance(msg, mavlink.MAVLink_bad_data):
-                        continue
+                for msg in parse_datagram(data)[0]:
                     stamp = getattr(msg, "time_boot_ms", None)
                     if stamp is not None:
                         self.sim_time_s = max(self.sim_time_s, stamp / 1e3)
