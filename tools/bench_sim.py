@@ -1,6 +1,6 @@
 """Benchmark the simulated vehicle: closed-loop speed and trajectory tracking.
 
-    python tools/bench_sim.py [--quick] [--map maps/forest.txt] [--seed N]
+    python tools/bench_sim.py [--quick] [--map maps/forest.txt] [--seed N] [--baseline DIR]
 
 (1) Real-time factor of physics + the full cascade, free-running on one core, for each vehicle
 preset: a figure-eight flown with setpoints refreshed at 100 Hz (as the mission executive
@@ -15,7 +15,11 @@ noise on, in wind of 0, 3 and 6 m/s from the west with 1 m/s of turbulence, for 
 truth-based tracking error and the estimator's position error (RMS, max). Targets on the tello
 at 3 m/s: tracking RMS <= 0.15 m and max <= 0.40 m; estimator RMS <= 0.3 m. The speed case is
 timed again with wind, sensors and the estimator in the loop: it may lose at most 20% of the
-real-time factor on CPU time.
+real-time factor on CPU time. The issue that set that target measured "today's" factor, the loop
+as it was when it was filed (commit e578fc8, before the wind); `--baseline DIR` times the speed case
+of another checkout (`git worktree add ../filed e578fc8`) between this tree's two runs and reports
+the loss against it too (`cpu_real_time_factor_loss_vs_baseline`). The loss against this tree's own
+bare loop is stricter: that loop has been made faster since.
 
 Prints a table, then one JSON line.
 """
@@ -29,6 +33,7 @@ os.environ["MAVLINK20"] = "1"
 import argparse
 import json
 import pathlib
+import subprocess
 import sys
 import time
 
@@ -94,6 +99,14 @@ def speed_case(preset: str, sim_seconds: float, repeats: int, seed: int | None =
             "physics_us_per_step": round(physics_s / steps * 1e6, 2), "tracking_rms_m": None, "tracking_max_m": None}
 
 
+def baseline_speed(tree: pathlib.Path, preset: str, sim_seconds: float, repeats: int) -> float:
+    """The bare speed case's real-time factor on CPU time in the checkout `tree`, run by its own bench."""
+    code = ("import json, sys; sys.path.insert(0, '.'); from tools.bench_sim import speed_case; "
+            f"print(json.dumps(speed_case({preset!r}, {sim_seconds!r}, {repeats!r})))")
+    done = subprocess.run([sys.executable, "-c", code], cwd=tree, capture_output=True, text=True, check=True)
+    return float(json.loads(done.stdout.strip().splitlines()[-1])["cpu_real_time_factor"])
+
+
 def tracking_case(name: str, reference, preset: str, gains: str, world: World | None) -> dict:
     vehicle = load_vehicle(preset)
     store = ParamStore.default(vehicle)
@@ -149,6 +162,9 @@ def print_table(cases: list[dict]) -> None:
                     f"{c['cpu_real_time_factor']}x on CPU time")
             if "cpu_real_time_factor_loss" in c:
                 note += f" ({100 * c['cpu_real_time_factor_loss']:.0f}% less)"
+            if "baseline_cpu_real_time_factor" in c:
+                note += (f"; the baseline's bare loop {c['baseline_cpu_real_time_factor']}x, "
+                         f"{100 * c['cpu_real_time_factor_loss_vs_baseline']:.0f}% less")
         if "min_clearance_m" in c:
             note = f"min clearance {c['min_clearance_m']} m {note}"
         if "estimate_rms_m" in c:
@@ -163,14 +179,22 @@ def main() -> None:
     parser.add_argument("--map", type=pathlib.Path,
                         default=pathlib.Path(__file__).resolve().parent.parent / "maps" / "forest.txt")
     parser.add_argument("--seed", type=int, default=1, help="seed of the wind and sensor noise")
+    parser.add_argument("--baseline", type=pathlib.Path, metavar="DIR",
+                        help="a checkout of another commit whose bare speed case to time and compare with")
     args = parser.parse_args()
+    if args.baseline is not None and not (args.baseline / "tools" / "bench_sim.py").is_file():
+        parser.error(f"--baseline {args.baseline}: no tools/bench_sim.py there; give a treehop checkout")
     sim_seconds, repeats = (5.0, 1) if args.quick else (20.0, 3)
     cases = []
     for preset in ("tello", "x500"):
         plain = speed_case(preset, sim_seconds, repeats)
+        baseline = None if args.baseline is None else baseline_speed(args.baseline, preset, sim_seconds, repeats)
         loaded = speed_case(preset, sim_seconds, repeats, args.seed)
         loss = 1.0 - loaded["cpu_real_time_factor"] / plain["cpu_real_time_factor"]
         loaded["cpu_real_time_factor_loss"] = round(loss, 3)
+        if baseline is not None:
+            loaded["baseline_cpu_real_time_factor"] = baseline
+            loaded["cpu_real_time_factor_loss_vs_baseline"] = round(1.0 - loaded["cpu_real_time_factor"] / baseline, 3)
         cases += [plain, loaded]
     references = {"figure_eight": figure_eight(), "climbing_helix": climbing_helix()}
     for preset in ("tello", "x500"):
