@@ -195,8 +195,11 @@ class FlightProcedure:
                 raise FlightError(f"goal not reached: the mission was at item {view.mission_seq} of {last_seq + 1} "
                                   f"when its time ran out")
         # When the vehicle began its last item (this flight's), not when we read it: on a busy machine a backlog of
-        # seconds arrives at once, and the vehicle has been descending all the while.
-        began_us = max(view.mission_seq_since_us, self.record.follow_start_us)
+        # seconds arrives at once, and on a lossy link the messages that told of it may all have been lost for a
+        # second or two, the vehicle descending all the while. The mission ends at the goal and the descent only
+        # moves away from it, so the landing began where the vehicle came closest to the goal until then.
+        seen_us = max(view.mission_seq_since_us, self.record.follow_start_us)
+        began_us = self.record.closest_approach_us(self.inputs.goal_enu_m, self.record.follow_start_us, seen_us)
         self.record.follow_end_us = self.record.landing_start_us = began_us
         self.watch = None
         self._note("landing at the goal")

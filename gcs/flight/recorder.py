@@ -1,6 +1,9 @@
 """What the ground station keeps of a flight: every position report, and the phases' simulated times."""
 
+import math
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from gcs.flight.vehicle_view import PositionSample
 from sim.frames import ned_to_enu
@@ -29,6 +32,14 @@ class FlightRecord:
             if not self.positions or time_us > self.positions[-1].time_us:
                 self.positions.append(
                     PositionSample(time_us, ned_to_enu((msg.x, msg.y, msg.z)), ned_to_enu((msg.vx, msg.vy, msg.vz))))
+
+    def closest_approach_us(self, point_enu_m: np.ndarray, since_us: int, until_us: int) -> int:
+        """The time of the recorded position nearest `point_enu_m` (ENU metres) from `since_us` to `until_us`
+        (`until_us` when none was recorded then)."""
+        window = [p for p in self.positions if since_us <= p.time_us <= until_us]
+        if not window:
+            return until_us
+        return min(window, key=lambda p: math.dist(p.pos_enu_m, point_enu_m)).time_us
 
     def event(self, time_us: int, text: str) -> None:
         self.events.append((time_us, text))

@@ -66,11 +66,15 @@ class VehicleView:
     position: PositionSample | None = None
     mission_seq: int = 0
     mission_seq_since_us: int = 0
-    """The vehicle time mission_seq took its value at: the newest telemetry time before that MISSION_CURRENT. A
-    ground station that reads a backlog (its relay or itself held up) learns of the change later than that."""
+    """The vehicle time mission_seq took its value at: the newest telemetry time before the first message that
+    showed the change, that MISSION_CURRENT or the MISSION_ITEM_REACHED of the item before (the vehicle sends both
+    at once; on a lossy link either may be the one that arrives, the other up to a second later). A ground station
+    that reads a backlog (its relay or itself held up) learns of the change later than that."""
     mission_total: int = 0
     mission_state: int = 0
     reached_items: set[int] = field(default_factory=set)
+    _next_item_since: tuple[int, int] | None = None
+    """(the item after the latest newly reached one, the telemetry time before that MISSION_ITEM_REACHED)."""
     crash_reports: list[str] = field(default_factory=list)
     status_texts: list[str] = field(default_factory=list)
     events: list[VehicleEvent] = field(default_factory=list)
@@ -126,12 +130,15 @@ class VehicleView:
 
     def _mission_current(self, msg: mavlink.MAVLink_message) -> None:
         if msg.seq != self.mission_seq:
-            self.mission_seq_since_us = self.time_us
+            reached = self._next_item_since
+            self.mission_seq_since_us = reached[1] if reached is not None and reached[0] == msg.seq else self.time_us
         self.mission_seq = msg.seq
         self.mission_total = msg.total
         self.mission_state = msg.mission_state
 
     def _mission_item_reached(self, msg: mavlink.MAVLink_message) -> None:
+        if msg.seq not in self.reached_items and msg.seq + 1 != self.mission_seq:
+            self._next_item_since = (msg.seq + 1, self.time_us)
         self.reached_items.add(msg.seq)
 
     def _statustext(self, msg: mavlink.MAVLink_message) -> None:

@@ -67,6 +67,25 @@ def test_view_stamps_a_mission_item_change_with_the_telemetry_time_before_it() -
     assert view.mission_seq_since_us == 42_500_000
 
 
+def test_view_stamps_a_mission_item_change_from_the_reached_report_of_the_item_before_when_that_came_first() -> None:
+    view = VehicleView(wanted_system_id=3)
+    view.update(decoded(heartbeat(True, FlightMode.MISSION.custom_mode)))
+    position = mavlink.MAVLink_local_position_ned_message
+    current, reached = mavlink.MAVLink_mission_current_message, mavlink.MAVLink_mission_item_reached_message
+    view.update(decoded(current(7, 9, mavlink.MISSION_STATE_ACTIVE, 0)))
+    view.update(decoded(position(40_000, 1.0, 2.0, -3.0, 0, 0, 0)))
+    view.update(decoded(reached(7)))  # the MISSION_CURRENT sent with it was lost: the next comes a second later
+    for stamp_ms in (40_500, 41_000):
+        view.update(decoded(position(stamp_ms, 1.0, 2.0, -3.0, 0, 0, 0)))
+        view.update(decoded(reached(7)))  # its repeats say nothing new
+    view.update(decoded(current(8, 9, mavlink.MISSION_STATE_ACTIVE, 0)))
+    assert (view.mission_seq, view.mission_seq_since_us) == (8, 40_000_000)
+    view.update(decoded(position(43_000, 1.0, 2.0, -3.0, 0, 0, 0)))
+    view.update(decoded(current(9, 9, mavlink.MISSION_STATE_ACTIVE, 0)))  # no report for item 8 arrived first
+    view.update(decoded(reached(8)))
+    assert (view.mission_seq, view.mission_seq_since_us) == (9, 43_000_000)
+
+
 def test_view_counts_only_critical_collision_texts_as_crashes() -> None:
     view = VehicleView(wanted_system_id=3)
     view.update(decoded(heartbeat(True, 0)))

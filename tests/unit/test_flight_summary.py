@@ -71,6 +71,19 @@ def test_a_flight_interrupted_before_take_off_has_no_figures_for_what_never_happ
     assert "flight_time_s" in summary.table() and " -\n" in summary.table() + "\n"
 
 
+def test_a_landing_seen_late_began_where_the_vehicle_came_closest_to_the_goal() -> None:
+    # Over the goal at 2 m up from 4 s, then descending at 1 m/s from 5 s; the change of item arrived at 6.5 s.
+    def at(t_s: float) -> PositionSample:
+        up_m = 2.0 - max(0.0, t_s - 5.0)
+        return PositionSample(round(t_s * 1e6), (min(10.0, 8.0 + 0.5 * t_s), 5.0, up_m), (0.0, 0.0, 0.0))
+
+    record = FlightRecord(positions=[at(0.1 * k) for k in range(80)])
+    goal = np.array([10.0, 5.0, 2.0])
+    began_us = record.closest_approach_us(goal, 0, 6_500_000)
+    assert 4_000_000 <= began_us <= 5_000_000
+    assert record.closest_approach_us(goal, 9_000_000, 9_500_000) == 9_500_000  # nothing recorded: the end itself
+
+
 class RecordingLink:
     def __init__(self, tlog: TlogWriter, link_id: int) -> None:
         self.tlog, self.link_id, self.sent = tlog, link_id, 0
