@@ -6,6 +6,8 @@ set_current_mission_item waits for it). Each MISSION_ITEM_REACHED is sent when i
 re-sent at 1 Hz up to REACHED_REPEATS times, as PX4 re-sends reached items for lossy links;
 every recently reached item is repeated, not only the latest, because items of a short mission
 are reached less than a second apart and the loss of the one sent before the next would be final.
+The repeats keep their own 1 Hz schedule: items reached faster than that do not put them off
+until the mission ends (and then come all at once).
 """
 
 from autopilot.navigator.mission import MissionExecutive
@@ -24,7 +26,7 @@ class MissionReporter:
     def __init__(self, store: MissionStore, executive: MissionExecutive) -> None:
         self._store, self._executive = store, executive
         self._current_key: tuple[int, int, int, bool] | None = None
-        self._reached_sent_us = 0
+        self._repeat_due_us = 0
         self._repeats_left: dict[int, int] = {}
         """Recently reached items (in the order reached) and how many repeats each has left."""
 
@@ -32,13 +34,14 @@ class MissionReporter:
         out = []
         for seq in self._executive.pop_reached():
             out.append(mavlink.MAVLink_mission_item_reached_message(seq))
+            if not self._repeats_left:
+                self._repeat_due_us = now_us + REPEAT_PERIOD_US
             self._repeats_left.pop(seq, None)
             self._repeats_left[seq] = REACHED_REPEATS
-            self._reached_sent_us = now_us
-        if self._repeats_left and now_us - self._reached_sent_us >= REPEAT_PERIOD_US:
+        if self._repeats_left and now_us >= self._repeat_due_us:
             out.extend(mavlink.MAVLink_mission_item_reached_message(seq) for seq in self._repeats_left)
             self._repeats_left = {seq: n - 1 for seq, n in self._repeats_left.items() if n > 1}
-            self._reached_sent_us = now_us
+            self._repeat_due_us = now_us + REPEAT_PERIOD_US
         if self._key(in_mission_mode) != self._current_key:
             out.append(self.current(in_mission_mode))
         return out

@@ -143,6 +143,15 @@ def test_the_reference_waits_for_a_vehicle_that_falls_behind():
     assert math.dist(sp.pos_ned_m, f.pos) == pytest.approx(2 * f.params.get("MPC_XY_ERR_MAX"), abs=0.1)
 
 
+def test_reached_items_are_repeated_every_second_even_while_the_next_ones_come_faster():
+    f = Follower([local(seq, 16, n=0.5 * seq) for seq in range(40)])
+    sent = [m.seq for m in f.run(20.0, report=True) if m.get_type() == "MISSION_ITEM_REACHED"]
+    assert sorted(set(sent)) == list(range(40))
+    before_the_last = sent[: sent.index(39)]
+    assert before_the_last.count(0) >= 2  # the first item's repeats did not wait for the mission's end
+    assert all(sent.count(seq) <= 1 + REACHED_REPEATS for seq in range(40))
+
+
 def test_mission_state_follows_the_flight():
     f = Follower([local(0, 16), local(1, 16, n=3.0)])
     ex = f.executive
