@@ -11,13 +11,13 @@ import math
 
 from sim.vec3 import Vec3
 from sim.world import World
+from sim.world.geometry import BoxBounds, segment_meets_box
 
 MAX_CELLS = 4096  # the grid's size bound: the cell grows with the map
 MIN_CELL_M = 1.0  # below this a short segment would span many cells for few boxes
 MAX_SEGMENT_CELLS = 64  # a segment whose bounding box spans more cells (and boxes) goes to World's numpy test
 
 Point = Vec3
-BoxBounds = tuple[float, float, float, float, float, float]  # x0, y0, z0, x1, y1, z1
 
 
 class BoxGrid:
@@ -107,24 +107,7 @@ class BoxGrid:
         for index in nearby:
             x0, y0, z0, x1, y1, z1 = box = self._boxes[index]
             if (lo[0] <= x1 and hi[0] >= x0 and lo[1] <= y1 and hi[1] >= y0 and lo[2] <= z1 and hi[2] >= z0
-                    and _slab_meets_box(a, b, box)):
+                    and segment_meets_box(a, b, box)):
                 return False
         return True
 
-
-def _slab_meets_box(a: Point, b: Point, box: BoxBounds) -> bool:
-    """sim.world.geometry's slab test for one segment a->b whose bounding box meets the box."""
-    x0, y0, z0, x1, y1, z1 = box
-    enter, leave = 0.0, 1.0
-    for origin, end, low, high in ((a[0], b[0], x0, x1), (a[1], b[1], y0, y1), (a[2], b[2], z0, z1)):
-        direction = end - origin
-        if direction == 0.0:
-            continue  # the bounding boxes overlap, so the segment lies in this axis's slab
-        t_low, t_high = (low - origin) / direction, (high - origin) / direction
-        if t_low > t_high:
-            t_low, t_high = t_high, t_low
-        if t_low > enter:
-            enter = t_low
-        if t_high < leave:
-            leave = t_high
-    return enter <= leave

@@ -1,12 +1,19 @@
 """Vectorised point/segment versus axis-aligned box kernels (closed boxes), ENU metres.
 
 Each kernel takes box corners as (B, 3) arrays and works on batches, chunked so the
-(points x boxes) temporaries stay near `PAIR_CHUNK` elements however large the batch.
+(points x boxes) temporaries stay near `PAIR_CHUNK` elements however large the batch. The slab test
+also has a plain-float twin for one segment and one box (`segment_meets_box`), kept beside it so the
+two stay one rule.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from sim.vec3 import Vec3
+
+BoxBounds = tuple[float, float, float, float, float, float]
+"""One closed box as plain floats: x0, y0, z0, x1, y1, z1."""
 
 PAIR_CHUNK = 1 << 16
 """Points or segments times boxes handled per chunk: bounds memory and keeps temporaries in cache."""
@@ -146,6 +153,25 @@ def _slab_hits(origin: np.ndarray, direction: np.ndarray, lows: np.ndarray, high
     t_exit = np.where(moving, np.maximum(t_low, t_high), 1.0).min(axis=-1)
     return t_enter <= t_exit
 
+
+def segment_meets_box(a: Vec3, b: Vec3, box: BoxBounds) -> bool:
+    """`_slab_hits` for one segment a->b and one box on plain floats, for a caller asking about one segment at a
+    time (numpy pays microseconds per call): the same rule, so the same answers. Only for a box the segment's
+    bounding box meets."""
+    x0, y0, z0, x1, y1, z1 = box
+    enter, leave = 0.0, 1.0
+    for origin, end, low, high in ((a[0], b[0], x0, x1), (a[1], b[1], y0, y1), (a[2], b[2], z0, z1)):
+        direction = end - origin
+        if direction == 0.0:
+            continue  # the bounding boxes overlap, so the segment lies in this axis's slab
+        t_low, t_high = (low - origin) / direction, (high - origin) / direction
+        if t_low > t_high:
+            t_low, t_high = t_high, t_low
+        if t_low > enter:
+            enter = t_low
+        if t_high < leave:
+            leave = t_high
+    return enter <= leave
 
 def nearest_box_distance(points_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(index (N,) int, distance_m (N,)) of the nearest closed box to each point; 0 inside.
