@@ -202,7 +202,7 @@ class _Run:
         if joins is None:
             self._note_goal(node)
         else:
-            self._join(side, node, joins, joins_free, self._far_join_free(new, joins))
+            self._join(side, node, joins, joins_free)
         return node
 
     def _nearest_within(self, squared_m2: np.ndarray, radius_m: float) -> np.ndarray:
@@ -235,12 +235,12 @@ class _Run:
         # Alone, not in the batch: its segment would widen the batch's bounding box over the whole map.
         return joins.far_enu_m is not None and self.motion.check_motion(point, joins.far_enu_m)
 
-    def _join(self, side: int, node: int, joins: "_JoinCandidates", local_free: np.ndarray, far_free: bool) -> None:
-        """Join `node` to the candidate whose segment is free and cheapest as the costs stand now: the
-        others share this node's cost-to-come."""
+    def _join(self, side: int, node: int, joins: "_JoinCandidates", local_free: np.ndarray) -> None:
+        """Join `node` to the candidate whose segment is free (`local_free` for the local ones, as checked in a
+        batch) and cheapest as the costs stand now: the others share this node's cost-to-come."""
         self.closest_m = min(self.closest_m, joins.nearest_m)
         candidates = joins.local[local_free]
-        if far_free:
+        if self._far_join_free(self.trees[side].pos_enu_m[node], joins):
             candidates = np.append(candidates, joins.far)
         if len(candidates) == 0:
             return
@@ -253,8 +253,7 @@ class _Run:
         """Join node `node` of tree `side` to the other tree wherever the segment is free (see `_join`)."""
         point = self.trees[side].pos_enu_m[node]
         joins = self._join_candidates(side, point)
-        self._join(side, node, joins, self.motion.check_motions(point, joins.local_enu_m),
-                   self._far_join_free(point, joins))
+        self._join(side, node, joins, self.motion.check_motions(point, joins.local_enu_m))
 
     def _connect_toward(self, side: int, target: np.ndarray, iteration: int) -> None:
         """Grow tree `side` from its nearest node toward `target` as far as free; its tip then tries to join."""
