@@ -151,7 +151,7 @@ class Watch(threading.Thread):
         return max(gaps)
 
     def _waited_s(self) -> float:
-        """The autopilot's total time on the run queue (Linux schedstat, nanoseconds); 0 where there is none."""
+        """The autopilot's total time on the run queue in seconds (Linux schedstat); 0 where there is none."""
         try:
             with open(self._schedstat) as stats:
                 return int(stats.read().split()[1]) * 1e-9
@@ -194,7 +194,7 @@ def attack(ap: AutopilotProcess, datagrams: Iterator[bytes], per_s: float, secon
             "datagrams": sent, "per_s": round(sent / seconds),
             "rate": round(watch.rate(began, ap.speedup), 4),
             "heartbeat_gap_s": round(gap_s * ap.speedup, 3),
-            "gap_waiting_for_cpu_s": round(waited_s, 3),
+            "gap_waiting_for_cpu_s": round(waited_s * ap.speedup, 3),
             "acks": f"{len(answered)}/{len(latencies)}",
             "ack_p99_ms": round(_p99(answered) * 1e3, 1) if answered else None,
         }
