@@ -23,8 +23,14 @@ from sim.mavlink import MavMissionResult, MissionItem, mavlink
 
 TIMEOUT_US = 500_000
 RETRIES = 5
+VEHICLE_TRANSFER_TIMEOUT_US = 5_000_000
+"""PX4 abandons a transfer after 5 s without a word from its partner (its mission protocol timeout)."""
+RETRIES_WHILE_THE_VEHICLE_WAITS = VEHICLE_TRANSFER_TIMEOUT_US // TIMEOUT_US - 1
+"""Retries that keep a step asking for as long as the vehicle keeps the transfer open: 10 tries in all.
+Over LP(20, 25) a request or its answer is lost 36 % of the time, so MAVSDK's 6 tries lose 0.2 % of the
+steps (about one 92-item download in 5 fails) and 10 tries lose 0.004 % (about one in 300)."""
 
-__all__ = ["MissionDownloader", "MissionUploader", "Target", "result_name"]
+__all__ = ["RETRIES_WHILE_THE_VEHICLE_WAITS", "MissionDownloader", "MissionUploader", "Target", "result_name"]
 
 
 def result_name(result: int) -> str:

@@ -7,6 +7,7 @@ Every message is MAVLink 2 encoded and decoded on the way; time is a fake clock 
 import dataclasses
 import math
 import struct
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -15,7 +16,14 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.mission.protocol import MissionServer
 from autopilot.mission.store import MissionStore
 from autopilot.mission.validation import ItemValidator
-from gcs.link.mission_transfer import MissionDownloader, MissionUploader, Target
+from gcs.link.exchange import Message
+from gcs.link.mission_transfer import (
+    RETRIES_WHILE_THE_VEHICLE_WAITS,
+    VEHICLE_TRANSFER_TIMEOUT_US,
+    MissionDownloader,
+    MissionUploader,
+    Target,
+)
 from sim.mavlink import MissionItem
 from tests.protocol.test_mission_server import GCS, LAT0, LON0, VEHICLE, map_frames, wire
 
@@ -84,15 +92,16 @@ def new_server(store: MissionStore | None = None) -> MissionServer:
 
 @pytest.mark.parametrize("seed", range(5))
 def test_upload_and_download_over_a_lossy_link_give_back_the_same_items(seed):
-    """20% loss each way (reliability scenario 1); 10 retries, as 5 give up about once per 500 steps at this loss."""
+    """20% loss each way (reliability scenario 1), with the flight's retries: MAVSDK's 5 give up about once per
+    500 steps at this loss."""
     rng = np.random.default_rng(seed)
     items = items_of(200)
     store = MissionStore()
     server = new_server(store)
-    uploader = MissionUploader(items, TARGET, retries=10)
+    uploader = MissionUploader(items, TARGET, retries=RETRIES_WHILE_THE_VEHICLE_WAITS)
     run(uploader, server, 300_000_000, Channel(GCS, rng, 0.2), Channel(VEHICLE, rng, 0.2))
     assert uploader.succeeded, uploader.error
-    downloader = MissionDownloader(TARGET, retries=10)
+    downloader = MissionDownloader(TARGET, retries=RETRIES_WHILE_THE_VEHICLE_WAITS)
     run(downloader, server, 300_000_000, Channel(GCS, rng, 0.2), Channel(VEHICLE, rng, 0.2))
     assert downloader.succeeded, downloader.error
     assert [repr(i) for i in downloader.items] == [repr(i) for i in _as_float32(items)]
@@ -246,6 +255,37 @@ def test_download_resends_requests_and_times_out_eventually():
     assert downloader.done and not downloader.succeeded and downloader.items == []
     requests = [m.seq for m in up.sent if m.get_type() == "MISSION_REQUEST_INT"]
     assert requests.count(2) == 6 and up.sent[-1].get_type() == "MISSION_ACK"
+
+
+def test_the_flights_retries_outlast_six_losses_in_a_row_and_give_up_before_the_vehicle_would():
+    """Six requests for one item lost in a row end MAVSDK's 5 retries (one 92-item download in 5 over LP(20, 25));
+    the flight's retries ask on, and give up as the vehicle does, after 5 s of silence."""
+    store = MissionStore()
+    server = new_server(store)
+    run(MissionUploader(items_of(6), TARGET), server, 5_000_000)
+
+    def lose_six_requests_for_item_3() -> Callable[[Message], bool]:
+        lost: list[Message] = []
+
+        def deaf(msg: Message) -> bool:
+            if msg.get_type() == "MISSION_REQUEST_INT" and msg.seq == 3 and len(lost) < 6:
+                lost.append(msg)
+                return True
+            return False
+        return deaf
+
+    mavsdk_like = MissionDownloader(TARGET)
+    run(mavsdk_like, server, 20_000_000, deaf=lose_six_requests_for_item_3())
+    assert mavsdk_like.done and not mavsdk_like.succeeded
+    patient = MissionDownloader(TARGET, retries=RETRIES_WHILE_THE_VEHICLE_WAITS)
+    run(patient, server, 20_000_000, deaf=lose_six_requests_for_item_3())
+    assert patient.succeeded and [i.seq for i in patient.items] == list(range(6))
+    silent = MissionDownloader(TARGET, retries=RETRIES_WHILE_THE_VEHICLE_WAITS)
+    up = Channel(GCS)
+    used_us = run(silent, server, 20_000_000, up=up, deaf=lambda msg: msg.get_type() == "MISSION_REQUEST_INT")
+    assert silent.done and not silent.succeeded
+    assert [m.get_type() for m in up.sent].count("MISSION_REQUEST_INT") == 10
+    assert abs(used_us - VEHICLE_TRANSFER_TIMEOUT_US) < 100_000, used_us  # the first request came 40 ms in
 
 
 def test_download_of_an_empty_mission_acks_at_once():
