@@ -96,6 +96,10 @@ class ControlAllocator:
 
 def _fit_scale(base: Rotors, extra: Rotors) -> float:
     """The largest k in [0, 1] keeping every base + k * extra within [0, 1]."""
+    low, high = -LIMIT_ROUNDING, 1.0 + LIMIT_ROUNDING
+    if (low <= base[0] + extra[0] <= high and low <= base[1] + extra[1] <= high
+            and low <= base[2] + extra[2] <= high and low <= base[3] + extra[3] <= high):
+        return 1.0  # all of it fits, as on most steps: the loop would keep k at 1 (checked every physics step)
     k = 1.0
     for b, e in zip(base, extra, strict=True):
         if e > 0.0 and b + k * e > 1.0 + LIMIT_ROUNDING:
