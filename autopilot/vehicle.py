@@ -55,6 +55,9 @@ from sim.quadrotor import PHYSICS_DT_US, QuadrotorSim, QuadState
 COMMANDER_RATE_HZ = 50
 _COMMANDER_PERIOD_US = 1_000_000 // COMMANDER_RATE_HZ
 _PHYSICS_DT_S = PHYSICS_DT_US * 1e-6
+FENCE_STATUS_PERIOD_US = 200_000
+"""SYS_STATUS's geofence bits are refreshed at SYS_STATUS's own 5 Hz, not at every commander tick: a check with
+GF_PREDICT's stopping point costs as much as a step of the rate loop."""
 _MOTORS_OFF = (0.0, 0.0, 0.0, 0.0)
 # Armed on the ground the rotors spin at idle, far below hover, as PX4's spool-up idle.
 _ROTORS_IDLE = (0.05, 0.05, 0.05, 0.05)
@@ -134,8 +137,8 @@ class Vehicle:
         """Told when DO_SET_HOME moves the home (the mission frames' relative-altitude reference)."""
         self.vehicle_health = VehicleHealth(store, sim, self.estimation, failures_at)
         self._fence_status = self.geofence.status(state)
-        """As of the last commander tick: SYS_STATUS reads it at 5 Hz, and a snapshot is taken whenever anything is
-        sent (a fence check with GF_PREDICT's stopping point costs as much as a step of the rate loop)."""
+        """At most FENCE_STATUS_PERIOD_US old: a snapshot is taken whenever anything is sent."""
+        self._next_fence_status_us = state.time_us
         self.telemetry = TelemetryService(link_rates_hz, self._snapshot, state.time_us)
         self.param_protocol = ParamProtocol(store, system_id, on_refusal=self._param_refused)
         self._flight_commands = FlightCommands(self.commander, self.navigator, store, origin, self._sensed,
@@ -230,16 +233,20 @@ class Vehicle:
     def step(self, now_us: int) -> None:
         """One physics step ending at now_us + PHYSICS_DT_US.
 
-        The land detector, vehicle health and commander run at COMMANDER_RATE_HZ (PX4 runs its land
-        detector at 50 Hz too); flight control and physics every step.
+        The land detector, vehicle health, commander and the mission protocol's timers run at
+        COMMANDER_RATE_HZ (PX4 runs its land detector at 50 Hz too; the navigator reaches items, and the
+        mission server re-requests every 250 ms, on no finer a clock); flight control and physics every step.
         """
         self.estimation.step(self.sim)
-        if now_us >= self._next_commander_us:
+        commander_tick = now_us >= self._next_commander_us
+        if commander_tick:
             self._next_commander_us += _COMMANDER_PERIOD_US
             state = self.estimation.flown_state
             self._sense(state, now_us)
             self._run_commander(state, now_us)
-            self._fence_status = self.geofence.status(state)
+            if now_us >= self._next_fence_status_us:
+                self._next_fence_status_us = now_us + FENCE_STATUS_PERIOD_US
+                self._fence_status = self.geofence.status(state)
         if self.commander.armed and self.setpoint is not None:
             rotors = self.flight_control.update(self.estimation.control_state, self.setpoint, now_us)
         else:
@@ -249,7 +256,7 @@ class Vehicle:
         self.outbox.extend(self.telemetry.drain())
         if self.param_protocol.streaming:
             self.outbox.extend((None, msg) for msg in self.param_protocol.tick())
-        if self._mission is not None:
+        if self._mission is not None and commander_tick:
             self.outbox.extend((None, msg) for msg in self._mission.tick(now_us))
 
     def _sense(self, state: QuadState, now_us: int) -> None:

@@ -10,10 +10,10 @@ from autopilot.mission.geometry import NedBox
 from autopilot.navigator.geofence import GeofenceStatus
 from autopilot.telemetry.health import sensor_bits
 from autopilot.telemetry.messages import BUILDERS
-from autopilot.vehicle import COMMANDER_RATE_HZ
+from autopilot.vehicle import FENCE_STATUS_PERIOD_US
 from sim.geodesy import DEFAULT_HOME
 from sim.mavlink import DEG_E7, MavCmd, MavFrame, MavMissionType, MissionItem
-from sim.quadrotor import PHYSICS_RATE_HZ
+from sim.quadrotor import PHYSICS_DT_US
 from tests.autopilot_process import in_process_vehicle
 
 pytestmark = pytest.mark.protocol
@@ -24,9 +24,9 @@ AREA = FlightArea(NedBox((-40.0, -40.0, -30.0), (40.0, 40.0, 0.0)))
 
 
 def fence_bits(vehicle):
-    """(present, enabled, healthy) of the geofence bit in the SYS_STATUS the vehicle sends after its next commander
-    tick, which takes the fence's status (as PX4's health report is the commander's)."""
-    for _ in range(PHYSICS_RATE_HZ // COMMANDER_RATE_HZ):
+    """(present, enabled, healthy) of the geofence bit in the SYS_STATUS the vehicle sends once its commander has
+    taken the fence's status again (as PX4's health report is the commander's), at most FENCE_STATUS_PERIOD_US on."""
+    for _ in range(FENCE_STATUS_PERIOD_US // PHYSICS_DT_US):
         vehicle.step(vehicle.sim.time_us)
     vehicle.drain_outbox()
     msg = BUILDERS[M.MAVLINK_MSG_ID_SYS_STATUS](vehicle._snapshot())
