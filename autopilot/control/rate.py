@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from autopilot.control.pid import clamp, integrate_unless_saturated
+from autopilot.control.pid import integrate_unless_saturated
 from sim.vec3 import Vec3
 
 
@@ -21,6 +21,8 @@ class RateControl:
         self._i: Vec3 = (0.0, 0.0, 0.0)
         self._d: Vec3 = (0.0, 0.0, 0.0)
         self._int_lim: Vec3 = (0.0, 0.0, 0.0)
+        self._int_bound: Vec3 = (0.0, 0.0, 0.0)
+        """Each axis's bound on its integral: the I contribution's limit over the I gain (axes with I > 0)."""
         self._cutoff_hz = math.inf
         self._alpha_dt_s = -1.0
         self._alpha = 1.0
@@ -30,10 +32,17 @@ class RateControl:
 
     def set_gains(self, p: Vec3, i: Vec3, d: Vec3) -> None:
         self._p, self._i, self._d = p, i, d
+        self._bound_integrals()
 
     def set_integrator_limits(self, limits: Vec3) -> None:
         """Bound of each axis's I contribution (normalised torque)."""
         self._int_lim = limits
+        self._bound_integrals()
+
+    def _bound_integrals(self) -> None:
+        lim, i = self._int_lim, self._i
+        self._int_bound = (lim[0] / i[0] if i[0] > 0.0 else 0.0, lim[1] / i[1] if i[1] > 0.0 else 0.0,
+                           lim[2] / i[2] if i[2] > 0.0 else 0.0)
 
     def set_derivative_cutoff(self, cutoff_hz: float) -> None:
         self._cutoff_hz = cutoff_hz
@@ -52,20 +61,16 @@ class RateControl:
         e0 = rate_sp_frd_radps[0] - rate_frd_radps[0]
         e1 = rate_sp_frd_radps[1] - rate_frd_radps[1]
         e2 = rate_sp_frd_radps[2] - rate_frd_radps[2]
-        p, i, d, integral, rate_dot = self._p, self._i, self._d, self._integral, self._rate_dot
+        p, i, d, integral, rate_dot, bound = self._p, self._i, self._d, self._integral, self._rate_dot, self._int_bound
         if i[0] > 0.0:
-            integral[0] = self._integrated(0, e0, dt_s, saturation[0])
+            integral[0] = integrate_unless_saturated(integral[0], e0, dt_s, saturation[0], bound[0])
         if i[1] > 0.0:
-            integral[1] = self._integrated(1, e1, dt_s, saturation[1])
+            integral[1] = integrate_unless_saturated(integral[1], e1, dt_s, saturation[1], bound[1])
         if i[2] > 0.0:
-            integral[2] = self._integrated(2, e2, dt_s, saturation[2])
+            integral[2] = integrate_unless_saturated(integral[2], e2, dt_s, saturation[2], bound[2])
         return (p[0] * e0 + i[0] * integral[0] - d[0] * rate_dot[0],
                 p[1] * e1 + i[1] * integral[1] - d[1] * rate_dot[1],
                 p[2] * e2 + i[2] * integral[2] - d[2] * rate_dot[2])
-
-    def _integrated(self, axis: int, error: float, dt_s: float, saturated_sign: float) -> float:
-        bound = self._int_lim[axis] / self._i[axis]
-        return clamp(integrate_unless_saturated(self._integral[axis], error, dt_s, saturated_sign), -bound, bound)
 
     def _update_rate_dot(self, rate: Vec3, dt_s: float) -> None:
         last = self._last_rate
