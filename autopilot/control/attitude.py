@@ -24,7 +24,6 @@ from __future__ import annotations
 import math
 
 from autopilot.control.pid import clamp
-from sim.frames import quat_conjugate, quat_multiply
 from sim.vec3 import Vec3
 
 Quat = tuple[float, float, float, float]
@@ -52,47 +51,57 @@ class AttitudeControl:
         """Stateless: nothing to reset (kept for the cascade's uniform interface)."""
 
     def update(self, q_wxyz: Quat, q_sp_wxyz: Quat, yawspeed_ff_radps: float = 0.0) -> Vec3:
-        """Body-rate setpoint FRD (rad/s)."""
-        reduced = _reduced(q_wxyz, q_sp_wxyz)
-        ew, ex, ey, ez = quat_multiply(quat_conjugate(q_wxyz), reduced)  # the tilt error, body frame
+        """Body-rate setpoint FRD (rad/s).
+
+        The products with a conjugate are written out with the conjugate's signs folded in, and only the
+        components used are formed: this runs at 250 Hz. Negation is exact, so every result is the one of
+        quat_multiply(quat_conjugate(a), b) to the bit."""
+        w, x, y, z = q_wxyz
+        rw, rx, ry, rz = _reduced(q_wxyz, q_sp_wxyz)
+        # conj(q) * reduced: the tilt error in the body frame.
+        ew = w * rw + x * rx + y * ry + z * rz
+        ex = w * rx - x * rw - y * rz + z * ry
+        ey = w * ry + x * rz - y * rw - z * rx
+        ez = w * rz - x * ry + y * rx - z * rw
         sign = 2.0 if ew >= 0.0 else -2.0
         p = self._p
-        rates = [sign * p[0] * ex, sign * p[1] * ey, sign * p[2] * ez]
-        mw, _, _, mz = quat_multiply(quat_conjugate(reduced), q_sp_wxyz)  # the heading error about the thrust axis
+        rate_x, rate_y, rate_z = sign * p[0] * ex, sign * p[1] * ey, sign * p[2] * ez
+        # conj(reduced) * q_sp, its w and z: the heading error about the thrust axis.
+        sw, sx, sy, sz = q_sp_wxyz
+        mw = rw * sw + rx * sx + ry * sy + rz * sz
+        mz = rw * sz - rx * sy + ry * sx - rz * sw
         if mw < 0.0:  # the short way round
-            mw, mz = -mw, -mz
+            mz = -mz
         # PX4's law: yaw_w of the half angle, then the error quaternion's imaginary part, 2 sin(yaw_w * angle / 2)
-        rates[2] += self._p[2] * 2.0 * math.sin(self._yaw_weight * math.asin(clamp(mz, -1.0, 1.0)))
+        half = math.asin(-1.0 if mz < -1.0 else 1.0 if mz > 1.0 else mz)
+        rate_z += p[2] * 2.0 * math.sin(self._yaw_weight * half)
         if yawspeed_ff_radps:
             # The world's down axis seen in the body frame: third row of R(q).
-            w, x, y, z = q_wxyz
-            rates[0] += yawspeed_ff_radps * 2.0 * (x * z - w * y)
-            rates[1] += yawspeed_ff_radps * 2.0 * (y * z + w * x)
-            rates[2] += yawspeed_ff_radps * (1.0 - 2.0 * (x * x + y * y))
-        m = self._rate_max
-        return (clamp(rates[0], -m[0], m[0]), clamp(rates[1], -m[1], m[1]), clamp(rates[2], -m[2], m[2]))
+            rate_x += yawspeed_ff_radps * 2.0 * (x * z - w * y)
+            rate_y += yawspeed_ff_radps * 2.0 * (y * z + w * x)
+            rate_z += yawspeed_ff_radps * (1.0 - 2.0 * (x * x + y * y))
+        mx, my, mzr = self._rate_max
+        return (-mx if rate_x < -mx else mx if rate_x > mx else rate_x,
+                -my if rate_y < -my else my if rate_y > my else rate_y,
+                -mzr if rate_z < -mzr else mzr if rate_z > mzr else rate_z)
 
 
 def _reduced(q: Quat, q_sp: Quat) -> Quat:
-    """The attitude with the setpoint's thrust axis reached from q by the shortest rotation (heading ignored)."""
-    ez, ez_sp = _body_z(q), _body_z(q_sp)
-    cross = (ez[1] * ez_sp[2] - ez[2] * ez_sp[1], ez[2] * ez_sp[0] - ez[0] * ez_sp[2],
-             ez[0] * ez_sp[1] - ez[1] * ez_sp[0])
-    dot = ez[0] * ez_sp[0] + ez[1] * ez_sp[1] + ez[2] * ez_sp[2]
-    tilt = _normalised((1.0 + dot, *cross))  # world frame
-    if abs(tilt[1]) > _ANTIPARALLEL or abs(tilt[2]) > _ANTIPARALLEL:
-        return q_sp  # thrust axes opposite: the full attitude (PX4's corner case)
-    return quat_multiply(tilt, q)
-
-
-def _body_z(q: Quat) -> Vec3:
-    """The body z axis in the world frame: third column of R(q)."""
+    """The attitude with the setpoint's thrust axis reached from q by the shortest rotation (heading ignored).
+    The body z axes (third columns of R), their cross and dot products and the normalisation are written out."""
     w, x, y, z = q
-    return (2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y))
-
-
-def _normalised(q: Quat) -> Quat:
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    aw, ax, ay, az = q_sp
+    ez0, ez1, ez2 = 2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y)
+    sp0, sp1, sp2 = 2.0 * (ax * az + aw * ay), 2.0 * (ay * az - aw * ax), 1.0 - 2.0 * (ax * ax + ay * ay)
+    tw = 1.0 + (ez0 * sp0 + ez1 * sp1 + ez2 * sp2)
+    tx, ty, tz = ez1 * sp2 - ez2 * sp1, ez2 * sp0 - ez0 * sp2, ez0 * sp1 - ez1 * sp0  # world frame
+    n = math.sqrt(tw * tw + tx * tx + ty * ty + tz * tz)
     if n < 1e-12:
-        return (1.0, 0.0, 0.0, 0.0)
-    return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+        tw, tx, ty, tz = 1.0, 0.0, 0.0, 0.0
+    else:
+        tw, tx, ty, tz = tw / n, tx / n, ty / n, tz / n
+    if abs(tx) > _ANTIPARALLEL or abs(ty) > _ANTIPARALLEL:
+        return q_sp  # thrust axes opposite: the full attitude (PX4's corner case)
+    # tilt * q (quat_multiply's expressions).
+    return (tw * w - tx * x - ty * y - tz * z, tw * x + tx * w + ty * z - tz * y,
+            tw * y - tx * z + ty * w + tz * x, tw * z + tx * y - ty * x + tz * w)
