@@ -62,15 +62,23 @@ class ControlAllocator:
         r, p = self._roll_col, self._pitch_col
         rp = (roll * r[0] + pitch * p[0], roll * r[1] + pitch * p[1],
               roll * r[2] + pitch * p[2], roll * r[3] + pitch * p[3])
-        spread = max(rp) - min(rp)
+        # max, min and their nesting written as the comparisons they make, in their order (so every tie and NaN
+        # goes as with the builtins): this runs at the physics rate, and the calls cost more than the rest.
+        r0, r1, r2, r3 = rp
+        top = r1 if r1 > r0 else r0
+        top = r2 if r2 > top else top
+        bottom = r1 if r1 < r0 else r0
+        bottom = r2 if r2 < bottom else bottom
+        spread = (r3 if r3 > top else top) - (r3 if r3 < bottom else bottom)
         share = 1.0 if spread <= RESERVED_SPREAD else RESERVED_SPREAD / spread
-        reserved = (rp[0] * share, rp[1] * share, rp[2] * share, rp[3] * share)
+        reserved = (r0 * share, r1 * share, r2 * share, r3 * share)
         t = self._thrust_col
         # The collective range that keeps every rotor's t_i * T + reserved_i in [0, 1] (t_i > 0).
         low = max(-reserved[0] / t[0], -reserved[1] / t[1], -reserved[2] / t[2], -reserved[3] / t[3])
         high = min((1.0 - reserved[0]) / t[0], (1.0 - reserved[1]) / t[1], (1.0 - reserved[2]) / t[2],
                    (1.0 - reserved[3]) / t[3])
-        collective = min(max(thrust, low), high)
+        collective = low if low > thrust else thrust
+        collective = high if high < collective else collective
         base = (collective * t[0] + reserved[0], collective * t[1] + reserved[1],
                 collective * t[2] + reserved[2], collective * t[3] + reserved[3])
         k_rp = 1.0
