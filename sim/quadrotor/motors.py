@@ -17,7 +17,7 @@ import math
 class MotorLag:
     """Four first-order rotor lags with time constant `time_constant_s` (0 = no lag)."""
 
-    __slots__ = ("_tau_s", "_dt_s", "_decay", "_mean_gain", "output", "failed")
+    __slots__ = ("_tau_s", "_dt_s", "_decay", "_mean_gain", "output", "failed", "_any_failed")
 
     def __init__(self, time_constant_s: float) -> None:
         self._tau_s = time_constant_s
@@ -26,19 +26,21 @@ class MotorLag:
         self._mean_gain = 0.0
         self.output: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
         self.failed: tuple[bool, bool, bool, bool] = (False, False, False, False)
+        self._any_failed = False  # read every physics step: one attribute, not any() over the four
 
     def set_failed(self, index: int, failed: bool) -> None:
         """Motor `index` (0-3, PX4's order) loses (or regains) its power; IndexError for another index."""
         flags = list(self.failed)
         flags[index] = failed
         self.failed = (flags[0], flags[1], flags[2], flags[3])
+        self._any_failed = any(self.failed)
 
     def reset(self, output: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)) -> None:
         self.output = output
 
     def step(self, cmd: tuple[float, float, float, float], dt_s: float) -> tuple[float, float, float, float]:
         """Advance by dt_s under `cmd`; returns the mean output over the step."""
-        if any(self.failed):
+        if self._any_failed:
             f = self.failed
             cmd = (0.0 if f[0] else cmd[0], 0.0 if f[1] else cmd[1], 0.0 if f[2] else cmd[2], 0.0 if f[3] else cmd[3])
         if self._tau_s <= 0.0:
