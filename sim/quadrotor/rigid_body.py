@@ -34,24 +34,16 @@ class BodyConstants:
 STILL_AIR: Vec3 = ZERO
 
 
-def derivative(s: State, thrust_n: float, tx: float, ty: float, tz: float, c: BodyConstants,
-               wind_ned_mps: Vec3 = STILL_AIR) -> State:
-    """d(state)/dt under thrust (N), body torque (tx, ty, tz) in N m and the wind (NED m/s)."""
-    return _derivative(s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11], s[12], thrust_n, tx, ty, tz, c,
-                       wind_ned_mps)
-
-
 def _derivative(vn: float, ve: float, vd: float, qw: float, qx: float, qy: float, qz: float,
-                p: float, q: float, r: float, thrust_n: float, tx: float, ty: float, tz: float,
+                p: float, q: float, r: float, a_thrust: float, drag: float, tx: float, ty: float, tz: float,
                 c: BodyConstants, wind: Vec3) -> State:
+    """d(state)/dt, with the thrust (a_thrust, m/s^2 along body -z) and the drag (per second) per unit mass,
+    which are the same for every RK4 stage of a step."""
     # Position does not enter the derivative, so the RK4 stages pass only velocity, attitude and rates.
-    inv_m = 1.0 / c.mass_kg
     # Body -z axis in NED (third column of R(q), negated) times the thrust.
-    a_thrust = -thrust_n * inv_m
     fx = a_thrust * 2.0 * (qx * qz + qw * qy)
     fy = a_thrust * 2.0 * (qy * qz - qw * qx)
     fz = a_thrust * (1.0 - 2.0 * (qx * qx + qy * qy))
-    drag = c.drag_linear_nspm * inv_m
     ixx, iyy, izz = c.inertia_xx_kgm2, c.inertia_yy_kgm2, c.inertia_zz_kgm2
     return (
         vn, ve, vd,
@@ -77,15 +69,17 @@ def rk4_step(s: State, thrust_n: float, torque_frd_nm: Vec3, dt_s: float,
     h2 = 0.5 * dt_s
     w = wind_ned_mps
     d = _derivative
+    inv_m = 1.0 / c.mass_kg
+    at, dr = -thrust_n * inv_m, c.drag_linear_nspm * inv_m
     _, _, _, vn, ve, vd, qw, qx, qy, qz, p, q, r = s
-    a = d(vn, ve, vd, qw, qx, qy, qz, p, q, r, thrust_n, tx, ty, tz, c, w)
+    a = d(vn, ve, vd, qw, qx, qy, qz, p, q, r, at, dr, tx, ty, tz, c, w)
     b = d(vn + h2 * a[3], ve + h2 * a[4], vd + h2 * a[5], qw + h2 * a[6], qx + h2 * a[7], qy + h2 * a[8],
-          qz + h2 * a[9], p + h2 * a[10], q + h2 * a[11], r + h2 * a[12], thrust_n, tx, ty, tz, c, w)
+          qz + h2 * a[9], p + h2 * a[10], q + h2 * a[11], r + h2 * a[12], at, dr, tx, ty, tz, c, w)
     e = d(vn + h2 * b[3], ve + h2 * b[4], vd + h2 * b[5], qw + h2 * b[6], qx + h2 * b[7], qy + h2 * b[8],
-          qz + h2 * b[9], p + h2 * b[10], q + h2 * b[11], r + h2 * b[12], thrust_n, tx, ty, tz, c, w)
+          qz + h2 * b[9], p + h2 * b[10], q + h2 * b[11], r + h2 * b[12], at, dr, tx, ty, tz, c, w)
     f = d(vn + dt_s * e[3], ve + dt_s * e[4], vd + dt_s * e[5], qw + dt_s * e[6], qx + dt_s * e[7],
           qy + dt_s * e[8], qz + dt_s * e[9], p + dt_s * e[10], q + dt_s * e[11], r + dt_s * e[12],
-          thrust_n, tx, ty, tz, c, w)
+          at, dr, tx, ty, tz, c, w)
     h6 = dt_s / 6.0
     nw = qw + h6 * (a[6] + 2.0 * (b[6] + e[6]) + f[6])
     nx = qx + h6 * (a[7] + 2.0 * (b[7] + e[7]) + f[7])
