@@ -17,7 +17,7 @@ from typing import Protocol
 from autopilot.tlog import TlogWriter
 from sim.errors import UserError
 from sim.mavlink import MAVLinkMessage, mavlink
-from sim.mavlink.datagram import new_parser, parse_datagram
+from sim.mavlink.datagram import DatagramParser
 from sim.mavlink.frame_pack import pack_frame
 from sim.mavlink.signing import FrameSigner, SigningClock
 
@@ -86,7 +86,7 @@ class UdpLink:
         self._sock.setblocking(False)
         self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, _RECEIVE_BUFFER_BYTES)
         self._encoder = mavlink.MAVLink(None, srcSystem=source_system, srcComponent=source_component)
-        self._parser = new_parser()
+        self._datagrams = DatagramParser()
         self._policy: ReceivePolicy | None = None
         self._signer: FrameSigner | None = None
         self._secure = False
@@ -131,9 +131,7 @@ class UdpLink:
                 continue
             self._datagrams_in += 1
             self._learn_peer(sender)
-            messages, bad = parse_datagram(data, self._parser)
-            if self._parser.buf_len():
-                self._parser = new_parser()
+            messages, bad = self._datagrams.parse(data)
             self._bad_datagrams += bad
             if self._policy is not None and messages:
                 secure = self._secure and _is_loopback(sender[0])

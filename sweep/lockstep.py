@@ -14,7 +14,7 @@ from autopilot.run_report import TRUTH_INTERVAL_US
 from autopilot.vehicle import Vehicle
 from gcs.link.connection import GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from sim.mavlink import MavComponent, mavlink
-from sim.mavlink.datagram import new_parser, parse_datagram
+from sim.mavlink.datagram import DatagramParser
 from sim.quadrotor import PHYSICS_DT_US
 
 API_LINK = 1  # the link MAVSDK and `treehop-gcs fly --spawn-autopilot` use (autopilot/main.py's numbering)
@@ -40,7 +40,7 @@ class LockstepConnection:
         self.mav = mavlink.MAVLink(self._to_vehicle, srcSystem=GCS_SYSTEM_ID, srcComponent=GCS_COMPONENT_ID)
         self._vehicle_encoder = mavlink.MAVLink(None, srcSystem=vehicle.system_id,
                                                 srcComponent=MavComponent.AUTOPILOT1)
-        self._parser = new_parser()
+        self._datagrams = DatagramParser()
         self.truth_times_us: list[int] = []
         self.truth_pos_ned_m: list[tuple[float, float, float]] = []
         self._next_truth_us = 0
@@ -72,9 +72,7 @@ class LockstepConnection:
                 received.extend(self._parse(frame))
 
     def _parse(self, frame: bytes) -> list[mavlink.MAVLink_message]:
-        messages, _ = parse_datagram(frame, self._parser)
-        if self._parser.buf_len():
-            self._parser = new_parser()
+        messages, _ = self._datagrams.parse(frame)
         return messages
 
     def _record_truth(self) -> None:

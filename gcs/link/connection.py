@@ -20,7 +20,7 @@ from typing import BinaryIO
 
 from sim.errors import UserError
 from sim.mavlink import MavComponent, mavlink
-from sim.mavlink.datagram import new_parser, parse_datagram
+from sim.mavlink.datagram import DatagramParser
 from sim.mavlink.signing import signing_timestamp, without_signature
 
 GCS_SYSTEM_ID = 255
@@ -91,7 +91,7 @@ class GcsConnection:
             self.mav.signing.secret_key = signing_key
             self.mav.signing.sign_outgoing = True
             self.mav.signing.timestamp = signing_timestamp(time.time())
-        self._parser = new_parser()
+        self._datagrams = DatagramParser()
         self.bad_datagrams = 0
 
     @property
@@ -126,9 +126,7 @@ class GcsConnection:
             messages.extend(parsed)
 
     def _parse(self, datagram: bytes) -> list[mavlink.MAVLink_message]:
-        good, bad = parse_datagram(datagram, self._parser)
-        if self._parser.buf_len():
-            self._parser = new_parser()
+        good, bad = self._datagrams.parse(datagram)
         if bad or not good:
             self.bad_datagrams += 1
         for message in good:

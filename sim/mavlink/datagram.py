@@ -1,4 +1,5 @@
-"""One UDP datagram of MAVLink on its own: `parse_datagram`, for both sides' links, and its fast path `walk_frames`.
+"""One UDP datagram of MAVLink on its own: `parse_datagram` (and `DatagramParser`, which reuses one pymavlink
+parser across datagrams), for both sides' links, and its fast path `walk_frames`.
 
 Each datagram is parsed on its own, so a truncated or corrupt frame can never swallow the bytes of
 the next (pymavlink keeps partial frames across calls). Cheap checks come first, so that a flood
@@ -53,7 +54,7 @@ def parse_datagram(data: bytes, parser: mavlink.MAVLink | None = None) -> tuple[
     """Decode one UDP datagram on its own. Returns (the valid messages, whether any part was bad).
 
     `parser` (one of `new_parser()`) saves building one per datagram; it must be replaced when
-    `parser.buf_len()` is not 0 afterwards, since it then holds a partial frame.
+    `parser.buf_len()` is not 0 afterwards, since it then holds a partial frame: `DatagramParser` does both.
     """
     if data and (data[0] not in _MAGICS or len(data) < frame_length(data)):
         return [], True
@@ -68,6 +69,20 @@ def parse_datagram(data: bytes, parser: mavlink.MAVLink | None = None) -> tuple[
     good = [msg for msg in decoded if not isinstance(msg, _BAD_MESSAGE_TYPES)]
     leftover = parser.buf_len() > 0
     return good, leftover or len(good) != len(decoded)
+
+
+class DatagramParser:
+    """`parse_datagram` with one pymavlink parser kept across datagrams, renewed after one that left a partial
+    frame in it."""
+
+    def __init__(self) -> None:
+        self._parser = new_parser()
+
+    def parse(self, data: bytes) -> tuple[list[mavlink.MAVLink_message], bool]:
+        result = parse_datagram(data, self._parser)
+        if self._parser.buf_len():
+            self._parser = new_parser()
+        return result
 
 
 def new_parser() -> mavlink.MAVLink:

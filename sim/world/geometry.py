@@ -173,6 +173,7 @@ def segment_meets_box(a: Vec3, b: Vec3, box: BoxBounds) -> bool:
             leave = t_high
     return enter <= leave
 
+
 def nearest_box_distance(points_m: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(index (N,) int, distance_m (N,)) of the nearest closed box to each point; 0 inside.
 

@@ -6,7 +6,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from sim.mavlink import mavlink
-from sim.mavlink.datagram import new_parser, parse_datagram, walk_frames
+from sim.mavlink.datagram import DatagramParser, new_parser, parse_datagram, walk_frames
 
 pytestmark = pytest.mark.unit
 
@@ -70,3 +70,15 @@ def test_a_mavlink_1_frame_is_walked_and_decoded():
 ], ids=["truncated", "trailing-byte", "short-header"])
 def test_what_is_not_whole_frames_is_left_to_pymavlink(data):
     assert walk_frames(data) is None
+
+
+def test_a_partial_frame_left_by_one_datagram_never_reaches_the_next():
+    """DatagramParser keeps one pymavlink parser, and renews it after a datagram that ended inside a frame: the
+    next datagram that is not whole frames goes to that parser, which would read it as the frame's rest."""
+    heartbeat = frame(mavlink.MAVLINK_MSG_ID_HEARTBEAT, bytes(9))
+    attitude = frame(mavlink.MAVLINK_MSG_ID_ATTITUDE, bytes(28))
+    datagrams = DatagramParser()
+    messages, bad = datagrams.parse(heartbeat + attitude[:20])
+    assert [msg.get_type() for msg in messages] == ["HEARTBEAT"] and bad
+    messages, bad = datagrams.parse(heartbeat + b"\x00")
+    assert [msg.get_type() for msg in messages] == ["HEARTBEAT"] and bad
