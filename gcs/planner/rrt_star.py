@@ -9,7 +9,7 @@ Bidirectional (as B-RRT* and RRT*-Connect do), a second tree grows from the goal
 and each new node is joined to the other tree's nodes near it wherever the segment is free. With
 `connect_iterations`, until the first solution (or for that many iterations) both trees grow as in
 RRT-Connect (as AORRTC starts): greedily toward the sample, then the other tree toward the new tip, each
-a chain of steps from the nearest node up to the first obstacle, checked as one batch.
+a chain of steps from the nearest node up to the first obstacle, checked one step at a time up to it.
 """
 
 import math
@@ -179,9 +179,14 @@ class _Run:
         distance_m = math.sqrt(float(squared_m2[nearest]))
         if distance_m == 0.0:
             return None
-        new = tree.pos_enu_m[nearest] + (target - tree.pos_enu_m[nearest]) * min(1.0, self.config.step_m / distance_m)
-        if not self.checker.is_valid(new):
+        # Steered on plain floats (the same operations as numpy's, so the same bits): most steps in a cluttered
+        # map end inside an obstacle, and are then done without building an array.
+        scale = min(1.0, self.config.step_m / distance_m)
+        (px, py, pz), (tx, ty, tz) = tree.pos_enu_m[nearest].tolist(), target.tolist()
+        steered = (px + (tx - px) * scale, py + (ty - py) * scale, pz + (tz - pz) * scale)
+        if not self.checker.is_valid(steered):
             return None
+        new = np.array(steered)
         to_new_m2 = tree.squared_distances(new)
         near = self._nearest_within(to_new_m2, self.config.radius_m(tree.size))
         if nearest not in near:
@@ -263,7 +268,8 @@ class _Run:
 
     def _chain(self, tree: Tree, target: np.ndarray, iteration: int) -> int | None:
         """RRT-Connect's CONNECT: nodes a step apart from the nearest node toward `target`, up to the last
-        one before the first obstacle (the steps are checked as one batch); the tip, or None when none is free."""
+        one before the first obstacle (checked in order, up to the first blocked step); the tip, or None when
+        none is free."""
         squared_m2 = tree.squared_distances(target)
         nearest = int(np.argmin(squared_m2))
         distance_m = math.sqrt(float(squared_m2[nearest]))
@@ -272,8 +278,7 @@ class _Run:
         steps = max(1, math.ceil(distance_m / self.config.step_m))
         along = np.arange(steps + 1)[:, None] / steps
         points = tree.pos_enu_m[nearest] + along * (target - tree.pos_enu_m[nearest])
-        free = self.motion.check_motions(points[:-1], points[1:])
-        reached = int(np.argmin(free)) if not free.all() else len(free)
+        reached = self.motion.free_prefix(points)
         if reached == 0:
             return None
         node, cost_m = nearest, float(tree.cost_m[nearest])

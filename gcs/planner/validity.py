@@ -8,6 +8,7 @@ their queries, so the planner can report how much checking it did.
 import numpy as np
 
 from gcs.planner.box_grid import BoxGrid
+from sim.vec3 import Vec3
 from sim.world import World
 
 
@@ -19,8 +20,10 @@ class StateValidityChecker:
         self.checks = 0
         self._grid = BoxGrid(world) if grid is None else grid  # a validator of the other kind may share it
 
-    def is_valid(self, point_enu_m: np.ndarray) -> bool:
+    def is_valid(self, point_enu_m: np.ndarray | Vec3) -> bool:
         self.checks += 1
+        if isinstance(point_enu_m, tuple):
+            return self._grid.point_free(point_enu_m)
         return self._grid.point_free(tuple(np.asarray(point_enu_m, dtype=float).tolist()))
 
     def are_valid(self, points_enu_m: np.ndarray) -> np.ndarray:
@@ -41,6 +44,18 @@ class MotionValidator:
         self.checks += 1
         return self._grid.segment_free(tuple(np.asarray(a_enu_m, dtype=float).tolist()),
                                        tuple(np.asarray(b_enu_m, dtype=float).tolist()))
+
+    def free_prefix(self, points_enu_m: np.ndarray) -> int:
+        """How many of the polyline's segments (points (N, 3)) are free before its first blocked one (N - 1
+        when none is). Checked one at a time on the grid, stopping there: a greedy chain toward a far target
+        is mostly cut short, and the segments after the cut need no check."""
+        corners = [(x, y, z) for x, y, z in np.asarray(points_enu_m, dtype=float).tolist()]
+        free = self._grid.segment_free
+        for index in range(len(corners) - 1):
+            self.checks += 1
+            if not free(corners[index], corners[index + 1]):
+                return index
+        return len(corners) - 1
 
     def check_motions(self, a_enu_m: np.ndarray, b_enu_m: np.ndarray) -> np.ndarray:
         """bool (N,) for segments a[i] -> b[i], a and b (N, 3); a may be one point (3,) shared by all."""

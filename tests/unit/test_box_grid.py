@@ -47,3 +47,17 @@ def test_long_segments_through_many_boxes_answer_as_world(rng):
     ends = starts + rng.normal(0.0, 1.0, size=(600, 3)) * np.repeat([[8.0], [3.0], [0.5]], 200, axis=0)
     for a, b in zip(starts, ends, strict=True):
         assert grid.segment_free(tuple(a), tuple(b)) == world.segment_free(a, b)
+
+
+def test_a_chains_free_prefix_ends_at_its_first_blocked_step_and_counts_only_the_steps_it_checked(rng):
+    """RRT-Connect's chain: the segments before the first blocked one are free, as World answers them; the
+    blocked one and those after it are not checked."""
+    world = World(make_map([((-2.0, -2.0, -10.0), (2.0, 2.0, 10.0)), ((4.0, -9.0, -10.0), (4.5, 9.0, 3.0))]))
+    for _ in range(200):
+        points = rng.uniform(-9.0, 9.0, size=3) + np.cumsum(rng.normal(0.0, 1.5, size=(int(rng.integers(2, 12)), 3)),
+                                                          axis=0)
+        free = world.segments_free(points[:-1], points[1:])
+        expected = int(np.argmin(free)) if not free.all() else len(free)
+        motion = MotionValidator(world)
+        assert motion.free_prefix(points) == expected
+        assert motion.checks == min(expected + 1, len(free))
