@@ -94,19 +94,20 @@ class ContactModel:
         if self._walls is None:
             return None
         n0, n1, e0, e1, ceiling_d = self._walls
-        where = self._map.file_name  # type: ignore[union-attr]
         # Walls are named in the map's own ENU coordinates: north is y, east is x.
         if n - self._hn <= n0:
-            return f"the boundary wall y = {n0:g} m of {where}"
-        if n + self._hn >= n1:
-            return f"the boundary wall y = {n1:g} m of {where}"
-        if e - self._he <= e0:
-            return f"the boundary wall x = {e0:g} m of {where}"
-        if e + self._he >= e1:
-            return f"the boundary wall x = {e1:g} m of {where}"
-        if d - self._hd <= ceiling_d:
-            return f"the boundary ceiling z = {-ceiling_d:g} m of {where}"
-        return None
+            wall = f"wall y = {n0:g} m"
+        elif n + self._hn >= n1:
+            wall = f"wall y = {n1:g} m"
+        elif e - self._he <= e0:
+            wall = f"wall x = {e0:g} m"
+        elif e + self._he >= e1:
+            wall = f"wall x = {e1:g} m"
+        elif d - self._hd <= ceiling_d:
+            wall = f"ceiling z = {-ceiling_d:g} m"
+        else:
+            return None
+        return f"the boundary {wall} of {self._map.file_name}"  # type: ignore[union-attr]
 
     def _nearby(self, n: float, e: float, d: float) -> list[_NedBox]:
         centre = self._near_centre
