@@ -37,6 +37,9 @@ class PlannerConfig:
     bidirectional: bool = False  # grow a second tree from the goal and join the two wherever a segment is free
     connect_iterations: int = 0  # bidirectional: RRT-Connect's greedy steps, no rewiring, until the first solution
                                  # or for this many iterations (a narrow passage needs RRT* steps and the bridge test)
+    greedy_start_iterations: int = 0  # bidirectional: before RRT*, RRT-Connect alone on trees of its own until it
+                                      # finds a path or for this many iterations; that path is the first solution,
+                                      # kept until RRT* finds a shorter one (0: none)
     sample_batch: int = 64  # samples drawn from the generator at a time
     time_budget_s: float | None = None  # stop growing after this long, even before max_iterations
     converge_iterations: int = 0  # after the first solution, stop at the first checkpoint this many iterations
@@ -71,7 +74,8 @@ class PlannerConfig:
     @staticmethod
     def best(distance_m: float) -> "PlannerConfig":
         """The paper's parameters with a wider early rewiring radius over at most 64 neighbours, plus a
-        second tree from the goal joined wherever it can see the first, an RRT-Connect start, bridge-test
+        second tree from the goal joined wherever it can see the first, a first solution from RRT-Connect
+        alone, an RRT-Connect start, bridge-test
         then informed sampling, a stop once the best cost has converged, vertex reduction, continuous
         shortcuts, pulling the path taut, evenly spaced spline knots, curvature-limited timing, and more
         iterations when the first trees find no path (a narrow slot can need them)."""
@@ -87,6 +91,10 @@ class PlannerConfig:
             goal_bias_after_solution=False,
             goal_reach_m=distance_m,
             bidirectional=True,
+            # RRT-Connect first, on trees of its own: in a zigzag of narrow gaps it finds a path in a few
+            # hundred cheap greedy steps where RRT* needs more than a thousand. RRT* then starts afresh, as it
+            # would without it: trees grown greedily steer the rewiring into worse routes (the course's map1).
+            greedy_start_iterations=1500,
             connect_iterations=32,
             informed=True,
             bridge_fraction=0.15,

@@ -10,8 +10,11 @@ and each new node is joined to the other tree's nodes near it wherever the segme
 `connect_iterations`, until the first solution (or for that many iterations) both trees grow as in
 RRT-Connect (as AORRTC starts): greedily toward the sample, then the other tree toward the new tip, each
 a chain of steps from the nearest node up to the first obstacle, checked one step at a time up to it.
+With `greedy_start_iterations`, RRT-Connect first runs alone, on trees of its own, until it finds a path:
+that is the first solution, and the result's path until RRT* (started afresh) finds a shorter one.
 """
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -71,13 +74,16 @@ class RrtStar:
         self._clock = clock
 
     def solve(self, start_enu_m: np.ndarray, goal_enu_m: np.ndarray, rng: np.random.Generator) -> RrtStarResult:
+        """The iteration count (`max_iterations`) and the time budget cover the greedy start and RRT* together. RRT*
+        grows trees of its own, and its convergence stop counts from its own first solution."""
         start = np.asarray(start_enu_m, dtype=float)
         goal = np.asarray(goal_enu_m, dtype=float)
         began_s = self._clock()
-        run = _Run(self.config, self._checker, self._motion, start, goal)
-        sampler = GoalBiasedSampler(self.config, self._checker, start, goal, self._bounds, rng)
         deadline_s = math.inf if self.config.time_budget_s is None else began_s + self.config.time_budget_s
-        iteration = 0
+        greedy = self._greedy_start(start, goal, rng, began_s, deadline_s)
+        run = _Run(self.config, self._checker, self._motion, start, goal, greedy.iterations)
+        sampler = GoalBiasedSampler(self.config, self._checker, start, goal, self._bounds, rng)
+        iteration = greedy.iterations
         convergence = _Convergence(self.config.converge_iterations, self.config.converge_fraction)
         while iteration < self.config.max_iterations and self._clock() < deadline_s:
             iteration += 1
@@ -89,7 +95,47 @@ class RrtStar:
                     run.history.append(CostSample(iteration, self._clock() - began_s, cost_m))
             if convergence.reached(iteration, run.best_m):
                 break
-        return run.result(iteration, self._clock() - began_s, self._checker.checks, self._motion.checks)
+        result = run.result(iteration, self._clock() - began_s, self._checker.checks, self._motion.checks)
+        return result if greedy.found is None else _with_greedy_path(*greedy.found, result)
+
+    def _greedy_start(self, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator, began_s: float,
+                      deadline_s: float) -> "_GreedyStart":
+        """RRT-Connect alone, on trees of its own, until its first path or `greedy_start_iterations`."""
+        limit = min(self.config.greedy_start_iterations, self.config.max_iterations)
+        if not self.config.bidirectional or limit <= 0:
+            return _GreedyStart(0, None)
+        config = dataclasses.replace(self.config, connect_iterations=limit)
+        run = _Run(config, self._checker, self._motion, start, goal)
+        sampler = GoalBiasedSampler(config, self._checker, start, goal, self._bounds, rng)
+        iteration = 0
+        while iteration < limit and run.connections.count == 0 and self._clock() < deadline_s:
+            iteration += 1
+            run.grow(sampler, iteration)
+        path = run.best_path()
+        if path is None:
+            return _GreedyStart(iteration, None)
+        return _GreedyStart(iteration, (path, CostSample(iteration, self._clock() - began_s, run.best_cost_m())))
+
+
+@dataclass(frozen=True, slots=True)
+class _GreedyStart:
+    """The iterations the greedy start used, and the path it found with when (None: no path)."""
+
+    iterations: int
+    found: tuple[np.ndarray, CostSample] | None
+
+
+def _with_greedy_path(path_enu_m: np.ndarray, found: CostSample, result: RrtStarResult) -> RrtStarResult:
+    """RRT*'s result with the greedy start's path as its first solution, and as its path unless RRT* found a shorter
+    one; the history keeps only RRT*'s costs below that path's."""
+    shorter = tuple(sample for sample in result.cost_history if sample.cost_m < found.cost_m)
+    return dataclasses.replace(
+        result,
+        path_enu_m=result.path_enu_m if shorter else path_enu_m,
+        first_solution_iteration=found.iteration,
+        first_solution_time_s=found.time_s,
+        cost_history=(found, *shorter),
+    )
 
 
 class _Convergence:
@@ -127,11 +173,14 @@ class _Run:
         motion: MotionValidator,
         start: np.ndarray,
         goal: np.ndarray,
+        begins_after: int = 0,
     ) -> None:
+        """`begins_after`: the iterations spent before this run (the greedy start's); its own count from the next."""
         self.config = config
         self.checker = checker
         self.motion = motion
         self.goal = goal
+        self._begins_after = begins_after
         roots = (start, goal) if config.bidirectional else (start,)
         self.trees = tuple(Tree(root, config.max_iterations) for root in roots)
         self.connections = _Connections()
@@ -145,8 +194,10 @@ class _Run:
         return max(self.config.goal_radius_m, self.config.goal_reach_m)
 
     def grow(self, sampler: GoalBiasedSampler, iteration: int) -> bool:
-        """One iteration: extend a tree toward a sample (the trees take turns); True when a node was added."""
-        side = (iteration - 1) % len(self.trees)
+        """One iteration: extend a tree toward a sample (the trees take turns); True when a node was added.
+        `iteration` counts the whole solve (the trees' events carry it); the turns and the RRT-Connect phase count
+        this run's own."""
+        side = (iteration - self._begins_after - 1) % len(self.trees)
         other_root = self.trees[1 - side].pos_enu_m[0] if len(self.trees) == 2 else None
         target = sampler.sample(other_root)
         if not self._connecting(iteration):
@@ -165,7 +216,7 @@ class _Run:
         """RRT-Connect's phase: no solution yet, within `connect_iterations`. Both trees grow greedily toward
         their targets (the sample, the other tree's new tip) without rewiring: the first solution comes in
         fewer checks, and the rewiring that follows repairs the trees' costs where the informed samples land."""
-        return iteration <= self.config.connect_iterations and self.connections.count == 0
+        return iteration - self._begins_after <= self.config.connect_iterations and self.connections.count == 0
 
     def _extend(self, side: int, target: np.ndarray, iteration: int) -> int | None:
         """The RRT* step of tree `side` toward `target`: steer, choose the cheapest free parent, rewire, then

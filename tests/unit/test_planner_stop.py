@@ -30,7 +30,8 @@ def best_cost_at(history, iteration: int) -> float:
 def test_best_stops_when_a_checkpoint_shows_under_half_a_percent_gain(window) -> None:
     world = World(window, margin_m=0.5)
     start, goal = window.start_enu_m, window.goal_enu_m
-    config = PlannerConfig.best(float(np.linalg.norm(goal - start)))
+    # RRT*'s own stop: the greedy start's first solution would move where the checkpoints seem to count from.
+    config = dataclasses.replace(PlannerConfig.best(float(np.linalg.norm(goal - start))), greedy_start_iterations=0)
     every = config.converge_iterations
     result = RrtStar(config, StateValidityChecker(world), MotionValidator(world), (world.free_min_m, world.free_max_m),
                      time.perf_counter).solve(start, goal, np.random.default_rng(4))

@@ -234,7 +234,32 @@ def test_connect_reaches_a_first_solution_in_fewer_iterations_in_the_open() -> N
     start, goal = world_map.start_enu_m, world_map.goal_enu_m
     firsts = {}
     for connect in (True, False):
-        config = dataclasses.replace(small("best", world, 800), converge_iterations=0,
+        config = dataclasses.replace(small("best", world, 800), converge_iterations=0, greedy_start_iterations=0,
                                      connect_iterations=32 if connect else 0)
         firsts[connect] = [solve(world, start, goal, config, seed).first_solution_iteration for seed in range(3)]
     assert max(firsts[True]) * 4 < min(firsts[False])
+
+
+def test_the_greedy_start_gives_the_first_solution_and_rrt_star_only_shortens_it() -> None:
+    """The zigzag's narrow gaps: RRT-Connect alone finds the first path; RRT* then starts on trees of its own (their
+    roots are start and goal) and the result keeps the greedy path until RRT* finds a shorter one."""
+    world = World(load_map(SHIPPED_MAPS_DIR / "zigzag.txt"), margin_m=0.5)
+    start, goal = world.world_map.start_enu_m, world.world_map.goal_enu_m
+    config = dataclasses.replace(small("best", world, 2500), converge_iterations=0)
+    for seed in range(3):
+        result = solve(world, start, goal, config, seed)
+        first = result.cost_history[0]
+        assert result.first_solution_iteration == first.iteration <= config.greedy_start_iterations
+        assert [s.cost_m for s in result.cost_history] == sorted({s.cost_m for s in result.cost_history}, reverse=True)
+        assert result.cost_m == pytest.approx(result.cost_history[-1].cost_m) and result.cost_m <= first.cost_m
+        assert world.segments_free(result.path_enu_m[:-1], result.path_enu_m[1:]).all()
+        assert result.iterations == config.max_iterations
+        # RRT*'s trees began after the greedy start, and their events count the solve's iterations.
+        assert min(event.iteration for tree in result.trees for event in tree.events) > first.iteration
+
+
+def test_the_greedy_start_shares_the_iteration_count() -> None:
+    world = World(load_map(SHIPPED_MAPS_DIR / "zigzag.txt"), margin_m=0.5)
+    start, goal = world.world_map.start_enu_m, world.world_map.goal_enu_m
+    result = solve(world, start, goal, dataclasses.replace(small("best", world, 40), converge_iterations=0), seed=0)
+    assert result.iterations == 40 and result.path_enu_m is None
